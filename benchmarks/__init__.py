@@ -1,0 +1,1 @@
+"""Measured figures of hb_drake: each benchmark reports ratios measured within one run."""

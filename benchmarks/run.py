@@ -1,0 +1,44 @@
+"""``python -m benchmarks.run [NAME ...]`` prints each benchmark's figures (all when no NAME)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import platform
+import sys
+import time
+
+import benchmarks
+from benchmarks.registry import BENCHMARKS
+
+
+def _load_all() -> None:
+    for mod in pkgutil.iter_modules(benchmarks.__path__):
+        if mod.name not in ("run", "registry"):
+            importlib.import_module(f"benchmarks.{mod.name}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    _load_all()
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__)
+    parser.add_argument("names", nargs="*", help=f"benchmarks to run: {sorted(BENCHMARKS)}")
+    args = parser.parse_args(argv)
+    names = args.names or sorted(BENCHMARKS)
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:
+        parser.error(f"unknown benchmark(s) {unknown}; available: {sorted(BENCHMARKS)}")
+    print(f"# hb_drake benchmarks, {time.strftime('%Y-%m-%d %H:%M')}, {platform.machine()}, "
+          f"{platform.processor() or 'cpu'}, python {platform.python_version()}")  # fmt: skip
+    for name in names:
+        t0 = time.perf_counter()
+        figures = BENCHMARKS[name]()
+        print(f"[{name}] ({time.perf_counter() - t0:.1f} s)")
+        for f in figures:
+            print(f.line())
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,27 @@
+"""Configuration: YAML files loaded into validated frozen dataclasses.
+
+The section dataclasses live in ``hb_drake.config.schema``; this package root stays import-light
+(``hb_drake.models`` uses ``hb_drake.config.fields`` for its court dataclass).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hb_drake.config.loader import ConfigError, load_dataclass, read_yaml
+
+DEFAULT_CONFIG_PATH = Path(__file__).with_name("default.yaml")
+
+
+def load_config(path: str | Path | None = None, overrides: dict | None = None):
+    """Load the runtime ``HbConfig``: ``default.yaml`` merged with ``path`` and ``overrides``.
+
+    Raises:
+        ConfigError: naming the file, the key and the allowed range of any bad value.
+    """
+    from hb_drake.config.schema import HbConfig
+
+    return load_dataclass(HbConfig, DEFAULT_CONFIG_PATH, path, overrides)
+
+
+__all__ = ["ConfigError", "DEFAULT_CONFIG_PATH", "load_config", "load_dataclass", "read_yaml"]

@@ -1,0 +1,43 @@
+# hb_drake default configuration. A user file passed with --config is merged over this one and
+# only needs the keys it changes. Units are in the key names; frames: court frame C (origin on the
+# floor under the net centre, +x toward the opponent, z up; the robot plays from x < 0).
+seed: 0
+
+sim:
+  physics_rate_hz: 1000.0   # 1 kHz physics (reference design)
+  policy_rate_hz: 50.0      # 50 Hz policies -> decimation 20
+
+court:
+  net_height_m: 1.524       # BWF Law 1, at the centre (the reference sim used 1.2)
+  net_depth_m: 0.76         # BWF: 760 mm deep
+  net_thickness_m: 0.02
+  net_half_width_m: 3.05    # posts on the doubles sidelines (6.10 m / 2)
+  singles_length_m: 6.7     # landing region 6.7 m x 5.18 m (reference design, BWF singles)
+  singles_width_m: 5.18
+
+shuttle:
+  mass_kg: 0.005            # BWF 4.75-5.50 g
+  contact_radius_m: 0.014   # the cork (25-28 mm diameter) is what meets the strings
+  drag_k_range_per_m: [0.15, 0.30]   # k = rho S C_D / (2 M) ~ 0.2 1/m (Cohen et al. 2015)
+
+serve:
+  interval_range_s: [1.5, 2.0]
+  launch_x_range_m: [3.0, 5.0]
+  launch_y_range_m: [-1.0, 1.0]
+  launch_z_range_m: [1.0, 2.0]
+  flight_time_range_s: [0.9, 1.3]
+  target_y_offset_range_m: [-0.5, 0.5]
+  target_z_range_m: [1.0, 1.8]
+  jump_probability: 0.0
+  jump_target_z_range_m: [2.0, 2.3]
+  target_plane_offset_m: 0.35
+
+mocap:
+  rate_hz: 120.0
+  noise_std_m: 0.001
+  dropout_probability: 0.0
+  history_length: 5
+
+robot:
+  base_xy_m: [-2.5, 0.0]
+  base_yaw_rad: 0.0

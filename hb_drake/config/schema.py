@@ -1,0 +1,112 @@
+"""The runtime configuration: one frozen dataclass per section, loaded from ``default.yaml``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hb_drake.config.fields import param
+from hb_drake.models.court import CourtGeometry
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Physics and control rates."""
+
+    physics_rate_hz: float = param(100.0, 20000.0, unit="Hz")
+    policy_rate_hz: float = param(1.0, 1000.0, unit="Hz")
+
+    def validate(self) -> None:
+        ratio = self.physics_rate_hz / self.policy_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"physics_rate_hz ({self.physics_rate_hz}) must be an integer "
+                             f"multiple of policy_rate_hz ({self.policy_rate_hz})")  # fmt: skip
+
+    @property
+    def time_step_s(self) -> float:
+        return 1.0 / self.physics_rate_hz
+
+    @property
+    def policy_period_s(self) -> float:
+        return 1.0 / self.policy_rate_hz
+
+    @property
+    def decimation(self) -> int:
+        """Physics steps per policy step."""
+        return int(round(self.physics_rate_hz / self.policy_rate_hz))
+
+
+@dataclass(frozen=True)
+class ShuttleConfig:
+    """The shuttle as a 5 g sphere with quadratic drag v' = g - k|v|v."""
+
+    mass_kg: float = param(0.001, 0.02, unit="kg")
+    contact_radius_m: float = param(0.005, 0.05, unit="m")
+    drag_k_range_per_m: tuple[float, float] = param(0.0, 2.0, unit="1/m",
+                                                    doc="k drawn U[lo, hi] per shuttle")
+
+    def validate(self) -> None:
+        lo, hi = self.drag_k_range_per_m
+        if lo > hi:
+            raise ValueError(f"drag_k_range_per_m: lower bound {lo} exceeds upper bound {hi}")
+
+
+@dataclass(frozen=True)
+class ServeConfig:
+    """Serve schedule and the distribution of serves (launch and target crossing)."""
+
+    interval_range_s: tuple[float, float] = param(0.2, 30.0, unit="s")
+    launch_x_range_m: tuple[float, float] = param(0.5, 13.4, unit="m", doc="court frame")
+    launch_y_range_m: tuple[float, float] = param(-3.05, 3.05, unit="m")
+    launch_z_range_m: tuple[float, float] = param(0.1, 5.0, unit="m")
+    flight_time_range_s: tuple[float, float] = param(0.2, 5.0, unit="s",
+                                                     doc="launch to target crossing")
+    target_y_offset_range_m: tuple[float, float] = param(-3.0, 3.0, unit="m",
+                                                         doc="crossing y relative to the base")
+    target_z_range_m: tuple[float, float] = param(0.1, 4.0, unit="m", doc="crossing height")
+    jump_probability: float = param(0.0, 1.0, doc="share of high balls that need a jump")
+    jump_target_z_range_m: tuple[float, float] = param(0.1, 4.0, unit="m")
+    target_plane_offset_m: float = param(-2.0, 2.0, unit="m",
+                                         doc="crossing plane x = x_base + offset")
+
+    def validate(self) -> None:
+        for name in ("interval_range_s", "launch_x_range_m", "launch_y_range_m",
+                     "launch_z_range_m", "flight_time_range_s", "target_y_offset_range_m",
+                     "target_z_range_m", "jump_target_z_range_m"):  # fmt: skip
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name}: lower bound {lo} exceeds upper bound {hi}")
+
+
+@dataclass(frozen=True)
+class MocapConfig:
+    """Motion-capture sampling of the shuttle and the robot base."""
+
+    rate_hz: float = param(10.0, 2000.0, unit="Hz")
+    noise_std_m: float = param(0.0, 0.1, unit="m")
+    dropout_probability: float = param(0.0, 0.9, doc="per-sample chance a frame is lost")
+    history_length: int = param(5, 5, doc="shuttle positions in the planner observation")
+
+
+@dataclass(frozen=True)
+class RobotPlacement:
+    """Where the robot stands at the start, in the court frame."""
+
+    base_xy_m: tuple[float, float] = param(-6.7, 6.7, unit="m", doc="court frame")
+    base_yaw_rad: float = param(-3.1416, 3.1416, unit="rad")
+
+    def validate(self) -> None:
+        if self.base_xy_m[0] >= 0.0:
+            raise ValueError(f"base_xy_m: the robot plays from x < 0, got x = {self.base_xy_m[0]}")
+
+
+@dataclass(frozen=True)
+class HbConfig:
+    """Everything the runtime and the training share."""
+
+    seed: int = param(0, 2**31 - 1)
+    sim: SimConfig = param()
+    court: CourtGeometry = param()
+    shuttle: ShuttleConfig = param()
+    serve: ServeConfig = param()
+    mocap: MocapConfig = param()
+    robot: RobotPlacement = param()

@@ -1,0 +1,1 @@
+"""Physics shared by the Drake runtime and the MuJoCo training env (one function each)."""
