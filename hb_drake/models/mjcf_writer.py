@@ -28,15 +28,16 @@ NET_GEOM_NAME = "net"
 SHUTTLE_PARK_POSITION_C_M = (8.0, 0.0, 1.0)
 
 # Collision bitmasks. Two geoms collide when (contype_a & conaffinity_b) | (contype_b &
-# conaffinity_a) is non-zero; Drake's parser applies the same rule.
+# conaffinity_a) is non-zero; drake_plant.apply_mujoco_collision_filters applies the same rule.
 #   static world (floor, net): type 1, affinity 0
 #   robot links:               type 2, affinity 1  -> floor/net only (no self-collision)
-#   racket:                    type 8, affinity 1  -> floor/net, and the shuttle (affinity 8)
-#   shuttle:                   type 4, affinity 1|8 -> floor, net, racket
+#   racket:                    type 8, affinity 1  -> floor/net only
+#   shuttle:                   type 4, affinity 1  -> floor, net only. The racket-shuttle impact
+#   is not left to either engine: both apply hb_drake.physics.impact (see its docstring).
 BITS_STATIC = (1, 0)
 BITS_ROBOT = (2, 1)
 BITS_RACKET = (8, 1)
-BITS_SHUTTLE = (4, 1 | 8)
+BITS_SHUTTLE = (4, 1)
 
 
 def _f(values) -> str:
