@@ -1,0 +1,1 @@
+"""Training: vectorized MuJoCo env, motions, augmentation, rewards, PPO stages, export."""
