@@ -1,0 +1,1 @@
+"""Kinematics on the shared Drake plant (whole-body IK for racket poses)."""
