@@ -41,3 +41,33 @@ mocap:
 robot:
   base_xy_m: [-2.5, 0.0]
   base_yaw_rad: 0.0
+
+# Model-based striker (the no-checkpoint default). Stance gains: the table's 10 Hz PD leaves the
+# ankles below the gravity stiffness m g h (~230 N·m/rad) and a PD-only stance falls in ~1.5 s;
+# 100x kp (10x kd, same damping ratio vs the rotor inertia) stands (hb_drake/control/stance_gains.py).
+striker:
+  leg_kp_scale: 100.0
+  leg_kd_scale: 10.0
+  waist_kp_scale: 100.0
+  waist_kd_scale: 10.0
+  arm_kp_scale: 20.0
+  arm_kd_scale: 5.0
+  planning_rate_hz: 50.0
+  swing_duration_s: 0.30
+  follow_through_s: 0.20
+  recover_s: 0.50
+  prepare_min_s: 0.15
+  timing_lead_s: 0.0
+  return_target_xy_m: [3.0, 0.0]
+  return_flight_time_s: 1.3
+  net_clearance_m: 0.3
+  max_racket_speed_mps: 8.0
+  ik_position_tol_m: 0.01
+  ik_normal_tol_deg: 10.0
+  ik_posture_weight: 1.0
+  ik_waist_weight: 10.0
+  replan_position_m: 0.03
+  replan_time_s: 0.01
+  commit_before_hit_s: 0.12
+  backhand_y_offset_m: 0.10
+  nominal_incoming_C_mps: [-5.0, 0.0, -2.0]

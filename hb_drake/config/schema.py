@@ -100,6 +100,48 @@ class RobotPlacement:
 
 
 @dataclass(frozen=True)
+class StrikerConfig:
+    """The model-based striker (hb_drake.systems.model_based_striker) and its stance gains.
+
+    Stance gains are multipliers on the robot table's PD gains (kp = J w^2, kd = 2 zeta J w),
+    per joint group; see hb_drake.control.stance_gains for why the stance needs them.
+    """
+
+    leg_kp_scale: float = param(1.0, 1000.0, doc="x table kp on the 12 leg joints")
+    leg_kd_scale: float = param(0.0, 1000.0, doc="x table kd on the 12 leg joints")
+    waist_kp_scale: float = param(1.0, 1000.0, doc="x table kp on the 3 waist joints")
+    waist_kd_scale: float = param(0.0, 1000.0)
+    arm_kp_scale: float = param(1.0, 1000.0, doc="x table kp on the 14 arm joints")
+    arm_kd_scale: float = param(0.0, 1000.0)
+    planning_rate_hz: float = param(1.0, 1000.0, unit="Hz")
+    swing_duration_s: float = param(0.05, 1.0, unit="s", doc="wind-up to hit")
+    follow_through_s: float = param(0.05, 1.0, unit="s", doc="hit to rest")
+    recover_s: float = param(0.05, 2.0, unit="s", doc="rest after the hit back to ready")
+    prepare_min_s: float = param(0.02, 1.0, unit="s", doc="least time to reach the wind-up")
+    timing_lead_s: float = param(-0.1, 0.1, unit="s", doc="command the hit this much early")
+    return_target_xy_m: tuple[float, float] = param(-3.05, 6.7, unit="m", doc="court frame")
+    return_flight_time_s: float = param(0.3, 3.0, unit="s", doc="hit to landing")
+    net_clearance_m: float = param(0.0, 2.0, unit="m", doc="over the net top")
+    max_racket_speed_mps: float = param(0.0, 30.0, unit="m/s")
+    ik_position_tol_m: float = param(0.0, 0.1, unit="m")
+    ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
+    ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
+    ik_waist_weight: float = param(0.0, 1000.0, doc="waist joints toward upright (CoM)")
+    replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")
+    replan_time_s: float = param(0.0, 1.0, unit="s", doc="re-time if the crossing time moves")
+    commit_before_hit_s: float = param(0.0, 1.0, unit="s", doc="no re-plan this close")
+    backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",
+                                       doc="crossings with y - y_base above this: backhand")
+    nominal_incoming_C_mps: tuple[float, float, float] = param(
+        -30.0, 30.0, unit="m/s", doc="shuttle velocity at the crossing when no estimate is wired")
+
+    def validate(self) -> None:
+        if self.return_target_xy_m[0] <= 0.0:
+            raise ValueError(f"return_target_xy_m: must land in the opponent's half (x > 0), "
+                             f"got x = {self.return_target_xy_m[0]}")  # fmt: skip
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -110,3 +152,4 @@ class HbConfig:
     serve: ServeConfig = param()
     mocap: MocapConfig = param()
     robot: RobotPlacement = param()
+    striker: StrikerConfig = param()

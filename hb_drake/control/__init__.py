@@ -1,0 +1,1 @@
+"""Model-based control pieces used by the model-based striker: stance gains, strike planning."""
