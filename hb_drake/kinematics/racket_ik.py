@@ -19,6 +19,10 @@ Constraints (all in the world frame W of ``plant``):
     reference, lifted by 0..``max_foot_lift_m``, soles within ``foot_tilt_tol_deg`` of their
     reference orientation; the CoM over the reference support polygon (a vertical jump lands
     where it took off);
+  * optional body keep-out (``body_clearance_m`` not None): the racket centre stays at least
+    ``body_clearance_m`` outside every collision primitive of the robot except the right arm's
+    (capsules as chains of spheres), so "reachable" never means "through the torso". Link-link
+    collisions of the arms are not checked (the MJCF excludes robot self-contact too).
   * the shuttle's free body is held where it is (it is part of the same model instance).
 
 Cost: ``posture_weight * |q_joints - q_home|^2`` plus a small term on the base pose, so among the
@@ -60,7 +64,8 @@ class RacketIkResult:
         solve_time_s: wall time of the query (program build + solve + check), s.
         info: diagnostics — ``solver``, ``solution_result``, ``face`` (the face used),
             ``position_error_m``, ``normal_error_deg``, ``joint_limit_violation_rad``,
-            ``foot_position_error_m``, ``com_margin_m`` (signed distance of the CoM inside the
+            ``foot_position_error_m``, ``body_clearance_m`` (racket centre to the nearest
+            keep-out sphere, m), ``com_margin_m`` (signed distance of the CoM inside the
             support polygon, m; negative = outside), ``feet``.
     """
 
@@ -80,17 +85,17 @@ def _solver():
     raise RuntimeError("racket IK needs SNOPT or IPOPT; neither is available in this pydrake")
 
 
-def _solver_options(solver, max_iterations: int) -> SolverOptions:
+def _solver_options(solver, max_iterations: int, optimality_tol: float) -> SolverOptions:
     opts = SolverOptions()
     if solver.solver_id() == SnoptSolver.id():
         # Feasibility matters more than a tight optimum of the posture cost: 1e-4 relative
         # optimality is plenty, and the iteration cap bounds the time spent on unreachable poses.
-        opts.SetOption(solver.solver_id(), "Major optimality tolerance", 1e-4)
+        opts.SetOption(solver.solver_id(), "Major optimality tolerance", float(optimality_tol))
         opts.SetOption(solver.solver_id(), "Major feasibility tolerance", 1e-6)
         opts.SetOption(solver.solver_id(), "Major iterations limit", int(max_iterations))
     else:
         opts.SetOption(solver.solver_id(), "max_iter", int(max_iterations))
-        opts.SetOption(solver.solver_id(), "tol", 1e-6)
+        opts.SetOption(solver.solver_id(), "tol", float(optimality_tol))
     return opts
 
 
@@ -118,6 +123,36 @@ def support_polygon_W(plant: MultibodyPlant, plant_context, handles: G1PlantHand
     return A, b
 
 
+# Bodies whose geometry the racket centre may approach (the arm holding the racket).
+_RACKET_ARM_PREFIX = "right_"
+_RACKET_ARM_PARTS = ("shoulder", "elbow", "wrist")
+
+
+def body_keepout_spheres(plant: MultibodyPlant, handles: G1PlantHandles):
+    """Keep-out spheres for the racket centre: (body, p_B (3,), radius_m) for every robot
+    collision primitive outside the racket arm; capsules become spheres spaced <= one radius
+    apart along their segment (sphere chain covers the capsule to within ~13% of the radius)."""
+    out = []
+    for b in robot_table().bodies:
+        if b.name.startswith(_RACKET_ARM_PREFIX) and any(k in b.name for k in _RACKET_ARM_PARTS):
+            continue
+        body = plant.GetBodyByName(b.name, handles.model_instance)
+        for g in b.geoms:
+            r = float(g.size[0])
+            if g.kind == "sphere" and r < 0.02:  # sole contact points: the feet are not a target
+                continue
+            if g.kind == "capsule" and g.fromto is not None:
+                a, c = np.array(g.fromto[:3]), np.array(g.fromto[3:])
+                n = int(np.ceil(np.linalg.norm(c - a) / r)) + 1
+                out += [(body, a + (c - a) * t, r) for t in np.linspace(0.0, 1.0, n)]
+            elif g.kind == "sphere":
+                out.append((body, np.array(g.pos if g.pos is not None else (0.0, 0.0, 0.0)), r))
+            else:  # boxes/cylinders: bounding sphere of the primitive
+                out.append((body, np.array(g.pos if g.pos is not None else (0.0, 0.0, 0.0)),
+                            float(np.linalg.norm(g.size))))  # fmt: skip
+    return out
+
+
 def home_posture_q(plant: MultibodyPlant, plant_context, handles: G1PlantHandles) -> np.ndarray:
     """``plant_context``'s q with the 29 joints replaced by the table's home posture."""
     q = plant.GetPositions(plant_context).copy()
@@ -138,7 +173,8 @@ def _add_common(ik: InverseKinematics, plant, handles, p_W_target, n_W_target, f
 def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, feet,
                normal_tol_deg, position_tol_m, posture_weight, base_weight, q_seed, q_posture,
                foot_poses_W, max_foot_lift_m, foot_free_xy_m, foot_tilt_tol_deg, com_margin_m,
-               max_iterations, check_slack):  # fmt: skip
+               max_iterations, check_slack, body_clearance_m, keepout_in_program,
+               optimality_tol):  # fmt: skip
     t0 = time.perf_counter()
     W = plant.world_frame()
     ik = InverseKinematics(plant, with_joint_limits=True)
@@ -170,6 +206,11 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
             ik.AddPositionConstraint(F, np.zeros(3), W, lo, hi)
             ik.AddOrientationConstraint(W, X_WF.rotation(), F, RotationMatrix(),
                                         np.deg2rad(foot_tilt_tol_deg))  # fmt: skip
+    if body_clearance_m is not None and keepout_in_program:
+        R = handles.racket.body_frame()
+        for body, p_B, r in body_keepout_spheres(plant, handles):
+            ik.AddPointToPointDistanceConstraint(R, np.zeros(3), body.body_frame(), p_B,
+                                                 r + body_clearance_m, np.inf)  # fmt: skip
     A3 = np.hstack([A_xy, np.zeros((A_xy.shape[0], 1))])
     com = ComInPolyhedronConstraint(plant, [handles.model_instance], W, A3,
                                     np.full(len(b_xy), -np.inf), b_xy, ctx)  # fmt: skip
@@ -185,7 +226,7 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
     q0 = np.asarray(q_seed, float).copy() if q_seed is not None else q_ref.copy()
     q0[s0:s0 + 7] = q_ref[s0:s0 + 7]
     solver = _solver()
-    result = solver.Solve(prog, q0, _solver_options(solver, max_iterations))
+    result = solver.Solve(prog, q0, _solver_options(solver, max_iterations, optimality_tol))
     q_sol = result.GetSolution(q)
     # Normalize quaternions (the solver meets the unit-norm constraint to its tolerance only).
     for body in (handles.pelvis, handles.shuttle):
@@ -198,7 +239,9 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
     ok_fk = (info["position_error_m"] <= position_tol_m + check_slack
              and info["normal_error_deg"] <= normal_tol_deg + np.rad2deg(check_slack) * 10
              and info["joint_limit_violation_rad"] <= check_slack
-             and (feet == "free" or info["foot_position_error_m"] <= check_slack))  # fmt: skip
+             and (feet == "free" or info["foot_position_error_m"] <= check_slack)
+             and (body_clearance_m is None
+                  or info["body_clearance_m"] >= body_clearance_m - check_slack))  # fmt: skip
     info.update(solver=solver.solver_id().name(), solution_result=str(result.get_solution_result()),
                 solver_success=bool(result.is_success()), fk_check=bool(ok_fk), feet=feet,
                 cost=float(result.get_optimal_cost()))  # fmt: skip
@@ -228,6 +271,9 @@ def check_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
                                         - X.translation()))
                    for b, X in zip(handles.feet, foot_poses_W))  # fmt: skip
     p_com = plant.CalcCenterOfMassPositionInWorld(ctx, [handles.model_instance])
+    p_WR = X_WR.translation()
+    clearance = min(float(np.linalg.norm(plant.EvalBodyPoseInWorld(ctx, b).multiply(p_B) - p_WR))
+                    - r for b, p_B, r in body_keepout_spheres(plant, handles))  # fmt: skip
     return dict(
         face=face,
         p_W_racket_m=X_WR.translation().tolist(),
@@ -237,6 +283,7 @@ def check_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
         foot_position_error_m=foot_err,
         com_margin_m=float(np.min(b_xy - A_xy @ p_com[:2])),
         p_W_com_m=p_com.tolist(),
+        body_clearance_m=clearance,
     )
 
 
@@ -247,7 +294,10 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
                       base_weight: float = 0.01, q_posture=None, foot_poses_W=None,
                       max_foot_lift_m: float = 0.0, foot_free_xy_m: float = 0.05,
                       foot_tilt_tol_deg: float = 10.0, com_margin_m: float = 0.01,
-                      max_iterations: int = 300, check_slack: float = 1e-4) -> RacketIkResult:
+                      max_iterations: int = 300, check_slack: float = 1e-4,
+                      body_clearance_m: float | None = 0.03,
+                      either_best: bool = False,
+                      optimality_tol: float = 1e-4) -> RacketIkResult:
     """Find a whole-body posture putting the racket centre at ``p_W_target`` with its face
     normal near ``n_W_target``.
 
@@ -261,7 +311,8 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
         normal_tol_deg: cone half-angle allowed around ``n_W_target``, degrees.
         feet: ``"planted"`` (both feet fixed at their poses, static balance) or ``"free"``
             (feet may lift by up to ``max_foot_lift_m`` and slide ``foot_free_xy_m``).
-        face: ``"forehand"`` (+z_R), ``"backhand"`` (-z_R) or ``"either"`` (both tried; the
+        face: ``"forehand"`` (+z_R), ``"backhand"`` (-z_R) or ``"either"`` (forehand tried
+            first, then backhand if it failed; with ``either_best`` both are solved and the
             successful one with the lower cost is returned).
         q_seed: warm start (plant q); default the q in ``plant_context``.
         position_tol_m: allowed Euclidean racket-centre error, m.
@@ -274,6 +325,11 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
         com_margin_m: how far inside the support polygon the CoM must stay, m.
         max_iterations: SNOPT major-iteration cap (bounds time on unreachable targets).
         check_slack: slack on the forward-kinematics check (m, rad).
+        body_clearance_m: racket-centre clearance from the robot's collision primitives
+            (except the racket arm), m; None disables the keep-out.
+        either_best: with ``face="either"``, solve both faces and return the cheaper success.
+        optimality_tol: SNOPT major optimality tolerance (IPOPT ``tol``); larger is faster,
+            the posture less optimal; feasibility is unaffected (checked by FK).
 
     Returns:
         RacketIkResult; ``info["face"]`` says which face was used.
@@ -299,16 +355,41 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
               posture_weight=posture_weight, base_weight=base_weight, q_seed=q_seed,
               q_posture=q_posture, foot_poses_W=foot_poses_W, max_foot_lift_m=max_foot_lift_m,
               foot_free_xy_m=foot_free_xy_m, foot_tilt_tol_deg=foot_tilt_tol_deg,
-              com_margin_m=com_margin_m, max_iterations=max_iterations, check_slack=check_slack)
+              com_margin_m=com_margin_m, max_iterations=max_iterations, check_slack=check_slack,
+              body_clearance_m=body_clearance_m, optimality_tol=optimality_tol)
     faces = ("forehand", "backhand") if face == "either" else (face,)
-    results = [_solve_one(plant, plant_context, handles, p_W_target, n_W_target, f, **kw)
-               for f in faces]  # fmt: skip
-    total = sum(r.solve_time_s for r in results)
+    results, total = [], 0.0
+    for f in faces:
+        r = _solve_face(plant, plant_context, handles, p_W_target, n_W_target, f, kw)
+        total += r.solve_time_s
+        results.append(r)
+        if r.success and not either_best:
+            break
     ok = [r for r in results if r.success]
     best = min(ok, key=lambda r: r.info["cost"]) if ok else min(
         results, key=lambda r: r.info["position_error_m"])
     return RacketIkResult(best.success, best.q, total, best.info)
 
 
-__all__ = ["FACES", "FEET_MODES", "RacketIkResult", "check_racket_pose", "home_posture_q",
+def _solve_face(plant, plant_context, handles, p_W_target, n_W_target, face, kw):
+    """One face; the body keep-out is added lazily (a constraint generation step): most
+    solutions keep the racket far from the body, and the 50-odd keep-out distance constraints
+    triple the solve time, so they enter the program only when the first solution violates
+    them (re-solved from that solution)."""
+    r = _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face,
+                   keepout_in_program=False, **kw)  # fmt: skip
+    clr = kw["body_clearance_m"]
+    if clr is None or r.success or not r.info["solver_success"]:
+        return r
+    if r.info["body_clearance_m"] >= clr - kw["check_slack"]:
+        return r  # failed for another reason than the keep-out
+    kw2 = dict(kw, q_seed=r.q)
+    r2 = _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face,
+                    keepout_in_program=True, **kw2)  # fmt: skip
+    r2.info["keepout_resolve"] = True
+    return RacketIkResult(r2.success, r2.q, r.solve_time_s + r2.solve_time_s, r2.info)
+
+
+__all__ = ["FACES", "FEET_MODES", "RacketIkResult", "body_keepout_spheres", "check_racket_pose",
+           "home_posture_q",
            "solve_racket_pose", "support_polygon_W"]  # fmt: skip
