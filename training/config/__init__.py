@@ -1,0 +1,23 @@
+"""Training configuration: YAML (``stage1.yaml``) -> frozen, validated dataclasses."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hb_drake.config.loader import load_dataclass
+
+STAGE1_DEFAULT_PATH = Path(__file__).with_name("stage1.yaml")
+
+
+def load_stage1_config(path: str | Path | None = None, overrides: dict | None = None):
+    """``stage1.yaml`` merged with an optional user file and overrides -> ``Stage1Config``.
+
+    Raises:
+        hb_drake.config.ConfigError: naming the file, key and allowed range of a bad value.
+    """
+    from training.config.stage1_schema import Stage1Config
+
+    return load_dataclass(Stage1Config, STAGE1_DEFAULT_PATH, path, overrides)
+
+
+__all__ = ["STAGE1_DEFAULT_PATH", "load_stage1_config"]
