@@ -1,0 +1,69 @@
+"""What the two learned-policy systems share: loading a checkpoint against this runtime and
+computing the named robot-state observation terms from the plant's instance state."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from hb_drake.models.robot_table import JOINT_NAMES, robot_table
+from hb_drake.policies.checkpoint import (
+    CheckpointMismatch, ExpectedCheckpoint, PolicyCheckpoint, load_policy_checkpoint,
+)  # fmt: skip
+from hb_drake.policies.observation_terms import (
+    ROBOT_STATE_GROUPS, ObservationAssembler, robot_state_terms,
+)  # fmt: skip
+from hb_drake.systems.robot_state_layout import RobotStateLayout
+
+LATENT_DIM = 8
+
+
+def load_for_runtime(checkpoint: PolicyCheckpoint | str, *, kind: str, sim_cfg,
+                     allowed_groups: Iterable[str], output_dim: int) -> PolicyCheckpoint:  # fmt: skip
+    """Load (or take) a checkpoint and refuse it unless it fits this runtime.
+
+    Checked: kind, format version, joint order (JOINT_NAMES), policy and physics rates (the
+    config's), latent dim (8), output dim, and that every observation name is one this system
+    can compute (``allowed_groups``).
+    """
+    expected = ExpectedCheckpoint(kind=kind, joint_names=JOINT_NAMES,
+                                  policy_rate_hz=sim_cfg.policy_rate_hz,
+                                  physics_rate_hz=sim_cfg.physics_rate_hz,
+                                  output_dim=output_dim, latent_dim=LATENT_DIM)  # fmt: skip
+    if isinstance(checkpoint, PolicyCheckpoint):
+        from hb_drake.policies.checkpoint import check_expected
+
+        diffs = check_expected(checkpoint, expected)
+        if diffs:
+            raise CheckpointMismatch(checkpoint.path or "<checkpoint>", diffs)
+        ck = checkpoint
+    else:
+        ck = load_policy_checkpoint(checkpoint, expected=expected)
+    allowed = set(allowed_groups)
+    bad = [n for n in ck.obs_names if n.partition("/")[0] not in allowed]
+    if bad:
+        raise CheckpointMismatch(ck.path or "<checkpoint>", [
+            f"observation layout: a {kind} policy here can read only groups {sorted(allowed)}; "
+            f"the checkpoint asks for {bad[:6]}{' ...' if len(bad) > 6 else ''}"])  # fmt: skip
+    try:
+        ObservationAssembler(ck.obs_names, LATENT_DIM)
+    except ValueError as e:
+        raise CheckpointMismatch(ck.path or "<checkpoint>", [f"observation layout: {e}"]) from None
+    return ck
+
+
+class RobotTerms:
+    """Computes the robot-state observation groups from an instance state vector."""
+
+    def __init__(self, layout: RobotStateLayout, groups: Iterable[str]):
+        self._layout = layout
+        self._home_q = robot_table().home_q_rad()
+        self.needed = any(g in ROBOT_STATE_GROUPS for g in groups)
+
+    def __call__(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        if not self.needed:
+            return {}
+        L = self._layout
+        return robot_state_terms(x[L.p_WB], x[L.quat_wxyz], x[L.v_WB_W], x[L.w_WB_W],
+                                 x[L.joint_q], x[L.joint_v], self._home_q)  # fmt: skip
