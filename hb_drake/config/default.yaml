@@ -28,7 +28,7 @@ serve:
   flight_time_range_s: [0.9, 1.3]
   target_y_offset_range_m: [-0.5, 0.5]
   target_z_range_m: [1.0, 1.8]
-  jump_probability: 0.0
+  jump_probability: 0.2      # high balls (target 2.0-2.3 m) that need a jump; reference SR-J ~ 20%
   jump_target_z_range_m: [2.0, 2.3]
   target_plane_offset_m: 0.35
 

@@ -1,0 +1,104 @@
+"""Launch velocity that sends a shuttle (drag model v' = g - k|v|v) through a target point at a
+given flight time: a 3-equation shooting problem solved with scipy.
+
+Serves are parameterized by *where and when* they reach the robot (target crossing point and
+flight time) so difficulty is controllable; the launch velocity follows from the physics.
+Frames: court frame C (metres, seconds).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hb_drake.physics.drag import GRAVITY_C_MPS2, rk4_step
+
+# RK4 step of the shooting integration: 5 ms keeps the end-point error near 1e-8 m for 1 s
+# flights at k <= 0.3 1/m (tests/physics/test_serve_solver.py checks the launch with solve_ivp).
+_MAX_STEP_S = 5e-3
+# Launches faster than this are refused as unreachable (the fastest smashes are ~120 m/s).
+_MAX_LAUNCH_SPEED_MPS = 200.0
+# Forward-difference step of the Jacobian (m/s).
+_JAC_STEP_MPS = 1e-6
+
+
+class ServeSolveError(RuntimeError):
+    """The shooting problem has no accurate solution (target unreachable or bad arguments)."""
+
+
+def flight_end_position(p0_C_m, v0_C_mps, k_per_m: float, flight_time_s: float,
+                        n_steps: int | None = None) -> np.ndarray:  # fmt: skip
+    """Position (m, C) after ``flight_time_s`` of drag flight from (p0, v0), batched over the
+    leading axes of ``v0_C_mps`` (uniform RK4 steps of at most 5 ms)."""
+    if n_steps is None:
+        n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
+    dt = flight_time_s / n_steps
+    v = np.array(v0_C_mps, dtype=float)
+    p = np.broadcast_to(np.asarray(p0_C_m, dtype=float), v.shape).copy()
+    for _ in range(n_steps):
+        p, v = rk4_step(p, v, k_per_m, dt)
+    return p
+
+
+def ballistic_launch_velocity(p0_C_m, target_C_m, flight_time_s: float) -> np.ndarray:
+    """Drag-free launch velocity (m/s) reaching ``target`` at ``flight_time_s``: the initial
+    guess of the drag solve."""
+    p0, target = np.asarray(p0_C_m, float), np.asarray(target_C_m, float)
+    return (target - p0 - 0.5 * GRAVITY_C_MPS2 * flight_time_s**2) / flight_time_s
+
+
+def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
+                          tol_m: float = 1e-4) -> np.ndarray:  # fmt: skip
+    """Launch velocity v0 (m/s, C) such that the drag flight from ``p0`` passes through
+    ``target`` exactly ``flight_time_s`` after launch.
+
+    Solved with ``scipy.optimize.least_squares`` (3 unknowns, 3 residuals: the end-point miss)
+    over the shared RK4 flight model, started from the drag-free solution scaled up by the 1-D
+    drag law's speed loss.
+
+    Raises:
+        ValueError: non-finite arguments, non-positive flight time or negative k.
+        ServeSolveError: when the best launch misses the target by more than ``tol_m``.
+    """
+    p0 = np.asarray(p0_C_m, dtype=float)
+    target = np.asarray(target_C_m, dtype=float)
+    if p0.shape != (3,) or target.shape != (3,):
+        raise ValueError(f"p0 and target must be 3-vectors, got {p0.shape} and {target.shape}")
+    if not (np.all(np.isfinite(p0)) and np.all(np.isfinite(target))
+            and np.isfinite(flight_time_s) and np.isfinite(k_per_m)):  # fmt: skip
+        raise ValueError(f"non-finite serve arguments: p0={p0}, target={target}, "
+                         f"flight_time_s={flight_time_s}, k_per_m={k_per_m}")  # fmt: skip
+    if flight_time_s <= 0.0:
+        raise ValueError(f"flight_time_s must be > 0, got {flight_time_s}")
+    if k_per_m < 0.0:
+        raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")
+    n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
+
+    def miss(v0):
+        return flight_end_position(p0, v0, k_per_m, flight_time_s, n_steps) - target
+
+    def jacobian(v0):
+        # The three forward-difference trajectories as one batched propagation (the Python
+        # loop over RK4 steps is the cost; batching makes the Jacobian cost one flight).
+        v_batch = v0[None, :] + _JAC_STEP_MPS * np.eye(3)
+        ends = flight_end_position(p0, v_batch, k_per_m, flight_time_s, n_steps)
+        base = flight_end_position(p0, v0, k_per_m, flight_time_s, n_steps)
+        return (ends - base).T / _JAC_STEP_MPS
+
+    v_guess = ballistic_launch_velocity(p0, target, flight_time_s)
+    # Horizontal distance d covered in time T under 1-D drag: d = ln(1 + k u T) / k, so the
+    # drag-free speed d/T needs u = (exp(k d) - 1) / (k T): a much closer start for long serves.
+    d = np.linalg.norm((target - p0)[:2])
+    if k_per_m > 0.0 and d > 0.0:
+        u = np.expm1(min(k_per_m * d, 50.0)) / (k_per_m * flight_time_s)
+        v_guess[:2] *= u / (d / flight_time_s)
+    if not np.all(np.isfinite(v_guess)) or np.linalg.norm(v_guess) > _MAX_LAUNCH_SPEED_MPS:
+        raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "
+                              f"with k={k_per_m:.3f} 1/m: needs over "
+                              f"{_MAX_LAUNCH_SPEED_MPS:.0f} m/s")  # fmt: skip
+    sol = least_squares(miss, v_guess, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12)
+    err = float(np.linalg.norm(sol.fun))
+    if not np.isfinite(err) or err > tol_m:
+        raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "
+                              f"with k={k_per_m:.3f} 1/m (best miss {err:.3g} m)")  # fmt: skip
+    return sol.x

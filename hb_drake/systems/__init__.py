@@ -1,0 +1,1 @@
+"""Drake LeafSystems of the runtime (named ports, state in the Context)."""

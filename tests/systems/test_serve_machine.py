@@ -1,0 +1,94 @@
+"""ServeMachine: seeded schedule, serve distribution, records, the launch pattern on the plant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hb_drake.config import load_config
+from hb_drake.physics.drag import drag_acceleration
+from hb_drake.systems.serve_machine import (
+    SERVE_RECORD_SIZE, ServeMachine, ServeRecord, launch_shuttle, sample_serve, serve_rng,
+)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+def test_sample_serve_is_seeded_and_within_ranges(cfg):
+    base = (-2.5, 0.3)
+    a = sample_serve(serve_rng(7, 3), cfg.serve, cfg.shuttle, base, 1.0, serve_index=3)
+    b = sample_serve(serve_rng(7, 3), cfg.serve, cfg.shuttle, base, 1.0, serve_index=3)
+    np.testing.assert_array_equal(a.to_vector(), b.to_vector())
+    c = sample_serve(serve_rng(8, 3), cfg.serve, cfg.shuttle, base, 1.0)
+    assert not np.allclose(a.p0_C_m, c.p0_C_m)
+    s = cfg.serve
+    for rec in (a, c):
+        assert s.launch_x_range_m[0] <= rec.p0_C_m[0] <= s.launch_x_range_m[1]
+        assert cfg.shuttle.drag_k_range_per_m[0] <= rec.k_per_m <= cfg.shuttle.drag_k_range_per_m[1]
+        assert rec.target_p_C_m[0] == pytest.approx(base[0] + s.target_plane_offset_m)
+        assert abs(rec.target_p_C_m[1] - base[1]) <= max(map(abs, s.target_y_offset_range_m))
+
+
+def test_serve_reaches_its_target_at_its_flight_time(cfg):
+    rec = sample_serve(serve_rng(0, 0), cfg.serve, cfg.shuttle, (-2.5, 0.0), 0.0)
+
+    def f(_, y):
+        return np.concatenate([y[3:], drag_acceleration(y[3:], rec.k_per_m)])
+
+    sol = solve_ivp(f, (0, rec.flight_time_s), np.concatenate([rec.p0_C_m, rec.v0_C_mps]),
+                    rtol=1e-10, atol=1e-12)  # fmt: skip
+    assert np.linalg.norm(sol.y[:3, -1] - rec.target_p_C_m) < 1e-3
+
+
+def test_jump_branch_draws_high_targets(cfg):
+    high = load_config(overrides={"serve": {"jump_probability": 1.0}})
+    low = load_config(overrides={"serve": {"jump_probability": 0.0}})
+    for j in range(3):
+        h = sample_serve(serve_rng(1, j), high.serve, high.shuttle, (-2.5, 0.0), 0.0)
+        lo = sample_serve(serve_rng(1, j), low.serve, low.shuttle, (-2.5, 0.0), 0.0)
+        assert h.needs_jump and not lo.needs_jump
+        assert high.serve.jump_target_z_range_m[0] <= h.target_p_C_m[2]
+        assert lo.target_p_C_m[2] <= low.serve.target_z_range_m[1]
+
+
+def test_machine_schedule_outputs_and_record_roundtrip(cfg):
+    m = ServeMachine(cfg, seed=3)
+    ctx = m.CreateDefaultContext()
+    rec_port, k_port = m.GetOutputPort("serve_record"), m.GetOutputPort("drag_k_per_m")
+    assert rec_port.size() == SERVE_RECORD_SIZE == 14
+    assert rec_port.Eval(ctx)[0] == -1.0 and m.current_record(ctx) is None
+    assert k_port.Eval(ctx)[0] == pytest.approx(np.mean(cfg.shuttle.drag_k_range_per_m))
+    lo, hi = cfg.serve.interval_range_s
+    times, records = [0.0], []
+    for j in range(3):
+        t = m.next_serve_time_s(ctx)
+        assert lo <= t - times[-1] <= hi
+        ctx.SetTime(t)
+        records.append(m.serve(ctx))
+        times.append(t)
+        assert records[-1].serve_index == j and records[-1].t_s == t
+        np.testing.assert_array_equal(rec_port.Eval(ctx), records[-1].to_vector())
+        assert k_port.Eval(ctx)[0] == records[-1].k_per_m
+    back = ServeRecord.from_vector(records[-1].to_vector())
+    assert back.as_log_dict() == records[-1].as_log_dict()
+    # Same seed -> same serves in a fresh context; serves depend on the seed, not on history.
+    ctx2 = m.CreateDefaultContext()
+    ctx2.SetTime(m.next_serve_time_s(ctx2))
+    np.testing.assert_array_equal(m.serve(ctx2).to_vector(), records[0].to_vector())
+
+
+def test_launch_shuttle_sets_plant_state(drake_plant, cfg):
+    plant, _, handles, diagram = drake_plant
+    ctx = diagram.CreateDefaultContext()
+    plant_ctx = plant.GetMyContextFromRoot(ctx)
+    rec = sample_serve(serve_rng(0, 1), cfg.serve, cfg.shuttle, (-2.5, 0.0), 0.0)
+    launch_shuttle(plant, plant_ctx, handles.shuttle, rec)
+    X = plant.EvalBodyPoseInWorld(plant_ctx, handles.shuttle)
+    V = plant.EvalBodySpatialVelocityInWorld(plant_ctx, handles.shuttle)
+    np.testing.assert_allclose(X.translation(), rec.p0_C_m)
+    np.testing.assert_allclose(V.translational(), rec.v0_C_mps)
+    np.testing.assert_allclose(V.rotational(), 0.0)
