@@ -71,3 +71,12 @@ striker:
   commit_before_hit_s: 0.12
   backhand_y_offset_m: 0.10
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
+
+# The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
+# sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).
+rally:
+  log_rate_hz: 50.0
+  tail_s: 2.0
+  render_replay: true
+  replay_fps: 10.0
+  replay_max_frames: 240

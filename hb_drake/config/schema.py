@@ -142,6 +142,18 @@ class StrikerConfig:
 
 
 @dataclass(frozen=True)
+class RallyConfig:
+    """The rally runner (hb_drake.diagrams.rally): logging, run length, replay rendering."""
+
+    log_rate_hz: float = param(1.0, 1000.0, unit="Hz",
+                               doc="time-series log rate; must divide sim.physics_rate_hz")
+    tail_s: float = param(0.0, 10.0, unit="s", doc="simulated after the last serve (its return)")
+    render_replay: bool = param(doc="render the replay into the run directory at the end")
+    replay_fps: float = param(1.0, 60.0, unit="Hz", doc="animation frames per simulated second")
+    replay_max_frames: int = param(10, 5000, doc="cap on animation frames (longer logs stride)")
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -153,3 +165,4 @@ class HbConfig:
     mocap: MocapConfig = param()
     robot: RobotPlacement = param()
     striker: StrikerConfig = param()
+    rally: RallyConfig = param()
