@@ -80,3 +80,30 @@ rally:
   render_replay: true
   replay_fps: 10.0
   replay_max_frames: 240
+
+# Analytic verification (python -m hb_drake.diagrams.verification). Grid in the robot frame B
+# (origin on the floor under the pelvis, +x forward = toward the net). 0.15 m keeps the first map
+# (two modes, ~2.6k IK solves each) to a few minutes on 2 cores; re-runs hit the cache.
+verification:
+  grid_x_range_m: [-0.5, 1.2]
+  grid_y_range_m: [-1.2, 1.2]
+  grid_z_range_m: [0.3, 2.6]
+  grid_step_m: 0.15
+  face_normal_B: [1.0, 0.0, 0.0]    # hit toward the opponent
+  normal_tol_deg: 30.0
+  face: either                      # forehand (+z_R) or backhand (-z_R)
+  position_tol_m: 0.01
+  body_clearance_m: 0.03            # racket centre >= 3 cm outside torso/legs/left arm
+  com_margin_m: 0.01
+  ik_optimality_tol: 1.0e-3
+  ik_max_iterations: 200
+  workers: 2
+  jump_crouch_knee_rad: 1.4         # push-off from a deep crouch ...
+  jump_takeoff_knee_rad: 0.15       # ... to nearly straight legs
+  jump_foot_free_xy_m: 0.05
+  num_serves: 300
+  flight_dt_s: 0.001
+  hit_window_half_ticks: 2          # [t*-2, t*+2] ticks at the policy rate
+  mocap_latency_s: 0.005            # typical optical mocap pipeline latency (~5 ms)
+  estimator_convergence_samples: 5  # the planner observation's 5-sample shuttle history
+  sensitivity_target_scales: [0.5, 1.0, 2.0]

@@ -154,6 +154,46 @@ class RallyConfig:
 
 
 @dataclass(frozen=True)
+class VerificationConfig:
+    """Analytic verification (python -m hb_drake.diagrams.verification): reachability grid in
+    the robot frame B (origin on the floor under the pelvis, x forward, z up), IK settings,
+    the jump-apex estimate, contact-window timing and its sensitivity study."""
+
+    grid_x_range_m: tuple[float, float] = param(-3.0, 3.0, unit="m", doc="robot frame B")
+    grid_y_range_m: tuple[float, float] = param(-3.0, 3.0, unit="m")
+    grid_z_range_m: tuple[float, float] = param(0.0, 4.0, unit="m")
+    grid_step_m: float = param(0.02, 1.0, unit="m", doc="grid spacing on every axis")
+    face_normal_B: tuple[float, float, float] = param(-1.0, 1.0, doc="requested face normal")
+    normal_tol_deg: float = param(0.0, 90.0, unit="deg")
+    face: str = param(choices=("forehand", "backhand", "either"))
+    position_tol_m: float = param(0.001, 0.1, unit="m")
+    body_clearance_m: float = param(0.0, 0.3, unit="m", doc="racket centre off the body")
+    com_margin_m: float = param(0.0, 0.1, unit="m", doc="CoM inside the support polygon")
+    ik_optimality_tol: float = param(1e-6, 0.1)
+    ik_max_iterations: int = param(10, 10000)
+    workers: int = param(1, 64, doc="IK processes for the map")
+    jump_crouch_knee_rad: float = param(0.3, 2.3, unit="rad", doc="push-off start")
+    jump_takeoff_knee_rad: float = param(0.0, 1.5, unit="rad", doc="push-off end")
+    jump_foot_free_xy_m: float = param(0.0, 0.5, unit="m", doc="feet slide while jumping")
+    num_serves: int = param(1, 1000000)
+    flight_dt_s: float = param(1e-4, 0.01, unit="s", doc="flight sampling step")
+    hit_window_half_ticks: int = param(0, 20, doc="hit window [t*-n, t*+n] control ticks")
+    mocap_latency_s: float = param(0.0, 0.5, unit="s", doc="capture to estimator input")
+    estimator_convergence_samples: int = param(1, 1000, doc="mocap frames to a valid estimate")
+    sensitivity_target_scales: tuple[float, ...] = param(0.05, 10.0)
+
+    def validate(self) -> None:
+        for name in ("grid_x_range_m", "grid_y_range_m", "grid_z_range_m"):
+            lo, hi = getattr(self, name)
+            if lo >= hi:
+                raise ValueError(f"{name}: lower bound {lo} must be below upper bound {hi}")
+        if sum(c * c for c in self.face_normal_B) < 1e-12:
+            raise ValueError("face_normal_B must be a nonzero vector")
+        if self.jump_takeoff_knee_rad >= self.jump_crouch_knee_rad:
+            raise ValueError("jump_takeoff_knee_rad must be below jump_crouch_knee_rad")
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -166,3 +206,4 @@ class HbConfig:
     robot: RobotPlacement = param()
     striker: StrikerConfig = param()
     rally: RallyConfig = param()
+    verification: VerificationConfig = param()
