@@ -30,8 +30,22 @@ model_name: g1_29dof_rev_1_0_racket
 
 # One friction coefficient on every geom: MuJoCo takes the max of a pair, Drake the harmonic
 # combination 2ab/(a+b); with a single value both give the same contact friction.
+# Contact compliance, one set for both engines: MuJoCo's solref (time constant s, damping ratio)
+# and solimp (d0, dwidth, width m, midpoint, power) -- MuJoCo's own defaults, written out so the
+# MJCF carries them explicitly. Drake's point-contact stiffness and dissipation are DERIVED from
+# them (hb_drake.models.contact_params): the stiffness that gives the same static penetration
+# under the standing load as MuJoCo's soft constraint, and the same damping ratio.
 contact:
   friction: 0.8
+  solref: [0.02, 1.0]
+  solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
+
+# Racket string bed <-> shuttle impact (hb_drake.physics.impact; sources in its docstring):
+# normal coefficient of restitution of the racket-frame model (infinitely heavy racket) and
+# Coulomb friction between the cork and the strings.
+impact:
+  restitution: 0.5
+  friction: 0.3
 
 pd:
   natural_frequency_hz: 10.0

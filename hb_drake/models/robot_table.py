@@ -177,6 +177,12 @@ class RobotTable:
     racket: Racket
     friction: float
     sha256: str
+    # Contact compliance (MuJoCo solref / solimp; Drake's values derive from them, see
+    # hb_drake.models.contact_params) and the string-bed impact (hb_drake.physics.impact).
+    solref: tuple[float, float] = (0.02, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
+    impact_restitution: float = 0.5
+    impact_friction: float = 0.3
 
     def joint(self, name: str) -> Joint:
         for b in self.bodies:
@@ -272,7 +278,15 @@ def _parse(raw: dict, sha: str) -> RobotTable:
         damping_ratio=float(raw["pd"]["damping_ratio"]),
         home_joint_positions_rad={k: float(v) for k, v in
                                   raw["home_posture"]["joint_positions_rad"].items()},
-        racket=racket, friction=float(raw["contact"]["friction"]), sha256=sha)  # fmt: skip
+        racket=racket, friction=float(raw["contact"]["friction"]), sha256=sha,
+        solref=_t(raw["contact"].get("solref", (0.02, 1.0))),
+        solimp=_t(raw["contact"].get("solimp", (0.9, 0.95, 0.001, 0.5, 2.0))),
+        impact_restitution=float(raw.get("impact", {}).get("restitution", 0.5)),
+        impact_friction=float(raw.get("impact", {}).get("friction", 0.3)))  # fmt: skip
+    if len(table.solref) != 2 or len(table.solimp) != 5:
+        raise ValueError(f"{TABLE_PATH}: contact.solref needs 2 numbers, contact.solimp 5")
+    if not 0.0 <= table.impact_restitution <= 1.0 or table.impact_friction < 0.0:
+        raise ValueError(f"{TABLE_PATH}: impact.restitution must be in [0, 1], friction >= 0")
     hinge_names = [b.joint.name for b in bodies if b.joint is not None and b.joint.kind == "hinge"]
     if sorted(hinge_names) != sorted(JOINT_NAMES):
         raise ValueError(f"{TABLE_PATH}: hinge joints differ from Unitree's 29 names")

@@ -1,0 +1,186 @@
+"""RacketImpact: unit tests on a fixed context and a small diagram (plant + impact + drag)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.plant import (
+    AddMultibodyPlant, ExternallyAppliedSpatialForce, ExternallyAppliedSpatialForceMultiplexer,
+    MultibodyPlantConfig,
+)  # fmt: skip
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from hb_drake.models import robot_table
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.physics.drag import drag_force_N
+from hb_drake.physics.impact import default_string_bed_params, impact_velocity
+from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit, RacketImpact
+
+K_DRAG = 0.2
+
+
+class _Drag(LeafSystem):
+    """Quadratic drag on the shuttle (the shape of ShuttleAerodynamics, kept local so this test
+    checks RacketImpact alone)."""
+
+    def __init__(self, shuttle_index, mass_kg):
+        super().__init__()
+        self._i, self._m = shuttle_index, mass_kg
+        self._v = self.DeclareAbstractInputPort("body_spatial_velocities",
+                                                AbstractValue.Make([SpatialVelocity()]))
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc)  # fmt: skip
+
+    def _calc(self, context, output):
+        v = self._v.Eval(context)[int(self._i)].translational()
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = self._i
+        f.p_BoBq_B = np.zeros(3)
+        f.F_Bq_W = SpatialForce(np.zeros(3), drag_force_N(v, K_DRAG, self._m))
+        output.set_value([f])
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["sampled", "unsampled"])
+def rig(request):
+    """The diagram, with the plant's output ports sampled (the default) and not: the hit
+    record must read the same pre-step state as the plant's step in both."""
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=1e-3, use_sampled_output_ports=request.param)
+    plant, sg = AddMultibodyPlant(config, builder)
+    handles = add_g1_racket(plant, sg)
+    plant.Finalize()
+    impact = builder.AddSystem(RacketImpact(plant, handles))
+    drag = builder.AddSystem(_Drag(handles.shuttle.index(), handles.shuttle.default_mass()))
+    mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
+    for sys in (impact,):
+        builder.Connect(plant.get_body_poses_output_port(), sys.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    impact.GetInputPort("body_spatial_velocities"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    drag.GetInputPort("body_spatial_velocities"))
+    builder.Connect(impact.GetOutputPort("spatial_forces"), mux.get_input_port(0))
+    builder.Connect(drag.GetOutputPort("spatial_forces"), mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+    diagram = builder.Build()
+    return plant, handles, impact, diagram
+
+
+def _place_shuttle(plant, pc, handles, offset_R, v_R, v_extra_W=np.zeros(3)):
+    """Shuttle at racket-frame offset with racket-frame velocity (robot at home)."""
+    set_home_state(plant, pc, handles, base_xy_m=(-2.5, 0.0))
+    X_WR = plant.EvalBodyPoseInWorld(pc, handles.racket)
+    R = X_WR.rotation().matrix()
+    p = X_WR.translation() + R @ np.asarray(offset_R)
+    plant.SetFreeBodyPose(pc, handles.shuttle, RigidTransform(p))
+    plant.SetFreeBodySpatialVelocity(
+        pc, handles.shuttle, SpatialVelocity(np.zeros(3), R @ np.asarray(v_R) + v_extra_W))
+    return R
+
+
+def _start(rig):
+    plant, handles, impact, diagram = rig
+    ctx = diagram.CreateDefaultContext()
+    pc = plant.GetMyMutableContextFromRoot(ctx)
+    table = robot_table()
+    plant.get_desired_state_input_port(handles.model_instance).FixValue(
+        pc, np.concatenate([table.home_q_rad(), np.zeros(29)]))
+    plant.get_actuation_input_port(handles.model_instance).FixValue(pc, np.zeros(29))
+    return ctx, pc
+
+
+def _update(system, context):
+    """Run the system's 1 kHz (unrestricted) update once on its own context (the same handler
+    is declared as a forced event)."""
+    scratch = context.Clone()
+    system.CalcForcedUnrestrictedUpdate(context, scratch.get_mutable_state())
+    context.SetDiscreteState(scratch.get_discrete_state())
+
+
+def test_ports_and_layout(rig):
+    _, _, impact, _ = rig
+    assert impact.GetOutputPort("hit").size() == len(RACKET_HIT_FIELDS) == 19
+    assert impact.GetInputPort("body_poses") is not None
+    assert impact.params == default_string_bed_params()
+
+
+def test_fixed_inputs_force_and_hit_record(rig):
+    """FixValue the two inputs on the system's own context; Eval the force; one update."""
+    plant, handles, impact, diagram = rig
+    ctx, pc = _start(rig)
+    R = _place_shuttle(plant, pc, handles, [0.0, 0.0, 0.025], [0.0, 0.0, -10.0])
+    poses = plant.get_body_poses_output_port().Eval(pc)
+    vels = plant.get_body_spatial_velocities_output_port().Eval(pc)
+    sc = impact.CreateDefaultContext()
+    impact.GetInputPort("body_poses").FixValue(sc, poses)
+    impact.GetInputPort("body_spatial_velocities").FixValue(sc, vels)
+    forces = impact.GetOutputPort("spatial_forces").Eval(sc)
+    assert len(forces) == 1 and forces[0].body_index == handles.shuttle.index()
+    m = handles.shuttle.default_mass()
+    v_in = R @ np.array([0.0, 0.0, -10.0])
+    v_racket = vels[int(handles.racket.index())].translational()
+    assert np.linalg.norm(v_racket) < 1e-9  # robot at rest
+    v_out = R @ np.array([0.0, 0.0, 5.0])  # e = 0.5 on a static face, hand-computed
+    f_expected = m * ((v_out - v_in) / 1e-3 - np.array([0.0, 0.0, -9.81]))
+    np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_expected, atol=1e-9)
+    _update(impact, sc)
+    hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
+    assert hit.count == 1 and hit.active == 1 and hit.side == 1
+    np.testing.assert_allclose([hit.v_out_W_x, hit.v_out_W_y, hit.v_out_W_z], v_out, atol=1e-12)
+    slab = 0.0075 + 0.014
+    assert hit.t_s == pytest.approx((0.025 - slab) / 10.0, rel=1e-9)
+    # A receding shuttle: no force, the record keeps the count and clears "active".
+    plant.SetFreeBodySpatialVelocity(pc, handles.shuttle, SpatialVelocity(np.zeros(3), -v_in))
+    impact.GetInputPort("body_spatial_velocities").FixValue(
+        sc, plant.get_body_spatial_velocities_output_port().Eval(pc))
+    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 0
+    _update(impact, sc)
+    hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
+    assert hit.count == 1 and hit.active == 0
+
+
+@pytest.mark.parametrize("compensate_drag", [True, False])
+def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compensate_drag):
+    plant, handles, impact, diagram = rig
+    ctx, pc = _start(rig)
+    # 60 mm in front of the forehand face, 3 cm off centre, 14 m/s in at 35 deg incidence.
+    v_R = 14.0 * np.array([np.sin(np.radians(35)), 0.0, -np.cos(np.radians(35))])
+    R = _place_shuttle(plant, pc, handles, [0.03, -0.02, 0.06], v_R)
+    if compensate_drag:
+        impact.set_drag_k(impact.GetMyMutableContextFromRoot(ctx), K_DRAG)
+    sim = Simulator(diagram, ctx)
+    v_prev = None
+    for step in range(1, 11):
+        v_before = plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()
+        sim.AdvanceTo(step * 1e-3)
+        hit = RacketHit(impact.GetOutputPort("hit").Eval(impact.GetMyContextFromRoot(ctx)))
+        if hit.count == 1 and v_prev is None:
+            v_prev = v_before
+            # The hit is recorded for the step the force acted on, [t_k-1, t_k].
+            assert (step - 1) * 1e-3 <= hit.t_s <= step * 1e-3
+            v_after = plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()
+            v_out = np.array([hit.v_out_W_x, hit.v_out_W_y, hit.v_out_W_z])
+            # The model's answer from the pre-step state: the face is nearly static (the robot
+            # settles on its soles), its normal within 1 deg of the initial one.
+            n = np.array([hit.n_W_x, hit.n_W_y, hit.n_W_z])
+            v_C = np.array([hit.v_C_W_x, hit.v_C_W_y, hit.v_C_W_z])
+            assert np.linalg.norm(v_C) < 0.1 and n @ R[:, 2] > np.cos(np.radians(1.0))
+            np.testing.assert_allclose(v_out, impact_velocity(v_before, v_C, n, impact.params),
+                                       atol=1e-9)  # fmt: skip
+            err = np.linalg.norm(v_after - v_out)
+            if compensate_drag:
+                assert err < 1e-9  # the SAP/lagged step with the applied force is exact
+            else:
+                # Uncompensated: the drag of the step, k |v| v dt, is what remains.
+                assert err == pytest.approx(K_DRAG * np.linalg.norm(v_before) ** 2 * 1e-3,
+                                            rel=1e-6)  # fmt: skip
+    assert v_prev is not None, "the shuttle was never hit"
+    hit = RacketHit(impact.GetOutputPort("hit").Eval(impact.GetMyContextFromRoot(ctx)))
+    assert hit.count == 1  # no second hit: the shuttle separates, no riding on the face
+    X_WR = plant.EvalBodyPoseInWorld(pc, handles.racket)
+    p_S = plant.EvalBodyPoseInWorld(pc, handles.shuttle).translation()
+    assert (X_WR.rotation().matrix().T @ (p_S - X_WR.translation()))[2] > 0.03
