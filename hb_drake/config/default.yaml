@@ -37,6 +37,9 @@ mocap:
   noise_std_m: 0.001
   dropout_probability: 0.0
   history_length: 5
+  fit_window_samples: 30          # 0.25 s at 120 Hz: drag-model fit of (p, v, k)
+  crossing_plane_offset_m: 0.0    # predicted crossing of the plane x = x_base + offset
+  prediction_horizon_s: 2.5
 
 robot:
   base_xy_m: [-2.5, 0.0]
@@ -58,18 +61,24 @@ striker:
   recover_s: 0.50
   prepare_min_s: 0.15
   timing_lead_s: 0.0
-  return_target_xy_m: [3.0, 0.0]
-  return_flight_time_s: 1.3
-  net_clearance_m: 0.3
+  return_target_xy_m: [2.0, 0.0]
+  return_flight_time_s: 1.0
+  net_clearance_m: 0.2
   max_racket_speed_mps: 8.0
   ik_position_tol_m: 0.01
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
-  ik_waist_weight: 10.0
+  ik_base_weight: 1000.0
+  ik_com_margin_m: 0.05
   replan_position_m: 0.03
   replan_time_s: 0.01
   commit_before_hit_s: 0.12
   backhand_y_offset_m: 0.10
+  balance_rate_hz: 200.0
+  balance_gain: 0.2
+  balance_max_rad: 0.2
+  ready_racket_offset_m: [0.30, -0.30, 1.10]
+  ready_transition_s: 1.0
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are

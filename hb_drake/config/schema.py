@@ -85,6 +85,11 @@ class MocapConfig:
     noise_std_m: float = param(0.0, 0.1, unit="m")
     dropout_probability: float = param(0.0, 0.9, doc="per-sample chance a frame is lost")
     history_length: int = param(5, 5, doc="shuttle positions in the planner observation")
+    fit_window_samples: int = param(6, 240, doc="samples in the estimator's sliding-window fit")
+    crossing_plane_offset_m: float = param(-2.0, 2.0, unit="m",
+                                           doc="predicted crossing plane x = x_base + offset")
+    prediction_horizon_s: float = param(0.1, 5.0, unit="s",
+                                        doc="how far ahead a crossing is searched")
 
 
 @dataclass(frozen=True)
@@ -126,12 +131,20 @@ class StrikerConfig:
     ik_position_tol_m: float = param(0.0, 0.1, unit="m")
     ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
     ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
-    ik_waist_weight: float = param(0.0, 1000.0, doc="waist joints toward upright (CoM)")
+    ik_base_weight: float = param(0.0, 1.0e6, doc="pelvis pose kept: legs hold the stance")
+    ik_com_margin_m: float = param(0.0, 0.08, unit="m",
+                                   doc="CoM this far inside the support polygon at the hit")
     replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")
     replan_time_s: float = param(0.0, 1.0, unit="s", doc="re-time if the crossing time moves")
     commit_before_hit_s: float = param(0.0, 1.0, unit="s", doc="no re-plan this close")
     backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",
                                        doc="crossings with y - y_base above this: backhand")
+    balance_rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="ankle-strategy loop rate")
+    balance_gain: float = param(0.0, 1.0, doc="share of the capture-point error fixed per tick")
+    balance_max_rad: float = param(0.0, 0.5, unit="rad", doc="ankle pitch offset limit")
+    ready_racket_offset_m: tuple[float, float, float] = param(
+        -1.0, 2.0, unit="m", doc="ready racket centre: x, y from the pelvis, z above the floor")
+    ready_transition_s: float = param(0.1, 5.0, unit="s", doc="home -> ready at start")
     nominal_incoming_C_mps: tuple[float, float, float] = param(
         -30.0, 30.0, unit="m/s", doc="shuttle velocity at the crossing when no estimate is wired")
 

@@ -1,0 +1,83 @@
+"""When and where a shuttle in drag flight crosses a plane x = const (court frame C).
+
+Used by the MocapEstimator's prediction and by anything that asks "where will it reach me".
+The flight is the shared model (``hb_drake.physics.drag.rk4_step``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hb_drake.physics.drag import rk4_step
+
+# Coarse RK4 step of the search: 20 ms keeps the flight error near 3 um per second of flight at
+# k <= 0.3 1/m and 20 m/s (tests/physics/test_plane_crossing.py checks 1.5 s against solve_ivp).
+DEFAULT_SEARCH_STEP_S = 0.02
+
+
+@dataclass(frozen=True)
+class PlaneCrossing:
+    """Result of :func:`predict_plane_crossing`.
+
+    Attributes:
+        found: the shuttle reaches the plane, moving in ``direction``, within the horizon and
+            above ``z_floor_m``.
+        dt_s: time from the given state to the crossing (s); 0 when not found.
+        p_C_m: crossing position (m, C) (3,); the last propagated position when not found.
+        v_C_mps: velocity at the crossing (m/s, C) (3,).
+    """
+
+    found: bool
+    dt_s: float
+    p_C_m: np.ndarray
+    v_C_mps: np.ndarray
+
+
+def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
+                           horizon_s: float = 2.5, direction: float = -1.0,
+                           z_floor_m: float = 0.0,
+                           step_s: float = DEFAULT_SEARCH_STEP_S) -> PlaneCrossing:  # fmt: skip
+    """First crossing of the plane x = ``x_plane_m`` moving along ``direction`` (-1: toward -x,
+    i.e. toward the robot's side; +1: toward the opponent).
+
+    Propagates with RK4 steps of ``step_s`` until x passes the plane, then solves the exact
+    sub-step by Newton iterations on the RK4 step length (x(tau) - x_plane = 0, slope v_x).
+    A flight that reaches the floor (z < ``z_floor_m``) first, or no crossing within
+    ``horizon_s``, gives ``found=False``.
+
+    Raises:
+        ValueError: non-finite state or negative k.
+    """
+    p = np.asarray(p_C_m, dtype=float).copy()
+    v = np.asarray(v_C_mps, dtype=float).copy()
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v)) and np.isfinite(k_per_m)):
+        raise ValueError(f"non-finite shuttle state p={p}, v={v}, k={k_per_m}")
+    if k_per_m < 0.0:
+        raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")
+    side = np.sign(direction)
+
+    def ahead(x):  # > 0 while the plane is still ahead of the shuttle along `direction`
+        return side * (x_plane_m - x)
+
+    t = 0.0
+    if ahead(p[0]) < 0.0:
+        return PlaneCrossing(False, 0.0, p, v)
+    while t < horizon_s:
+        p1, v1 = rk4_step(p, v, k_per_m, step_s)
+        if ahead(p1[0]) <= 0.0:
+            tau = step_s * ahead(p[0]) / max(ahead(p[0]) - ahead(p1[0]), 1e-12)
+            for _ in range(4):
+                pt, vt = rk4_step(p, v, k_per_m, tau)
+                if abs(vt[0]) < 1e-9:
+                    break
+                tau = float(np.clip(tau + (x_plane_m - pt[0]) / vt[0], 0.0, step_s))
+            pt, vt = rk4_step(p, v, k_per_m, tau)
+            if pt[2] < z_floor_m or t + tau > horizon_s:
+                return PlaneCrossing(False, 0.0, pt, vt)
+            return PlaneCrossing(True, t + tau, pt, vt)
+        if p1[2] < z_floor_m:
+            return PlaneCrossing(False, 0.0, p1, v1)
+        p, v, t = p1, v1, t + step_s
+    return PlaneCrossing(False, 0.0, p, v)

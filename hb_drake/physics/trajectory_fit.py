@@ -1,0 +1,126 @@
+"""Sliding-window fit of the drag flight model to noisy position samples.
+
+Unknowns: the state at the window's first sample (p_a (3), v_a (3)) and the shuttle's drag k
+(1/m), which varies by +-33% between shuttles and changes a 0.3 s prediction by decimetres, so it
+is estimated rather than assumed; a Gaussian prior on k (the configured range's middle, std a
+quarter of the range) keeps it defined on short windows. Residuals: (model - measurement) / sigma
+for every sample, plus the prior term. Solved by Gauss-Newton with a forward-difference Jacobian
+whose 7 perturbed flights are propagated as one batch through the shared RK4 model, warm-started
+from the previous window's solution (usually one iteration per new sample).
+
+Hand-written Gauss-Newton rather than scipy.optimize.least_squares: the estimator calls it at the
+mocap rate (120 Hz) and scipy's per-call overhead and unbatched finite differences cost ~10x
+more; ``tests/physics/test_trajectory_fit.py`` checks it against least_squares on the same data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hb_drake.physics.drag import rk4_step
+
+# Longest single RK4 step between two samples (a gap from dropped frames is split).
+_MAX_STEP_S = 0.025
+# Forward-difference steps for p (m), v (m/s), k (1/m).
+_FD_STEPS = np.array([1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-6])
+
+
+@dataclass(frozen=True)
+class DragFit:
+    """Result of :func:`fit_drag_trajectory`.
+
+    Attributes:
+        theta: (p_a (3) m, v_a (3) m/s, k 1/m) at the first sample time.
+        p_last_C_m, v_last_C_mps: the fitted state at the last sample time.
+        rms_m: RMS position residual over the samples (m).
+        iterations: Gauss-Newton iterations taken.
+    """
+
+    theta: np.ndarray
+    p_last_C_m: np.ndarray
+    v_last_C_mps: np.ndarray
+    rms_m: float
+    iterations: int
+
+
+def _flights(theta_batch: np.ndarray, dts: np.ndarray):
+    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times (first at 0,
+    then after each of ``dts`` (N-1,)), and the final velocities (B, 3)."""
+    p, v, k = theta_batch[:, 0:3], theta_batch[:, 3:6], theta_batch[:, 6]
+    out = np.empty((theta_batch.shape[0], len(dts) + 1, 3))
+    out[:, 0] = p
+    for i, dt in enumerate(dts):
+        n = max(1, int(np.ceil(dt / _MAX_STEP_S - 1e-9)))
+        for _ in range(n):
+            p, v = rk4_step(p, v, k, dt / n)
+        out[:, i + 1] = p
+    return out, v
+
+
+def initial_guess(t_s: np.ndarray, p_C_m: np.ndarray, k_per_m: float) -> np.ndarray:
+    """theta from a per-axis quadratic least-squares fit (p, v at the first sample), for a new
+    segment; with fewer than 3 samples a straight line."""
+    t = np.asarray(t_s, float) - t_s[0]
+    deg = 2 if len(t) >= 3 else 1
+    A = np.vander(t, deg + 1, increasing=True)
+    coef, *_ = np.linalg.lstsq(A, np.asarray(p_C_m, float), rcond=None)
+    return np.concatenate([coef[0], coef[1], [k_per_m]])
+
+
+def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m: float,
+                        k_prior_std_per_m: float, max_iterations: int = 3,
+                        tol_m: float = 1e-6) -> DragFit:  # fmt: skip
+    """Weighted least-squares fit of (p_a, v_a, k) to samples p_C_m (N, 3) at times t_s (N,).
+
+    Args:
+        theta0: starting (p_a, v_a, k) at t_s[0].
+        noise_std_m: measurement noise std (m), the residual weight (floored at 0.1 mm).
+        k_prior_per_m, k_prior_std_per_m: Gaussian prior on k.
+        tol_m: stop when the update moves the fitted positions by less than this (m).
+    """
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(p_C_m, dtype=float)
+    if len(t) < 2:
+        raise ValueError(f"need at least 2 samples to fit a flight, got {len(t)}")
+    dts = np.diff(t)
+    sigma = max(float(noise_std_m), 1e-4)
+    theta = np.asarray(theta0, dtype=float).copy()
+    eye = np.diag(_FD_STEPS)
+    it = 0
+    for it in range(1, max_iterations + 1):
+        batch = np.vstack([theta[None, :], theta[None, :] + eye])
+        pos, v_end = _flights(batch, dts)
+        r = np.concatenate([((pos[0] - y) / sigma).ravel(),
+                            [(theta[6] - k_prior_per_m) / k_prior_std_per_m]])  # fmt: skip
+        J = np.empty((r.size, 7))
+        J[:-1] = (((pos[1:] - pos[0][None]) / sigma).reshape(7, -1) / _FD_STEPS[:, None]).T
+        J[-1] = 0.0
+        J[-1, 6] = 1.0 / k_prior_std_per_m
+        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        theta = theta + step
+        # The fitted end state and residuals to first order in the step (the step is the last
+        # Gauss-Newton correction, so the neglected term is second order: far below the noise);
+        # this saves one more flight per call.
+        dp_end = ((pos[1:, -1] - pos[0, -1]) / _FD_STEPS[:, None]).T @ step
+        dv_end = ((v_end[1:] - v_end[0]) / _FD_STEPS[:, None]).T @ step
+        p_last, v_last = pos[0, -1] + dp_end, v_end[0] + dv_end
+        res = (r[:-1] + J[:-1] @ step).reshape(-1, 3) * sigma
+        if theta[6] < 0.0:  # k is physical only >= 0; clamp and let the next iteration adapt
+            theta[6] = 0.0
+        # Size of the update in position space: how much the fitted samples move.
+        if np.abs(J[:-1] @ step).max() * sigma < tol_m:
+            break
+    rms = float(np.sqrt(np.mean(np.sum(res**2, axis=1))))
+    return DragFit(theta=theta, p_last_C_m=p_last, v_last_C_mps=v_last, rms_m=rms,
+                   iterations=it)
+
+
+def propagate_theta(theta: np.ndarray, dt_s: float) -> np.ndarray:
+    """theta moved forward (or back, dt < 0) by ``dt_s`` along its own flight."""
+    p, v, k = theta[0:3], theta[3:6], float(theta[6])
+    n = max(1, int(np.ceil(abs(dt_s) / _MAX_STEP_S - 1e-9)))
+    for _ in range(n):
+        p, v = rk4_step(p, v, k, dt_s / n)
+    return np.concatenate([p, v, [k]])

@@ -1,0 +1,312 @@
+"""MocapEstimator: motion capture of the shuttle and the robot base, a drag-aware shuttle
+estimate, and the predicted crossing of the robot's plane.
+
+Why a sliding-window fit and not an EKF: the unknown that matters is the shuttle's drag k (it
+varies +-33% between shuttles and moves a 0.3 s prediction by decimetres), and a serve's first
+frames carry no velocity prior. A batch fit of (p, v, k) through the drag ODE over the last
+0.25 s is the maximum-a-posteriori estimate of exactly that window (no process-noise tuning, no
+linearization drift), restarts cleanly at launches and racket hits by dropping the samples before
+the jump, and handles dropped frames as missing residual rows. Its cost (one batched Gauss-Newton
+iteration per frame, about a millisecond) is measured by ``benchmarks/systems.py``.
+
+Frames: court frame C = plant world W. Yaw frame Y: origin at the measured base position,
+x along the base heading, z up (p_Y = Rz(-yaw) (p_C - p_base)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.plane_crossing import predict_plane_crossing
+from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
+
+HISTORY_LENGTH = 5
+_XYZ = ("x", "y", "z")
+PlannerObservationView = namedview("PlannerObservationView",
+    [f"shuttle_C_{i}_{a}_m" for i in range(HISTORY_LENGTH) for a in _XYZ]
+    + [f"shuttle_Y_{i}_{a}_m" for i in range(HISTORY_LENGTH) for a in _XYZ]
+    + [f"base_{a}_m" for a in _XYZ] + ["heading_cos", "heading_sin"])  # fmt: skip
+PLANNER_OBSERVATION_SIZE = len(PlannerObservationView.get_fields())  # 35
+ShuttleEstimateView = namedview("ShuttleEstimateView",
+                                ["p_x_m", "p_y_m", "p_z_m", "v_x_mps", "v_y_mps", "v_z_mps",
+                                 "valid"])  # fmt: skip
+PredictedCrossingView = namedview("PredictedCrossingView",
+                                  ["t_s", "p_x_m", "p_y_m", "p_z_m", "valid"])
+EstimatorStatusView = namedview("EstimatorStatusView", [
+    "coasting",          # 1 while the latest frame(s) were dropped and the estimate is flown on
+    "missing_frames",    # consecutive dropped shuttle frames
+    "segment_samples",   # frames in the current fit (since the last launch / hit / restart)
+    "fit_rms_m",         # RMS residual of the last fit (m)
+    "k_per_m",           # fitted drag k (1/m)
+    "estimate_t_s",      # time of the last frame (s): the estimate's reference time
+    "segment_breaks",    # restarts so far (launches, hits, lost tracks)
+])  # fmt: skip
+
+_ScalarView = namedview("MocapEstimatorScalars", [
+    "tick", "has_fit", "anchor_t_s", "anchor_px", "anchor_py", "anchor_pz", "anchor_vx",
+    "anchor_vy", "anchor_vz", "anchor_k", "est_t_s", "est_px", "est_py", "est_pz", "est_vx",
+    "est_vy", "est_vz", "est_valid", "coasting", "missing", "segment_samples", "fit_rms_m",
+    "breaks", "base_x", "base_y", "base_z", "base_yaw", "history_filled",
+])  # fmt: skip
+
+# Frames in a segment before the estimate is called valid (50 ms at 120 Hz).
+MIN_VALID_SAMPLES = 6
+# Mocap random stream id (keeps it apart from the serve machine's [seed, j, 0|1] streams).
+_MOCAP_STREAM = 1_000_003
+
+
+class MocapEstimator(LeafSystem):
+    """Mocap sampling + drag-model fit + plane-crossing prediction (a periodic discrete update
+    at ``mocap.rate_hz``; all state in the Context).
+
+    Input ports:
+        body_poses (abstract, list[RigidTransform]): ``plant.get_body_poses_output_port()``;
+            the shuttle and base entries are picked by the body indices given to the
+            constructor. A non-finite shuttle pose is a lost frame (what a mocap system reports
+            for lost markers); a non-finite base pose raises.
+        occluded (1, optional): > 0.5 drops the shuttle frame (scripted occlusions).
+
+    Output ports:
+        planner_observation (35): the last 5 shuttle positions in C, oldest first (15, m), the
+            same in the yaw frame Y (15, m), the measured base position in C (3, m), the
+            heading (cos yaw, sin yaw). A dropped frame's entry is the model's coasted position.
+        shuttle_estimate (7): p_C (3, m), v_C (3, m/s), valid; flown by the model from the last
+            frame to the context time, so it is current at any evaluation time.
+        predicted_crossing (5): t_s (absolute simulation time, s), p_C (3, m), valid: the first
+            crossing of the plane x = x_base + ``mocap.crossing_plane_offset_m`` moving toward
+            -x, above the floor, within ``mocap.prediction_horizon_s``.
+        estimator_status (7): ``EstimatorStatusView`` (coasting flag, missing frames, ...).
+
+    Never NaN: before the first fit every output is zeros with valid = 0. Dropped frames coast
+    on the model (status.coasting = 1); once the whole window (``mocap.fit_window_samples``)
+    has been dropped the estimate and the prediction are flagged invalid.
+    """
+
+    def __init__(self, config, shuttle_body_index, base_body_index, seed: int | None = None,
+                 base_marker_baseline_m: float = 0.2):  # fmt: skip
+        """Args:
+            config: ``HbConfig`` (mocap, shuttle, seed used).
+            shuttle_body_index, base_body_index: indices into ``body_poses`` (e.g.
+                ``handles.shuttle.index()``, ``handles.pelvis.index()``).
+            seed: noise/dropout seed; default ``config.seed``.
+            base_marker_baseline_m: spacing of the base markers; the heading noise is
+                noise_std / baseline (rad).
+        """
+        super().__init__()
+        m = config.mocap
+        self._period_s = 1.0 / m.rate_hz
+        self._sigma_m = float(m.noise_std_m)
+        self._sigma_yaw = self._sigma_m / base_marker_baseline_m
+        self._p_drop = float(m.dropout_probability)
+        self._window = int(m.fit_window_samples)
+        self._plane_offset_m = float(m.crossing_plane_offset_m)
+        self._horizon_s = float(m.prediction_horizon_s)
+        lo, hi = config.shuttle.drag_k_range_per_m
+        self._k_prior = 0.5 * (lo + hi)
+        self._k_prior_std = max(0.25 * (hi - lo), 0.01)
+        self._seed = int(config.seed if seed is None else seed)
+        self._shuttle_index = int(shuttle_body_index)
+        self._base_index = int(base_body_index)
+        # Innovation gate: a new frame this far from the prediction starts a new segment (a
+        # launch or a hit: a 3 m/s kick moves the shuttle 2.5 cm in one 8 ms frame).
+        self._gate_m = 0.02 + 6.0 * self._sigma_m
+        # A fit whose RMS residual (3-D) exceeds this is not the drag flight of one shuttle.
+        self._rms_gate_m = 3.0 * np.sqrt(3.0) * max(self._sigma_m, 1e-4) + 1e-3
+
+        self._poses = self.DeclareAbstractInputPort("body_poses",
+                                                    AbstractValue.Make([RigidTransform()]))
+        self._occluded = self.DeclareVectorInputPort("occluded", 1)
+        self._scalars = self.DeclareDiscreteState(len(_ScalarView.get_fields()))
+        # Window buffer: times (W), positions (3W), flags (W: 1 = a frame of the current segment).
+        self._buffer = self.DeclareDiscreteState(5 * self._window)
+        self._history = self.DeclareDiscreteState(3 * HISTORY_LENGTH)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
+
+        xd = {self.xd_ticket()}
+        self.DeclareVectorOutputPort("planner_observation", BasicVector(PLANNER_OBSERVATION_SIZE),
+                                     self._calc_observation, prerequisites_of_calc=xd)  # fmt: skip
+        self.DeclareVectorOutputPort("shuttle_estimate", BasicVector(7), self._calc_estimate,
+                                     prerequisites_of_calc={self.xd_ticket(), self.time_ticket()})
+        self.DeclareVectorOutputPort("predicted_crossing", BasicVector(5), self._calc_crossing,
+                                     prerequisites_of_calc=xd)  # fmt: skip
+        self.DeclareVectorOutputPort("estimator_status",
+                                     BasicVector(len(EstimatorStatusView.get_fields())),
+                                     self._calc_status, prerequisites_of_calc=xd)  # fmt: skip
+
+    @property
+    def period_s(self) -> float:
+        return self._period_s
+
+    # ---- update -----------------------------------------------------------------------------
+
+    def _update(self, context, discrete_state) -> None:
+        s = _ScalarView(context.get_discrete_state(self._scalars).get_value().copy())
+        buf = context.get_discrete_state(self._buffer).get_value().copy()
+        hist = context.get_discrete_state(self._history).get_value().copy().reshape(-1, 3)
+        W = self._window
+        buf_t, buf_p, buf_f = buf[:W], buf[W:4 * W].reshape(W, 3), buf[4 * W:]
+        t = context.get_time()
+
+        # Fixed draws per frame from a per-frame seeded stream: same seed -> same frames.
+        rng = np.random.default_rng([self._seed, _MOCAP_STREAM, int(s.tick)])
+        u_drop = rng.random()
+        n_shuttle = rng.normal(0.0, 1.0, 3) * self._sigma_m
+        n_base = rng.normal(0.0, 1.0, 3) * self._sigma_m
+        n_yaw = rng.normal() * self._sigma_yaw
+
+        poses = self._poses.Eval(context)
+        X_WS, X_WB = poses[self._shuttle_index], poses[self._base_index]
+        p_B = X_WB.translation()
+        R_WB = X_WB.rotation().matrix()
+        if not (np.all(np.isfinite(p_B)) and np.all(np.isfinite(R_WB))):
+            raise ValueError(f"MocapEstimator: non-finite base pose at t={t:.4f} s: {p_B}")
+        s.base_x, s.base_y, s.base_z = p_B + n_base
+        s.base_yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0]) + n_yaw
+        p_true = X_WS.translation()
+        occluded = self._occluded.HasValue(context) and self._occluded.Eval(context)[0] > 0.5
+        dropped = occluded or u_drop < self._p_drop or not np.all(np.isfinite(p_true))
+        meas = p_true + n_shuttle
+
+        # Slide the window.
+        buf_t[:] = np.roll(buf_t, -1)
+        buf_p[:] = np.roll(buf_p, -1, axis=0)
+        buf_f[:] = np.roll(buf_f, -1)
+        buf_t[-1], buf_p[-1], buf_f[-1] = t, (0.0 if dropped else meas), (0.0 if dropped else 1.0)
+
+        est = np.array([s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz, s.anchor_k])
+        if s.has_fit > 0.5 and t > s.est_t_s:
+            est = propagate_theta(est, t - s.est_t_s)  # the model's prediction for this frame
+        if not dropped and s.has_fit > 0.5 and np.linalg.norm(meas - est[:3]) > self._gate_m:
+            buf_f[:-1] = 0.0  # a launch or a hit: the older frames are another flight
+            s.has_fit, s.breaks = 0.0, s.breaks + 1
+
+        if dropped:
+            s.missing += 1
+            s.coasting = 1.0
+            if np.count_nonzero(buf_f) == 0:  # the whole window lost: nothing left to trust
+                s.has_fit = 0.0
+        else:
+            s.missing, s.coasting = 0.0, 0.0
+            est = self._refit(s, buf_t, buf_p, buf_f, est)
+        s.est_t_s = t
+        s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz = est[:6]
+        s.segment_samples = float(np.count_nonzero(buf_f))
+        s.est_valid = float(s.has_fit > 0.5 and s.segment_samples >= MIN_VALID_SAMPLES
+                            and s.missing < W)  # fmt: skip
+
+        # Planner history: the frame, or the coasted model position when it was dropped.
+        entry = (meas if not dropped else (est[:3] if s.has_fit > 0.5 else hist[-1]))
+        if s.history_filled < 0.5:
+            if not dropped:
+                hist[:] = meas  # first frame ever: no fake zeros in the history
+                s.history_filled = 1.0
+        else:
+            hist[:] = np.roll(hist, -1, axis=0)
+            hist[-1] = entry
+        s.tick += 1
+
+        discrete_state.set_value(self._scalars, s[:])
+        discrete_state.set_value(self._buffer, np.concatenate([buf_t, buf_p.ravel(), buf_f]))
+        discrete_state.set_value(self._history, hist.ravel())
+
+    def _fit(self, t, p, theta0, iterations):
+        return fit_drag_trajectory(t, p, theta0, noise_std_m=self._sigma_m,
+                                   k_prior_per_m=self._k_prior,
+                                   k_prior_std_per_m=self._k_prior_std,
+                                   max_iterations=iterations,
+                                   tol_m=0.02 * max(self._sigma_m, 1e-4))  # fmt: skip
+
+    def _refit(self, s, buf_t, buf_p, buf_f, est):
+        """Fit the current segment's frames; restart on the newest frames if the fit is not one
+        drag flight. Returns the state (p, v, k) at the newest frame; updates ``s``."""
+        idx = np.flatnonzero(buf_f > 0.5)
+        if len(idx) < 3:
+            s.has_fit = 0.0
+            return np.concatenate([buf_p[-1], np.zeros(3), [self._k_prior]])
+        t, p = buf_t[idx], buf_p[idx]
+        warm = s.has_fit > 0.5 and s.anchor_t_s <= t[0] + 1e-9
+        if warm:
+            theta0 = np.array([s.anchor_px, s.anchor_py, s.anchor_pz, s.anchor_vx, s.anchor_vy,
+                               s.anchor_vz, s.anchor_k])  # fmt: skip
+            if t[0] > s.anchor_t_s + 1e-9:
+                theta0 = propagate_theta(theta0, t[0] - s.anchor_t_s)
+            fit = self._fit(t, p, theta0, 1)  # warm: one Gauss-Newton step per new frame
+        else:
+            fit = self._fit(t, p, initial_guess(t, p, self._k_prior), 4)
+        if fit.rms_m > self._rms_gate_m:
+            # Not one flight (an undetected hit, or a shuttle at rest): restart on the last 3.
+            buf_f[: idx[-3]] = 0.0
+            s.breaks += 1
+            t, p = buf_t[idx[-3:]], buf_p[idx[-3:]]
+            fit = self._fit(t, p, initial_guess(t, p, self._k_prior), 4)
+        s.has_fit = float(fit.rms_m <= self._rms_gate_m)
+        s.anchor_t_s = t[0]
+        s.anchor_px, s.anchor_py, s.anchor_pz = fit.theta[0:3]
+        s.anchor_vx, s.anchor_vy, s.anchor_vz = fit.theta[3:6]
+        s.anchor_k = fit.theta[6]
+        s.fit_rms_m = fit.rms_m
+        return np.concatenate([fit.p_last_C_m, fit.v_last_C_mps, [fit.theta[6]]])
+
+    # ---- outputs ----------------------------------------------------------------------------
+
+    def _scalars_view(self, context) -> _ScalarView:
+        return _ScalarView(context.get_discrete_state(self._scalars).get_value())
+
+    def _calc_observation(self, context, output) -> None:
+        s = self._scalars_view(context)
+        hist = context.get_discrete_state(self._history).get_value().reshape(-1, 3)
+        yaw = float(s.base_yaw)
+        c, sn = np.cos(yaw), np.sin(yaw)
+        base = np.array([s.base_x, s.base_y, s.base_z])
+        d = hist - base
+        hist_Y = np.column_stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1], d[:, 2]])
+        if s.history_filled < 0.5:
+            hist_Y = np.zeros_like(hist_Y)
+        output.SetFromVector(np.concatenate([hist.ravel(), hist_Y.ravel(), base, [c, sn]]))
+
+    def _estimate_now(self, context):
+        """(p, v, k, valid) flown from the last frame to the context time."""
+        s = self._scalars_view(context)
+        p = np.array([s.est_px, s.est_py, s.est_pz])
+        v = np.array([s.est_vx, s.est_vy, s.est_vz])
+        if s.est_valid < 0.5:
+            return np.zeros(3), np.zeros(3), 0.0
+        dt = context.get_time() - s.est_t_s
+        if dt > 0.0:
+            p, v = rk4_step(p, v, float(s.anchor_k), dt)
+        return p, v, 1.0
+
+    def _calc_estimate(self, context, output) -> None:
+        p, v, valid = self._estimate_now(context)
+        output.SetFromVector(np.concatenate([p, v, [valid]]))
+
+    def _calc_crossing(self, context, output) -> None:
+        s = self._scalars_view(context)
+        out = PredictedCrossingView(np.zeros(5))
+        if s.est_valid > 0.5:
+            c = predict_plane_crossing([s.est_px, s.est_py, s.est_pz],
+                                       [s.est_vx, s.est_vy, s.est_vz], float(s.anchor_k),
+                                       float(s.base_x) + self._plane_offset_m,
+                                       horizon_s=self._horizon_s, direction=-1.0)  # fmt: skip
+            if c.found:
+                out.t_s = s.est_t_s + c.dt_s
+                out.p_x_m, out.p_y_m, out.p_z_m = c.p_C_m
+                out.valid = 1.0
+        output.SetFromVector(out[:])
+
+    def _calc_status(self, context, output) -> None:
+        s = self._scalars_view(context)
+        out = EstimatorStatusView(np.zeros(len(EstimatorStatusView.get_fields())))
+        out.coasting = s.coasting
+        out.missing_frames = s.missing
+        out.segment_samples = s.segment_samples
+        out.fit_rms_m = s.fit_rms_m
+        out.k_per_m = s.anchor_k
+        out.estimate_t_s = s.est_t_s
+        out.segment_breaks = s.breaks
+        output.SetFromVector(out[:])

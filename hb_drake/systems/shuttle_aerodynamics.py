@@ -1,0 +1,99 @@
+"""ShuttleAerodynamics: quadratic drag on the shuttle free body as an externally applied force.
+
+The flight model is ``hb_drake.physics.drag`` (v' = g - k|v|v): the plant applies gravity, this
+system adds only the aerodynamic force F = -m k |v| v at the shuttle's centre (no torque: the
+shuttle is a sphere in the model). Frames: world W = court frame C.
+
+Per-shuttle k: a numeric parameter ``drag_k_per_m`` in the context (set it with
+``set_drag_k(context, k)`` for a randomized run), overridden while the optional input port
+``drag_k_per_m`` is connected (wire ServeMachine's ``drag_k_per_m`` output to it, so each serve
+flies with its own k: a LeafSystem cannot change another system's parameters mid-run).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hb_drake.physics.drag import drag_force_N
+
+
+class ShuttleAerodynamics(LeafSystem):
+    """Drag on one body from the plant's body velocities.
+
+    Input ports:
+        body_spatial_velocities (abstract, list[SpatialVelocity]):
+            ``plant.get_body_spatial_velocities_output_port()`` (V_WB of every body, in W).
+        drag_k_per_m (1, optional): k (1/m); when connected it replaces the parameter.
+
+    Output ports:
+        spatial_forces (abstract, list[ExternallyAppliedSpatialForce]): one force on the shuttle
+            at its origin, in W (N). Combine with other force lists through
+            ``ExternallyAppliedSpatialForceMultiplexer`` into
+            ``plant.get_applied_spatial_force_input_port()``.
+
+    Bad input raises (never a silent wrong force): a non-finite shuttle velocity, a negative
+    or non-finite k.
+    """
+
+    def __init__(self, shuttle_body_index, mass_kg: float, k_per_m: float = 0.225):
+        """Args:
+            shuttle_body_index: the shuttle's BodyIndex in the plant.
+            mass_kg: the shuttle's mass (kg): use the plant's, so the force gives exactly
+                a = -k|v|v (see ``from_plant``).
+            k_per_m: default of the ``drag_k_per_m`` parameter (1/m).
+        """
+        super().__init__()
+        _check_k(k_per_m, "k_per_m")
+        if not (np.isfinite(mass_kg) and mass_kg > 0.0):
+            raise ValueError(f"mass_kg must be > 0, got {mass_kg}")
+        self._body_index = BodyIndex(int(shuttle_body_index))
+        self._mass_kg = float(mass_kg)
+        self._k_param = self.DeclareNumericParameter(BasicVector([float(k_per_m)]))
+        self._velocities = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self._k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
+        self.DeclareAbstractOutputPort("spatial_forces",
+                                       lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                       self._calc_forces)  # fmt: skip
+
+    @classmethod
+    def from_plant(cls, plant, shuttle_body, k_per_m: float = 0.225) -> "ShuttleAerodynamics":
+        """Build for ``shuttle_body`` of ``plant`` with the body's default mass."""
+        return cls(shuttle_body.index(), shuttle_body.default_mass(), k_per_m)
+
+    def set_drag_k(self, context, k_per_m: float) -> None:
+        """Set the ``drag_k_per_m`` parameter (1/m) in ``context``."""
+        _check_k(k_per_m, "drag_k_per_m")
+        context.get_mutable_numeric_parameter(self._k_param).SetAtIndex(0, float(k_per_m))
+
+    def drag_k(self, context) -> float:
+        """The k (1/m) in effect: the input port's when connected, else the parameter."""
+        if self._k_input.HasValue(context):
+            k = float(self._k_input.Eval(context)[0])
+            _check_k(k, "input port drag_k_per_m")
+            return k
+        k = float(context.get_numeric_parameter(self._k_param).GetAtIndex(0))
+        _check_k(k, "parameter drag_k_per_m")
+        return k
+
+    def _calc_forces(self, context, output) -> None:
+        V_WS = self._velocities.Eval(context)[int(self._body_index)]
+        v = np.asarray(V_WS.translational())
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"ShuttleAerodynamics: non-finite shuttle velocity {v} at "
+                             f"t={context.get_time():.4f} s")  # fmt: skip
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self._body_index
+        force.p_BoBq_B = np.zeros(3)
+        force.F_Bq_W = SpatialForce(np.zeros(3), drag_force_N(v, self.drag_k(context), self._mass_kg))
+        output.set_value([force])
+
+
+def _check_k(k: float, what: str) -> None:
+    if not np.isfinite(k) or k < 0.0:
+        raise ValueError(f"ShuttleAerodynamics: {what} must be a finite k >= 0 (1/m), got {k}")

@@ -1,0 +1,212 @@
+"""MocapEstimator: error statistics against the known noise over seeded serves, dropouts and
+coasting, bad input, determinism, the observation layout, and a run inside a Drake diagram."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from hb_drake.config import load_config
+from hb_drake.physics.drag import drag_acceleration
+from hb_drake.systems.mocap_estimator import (
+    PLANNER_OBSERVATION_SIZE, MocapEstimator, PlannerObservationView,
+)  # fmt: skip
+from hb_drake.systems.serve_machine import sample_serve, serve_rng
+
+BASE_C_M = np.array([-2.5, 0.0, 0.78])
+REST_C_M = np.array([-1.0, 0.8, 0.014])  # the previous shuttle, at rest on the floor
+T_LAUNCH_S = 0.3071  # not on a mocap tick
+
+
+class Truth:
+    """The shuttle at rest, then launched at T_LAUNCH_S on a serve (solve_ivp dense output: an
+    integrator independent of the estimator's RK4)."""
+
+    def __init__(self, record):
+        k = record.k_per_m
+
+        def f(_, y):
+            return np.concatenate([y[3:], drag_acceleration(y[3:], k)])
+
+        self.sol = solve_ivp(f, (0.0, 2.5), np.concatenate([record.p0_C_m, record.v0_C_mps]),
+                             dense_output=True, rtol=1e-10, atol=1e-12)  # fmt: skip
+
+    def state(self, t):
+        if t < T_LAUNCH_S:
+            return REST_C_M, np.zeros(3)
+        y = self.sol.sol(t - T_LAUNCH_S)
+        return y[:3], y[3:]
+
+    def crossing(self, x_plane):
+        tc = brentq(lambda s: self.sol.sol(s)[0] - x_plane, 0.05, 2.4)
+        return T_LAUNCH_S + tc, self.sol.sol(tc)[:3]
+
+
+def _run(est, truth, t_end, occluded=lambda t: False, nan_at=()):
+    ctx = est.CreateDefaultContext()
+    poses = est.GetInputPort("body_poses")
+    occ = est.GetInputPort("occluded")
+    base = RigidTransform(BASE_C_M)
+    rows = []
+    for n in range(int(t_end / est.period_s) + 1):
+        t = n * est.period_s
+        ctx.SetTime(t)
+        p, v = truth.state(t)
+        if n in nan_at:
+            p = np.full(3, np.nan)
+        poses.FixValue(ctx, AbstractValue.Make([RigidTransform(p), base]))
+        occ.FixValue(ctx, [1.0 if occluded(t) else 0.0])
+        ctx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ctx))
+        rows.append(dict(t=t, p=p, v=v,
+                         est=est.GetOutputPort("shuttle_estimate").Eval(ctx).copy(),
+                         cross=est.GetOutputPort("predicted_crossing").Eval(ctx).copy(),
+                         obs=est.GetOutputPort("planner_observation").Eval(ctx).copy(),
+                         status=est.GetOutputPort("estimator_status").Eval(ctx).copy()))  # fmt: skip
+    return rows
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+@pytest.mark.parametrize("serve_index", range(4))
+def test_error_statistics_against_known_noise(cfg, serve_index):
+    sigma = cfg.mocap.noise_std_m
+    assert sigma == pytest.approx(0.001)
+    record = sample_serve(serve_rng(11, serve_index), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    truth = Truth(record)
+    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    t_cross, p_cross = truth.crossing(x_plane)
+    est = MocapEstimator(cfg, 0, 1, seed=100 + serve_index)
+    rows = _run(est, truth, t_cross)
+    for r in rows:
+        assert np.all(np.isfinite(r["est"])) and np.all(np.isfinite(r["obs"]))
+    flight = [r for r in rows if r["t"] >= T_LAUNCH_S + 0.05]
+    assert all(r["est"][6] == 1.0 for r in flight)
+    err = np.array([r["est"][:3] - r["p"] for r in flight])
+    assert np.sqrt(np.mean(err**2, axis=0)).max() < sigma  # per-axis RMS below the noise
+    r100 = next(r for r in rows if r["t"] >= T_LAUNCH_S + 0.1)
+    assert np.linalg.norm(r100["est"][3:6] - r100["v"]) < 0.2
+    r300 = [r for r in rows if r["t"] <= t_cross - 0.3][-1]
+    assert r300["cross"][4] == 1.0
+    assert np.linalg.norm(r300["cross"][1:4] - p_cross) < 0.02
+    assert abs(r300["cross"][0] - t_cross) < 0.01
+
+
+def test_short_dropout_coasts_and_long_dropout_is_flagged_invalid(cfg):
+    record = sample_serve(serve_rng(11, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    truth = Truth(record)
+    t1 = T_LAUNCH_S + 0.3
+    t2 = T_LAUNCH_S + 0.5
+    window_s = cfg.mocap.fit_window_samples / cfg.mocap.rate_hz
+
+    def occluded(t):
+        return t1 <= t < t1 + 0.1 or t2 <= t < t2 + window_s + 0.05
+
+    rows = _run(MocapEstimator(cfg, 0, 1), truth, t2 + window_s + 0.1, occluded)
+    for r in rows:
+        assert np.all(np.isfinite(r["est"])) and np.all(np.isfinite(r["cross"]))
+        assert np.all(np.isfinite(r["obs"]))
+    short = [r for r in rows if t1 <= r["t"] < t1 + 0.1]
+    assert all(r["status"][0] == 1.0 and r["est"][6] == 1.0 for r in short)  # coasting, valid
+    assert max(np.linalg.norm(r["est"][:3] - r["p"]) for r in short) < 0.01
+    # The planner history holds the coasted model positions, not stale or zero ones.
+    last = short[-1]["obs"][12:15]
+    assert np.linalg.norm(last - short[-1]["p"]) < 0.01
+    after = next(r for r in rows if r["t"] >= t1 + 0.12)
+    assert after["status"][0] == 0.0 and after["est"][6] == 1.0
+    lost = [r for r in rows if r["t"] >= t2 + window_s + 0.01 and occluded(r["t"])]
+    assert lost and all(r["est"][6] == 0.0 and r["cross"][4] == 0.0 for r in lost)
+
+
+def test_nan_shuttle_pose_is_a_flagged_lost_frame(cfg):
+    record = sample_serve(serve_rng(11, 1), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    n_bad = int((T_LAUNCH_S + 0.3) * cfg.mocap.rate_hz)
+    rows = _run(MocapEstimator(cfg, 0, 1), Truth(record), T_LAUNCH_S + 0.35,
+                nan_at=(n_bad,))  # fmt: skip
+    bad = rows[n_bad]
+    assert bad["status"][0] == 1.0 and bad["status"][1] == 1.0  # coasting, 1 missing frame
+    for key in ("est", "cross", "obs", "status"):
+        assert np.all(np.isfinite(bad[key]))
+
+
+def test_non_finite_base_pose_raises(cfg):
+    est = MocapEstimator(cfg, 0, 1)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("body_poses").FixValue(
+        ctx, AbstractValue.Make([RigidTransform(REST_C_M), RigidTransform([np.nan, 0.0, 0.8])]))
+    with pytest.raises(ValueError, match="non-finite base pose"):
+        est.EvalUniquePeriodicDiscreteUpdate(ctx)
+
+
+def test_same_seed_same_frames(cfg):
+    record = sample_serve(serve_rng(11, 2), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    truth = Truth(record)
+    a = _run(MocapEstimator(cfg, 0, 1, seed=5), truth, 0.4)
+    b = _run(MocapEstimator(cfg, 0, 1, seed=5), truth, 0.4)
+    c = _run(MocapEstimator(cfg, 0, 1, seed=6), truth, 0.4)
+    np.testing.assert_array_equal(a[-1]["obs"], b[-1]["obs"])
+    assert not np.array_equal(a[-1]["obs"], c[-1]["obs"])
+
+
+def test_observation_layout_hand_computed():
+    cfg = load_config(overrides={"mocap": {"noise_std_m": 0.0}})
+    est = MocapEstimator(cfg, shuttle_body_index=1, base_body_index=0)
+    ctx = est.CreateDefaultContext()
+    X_base = RigidTransform(RollPitchYaw(0, 0, np.pi / 2), [-2.0, 1.0, 0.78])
+    p_S = np.array([0.0, 1.0, 1.5])
+    est.GetInputPort("body_poses").FixValue(ctx, AbstractValue.Make([X_base, RigidTransform(p_S)]))
+    for n in range(6):
+        ctx.SetTime(n * est.period_s)
+        ctx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ctx))
+    obs = PlannerObservationView(est.GetOutputPort("planner_observation").Eval(ctx))
+    assert len(obs[:]) == PLANNER_OBSERVATION_SIZE == 35
+    np.testing.assert_allclose(obs[:15], np.tile(p_S, 5))
+    # p_S - p_base = (2, 0, 0.72); rotated by -90 deg about z: (0, -2, 0.72)
+    np.testing.assert_allclose(obs[15:30], np.tile([0.0, -2.0, 0.72], 5), atol=1e-12)
+    np.testing.assert_allclose([obs.base_x_m, obs.base_y_m, obs.base_z_m], [-2.0, 1.0, 0.78])
+    np.testing.assert_allclose([obs.heading_cos, obs.heading_sin], [0.0, 1.0], atol=1e-12)
+
+
+def test_estimator_in_a_diagram_with_the_plant(cfg):
+    """Wired to a MultibodyPlant's body_poses output, simulated: the estimate follows the plant's
+    own shuttle (with drag from ShuttleAerodynamics)."""
+    from pydrake.multibody.math import SpatialVelocity
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
+
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(1e-3))
+    body = plant.AddRigidBody("shuttle", SpatialInertia.SolidSphereWithMass(0.005, 0.014))
+    plant.Finalize()
+    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, body, k_per_m=0.2))
+    est = builder.AddSystem(MocapEstimator(cfg, body.index(), plant.world_body().index()))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    builder.Connect(aero.GetOutputPort("spatial_forces"),
+                    plant.get_applied_spatial_force_input_port())  # fmt: skip
+    builder.Connect(plant.get_body_poses_output_port(), est.GetInputPort("body_poses"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    pc = plant.GetMyMutableContextFromRoot(root)
+    plant.SetFreeBodyPose(pc, body, RigidTransform([4.0, 0.0, 1.2]))
+    plant.SetFreeBodySpatialVelocity(pc, body, SpatialVelocity(np.zeros(3), [-12.0, 0.0, 7.0]))
+    sim.AdvanceTo(0.4)
+    ec = est.GetMyContextFromRoot(root)
+    e = est.GetOutputPort("shuttle_estimate").Eval(ec)
+    X = plant.EvalBodyPoseInWorld(pc, body)
+    V = plant.EvalBodySpatialVelocityInWorld(pc, body)
+    assert e[6] == 1.0
+    assert np.linalg.norm(e[:3] - X.translation()) < 0.005
+    assert np.linalg.norm(e[3:6] - V.translational()) < 0.1
+    assert est.GetOutputPort("estimator_status").Eval(ec)[4] == pytest.approx(0.2, abs=0.03)
