@@ -7,6 +7,8 @@ Drake 1.51's MJCF parser (measured on this model):
 So after parsing we set every actuator's PD gains and effort limit from the robot table (the same
 figures the MJCF carries for MuJoCo), and declare the collision filters that MuJoCo's bitmask
 rule implies. ``tests/test_models.py`` checks both against the table and against MuJoCo.
+The parser also ignores solref/solimp; ``apply_contact_material`` gives every geometry the point
+contact derived from them (``hb_drake.models.contact_params``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role, SceneGraph
+from pydrake.geometry import (
+    CollisionFilterDeclaration, GeometrySet, ProximityProperties, Role, RoleAssign, SceneGraph,
+)  # fmt: skip
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JointActuator, ModelInstanceIndex, PdControllerGains, RigidBody
@@ -113,12 +117,33 @@ def apply_mujoco_collision_filters(plant: MultibodyPlant, scene_graph: SceneGrap
     scene_graph.collision_filter_manager().Apply(decl)
 
 
+def apply_contact_material(plant: MultibodyPlant, scene_graph: SceneGraph) -> None:
+    """Give every proximity geometry the point-contact stiffness and dissipation derived from
+    the table's solref/solimp (see ``hb_drake.models.contact_params``); friction stays as parsed.
+    """
+    from hb_drake.models.contact_params import drake_point_contact
+
+    mat = drake_point_contact(robot_table())
+    values = {"point_contact_stiffness": mat.stiffness_N_per_m,
+              "hunt_crossley_dissipation": mat.hunt_crossley_dissipation_s_per_m,
+              "relaxation_time": mat.relaxation_time_s}  # fmt: skip
+    inspector = scene_graph.model_inspector()
+    for gid in inspector.GetAllGeometryIds(Role.kProximity):
+        props = ProximityProperties(inspector.GetProximityProperties(gid))
+        for name, value in values.items():
+            if props.HasProperty("material", name):
+                props.UpdateProperty("material", name, float(value))
+            else:
+                props.AddProperty("material", name, float(value))
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
+
+
 def add_g1_racket(plant: MultibodyPlant, scene_graph: SceneGraph | None = None,
                   config=None) -> G1PlantHandles:  # fmt: skip
     """Parse the G1 + racket + shuttle + court MJCF into ``plant`` (before Finalize).
 
     Sets PD gains and effort limits from the robot table and, when ``scene_graph`` is given,
-    MuJoCo-equivalent collision filters.
+    MuJoCo-equivalent collision filters and the point-contact material derived from solref/solimp.
     """
     from hb_drake.models import g1_racket_mjcf
 
@@ -137,6 +162,7 @@ def add_g1_racket(plant: MultibodyPlant, scene_graph: SceneGraph | None = None,
         actuators.append(act)
     if scene_graph is not None:
         apply_mujoco_collision_filters(plant, scene_graph)
+        apply_contact_material(plant, scene_graph)
     return G1PlantHandles(
         model_instance=instance,
         pelvis=plant.GetBodyByName(BASE_BODY_NAME, instance),

@@ -17,7 +17,7 @@ from hb_drake.models.court import CourtGeometry
 from hb_drake.models.robot_table import JOINT_NAMES, RobotTable
 
 # Bumped whenever the emitted XML changes for the same inputs (part of the cache key).
-WRITER_VERSION = 1
+WRITER_VERSION = 2
 
 SHUTTLE_BODY_NAME = "shuttle"
 SHUTTLE_JOINT_NAME = "shuttle_joint"
@@ -65,6 +65,9 @@ def build_mjcf_string(table: RobotTable, court: CourtGeometry, *, shuttle_mass_k
         f'<mujoco model="{table.model_name}">',
         '  <compiler angle="radian"/>',
         f'  <option timestep="{time_step_s!r}" gravity="0 0 -9.81"/>',
+        # Contact compliance from the table (MuJoCo reads it; Drake's parser does not, and
+        # drake_plant.apply_contact_material sets the point contact derived from it).
+        f'  <default><geom solref="{_f(table.solref)}" solimp="{_f(table.solimp)}"/></default>',
         "  <worldbody>",
         "    " + _geom(FLOOR_GEOM_NAME, "plane", BITS_STATIC, friction, size="0 0 0.05"),
         "    " + _geom(NET_GEOM_NAME, "box", BITS_STATIC, friction,

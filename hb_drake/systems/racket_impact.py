@@ -9,8 +9,10 @@ outputs a force on the shuttle for that step,
     F = m ((v_out - v)/dt - g + k |v| v)              (``impact_force_N``)
 
 so that the discrete plant's step v1 = v + dt (F/m + g + a_drag(v)) ends at exactly v_out when
-``drag_k_per_m`` (a numeric parameter, default 0) equals the k that the aerodynamics system
-applies on the same step. With k left at 0 the step ends at v_out + dt a_drag(v): at most
+``drag_k_per_m`` equals the k that the aerodynamics system applies on the same step: a numeric
+parameter (default 0, ``set_drag_k``), overridden while the optional input port
+``drag_k_per_m`` is connected (wire ServeMachine's ``drag_k_per_m`` output to both this and
+ShuttleAerodynamics). With k left at 0 the step ends at v_out + dt a_drag(v): at most
 0.2 1/m * (30 m/s)^2 * 1 ms = 0.18 m/s, i.e. < 1 % of the exit speed; ``tests`` measure both.
 
 Wiring (plant discrete at time step dt):
@@ -93,6 +95,7 @@ class RacketImpact(LeafSystem):
         self._body_velocities = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
         self._drag_k_index = self.DeclareNumericParameter(BasicVector([0.0]))
+        self._drag_k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
         self._hit_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
         # An unrestricted (not discrete) update on purpose: with use_sampled_output_ports (the
         # MultibodyPlantConfig default) the plant steps in an unrestricted update, and Drake runs
@@ -129,7 +132,10 @@ class RacketImpact(LeafSystem):
         if not bool(hit.hit):
             output.set_value([])
             return
-        k = context.get_numeric_parameter(self._drag_k_index).GetAtIndex(0)
+        if self._drag_k_input.HasValue(context):
+            k = float(self._drag_k_input.Eval(context)[0])
+        else:
+            k = context.get_numeric_parameter(self._drag_k_index).GetAtIndex(0)
         f_W = impact_force_N(hit.v_in_W_mps, hit.v_out_W_mps, self._shuttle_mass_kg,
                              self._dt_s, k, self._gravity_W)  # fmt: skip
         force = ExternallyAppliedSpatialForce()

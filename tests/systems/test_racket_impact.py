@@ -127,6 +127,10 @@ def test_fixed_inputs_force_and_hit_record(rig):
     v_out = R @ np.array([0.0, 0.0, 5.0])  # e = 0.5 on a static face, hand-computed
     f_expected = m * ((v_out - v_in) / 1e-3 - np.array([0.0, 0.0, -9.81]))
     np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_expected, atol=1e-9)
+    # The drag k from the optional input port: the force also cancels the step's drag.
+    impact.GetInputPort("drag_k_per_m").FixValue(sc, [K_DRAG])
+    f_drag = impact.GetOutputPort("spatial_forces").Eval(sc)[0].F_Bq_W.translational()
+    np.testing.assert_allclose(f_drag - f_expected, -drag_force_N(v_in, K_DRAG, m), atol=1e-9)
     _update(impact, sc)
     hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
     assert hit.count == 1 and hit.active == 1 and hit.side == 1
