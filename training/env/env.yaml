@@ -1,0 +1,16 @@
+# Default configuration of the batched MuJoCo training worlds (training/env). A user file passed
+# to EnvConfig loading only needs the keys it changes. Rates come from hb_drake's sim section.
+episode_length_s: 10.0            # issue 6.1: 10 s episodes
+serves_enabled: true              # serves every serve.interval_range_s (1.5-2.0 s by default)
+first_serve_delay_range_s: [1.5, 2.0]   # reset -> first serve (robot settles first)
+# Bodies whose pose/velocity are sensed every physics step (policy-rate accessors + racket).
+tracked_bodies: [pelvis, torso_link, left_wrist_yaw_link, right_wrist_yaw_link,
+                 left_ankle_roll_link, right_ankle_roll_link, racket]
+foot_bodies: [left_ankle_roll_link, right_ankle_roll_link]
+reset_joint_noise_rad: 0.0        # U[-a, a] added to the home joint angles at reset
+randomization:
+  enabled: true
+  friction_scale_range: [0.8, 1.2]    # all geoms, one factor per world and episode
+  kp_scale_range: [0.9, 1.1]          # per joint, per world and episode
+  kd_scale_range: [0.9, 1.1]
+  mass_scale_range: [0.95, 1.05]      # per body (mass and inertia together)
