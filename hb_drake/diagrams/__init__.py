@@ -1,0 +1,1 @@
+"""Drake diagrams built from the systems: the rally runtime, its replay, verification."""

@@ -1,0 +1,511 @@
+"""The deployment runtime: the full rally Diagram, its runner, the log and the CLI.
+
+    python -m hb_drake.diagrams.rally [--config FILE.yaml] [--serves N] [--seed S]
+                                      [--policy model-based|CHECKPOINT] [--out DIR]
+
+:func:`build_rally_diagram` wires (every subsystem named; ports drawn in the README):
+
+- ``plant`` (MultibodyPlant, discrete at ``sim.time_step_s`` = 1 ms, SAP) + ``scene_graph``: the
+  G1 + racket + shuttle + court of ``add_g1_racket``; joints driven by the plant's PD-controlled
+  actuators through ``plant.get_desired_state_input_port(robot)`` (effort limits clip the PD
+  torque inside the plant). Gains: the table's (what training uses) for learned policies, the
+  striker's stance gains (``apply_stance_gains``) for the model-based default.
+- ``serve_machine`` (ServeMachine): seeded serve schedule; the runner launches each serve
+  between ``Simulator.AdvanceTo`` calls (``launch_shuttle``, the pattern of its docstring).
+- ``shuttle_aerodynamics`` (drag) and ``racket_impact`` (string-bed impulse) force lists ->
+  ``force_mux`` (ExternallyAppliedSpatialForceMultiplexer) -> the plant's applied-force input.
+- ``mocap_estimator`` (MocapEstimator): planner observation, shuttle estimate, predicted crossing.
+- ``rally_referee`` (RallyReferee): per-serve outcomes and metrics.
+- policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
+  (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
+  default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
+
+:func:`run_rally` simulates N serves, writing ``rally_log.npz`` (see
+:mod:`hb_drake.diagrams.rally_log`) and ``summary.json`` after every serve and on every exit
+path (exception, Ctrl-C), then renders the replay (:mod:`hb_drake.diagrams.replay`).
+
+``--policy CHECKPOINT``: a directory holding ``low_level.npz`` (and optionally ``planner.npz``),
+as ``training.export`` writes, or a ``low_level`` checkpoint file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.plant import (
+    AddMultibodyPlant, ExternallyAppliedSpatialForceMultiplexer, MultibodyPlantConfig,
+)  # fmt: skip
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from hb_drake.diagrams.rally_log import RallyLogWriter
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
+from hb_drake.systems.robot_state_layout import RobotStateLayout
+
+MODEL_BASED = "model-based"
+
+
+@dataclass
+class RallyHandles:
+    """What a caller of :func:`build_rally_diagram` needs (systems of the built diagram)."""
+
+    config: object
+    plant: object
+    scene_graph: object
+    robot: object  # G1PlantHandles
+    layout: RobotStateLayout
+    serve_machine: object
+    aerodynamics: object
+    impact: object
+    estimator: object
+    referee: object
+    policy_name: str
+    striker: object | None = None
+    planner: object | None = None
+    low_level: object | None = None
+    loggers: dict = field(default_factory=dict)
+    actuator_order: np.ndarray | None = None  # instance actuation index of each JOINT_NAMES joint
+
+
+def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
+    """(planner path or None, low-level path) for ``--policy``; (None, None) for model-based."""
+    if policy in (None, MODEL_BASED):
+        return None, None
+    p = Path(policy)
+    if p.is_dir():
+        low = p / "low_level.npz"
+        if not low.is_file():
+            raise FileNotFoundError(f"{p}: policy directory without low_level.npz "
+                                    f"(expected training.export's output)")  # fmt: skip
+        planner = p / "planner.npz"
+        return (planner if planner.is_file() else None), low
+    if p.is_file():
+        return None, p
+    raise FileNotFoundError(f"--policy {policy}: neither '{MODEL_BASED}' nor an existing "
+                            f"checkpoint file or directory")  # fmt: skip
+
+
+def _check_rates(config) -> None:
+    from hb_drake.config import ConfigError
+
+    ratio = config.sim.physics_rate_hz / config.rally.log_rate_hz
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ConfigError(f"rally.log_rate_hz ({config.rally.log_rate_hz}) must divide "
+                          f"sim.physics_rate_hz ({config.sim.physics_rate_hz})")  # fmt: skip
+
+
+def build_rally_diagram(config, policy: str = MODEL_BASED):
+    """Build the rally Diagram.
+
+    Args:
+        config: ``HbConfig``.
+        policy: ``"model-based"`` (the embedded default) or a checkpoint path (see module doc).
+
+    Returns:
+        (diagram, :class:`RallyHandles`).
+
+    Raises:
+        CheckpointError / CheckpointMismatch: a checkpoint that is unreadable or does not fit.
+    """
+    from hb_drake.control.stance_gains import apply_stance_gains
+    from hb_drake.systems.mocap_estimator import MocapEstimator
+    from hb_drake.systems.racket_impact import RacketImpact
+    from hb_drake.systems.rally_referee import RallyReferee
+    from hb_drake.systems.serve_machine import ServeMachine
+    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
+
+    _check_rates(config)
+    planner_path, low_path = resolve_policy(policy)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=config.sim.time_step_s,
+                             discrete_contact_approximation="sap"), builder)  # fmt: skip
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    robot = add_g1_racket(plant, scene_graph, config)
+    if low_path is None:
+        apply_stance_gains(plant, robot, config.striker)
+    plant.Finalize()
+    inst = robot.model_instance
+    actuator_names = [plant.get_joint_actuator(i).joint().name()
+                      for i in plant.GetJointActuatorIndices(inst)]  # fmt: skip
+    if actuator_names != list(JOINT_NAMES):
+        # Every 29-vector of this project (desired state, torques) is in JOINT_NAMES order and the
+        # plant orders its per-instance actuation by actuator index; they must agree.
+        raise RuntimeError(f"plant actuator order {actuator_names[:3]}... differs from JOINT_NAMES")
+    layout = RobotStateLayout.from_plant(plant, robot)
+    state_port = plant.get_state_output_port(inst)
+
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    serve_machine = add(ServeMachine(config), "serve_machine")
+    aero = add(ShuttleAerodynamics.from_plant(plant, robot.shuttle), "shuttle_aerodynamics")
+    impact = add(RacketImpact(plant, robot, config=config), "racket_impact")
+    estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
+                    "mocap_estimator")
+    referee = add(RallyReferee(plant, robot, config), "rally_referee")
+    mux = add(ExternallyAppliedSpatialForceMultiplexer(2), "force_mux")
+
+    # Shuttle forces: drag + string-bed impulse -> the plant.
+    _connect_aerodynamics(builder, plant, robot, serve_machine, aero)
+    builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    impact.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    builder.Connect(aero.GetOutputPort("spatial_forces"), mux.get_input_port(0))
+    builder.Connect(impact.GetOutputPort("spatial_forces"), mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+    _connect_estimator(builder, plant, robot, estimator)
+    _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee)
+
+    handles = RallyHandles(config=config, plant=plant, scene_graph=scene_graph, robot=robot,
+                           layout=layout, serve_machine=serve_machine, aerodynamics=aero,
+                           impact=impact, estimator=estimator, referee=referee,
+                           policy_name=MODEL_BASED if low_path is None else str(policy))  # fmt: skip
+    if low_path is None:
+        from hb_drake.systems.model_based_striker import ModelBasedStriker
+
+        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        builder.Connect(estimator.GetOutputPort("predicted_crossing"),
+                        striker.GetInputPort("predicted_crossing"))  # fmt: skip
+        builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
+                        striker.GetInputPort("shuttle_estimate"))  # fmt: skip
+        builder.Connect(state_port, striker.GetInputPort("robot_state"))
+        desired = striker.GetOutputPort("desired_state")
+        handles.striker = striker
+    else:
+        from hb_drake.systems.low_level_policy import LowLevelPolicy
+        from hb_drake.systems.planner_policy import PlannerPolicy
+
+        low = add(LowLevelPolicy(plant, robot, low_path, config.sim), "low_level_policy")
+        builder.Connect(state_port, low.GetInputPort("robot_state"))
+        if planner_path is not None:
+            planner = add(PlannerPolicy(plant, robot, planner_path, config.sim), "planner_policy")
+            builder.Connect(estimator.GetOutputPort("planner_observation"),
+                            planner.GetInputPort("planner_observation"))  # fmt: skip
+            builder.Connect(state_port, planner.GetInputPort("robot_state"))
+            builder.Connect(planner.GetOutputPort("z"), low.GetInputPort("z"))
+            handles.planner = planner
+        else:
+            zero = add(ConstantVectorSource(np.zeros(low.z_input.size())), "z_zero")
+            builder.Connect(zero.get_output_port(), low.GetInputPort("z"))
+        desired = low.GetOutputPort("desired_state")
+        handles.low_level = low
+    builder.Connect(desired, plant.get_desired_state_input_port(inst))
+
+    period = 1.0 / config.rally.log_rate_hz
+    sources = {
+        "state": state_port,
+        "estimate": estimator.GetOutputPort("shuttle_estimate"),
+        "crossing": estimator.GetOutputPort("predicted_crossing"),
+        "desired": desired,
+        "tau": plant.get_net_actuation_output_port(inst),
+    }
+    if handles.low_level is not None:
+        sources["z"] = handles.low_level.GetOutputPort("latent")
+    for name, port in sources.items():
+        sink = add(VectorLogSink(port.size(), period), f"log_{name}")
+        builder.Connect(port, sink.get_input_port())
+        handles.loggers[name] = sink
+    diagram = builder.Build()
+    diagram.set_name("rally")
+    return diagram, handles
+
+
+def _connect_aerodynamics(builder, plant, robot, serve_machine, aero) -> None:
+    # k follows the current serve's shuttle (the machine's output), per A's ShuttleAerodynamics.
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"), aero.GetInputPort("drag_k_per_m"))
+
+
+def _connect_estimator(builder, plant, robot, estimator) -> None:
+    builder.Connect(plant.get_body_poses_output_port(), estimator.GetInputPort("body_poses"))
+
+
+def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee) -> None:
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    referee.GetInputPort("plant_state"))  # fmt: skip
+    builder.Connect(serve_machine.GetOutputPort("serve_record"), referee.GetInputPort("serve_record"))
+    builder.Connect(impact.GetOutputPort("hit"), referee.GetInputPort("hit"))
+
+
+# ------------------------------------------------------------------------------------------
+# Running
+
+
+class _Chunker:
+    """Drains the loggers into log chunks (q, v, shuttle, estimate, racket by FK, ...)."""
+
+    def __init__(self, diagram, handles: RallyHandles):
+        self.h = handles
+        plant, robot = handles.plant, handles.robot
+        self._fk_ctx = plant.CreateDefaultContext()
+        inst = robot.model_instance
+        L = handles.layout
+        nq = plant.num_positions(inst)
+        sq = robot.shuttle.floating_positions_start()
+        sv = robot.shuttle.floating_velocities_start_in_v()
+        local_q = plant.GetPositionsFromArray(inst, np.arange(plant.num_positions(), dtype=float))
+        local_v = plant.GetVelocitiesFromArray(inst, np.arange(plant.num_velocities(), dtype=float))
+        self._shuttle_p = np.array([int(np.nonzero(local_q == sq + 4 + i)[0][0]) for i in range(3)])
+        self._shuttle_v = nq + np.array([int(np.nonzero(local_v == sv + 3 + i)[0][0])
+                                         for i in range(3)])  # fmt: skip
+        self._nq = nq
+        self._L = L
+
+    def drain(self, root_context) -> dict[str, np.ndarray] | None:
+        logs = {n: self.h.loggers[n].FindMutableLog(root_context) for n in self.h.loggers}
+        times = logs["state"].sample_times().copy()
+        data = {n: lg.data().copy() for n, lg in logs.items()}
+        for lg in logs.values():
+            lg.Clear()
+        n = min(d.shape[1] for d in data.values())
+        if n == 0:
+            return None
+        data = {k: d[:, :n].T for k, d in data.items()}
+        x = data["state"]
+        plant, robot = self.h.plant, self.h.robot
+        racket_p = np.empty((n, 3))
+        racket_R = np.empty((n, 3, 3))
+        for i in range(n):
+            plant.SetPositions(self._fk_ctx, robot.model_instance, x[i, :self._nq])
+            X = plant.EvalBodyPoseInWorld(self._fk_ctx, robot.racket)
+            racket_p[i] = X.translation()
+            racket_R[i] = X.rotation().matrix()
+        chunk = {
+            "t": times[:n], "q": x[:, self._L.robot_q], "v": x[:, self._L.robot_v],
+            "shuttle_p": x[:, self._shuttle_p], "shuttle_v": x[:, self._shuttle_v],
+            "estimate_p": data["estimate"][:, 0:3], "estimate_v": data["estimate"][:, 3:6],
+            "pred_cross_t": data["crossing"][:, 0], "pred_cross_p": data["crossing"][:, 1:4],
+            "pred_valid": data["crossing"][:, 4], "racket_p": racket_p, "racket_R": racket_R,
+            "joint_targets": data["desired"][:, :NUM_JOINTS], "tau": data["tau"],
+        }  # fmt: skip
+        if "z" in data:
+            chunk["z"] = data["z"]
+        return chunk
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _config_dict(config) -> dict:
+    def conv(x):
+        if dataclasses.is_dataclass(x):
+            return {f.name: conv(getattr(x, f.name)) for f in dataclasses.fields(x)}
+        if isinstance(x, tuple):
+            return [conv(v) for v in x]
+        return x
+
+    return conv(config)
+
+
+@dataclass
+class RallyResult:
+    """What :func:`run_rally` produced."""
+
+    out_dir: Path
+    log_path: Path
+    summary: dict
+    replay: object | None = None
+
+
+def _outcomes(handles: RallyHandles, root_context) -> list:
+    ref_ctx = handles.referee.GetMyContextFromRoot(root_context)
+    return list(handles.referee.GetOutputPort("outcomes").Eval(ref_ctx))
+
+
+def _metrics(handles: RallyHandles, root_context) -> dict:
+    ref_ctx = handles.referee.GetMyContextFromRoot(root_context)
+    m = handles.referee.GetOutputPort("metrics").Eval(ref_ctx)
+    return handles.referee.metrics_dict(m) if hasattr(handles.referee, "metrics_dict") else dict(m)
+
+
+def _merge_outcomes(serves: list[dict], outcomes: list) -> None:
+    for rec in outcomes:
+        j = int(_get(rec, "serve_index"))
+        if 0 <= j < len(serves):
+            ct = _get(rec, "contact_t", np.nan)
+            serves[j]["contact_t"] = float(np.nan if ct is None else ct)
+            serves[j]["outcome"] = str(_get(rec, "outcome"))
+            serves[j]["stroke"] = str(_get(rec, "stroke", "none"))
+
+
+def _get(rec, name, default=None):
+    if isinstance(rec, dict):
+        return rec.get(name, default)
+    return getattr(rec, name, default)
+
+
+def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
+              out_dir: str | Path | None = None, progress: bool = True,
+              render: bool | None = None,
+              on_serve: Callable[[int], None] | None = None) -> RallyResult:  # fmt: skip
+    """Simulate ``serves`` serves and write the log, the summary and (optionally) the replay.
+
+    Args:
+        config: ``HbConfig`` (its ``seed`` seeds the serves and the mocap noise).
+        serves: number of serves launched; the run ends ``rally.tail_s`` after the last one.
+        policy: ``"model-based"`` or a checkpoint (see :func:`resolve_policy`).
+        out_dir: run directory (default ``runs/rally-<UTC timestamp>/``).
+        progress: show a tqdm bar (one step per serve).
+        render: render the replay at the end (default ``config.rally.render_replay``).
+        on_serve: called with the serve index after each serve's log flush (a test hook).
+
+    The log and the summary are rewritten after every serve and on every exit path, so an
+    exception or Ctrl-C keeps every completed serve (the exception is re-raised).
+    """
+    from tqdm import tqdm
+
+    from hb_drake.systems.serve_machine import launch_shuttle
+
+    if serves < 1:
+        raise ValueError(f"serves must be >= 1, got {serves}")
+    out = Path(out_dir) if out_dir is not None else Path("runs") / (
+        "rally-" + datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S"))
+    out.mkdir(parents=True, exist_ok=True)
+    build_t0 = time.perf_counter()
+    diagram, h = build_rally_diagram(config, policy)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
+    set_home_state(h.plant, plant_ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    machine_ctx = h.serve_machine.GetMyMutableContextFromRoot(root)
+    impact_ctx = h.impact.GetMyMutableContextFromRoot(root)
+    chunker = _Chunker(diagram, h)
+    writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
+                            with_z=h.low_level is not None)  # fmt: skip
+    summary_path = out / "summary.json"
+    state = {"wall_s": 0.0, "complete": False, "stopped_by": "running"}
+
+    def flush():
+        chunk = chunker.drain(root)
+        if chunk is not None:
+            writer.append_series(chunk)
+        _merge_outcomes(writer.serves, _outcomes(h, root))
+        writer.flush()
+        metrics = _metrics(h, root)
+        sim_t = float(root.get_time())
+        summary = {
+            **{k: metrics.get(k) for k in ("serves", "hits", "successes", "sr", "sr_f", "sr_b",
+                                           "sr_j", "ac", "falls")},
+            "sim_time_s": sim_t, "wall_time_s": state["wall_s"],
+            "real_time_factor": sim_t / state["wall_s"] if state["wall_s"] > 0 else None,
+            "seed": int(config.seed), "config": _config_dict(config),
+            "policy": h.policy_name, "serves_planned": int(serves),
+            "serves_launched": len(writer.serves), "complete": state["complete"],
+            "stopped_by": state["stopped_by"], "log_rate_hz": config.rally.log_rate_hz,
+            "build_time_s": build_time_s,
+        }  # fmt: skip
+        _atomic_write_text(summary_path, json.dumps(summary, indent=2, default=_json_default))
+        return summary
+
+    simulator.Initialize()
+    build_time_s = time.perf_counter() - build_t0
+    bar = tqdm(total=serves, desc="rally", unit="serve", disable=not progress)
+    t_end = None
+    try:
+        for j in range(serves):
+            t_serve = h.serve_machine.next_serve_time_s(machine_ctx)
+            w0 = time.perf_counter()
+            simulator.AdvanceTo(t_serve)
+            state["wall_s"] += time.perf_counter() - w0
+            flush()
+            if on_serve is not None:
+                on_serve(j)
+            record = h.serve_machine.serve(machine_ctx)
+            launch_shuttle(h.plant, plant_ctx, h.robot.shuttle, record)
+            h.impact.set_drag_k(impact_ctx, record.k_per_m)
+            writer.serves.append(record.as_log_dict())
+            bar.update(1)
+            bar.set_postfix(t=f"{t_serve:.1f}s", rtf=f"{t_serve / max(state['wall_s'], 1e-9):.2f}")
+        t_end = float(root.get_time()) + config.rally.tail_s
+        w0 = time.perf_counter()
+        simulator.AdvanceTo(t_end)
+        state["wall_s"] += time.perf_counter() - w0
+        state["complete"], state["stopped_by"] = True, "finished"
+    except BaseException as e:  # keep the completed serves on every exit path, then re-raise
+        state["stopped_by"] = ("KeyboardInterrupt" if isinstance(e, KeyboardInterrupt)
+                               else f"{type(e).__name__}: {e}")  # fmt: skip
+        bar.close()
+        flush()
+        raise
+    bar.close()
+    summary = flush()
+    result = RallyResult(out, writer.path, summary)
+    if config.rally.render_replay if render is None else render:
+        from hb_drake.diagrams.replay import render_replay
+
+        result.replay = render_replay(writer.path, out, config=config)
+    return result
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return str(x)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hb_drake.config import ConfigError, load_config
+    from hb_drake.policies.checkpoint import CheckpointError
+
+    p = argparse.ArgumentParser(prog="python -m hb_drake.diagrams.rally",
+                                description="Simulate a G1 badminton rally in Drake and log it.")
+    p.add_argument("--config", default=None, help="YAML merged over the default config")
+    p.add_argument("--serves", type=int, default=10, help="serves to launch (default 10)")
+    p.add_argument("--seed", type=int, default=None, help="seed (default: the config's)")
+    p.add_argument("--policy", default=MODEL_BASED,
+                   help=f"'{MODEL_BASED}' (default) or a checkpoint directory/file")
+    p.add_argument("--out", default=None, help="run directory (default runs/rally-<timestamp>/)")
+    p.add_argument("--no-replay", action="store_true", help="skip rendering the replay")
+    args = p.parse_args(argv)
+    try:
+        config = load_config(args.config)
+        if args.seed is not None:
+            config = dataclasses.replace(config, seed=int(args.seed))
+        if args.serves < 1:
+            raise ValueError(f"--serves must be >= 1, got {args.serves}")
+        res = run_rally(config, serves=args.serves, policy=args.policy, out_dir=args.out,
+                        render=False if args.no_replay else None)  # fmt: skip
+    except (ConfigError, CheckpointError, FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: the log holds every completed serve", file=sys.stderr)
+        return 130
+    s = res.summary
+    print(f"{s['serves']} serves, {s['hits']} hits, {s['successes']} returned: SR {s['sr']}, "
+          f"falls {s['falls']}; {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s "
+          f"(real-time factor {s['real_time_factor']:.2f})")  # fmt: skip
+    print(f"log: {res.log_path}")
+    if res.replay is not None:
+        print(res.replay.extent)
+        for name, path in res.replay.files.items():
+            print(f"{name}: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

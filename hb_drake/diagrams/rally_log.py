@@ -1,0 +1,184 @@
+"""The rally log (``rally_log.npz``): its keys, an incremental atomic writer, and a checked loader.
+
+Time series (sampled at ``rally.log_rate_hz``, default 50 Hz = the policy rate; T samples):
+
+=============== ========== =================================================================
+key             shape      content
+=============== ========== =================================================================
+t               (T,)       simulation time (s)
+q               (T, nq)    robot positions (pelvis quaternion wxyz, pelvis xyz, 29 joints)
+v               (T, nv)    robot velocities (pelvis w, v in the world frame, 29 joints)
+shuttle_p       (T, 3)     true shuttle position (m, court frame C)
+shuttle_v       (T, 3)     true shuttle velocity (m/s, C)
+estimate_p      (T, 3)     MocapEstimator shuttle position estimate (m, C)
+estimate_v      (T, 3)     MocapEstimator shuttle velocity estimate (m/s, C)
+pred_cross_t    (T,)       predicted crossing time (s, simulation clock)
+pred_cross_p    (T, 3)     predicted crossing point (m, C)
+pred_valid      (T,)       1.0 when the prediction is valid
+racket_p        (T, 3)     racket frame origin (string-bed centre) in C (m), by FK from q
+racket_R        (T, 3, 3)  racket orientation R_CR (columns: shaft, face side, forehand normal)
+z               (T, 8)     skill latent (only when a learned policy runs)
+joint_targets   (T, 29)    commanded joint positions q_d (rad, JOINT_NAMES order)
+tau             (T, 29)    applied joint torques (N m; the plant's net actuation, PD included)
+=============== ========== =================================================================
+
+Per serve (S serves launched):
+
+=============== ========== =================================================================
+serve_t         (S,)       launch time (s)
+serve_p0        (S, 3)     launch position (m, C)
+serve_v0        (S, 3)     launch velocity (m/s, C)
+serve_k         (S,)       drag coefficient k (1/m)
+contact_t       (S,)       racket contact time (s), NaN if none
+outcome         (S,)       outcome code (string; "pending" while undecided)
+stroke          (S,)       "F" (forehand) / "B" (backhand) / "J" (jump) / "none"
+q_names         (nq,)      names of the columns of q
+=============== ========== =================================================================
+
+The writer rewrites the whole file atomically (temporary file + ``os.replace``) each time it is
+flushed, so a reader or a crash never sees half a file: the rally runner flushes after every
+serve and on every exit path.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+SERIES_KEYS = ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p", "estimate_v",
+               "pred_cross_t", "pred_cross_p", "pred_valid", "racket_p", "racket_R",
+               "joint_targets", "tau")  # fmt: skip
+OPTIONAL_SERIES_KEYS = ("z",)
+SERVE_KEYS = ("serve_t", "serve_p0", "serve_v0", "serve_k", "contact_t", "outcome", "stroke")
+NAME_KEYS = ("q_names",)
+ALL_KEYS = SERIES_KEYS + OPTIONAL_SERIES_KEYS + SERVE_KEYS + NAME_KEYS
+
+# Trailing shape of each key (None = the robot's nq / nv, checked against q_names).
+TRAILING_SHAPES = {
+    "t": (), "shuttle_p": (3,), "shuttle_v": (3,), "estimate_p": (3,), "estimate_v": (3,),
+    "pred_cross_t": (), "pred_cross_p": (3,), "pred_valid": (), "racket_p": (3,),
+    "racket_R": (3, 3), "z": (8,), "joint_targets": (29,), "tau": (29,),
+    "serve_t": (), "serve_p0": (3,), "serve_v0": (3,), "serve_k": (), "contact_t": (),
+    "outcome": (), "stroke": (),
+}  # fmt: skip
+PENDING = "pending"
+
+
+class RallyLogError(ValueError):
+    """A rally log file is missing, unreadable or inconsistent."""
+
+
+def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class RallyLogWriter:
+    """Accumulates time-series chunks and per-serve records; :meth:`flush` writes the file."""
+
+    def __init__(self, path: str | Path, q_names, with_z: bool):
+        self.path = Path(path)
+        self.q_names = tuple(q_names)
+        self.with_z = bool(with_z)
+        self._chunks: dict[str, list[np.ndarray]] = {k: [] for k in self.series_keys}
+        self.serves: list[dict] = []
+
+    @property
+    def series_keys(self) -> tuple[str, ...]:
+        return SERIES_KEYS + (("z",) if self.with_z else ())
+
+    def append_series(self, chunk: Mapping[str, np.ndarray]) -> None:
+        """Add samples (every series key, same leading length)."""
+        keys = set(self.series_keys)
+        if set(chunk) != keys:
+            raise RallyLogError(f"series chunk keys differ: missing {sorted(keys - set(chunk))}, "
+                                f"unexpected {sorted(set(chunk) - keys)}")  # fmt: skip
+        n = {len(np.asarray(chunk[k])) for k in keys}
+        if len(n) != 1:
+            raise RallyLogError(f"series chunk lengths differ: {sorted(n)}")
+        for k in self.series_keys:
+            self._chunks[k].append(np.asarray(chunk[k], dtype=np.float64))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Everything as the arrays written to the file."""
+        nq = len(self.q_names)
+        out = {}
+        for k in self.series_keys:
+            if self._chunks[k]:
+                out[k] = np.concatenate(self._chunks[k])
+            else:
+                trailing = TRAILING_SHAPES.get(k)
+                if trailing is None:
+                    trailing = (nq,) if k == "q" else (nq - 1,)
+                out[k] = np.zeros((0, *trailing))
+        s = self.serves
+        out["serve_t"] = np.array([r["t_s"] for r in s], dtype=float)
+        out["serve_p0"] = np.array([r["p0_C_m"] for r in s], dtype=float).reshape(-1, 3)
+        out["serve_v0"] = np.array([r["v0_C_mps"] for r in s], dtype=float).reshape(-1, 3)
+        out["serve_k"] = np.array([r["k_per_m"] for r in s], dtype=float)
+        out["contact_t"] = np.array([r.get("contact_t", np.nan) for r in s], dtype=float)
+        out["outcome"] = np.array([r.get("outcome", PENDING) for r in s], dtype=np.str_)
+        out["stroke"] = np.array([r.get("stroke", "none") for r in s], dtype=np.str_)
+        out["q_names"] = np.array(self.q_names, dtype=np.str_)
+        return out
+
+    def flush(self) -> Path:
+        """Write the file atomically (the previous version stays until the new one is whole)."""
+        _atomic_savez(self.path, self.arrays())
+        return self.path
+
+
+def load_rally_log(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a rally log and check its keys and shapes.
+
+    Raises:
+        RallyLogError: missing file, not an npz, a missing key, or inconsistent shapes.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise RallyLogError(f"{path}: rally log not found")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            log = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as e:
+        raise RallyLogError(f"{path}: not a readable rally log ({e})") from e
+    check_log(log, str(path))
+    return log
+
+
+def check_log(log: Mapping[str, np.ndarray], where: str = "rally log") -> None:
+    """Raise RallyLogError unless ``log`` has every key with consistent shapes."""
+    required = SERIES_KEYS + SERVE_KEYS + NAME_KEYS
+    missing = [k for k in required if k not in log]
+    unknown = [k for k in log if k not in ALL_KEYS]
+    if missing or unknown:
+        raise RallyLogError(f"{where}: missing keys {missing}, unknown keys {unknown}")
+    T, S, nq = len(log["t"]), len(log["serve_t"]), len(log["q_names"])
+    for k in (*SERIES_KEYS, *OPTIONAL_SERIES_KEYS, *SERVE_KEYS):
+        if k not in log:
+            continue
+        a = log[k]
+        lead = T if k in SERIES_KEYS + OPTIONAL_SERIES_KEYS else S
+        trailing = TRAILING_SHAPES.get(k)
+        if k == "q":
+            trailing = (nq,)
+        elif k == "v":
+            trailing = (a.shape[1],) if a.ndim == 2 else (-1,)
+        if a.shape != (lead, *trailing):
+            raise RallyLogError(f"{where}: {k} has shape {a.shape}, expected {(lead, *trailing)}")
+    if T > 1 and not np.all(np.diff(log["t"]) > 0):
+        raise RallyLogError(f"{where}: t is not strictly increasing")
