@@ -1,0 +1,354 @@
+"""RallyReferee: judges every serve (first racket contact, net clearance, landing, stroke class,
+falls) and keeps the running success metrics.
+
+Definitions (each serve is judged once; ``serves`` counts judged serves):
+  - first racket contact: the first new hit on RacketImpact's latched "hit" output after the
+    serve's launch (later hits of the same serve are ignored).
+  - stroke at first contact: J (jump) if neither foot touches the floor at that instant; else F
+    (forehand) if the shuttle met the +z_R face, B (backhand) if the -z_R face.
+  - net clearance: the return's first crossing of x = 0 (toward +x) with the shuttle centre at
+    or above ``court.net_height_m`` and |y| <= ``court.net_half_width_m``.
+  - landing: the shuttle centre within ``landing_tolerance_m`` of its contact radius above the
+    floor; in the region when ``CourtGeometry.in_landing_region(x, y)`` (singles, 6.7 x 5.18 m).
+  - outcome codes (``Outcome``): SUCCESS = contact, net cleared and landed in the region; MISS =
+    no contact before the shuttle landed (or before the next serve); NET = contact but the return
+    did not clear the net (into the net, under it, or landed short on our side); OUT = cleared
+    the net, landed outside the region; FALL = the robot fell before making contact.
+  - fall: the pelvis below ``pelvis_min_height_m`` or a floor contact of any robot body other
+    than the feet (and the racket); counted once per onset. A fall after contact does not change
+    the serve's outcome (the record's ``fell`` flag says so).
+  - a return still in flight when the next serve is launched (serves come every 1.5-2.0 s, one
+    shuttle body) is finished by the drag model from the state one referee period before the
+    launch (``hb_drake.physics.drag``); its record has ``predicted = 1``.
+Metrics (``metrics`` port, ``compute_metrics``):
+  sr = successes / serves; sr_f, sr_b, sr_j = successes whose first contact was F, B, J
+  / serves (so sr = sr_f + sr_b + sr_j); hits = serves with a racket contact; falls = fall
+  onsets; ac = average consecutive hits: successive successful returns form a streak, a streak
+  ends at a failed serve or when it reaches 10 (the cap; the next success starts a new one);
+  ac = mean streak length over ended streaks plus the open one if it is non-empty (0 if none).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hb_drake.physics.drag import rk4_step
+from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
+from hb_drake.systems.serve_machine import SERVE_RECORD_SIZE, ServeRecordView
+
+STREAK_CAP = 10
+
+
+class Outcome(IntEnum):
+    PENDING = 0
+    SUCCESS = 1
+    MISS = 2
+    NET = 3
+    OUT = 4
+    FALL = 5
+
+
+class Stroke(IntEnum):
+    NONE = 0
+    F = 1
+    B = 2
+    J = 3
+
+
+@dataclass(frozen=True)
+class ServeOutcome:
+    """One judged serve (times in s, positions in m, court frame C)."""
+
+    serve_index: int
+    serve_t_s: float
+    contact_t_s: float  # NaN-free: -1 when there was no contact
+    outcome: Outcome
+    stroke: Stroke
+    landing_xy_m: tuple[float, float]  # (0, 0) when it never landed (e.g. MISS by next serve)
+    fell: bool
+    predicted: bool  # finished by the drag model (the next serve came first)
+
+
+MetricsView = namedview("RefereeMetrics", ["serves", "hits", "successes", "sr", "sr_f", "sr_b",
+                                           "sr_j", "ac", "falls"])  # fmt: skip
+METRICS_SIZE = len(MetricsView.get_fields())
+
+_TrackView = namedview("RefereeTrack", [
+    "serve_index", "serve_t_s", "phase", "hit_count_seen", "contact_t_s", "stroke",
+    "net_cleared", "net_checked", "fell", "fallen", "falls",
+    "prev_valid", "prev_t_s", "prev_px", "prev_py", "prev_pz", "prev_vx", "prev_vy", "prev_vz",
+    "k_per_m", "n_outcomes",
+])  # fmt: skip
+# Phases of the current serve.
+_IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
+_OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
+                   "land_y", "fell", "predicted")  # fmt: skip
+_NO = len(_OUTCOME_FIELDS)
+
+
+def compute_metrics(outcomes, falls: int = 0) -> np.ndarray:
+    """The ``metrics`` vector (``MetricsView`` layout) of judged outcomes (in serve order)."""
+    judged = [o for o in outcomes if o.outcome != Outcome.PENDING]
+    m = MetricsView(np.zeros(METRICS_SIZE))
+    n = len(judged)
+    m.serves = n
+    m.hits = sum(o.contact_t_s >= 0.0 for o in judged)
+    ok = [o for o in judged if o.outcome == Outcome.SUCCESS]
+    m.successes = len(ok)
+    if n:
+        m.sr = len(ok) / n
+        m.sr_f = sum(o.stroke == Stroke.F for o in ok) / n
+        m.sr_b = sum(o.stroke == Stroke.B for o in ok) / n
+        m.sr_j = sum(o.stroke == Stroke.J for o in ok) / n
+    m.ac = average_consecutive_hits([o.outcome == Outcome.SUCCESS for o in judged])
+    m.falls = falls
+    return m[:].copy()
+
+
+def average_consecutive_hits(successes, cap: int = STREAK_CAP) -> float:
+    """Mean streak length of consecutive successes (see the module docstring), streaks capped
+    at ``cap``."""
+    streaks, current = [], 0
+    for s in successes:
+        if s:
+            current += 1
+            if current == cap:
+                streaks.append(current)
+                current = 0
+        else:
+            streaks.append(current)
+            current = 0
+    if current > 0:
+        streaks.append(current)
+    return float(np.mean(streaks)) if streaks else 0.0
+
+
+def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_index: int,
+                   foot_indices, robot_indices, max_height_m: float):  # fmt: skip
+    """Which robot bodies touch the floor (contacts with the world body below ``max_height_m``,
+    which excludes the net, whose mesh starts 0.76 m up).
+
+    Returns:
+        (feet_on_floor (2,) bool in ``foot_indices`` order, other_body_on_floor bool).
+    """
+    touching = set()
+    for i in range(contact_results.num_point_pair_contacts()):
+        info = contact_results.point_pair_contact_info(i)
+        a, b = int(info.bodyA_index()), int(info.bodyB_index())
+        if world_index in (a, b) and info.contact_point()[2] <= max_height_m:
+            touching.add(b if a == world_index else a)
+    for i in range(contact_results.num_hydroelastic_contacts()):
+        surface = contact_results.hydroelastic_contact_info(i).contact_surface()
+        a, b = geometry_body.get(surface.id_M()), geometry_body.get(surface.id_N())
+        if world_index in (a, b) and surface.centroid()[2] <= max_height_m:
+            touching.add(b if a == world_index else a)
+    feet = np.array([f in touching for f in foot_indices])
+    other = any(t in robot_indices and t not in foot_indices for t in touching)
+    return feet, other
+
+
+class RallyReferee(LeafSystem):
+    """Per-serve judging and running metrics (see the module docstring for the definitions).
+
+    Input ports:
+        body_poses (abstract list[RigidTransform]): ``plant.get_body_poses_output_port()``.
+        body_spatial_velocities (abstract list[SpatialVelocity]):
+            ``plant.get_body_spatial_velocities_output_port()``.
+        contact_results (abstract ContactResults): ``plant.get_contact_results_output_port()``.
+        serve_record (14): ServeMachine's ``serve_record`` (a new serve_index starts a serve).
+        racket_hit (19): RacketImpact's ``hit`` (latched; a new ``count`` is a new hit;
+            ``side`` +1 forehand face).
+
+    Output ports:
+        outcomes (abstract list[ServeOutcome]): every judged serve, in order.
+        metrics (9): ``MetricsView``: serves, hits, successes, sr, sr_f, sr_b, sr_j, ac, falls.
+
+    State (discrete, in the Context): the current serve's tracking and a table of up to
+    ``max_serves`` outcomes. A periodic discrete update at ``period_s`` (the physics step by
+    default, so contacts and crossings are seen at the step they happen).
+    """
+
+    def __init__(self, plant, handles, court, shuttle_radius_m: float, *,
+                 period_s: float = 1e-3, pelvis_min_height_m: float = 0.45,
+                 floor_contact_height_m: float = 0.05, landing_tolerance_m: float = 0.005,
+                 max_serves: int = 2000):  # fmt: skip
+        """Args:
+            plant: the finalized MultibodyPlant; handles: ``G1PlantHandles``.
+            court: ``CourtGeometry``; shuttle_radius_m: the shuttle's contact radius (m).
+            period_s: judging period (s).
+            pelvis_min_height_m: pelvis origin below this is a fall (standing: ~0.78 m).
+            floor_contact_height_m: contacts with the world below this height are the floor's.
+            landing_tolerance_m: landed when z <= shuttle radius + this.
+            max_serves: capacity of the outcome table (more raises a clear error).
+        """
+        super().__init__()
+        self._court = court
+        self._r = float(shuttle_radius_m)
+        self._period_s = float(period_s)
+        self._pelvis_min = float(pelvis_min_height_m)
+        self._floor_h = float(floor_contact_height_m)
+        self._land_z = self._r + float(landing_tolerance_m)
+        self._cap = int(max_serves)
+        self._shuttle = int(handles.shuttle.index())
+        self._pelvis = int(handles.pelvis.index())
+        self._feet = tuple(int(f.index()) for f in handles.feet)
+        self._world = int(plant.world_body().index())
+        excluded = {self._shuttle, int(handles.racket.index())}
+        self._robot = frozenset(int(i) for i in plant.GetBodyIndices(handles.model_instance)
+                                if int(i) not in excluded)  # fmt: skip
+        self._geometry_body = {}
+        for i in range(plant.num_bodies()):
+            body = plant.get_body(type(handles.shuttle.index())(i))
+            for gid in plant.GetCollisionGeometriesForBody(body):
+                self._geometry_body[gid] = i
+
+        self._poses = self.DeclareAbstractInputPort("body_poses",
+                                                    AbstractValue.Make([RigidTransform()]))
+        self._velocities = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self._contacts = self.DeclareAbstractInputPort("contact_results",
+                                                       AbstractValue.Make(ContactResults()))
+        self._serve = self.DeclareVectorInputPort("serve_record", SERVE_RECORD_SIZE)
+        self._hit = self.DeclareVectorInputPort("racket_hit", len(RACKET_HIT_FIELDS))
+        x0 = _TrackView(np.zeros(len(_TrackView.get_fields())))
+        x0.serve_index = -1
+        self._track = self.DeclareDiscreteState(x0[:])
+        self._table = self.DeclareDiscreteState(self._cap * _NO)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self.DeclareAbstractOutputPort("outcomes", lambda: AbstractValue.Make([]),
+                                       self._calc_outcomes, prerequisites_of_calc=xd)  # fmt: skip
+        self.DeclareVectorOutputPort("metrics", BasicVector(METRICS_SIZE), self._calc_metrics,
+                                     prerequisites_of_calc=xd)  # fmt: skip
+
+    # ---- judging ----------------------------------------------------------------------------
+
+    def _record(self, s, table, outcome: Outcome, land_xy=(0.0, 0.0), predicted=False) -> None:
+        n = int(s.n_outcomes)
+        if n >= self._cap:
+            raise RuntimeError(f"RallyReferee: more than max_serves={self._cap} serves; "
+                               "construct it with a larger max_serves")  # fmt: skip
+        table[n] = [s.serve_index, s.serve_t_s, s.contact_t_s, int(outcome), s.stroke,
+                    land_xy[0], land_xy[1], s.fell, float(predicted)]  # fmt: skip
+        s.n_outcomes = n + 1
+        s.phase = _IDLE
+
+    def _judge_landing(self, s, table, x, y, predicted=False) -> None:
+        if s.phase == _INCOMING:
+            self._record(s, table, Outcome.MISS, (x, y), predicted)
+        elif s.net_cleared > 0.5:
+            ok = bool(self._court.in_landing_region(x, y))
+            self._record(s, table, Outcome.SUCCESS if ok else Outcome.OUT, (x, y), predicted)
+        else:
+            self._record(s, table, Outcome.NET, (x, y), predicted)
+
+    def _check_net(self, s, p_prev, p) -> None:
+        """First crossing of x = 0 toward +x after contact, interpolated between samples."""
+        if s.net_checked > 0.5 or not (p_prev[0] < 0.0 <= p[0]):
+            return
+        a = -p_prev[0] / (p[0] - p_prev[0])
+        y, z = p_prev[1] + a * (p[1] - p_prev[1]), p_prev[2] + a * (p[2] - p_prev[2])
+        s.net_checked = 1.0
+        s.net_cleared = float(z >= self._court.net_height_m and abs(y) <= self._court.net_half_width_m)
+
+    def _finish_by_model(self, s, table) -> None:
+        """A return still flying at the next launch: fly the last seen state to the floor."""
+        p = np.array([s.prev_px, s.prev_py, s.prev_pz])
+        v = np.array([s.prev_vx, s.prev_vy, s.prev_vz])
+        k = max(float(s.k_per_m), 0.0)
+        for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms RK4 steps
+            p1, v1 = rk4_step(p, v, k, 0.005)
+            self._check_net(s, p, p1)
+            if p1[2] <= self._land_z:
+                a = (p[2] - self._land_z) / max(p[2] - p1[2], 1e-12)
+                self._judge_landing(s, table, p[0] + a * (p1[0] - p[0]), p[1] + a * (p1[1] - p[1]),
+                                    predicted=True)  # fmt: skip
+                return
+            p, v = p1, v1
+        self._record(s, table, Outcome.NET if s.net_cleared < 0.5 else Outcome.OUT,
+                     predicted=True)  # fmt: skip
+
+    def _update(self, context, discrete_state) -> None:
+        s = _TrackView(context.get_discrete_state(self._track).get_value().copy())
+        # ``discrete_state`` arrives holding the current values: write outcome rows in place
+        # (no copy of the whole table per update).
+        table = discrete_state.get_mutable_value(self._table).reshape(self._cap, _NO)
+        t = context.get_time()
+        poses = self._poses.Eval(context)
+        p = np.asarray(poses[self._shuttle].translation())
+        v = np.asarray(self._velocities.Eval(context)[self._shuttle].translational())
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
+            raise ValueError(f"RallyReferee: non-finite shuttle state at t={t:.4f} s: p={p}, v={v}")
+        serve = ServeRecordView(self._serve.Eval(context))
+        hit = RacketHit(self._hit.Eval(context))
+
+        # A new serve: finish the previous one, then track this one.
+        if serve.serve_index > s.serve_index + 0.5:
+            if s.phase == _RETURNED and s.prev_valid > 0.5:
+                self._finish_by_model(s, table)
+            elif s.phase == _INCOMING:
+                self._record(s, table, Outcome.MISS)
+            s.serve_index, s.serve_t_s = serve.serve_index, serve.t_s
+            s.phase, s.contact_t_s, s.stroke = _INCOMING, -1.0, float(Stroke.NONE)
+            s.net_cleared = s.net_checked = s.fell = 0.0
+            s.k_per_m = serve.k_per_m
+            s.prev_valid = 0.0  # the shuttle was just teleported to the launch point
+
+        feet, other = floor_contacts(self._contacts.Eval(context), self._geometry_body,
+                                     self._world, self._feet, self._robot, self._floor_h)  # fmt: skip
+        fallen = poses[self._pelvis].translation()[2] < self._pelvis_min or other
+        if fallen and s.fallen < 0.5:
+            s.falls += 1
+            s.fell = 1.0 if s.phase != _IDLE else s.fell
+            if s.phase == _INCOMING:
+                self._record(s, table, Outcome.FALL)
+        s.fallen = float(fallen)
+
+        first_contact = False
+        if hit.count > s.hit_count_seen + 0.5:
+            s.hit_count_seen = hit.count
+            if s.phase == _INCOMING:
+                first_contact = True
+                s.phase, s.contact_t_s = _RETURNED, hit.t_s
+                if not feet.any():
+                    s.stroke = float(Stroke.J)
+                else:
+                    s.stroke = float(Stroke.F if hit.side > 0.0 else Stroke.B)
+        if s.phase == _RETURNED and s.prev_valid > 0.5 and not first_contact:
+            self._check_net(s, np.array([s.prev_px, s.prev_py, s.prev_pz]), p)
+
+        if s.phase != _IDLE and p[2] <= self._land_z:
+            self._judge_landing(s, table, p[0], p[1])
+
+        s.prev_valid, s.prev_t_s = 1.0, t
+        s.prev_px, s.prev_py, s.prev_pz = p
+        s.prev_vx, s.prev_vy, s.prev_vz = v
+        discrete_state.set_value(self._track, s[:])
+
+    # ---- outputs ----------------------------------------------------------------------------
+
+    def outcomes(self, context) -> list[ServeOutcome]:
+        """The judged serves so far (same as the ``outcomes`` port)."""
+        s = _TrackView(context.get_discrete_state(self._track).get_value())
+        table = context.get_discrete_state(self._table).get_value().reshape(self._cap, _NO)
+        return [ServeOutcome(serve_index=int(r[0]), serve_t_s=float(r[1]), contact_t_s=float(r[2]),
+                             outcome=Outcome(int(r[3])), stroke=Stroke(int(r[4])),
+                             landing_xy_m=(float(r[5]), float(r[6])), fell=bool(r[7] > 0.5),
+                             predicted=bool(r[8] > 0.5))
+                for r in table[: int(s.n_outcomes)]]  # fmt: skip
+
+    def _calc_outcomes(self, context, output) -> None:
+        output.set_value(self.outcomes(context))
+
+    def _calc_metrics(self, context, output) -> None:
+        falls = int(_TrackView(context.get_discrete_state(self._track).get_value()).falls)
+        output.SetFromVector(compute_metrics(self.outcomes(context), falls))
