@@ -88,7 +88,8 @@ class MocapEstimator(LeafSystem):
     """
 
     def __init__(self, config, shuttle_body_index, base_body_index, seed: int | None = None,
-                 base_marker_baseline_m: float = 0.2):  # fmt: skip
+                 base_marker_baseline_m: float = 0.2,
+                 plant_time_step_s: float | None = None):  # fmt: skip
         """Args:
             config: ``HbConfig`` (mocap, shuttle, seed used).
             shuttle_body_index, base_body_index: indices into ``body_poses`` (e.g.
@@ -96,10 +97,17 @@ class MocapEstimator(LeafSystem):
             seed: noise/dropout seed; default ``config.seed``.
             base_marker_baseline_m: spacing of the base markers; the heading noise is
                 noise_std / baseline (rad).
+            plant_time_step_s: pass ``plant.time_step()`` when the poses come from a discrete
+                plant. Between its steps t_n < t < t_n+1 a discrete plant holds x(t_n+1) (the
+                step's result), so a frame read at t is the state at t_n+1: frames are then
+                taken off the step grid (phase 0.36 h) and stamped with t_n+1. Without it
+                (continuous plant, fixed inputs) a frame is stamped with the context time.
         """
         super().__init__()
         m = config.mocap
         self._period_s = 1.0 / m.rate_hz
+        self._plant_h = None if not plant_time_step_s else float(plant_time_step_s)
+        offset_s = 0.0 if self._plant_h is None else 0.3618 * self._plant_h
         self._sigma_m = float(m.noise_std_m)
         self._sigma_yaw = self._sigma_m / base_marker_baseline_m
         self._p_drop = float(m.dropout_probability)
@@ -125,7 +133,7 @@ class MocapEstimator(LeafSystem):
         # Window buffer: times (W), positions (3W), flags (W: 1 = a frame of the current segment).
         self._buffer = self.DeclareDiscreteState(5 * self._window)
         self._history = self.DeclareDiscreteState(3 * HISTORY_LENGTH)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, offset_s, self._update)
 
         xd = {self.xd_ticket()}
         self.DeclareVectorOutputPort("planner_observation", BasicVector(PLANNER_OBSERVATION_SIZE),
@@ -151,6 +159,8 @@ class MocapEstimator(LeafSystem):
         W = self._window
         buf_t, buf_p, buf_f = buf[:W], buf[W:4 * W].reshape(W, 3), buf[4 * W:]
         t = context.get_time()
+        if self._plant_h is not None:  # the time of the plant state this frame sees
+            t = np.ceil(t / self._plant_h - 1e-9) * self._plant_h
 
         # Fixed draws per frame from a per-frame seeded stream: same seed -> same frames.
         rng = np.random.default_rng([self._seed, _MOCAP_STREAM, int(s.tick)])
@@ -276,8 +286,8 @@ class MocapEstimator(LeafSystem):
         v = np.array([s.est_vx, s.est_vy, s.est_vz])
         if s.est_valid < 0.5:
             return np.zeros(3), np.zeros(3), 0.0
-        dt = context.get_time() - s.est_t_s
-        if dt > 0.0:
+        dt = context.get_time() - s.est_t_s  # < 0 by up to a plant step for stamped frames
+        if dt != 0.0:
             p, v = rk4_step(p, v, float(s.anchor_k), dt)
         return p, v, 1.0
 

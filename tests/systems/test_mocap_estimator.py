@@ -174,8 +174,9 @@ def test_observation_layout_hand_computed():
 
 
 def test_estimator_in_a_diagram_with_the_plant(cfg):
-    """Wired to a MultibodyPlant's body_poses output, simulated: the estimate follows the plant's
-    own shuttle (with drag from ShuttleAerodynamics)."""
+    """Wired to a discrete MultibodyPlant's body_poses output, simulated: the estimate follows
+    the plant's own shuttle (drag from ShuttleAerodynamics), frames stamped on the plant's step
+    grid (a frame stamped with the event time instead would be up to 1 ms off)."""
     from pydrake.multibody.math import SpatialVelocity
     from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import SpatialInertia
@@ -189,7 +190,8 @@ def test_estimator_in_a_diagram_with_the_plant(cfg):
     body = plant.AddRigidBody("shuttle", SpatialInertia.SolidSphereWithMass(0.005, 0.014))
     plant.Finalize()
     aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, body, k_per_m=0.2))
-    est = builder.AddSystem(MocapEstimator(cfg, body.index(), plant.world_body().index()))
+    est = builder.AddSystem(MocapEstimator(cfg, body.index(), plant.world_body().index(),
+                                           plant_time_step_s=plant.time_step()))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(aero.GetOutputPort("spatial_forces"),
@@ -207,6 +209,6 @@ def test_estimator_in_a_diagram_with_the_plant(cfg):
     X = plant.EvalBodyPoseInWorld(pc, body)
     V = plant.EvalBodySpatialVelocityInWorld(pc, body)
     assert e[6] == 1.0
-    assert np.linalg.norm(e[:3] - X.translation()) < 0.005
+    assert np.linalg.norm(e[:3] - X.translation()) < 0.003
     assert np.linalg.norm(e[3:6] - V.translational()) < 0.1
     assert est.GetOutputPort("estimator_status").Eval(ec)[4] == pytest.approx(0.2, abs=0.03)
