@@ -56,12 +56,12 @@ striker:
   arm_kp_scale: 20.0
   arm_kd_scale: 5.0
   planning_rate_hz: 50.0
-  swing_duration_s: 0.30
-  follow_through_s: 0.20
-  recover_s: 0.50
+  swing_duration_s: 0.40
+  follow_through_s: 0.30
+  recover_s: 0.80
   prepare_min_s: 0.15
   timing_lead_s: 0.0
-  return_target_xy_m: [2.0, 0.0]
+  return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.0
   net_clearance_m: 0.2
   max_racket_speed_mps: 8.0
@@ -69,13 +69,14 @@ striker:
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
   ik_base_weight: 1000.0
+  ik_waist_weight_scale: 20.0
   ik_com_margin_m: 0.05
   replan_position_m: 0.03
   replan_time_s: 0.01
   commit_before_hit_s: 0.12
   backhand_y_offset_m: 0.10
   balance_rate_hz: 200.0
-  balance_gain: 0.2
+  balance_gain: 0.0
   balance_max_rad: 0.2
   ready_racket_offset_m: [0.30, -0.30, 1.10]
   ready_transition_s: 1.0

@@ -132,6 +132,7 @@ class StrikerConfig:
     ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
     ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
     ik_base_weight: float = param(0.0, 1.0e6, doc="pelvis pose kept: legs hold the stance")
+    ik_waist_weight_scale: float = param(0.0, 1000.0, doc="x posture weight on the waist")
     ik_com_margin_m: float = param(0.0, 0.08, unit="m",
                                    doc="CoM this far inside the support polygon at the hit")
     replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")

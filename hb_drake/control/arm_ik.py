@@ -1,0 +1,105 @@
+"""Hit-posture IK of the model-based striker: Drake ``InverseKinematics`` over the waist and the
+right arm only, the stance (floating base, legs, left arm) held where it is.
+
+Why not the whole-body ``hb_drake.kinematics.racket_ik.solve_racket_pose`` (which the striker
+used first): that IK may move the base and legs (feet stay planted, CoM stays in the support
+polygon), and on the bench its solutions crouched, twisted the waist to its limits and moved the
+pelvis; executed on the stiff stance, those posture changes tipped the robot. Holding the legs
+and base makes "feet planted" exact and leaves the stance the stiff-gain controller is known to
+hold; the posture cost keeps the waist near upright (it twists the 20 kg upper body) and the arm
+near the ready posture (the smaller the swing, the smaller the reaction on the stance).
+
+Constraints: racket centre within ``position_tol_m`` of the target; the chosen face's normal
+(+z_R forehand, -z_R backhand) within ``normal_tol_deg`` of the wanted normal; joint limits.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import SnoptSolver, SolverOptions, Solve
+
+from hb_drake.models.robot_table import JOINT_NAMES
+
+_FACE_Z = {"forehand": 1.0, "backhand": -1.0}
+# The joints the striker's IK may move (the rest of q is held).
+# Waist roll/pitch stay held: swinging the torso's mass fore-aft or sideways moves the centre of
+# pressure more than the 0.17 m sole allows (measured: forward tipping on the bench).
+SWING_JOINT_NAMES = ("waist_yaw_joint", "right_shoulder_pitch_joint", "right_shoulder_roll_joint",
+                     "right_shoulder_yaw_joint", "right_elbow_joint", "right_wrist_roll_joint",
+                     "right_wrist_pitch_joint", "right_wrist_yaw_joint")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ArmIkResult:
+    """success (solver and FK check), q (plant q), solve_time_s, info (errors, face)."""
+
+    success: bool
+    q: np.ndarray
+    solve_time_s: float
+    info: dict = field(default_factory=dict)
+
+
+def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: str, *,
+                   q_nominal_joints: np.ndarray, joint_weights: np.ndarray,
+                   position_tol_m: float = 0.01, normal_tol_deg: float = 10.0,
+                   q_seed=None, max_iterations: int = 200) -> ArmIkResult:  # fmt: skip
+    """Racket centre at ``p_W_target`` with the ``face`` normal near ``n_W_target``, moving only
+    ``SWING_JOINT_NAMES``; everything else stays at ``plant_context``'s q.
+
+    Args:
+        q_nominal_joints: (29,) JOINT_NAMES-order posture the cost pulls toward, rad.
+        joint_weights: (29,) weights of the squared deviation from it (only swing joints count).
+        q_seed: plant q warm start (default ``plant_context``'s q).
+    """
+    t0 = time.perf_counter()
+    if face not in _FACE_Z:
+        raise ValueError(f"face must be forehand or backhand, got {face!r}")
+    ik = InverseKinematics(plant, with_joint_limits=True)
+    ik.get_mutable_context().SetTimeStateAndParametersFrom(plant_context)
+    q = ik.q()
+    prog = ik.get_mutable_prog()
+    q_ref = plant.GetPositions(plant_context)
+    q_idx = handles.joint_position_indices(plant)
+    free = np.zeros(plant.num_positions(), bool)
+    for name in SWING_JOINT_NAMES:
+        free[q_idx[JOINT_NAMES.index(name)]] = True
+    held = np.nonzero(~free)[0]
+    prog.AddBoundingBoxConstraint(q_ref[held], q_ref[held], q[held])
+    R = handles.racket.body_frame()
+    W = plant.world_frame()
+    ik.AddPointToPointDistanceConstraint(R, np.zeros(3), W, np.asarray(p_W_target, float),
+                                         0.0, float(position_tol_m))  # fmt: skip
+    ik.AddAngleBetweenVectorsConstraint(W, np.asarray(n_W_target, float), R,
+                                        np.array([0.0, 0.0, _FACE_Z[face]]), 0.0,
+                                        np.deg2rad(normal_tol_deg))  # fmt: skip
+    fi = np.nonzero(free)[0]
+    w_full = np.zeros(plant.num_positions())
+    q_nom_full = q_ref.copy()
+    w_full[q_idx] = joint_weights
+    q_nom_full[q_idx] = q_nominal_joints
+    prog.AddQuadraticErrorCost(np.diag(w_full[fi]), q_nom_full[fi], q[fi])
+    q0 = np.asarray(q_seed if q_seed is not None else q_ref, float).copy()
+    q0[held] = q_ref[held]
+    opts = SolverOptions()
+    opts.SetOption(SnoptSolver.id(), "Major iterations limit", int(max_iterations))
+    result = Solve(prog, q0, opts)
+    q_sol = result.GetSolution(q)
+    q_sol[held] = q_ref[held]
+    # Forward-kinematics check of the returned q (not the solver's word).
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q_sol)
+    X_WR = plant.EvalBodyPoseInWorld(ctx, handles.racket)
+    n_W = X_WR.rotation().matrix()[:, 2] * _FACE_Z[face]
+    n_t = np.asarray(n_W_target, float) / np.linalg.norm(n_W_target)
+    pos_err = float(np.linalg.norm(X_WR.translation() - np.asarray(p_W_target, float)))
+    ang_err = float(np.rad2deg(np.arccos(np.clip(n_W @ n_t, -1.0, 1.0))))
+    ok = bool(result.is_success() and pos_err <= position_tol_m + 1e-3
+              and ang_err <= normal_tol_deg + 0.5)  # fmt: skip
+    info = dict(face=face, position_error_m=pos_err, normal_error_deg=ang_err,
+                p_W_racket_m=X_WR.translation().tolist(),
+                cost=float(result.get_optimal_cost()) if result.is_success() else np.inf)
+    return ArmIkResult(ok, q_sol, time.perf_counter() - t0, info)

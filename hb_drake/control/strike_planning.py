@@ -1,0 +1,179 @@
+"""Pure strike-planning functions of the model-based striker (no Drake systems here).
+
+Everything in the court frame C (= Drake's world frame W in this project), SI units.
+
+  1. :func:`return_velocity` — the shuttle exit velocity that lands a return at a target point in
+     the opponent's singles region, over the net, under the project's flight model
+     (``hb_drake.physics.drag``).
+  2. :func:`racket_for_exit` — inverts the string-bed model (``hb_drake.physics.impact``): the
+     face normal n and racket speed s (racket point moving at s n) that turn the incoming
+     shuttle velocity into that exit velocity.
+  3. :func:`swing_knots` — the knot times of a swing that arrives at the hit time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.impact import StringBedParams, impact_velocity
+from hb_drake.physics.serve_solver import solve_launch_velocity
+
+_FLIGHT_DT_S = 0.005  # RK4 step of the planning roll-outs (error << 1 mm over 2 s at k ~ 0.2)
+
+
+def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIGHT_DT_S):
+    """(p, v) after ``duration_s`` of drag flight (RK4 at ``dt_s``, last step shortened)."""
+    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    n = int(np.floor(duration_s / dt_s))
+    for _ in range(n):
+        p, v = rk4_step(p, v, k_per_m, dt_s)
+    rest = duration_s - n * dt_s
+    if rest > 1e-12:
+        p, v = rk4_step(p, v, k_per_m, rest)
+    return p, v
+
+
+def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0) -> float:
+    """Height (m) at which a flight from (p0, v0) crosses the net plane x = 0 (-inf if it does
+    not reach it before landing or ``t_max_s``)."""
+    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    t = 0.0
+    while t < t_max_s and p[2] > 0.0:
+        p1, v1 = rk4_step(p, v, k_per_m, _FLIGHT_DT_S)
+        if p[0] < 0.0 <= p1[0]:
+            s = -p[0] / (p1[0] - p[0])
+            return float(p[2] + s * (p1[2] - p[2]))
+        p, v, t = p1, v1, t + _FLIGHT_DT_S
+    return -np.inf
+
+
+def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0) -> np.ndarray:
+    """Where (x, y, 0) a flight from (p0, v0) meets the floor (linear interpolation)."""
+    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    t = 0.0
+    while t < t_max_s:
+        p1, v1 = rk4_step(p, v, k_per_m, _FLIGHT_DT_S)
+        if p1[2] <= 0.0:
+            s = p[2] / (p[2] - p1[2])
+            return p + s * (p1 - p)
+        p, v, t = p1, v1, t + _FLIGHT_DT_S
+    return np.full(3, np.nan)
+
+
+@dataclass(frozen=True)
+class ReturnPlan:
+    """Exit velocity of a planned return and what it achieves under the nominal drag.
+
+    Attributes:
+        v_out_C_mps: shuttle velocity just after the hit (3,).
+        landing_C_m: predicted landing point (3,).
+        net_height_margin_m: predicted height over the net tape at x = 0 (m).
+        flight_time_s: planned hit-to-landing time (s).
+    """
+
+    v_out_C_mps: np.ndarray
+    landing_C_m: np.ndarray
+    net_height_margin_m: float
+    flight_time_s: float
+
+
+def return_velocity(p_hit_C_m, target_xy_m, flight_time_s: float, k_per_m: float,
+                    net_height_m: float, clearance_m: float) -> ReturnPlan:  # fmt: skip
+    """Exit velocity landing a return at ``target_xy_m`` (z = 0) after about ``flight_time_s``,
+    clearing the net tape by ``clearance_m``.
+
+    Tries the given flight time and up to five longer ones (a higher arc) until the net is
+    cleared; returns the last candidate if none clears it (the caller sees the margin).
+    """
+    target = np.array([target_xy_m[0], target_xy_m[1], 0.0])
+    plan = None
+    for i in range(6):
+        T = flight_time_s * (1.0 + 0.15 * i)
+        v0 = solve_launch_velocity(p_hit_C_m, target, T, k_per_m)
+        margin = net_crossing_height(p_hit_C_m, v0, k_per_m) - net_height_m
+        plan = ReturnPlan(v0, landing_point(p_hit_C_m, v0, k_per_m), float(margin), T)
+        if margin >= clearance_m:
+            break
+    return plan
+
+
+@dataclass(frozen=True)
+class RacketStrike:
+    """What the racket must do at the hit.
+
+    Attributes:
+        n_W: unit face normal, pointing toward the incoming shuttle's side (3,).
+        v_racket_W_mps: velocity of the string-bed centre at the hit (3,) (= speed * n_W).
+        speed_mps: racket speed along ``n_W`` (m/s).
+        exit_error_mps: |impact_velocity(...) - v_out| of the solution (m/s).
+    """
+
+    n_W: np.ndarray
+    v_racket_W_mps: np.ndarray
+    speed_mps: float
+    exit_error_mps: float
+
+
+def _unit(theta_phi):
+    th, ph = theta_phi
+    return np.array([np.cos(ph) * np.cos(th), np.cos(ph) * np.sin(th), np.sin(ph)])
+
+
+def racket_for_exit(v_in_W_mps, v_out_W_mps, params: StringBedParams,
+                    max_speed_mps: float) -> RacketStrike:  # fmt: skip
+    """Face normal n and racket speed s (racket moving at s n) so that the string-bed model maps
+    the incoming shuttle velocity to ``v_out`` (least squares over n's two angles and s).
+
+    The impulse on the shuttle is along n when the contact sticks, so the initial guess is
+    n = unit(v_out - v_in); ``impact_velocity`` itself is what is inverted (friction included).
+    """
+    v_in = np.asarray(v_in_W_mps, float)
+    v_out = np.asarray(v_out_W_mps, float)
+    d = v_out - v_in
+    n0 = d / max(np.linalg.norm(d), 1e-9)
+    e = params.restitution
+    s0 = np.clip(((v_out @ n0) + e * (v_in @ n0)) / (1.0 + e), 0.0, max_speed_mps)
+    x0 = np.array([np.arctan2(n0[1], n0[0]), np.arcsin(np.clip(n0[2], -1, 1)), s0])
+
+    def resid(x):
+        n = _unit(x[:2])
+        return impact_velocity(v_in, x[2] * n, n, params) - v_out
+
+    sol = least_squares(resid, x0, bounds=([-np.inf, -np.pi / 2, 0.0],
+                                           [np.inf, np.pi / 2, max_speed_mps]),
+                        xtol=1e-8, ftol=1e-10, max_nfev=200)  # fmt: skip
+    n = _unit(sol.x[:2])
+    return RacketStrike(n, sol.x[2] * n, float(sol.x[2]), float(np.linalg.norm(sol.fun)))
+
+
+def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
+                max_speed_mps: float) -> float:  # fmt: skip
+    """Best racket speed s along a fixed normal ``n_W`` for the wanted exit velocity (1-D)."""
+    n = np.asarray(n_W, float) / np.linalg.norm(n_W)
+    v_in = np.asarray(v_in_W_mps, float)
+    v_out = np.asarray(v_out_W_mps, float)
+    sol = least_squares(lambda s: impact_velocity(v_in, s[0] * n, n, params) - v_out,
+                        [1.0], bounds=([0.0], [max_speed_mps]))  # fmt: skip
+    return float(sol.x[0])
+
+
+def swing_knots(t_now_s: float, t_hit_s: float, swing_s: float, prepare_min_s: float,
+                follow_s: float, recover_s: float) -> tuple[float, float, float, float, float]:
+    """Knot times (t_now, t_windup, t_hit, t_rest, t_ready) of a swing arriving at ``t_hit_s``.
+
+    The wind-up is reached ``swing_s`` before the hit; when there is less time than
+    ``prepare_min_s + swing_s``, the swing is shortened (down to a third of ``swing_s``) and the
+    preparation gets what is left, so the hit time is always kept.
+    """
+    avail = t_hit_s - t_now_s
+    swing = min(swing_s, max(avail - prepare_min_s, swing_s / 3.0))
+    prep = max(avail - swing, 1e-3)
+    swing = avail - prep
+    if swing <= 1e-3:
+        raise ValueError(f"no time to swing: hit in {avail:.3f} s")
+    t_w = t_now_s + prep
+    return t_now_s, t_w, t_hit_s, t_hit_s + follow_s, t_hit_s + follow_s + recover_s
