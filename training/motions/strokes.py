@@ -227,11 +227,11 @@ def default_scripts() -> tuple[StrokeScript, ...]:
     r_lunge = FootPlacement(0.32, -0.28, -0.3)
     lunge = StrokeScript("footwork_lunge_lift", "footwork", (
         _ready(0.0), _ready(0.2), _ready(0.5),
-        Key(0.96, right=r_lunge, racket_p_S_m=(0.2, -0.6, 0.9), racket_tol_m=0.05,
+        Key(1.06, right=r_lunge, racket_p_S_m=(0.15, -0.6, 0.95), racket_tol_m=0.05,
             pelvis_z_m=0.64, posture={**CROUCH, "waist_yaw_joint": -0.3}),
         Key(1.2, right=r_lunge, racket_p_S_m=(0.6, -0.5, 0.75), face="+z", hit=True,
             pelvis_z_m=0.62, posture=CROUCH),
-        Key(1.44, right=r_lunge, racket_p_S_m=(0.45, -0.15, 1.15), racket_tol_m=0.06,
+        Key(1.34, right=r_lunge, racket_p_S_m=(0.5, -0.15, 1.15), racket_tol_m=0.06,
             pelvis_z_m=0.64, posture={**CROUCH, "waist_yaw_joint": 0.3}),
         _ready(1.9, right=r_lunge, pelvis_z_m=0.68),
         _ready(2.4), _ready(2.7),

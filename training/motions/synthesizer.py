@@ -49,6 +49,9 @@ GRAVITY_MPS2 = 9.81
 VELOCITY_LIMIT_FRACTION = 0.9
 
 PLANTED, SWING, AIR = "planted", "swing", "air"
+# Keys after the first pull the arms (joints without a posture hint) toward the previous key's
+# solution instead of the ready posture, so consecutive keys stay on one arm branch.
+ARM_CONTINUITY = True
 
 
 class SynthesisError(RuntimeError):
@@ -218,6 +221,12 @@ def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[
             guess = qs[fl.takeoff].copy()
             guess[cp.q_base_idx[6]] += spec.com_point_m[2] - c0[2]
         q_nom = _nominal_q(cp, script.keys[k], xy, q_template)
+        prev = next((qs[j] for j in range(k - 1, -1, -1) if qs[j] is not None), None)
+        if prev is not None and ARM_CONTINUITY:
+            hinted = {**script.keys[k].posture}
+            for i, n in enumerate(JOINT_NAMES):
+                if ("shoulder" in n or "elbow" in n or "wrist" in n) and n not in hinted:
+                    q_nom[cp.q_joint_idx[i]] = prev[cp.q_joint_idx[i]]
         if guess is None:
             guess = q_nom
         qs[k] = solve_pose(cp, spec, q_nom, guess, weights,
