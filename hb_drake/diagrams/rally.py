@@ -159,12 +159,14 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     impact = add(RacketImpact(plant, robot, config=config), "racket_impact")
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
                     "mocap_estimator")
-    referee = add(RallyReferee(plant, robot, config), "rally_referee")
+    referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
+                               period_s=config.sim.time_step_s), "rally_referee")
     mux = add(ExternallyAppliedSpatialForceMultiplexer(2), "force_mux")
 
     # Shuttle forces: drag + string-bed impulse -> the plant.
     _connect_aerodynamics(builder, plant, robot, serve_machine, aero)
     builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
+    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"), impact.GetInputPort("drag_k_per_m"))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     impact.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(aero.GetOutputPort("spatial_forces"), mux.get_input_port(0))
@@ -239,10 +241,13 @@ def _connect_estimator(builder, plant, robot, estimator) -> None:
 
 
 def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee) -> None:
-    builder.Connect(plant.get_state_output_port(robot.model_instance),
-                    referee.GetInputPort("plant_state"))  # fmt: skip
+    builder.Connect(plant.get_body_poses_output_port(), referee.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    referee.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    builder.Connect(plant.get_contact_results_output_port(),
+                    referee.GetInputPort("contact_results"))  # fmt: skip
     builder.Connect(serve_machine.GetOutputPort("serve_record"), referee.GetInputPort("serve_record"))
-    builder.Connect(impact.GetOutputPort("hit"), referee.GetInputPort("hit"))
+    builder.Connect(impact.GetOutputPort("hit"), referee.GetInputPort("racket_hit"))
 
 
 # ------------------------------------------------------------------------------------------
@@ -334,26 +339,27 @@ def _outcomes(handles: RallyHandles, root_context) -> list:
     return list(handles.referee.GetOutputPort("outcomes").Eval(ref_ctx))
 
 
+_INT_METRICS = ("serves", "hits", "successes", "falls")
+
+
 def _metrics(handles: RallyHandles, root_context) -> dict:
+    from hb_drake.systems.rally_referee import MetricsView
+
     ref_ctx = handles.referee.GetMyContextFromRoot(root_context)
     m = handles.referee.GetOutputPort("metrics").Eval(ref_ctx)
-    return handles.referee.metrics_dict(m) if hasattr(handles.referee, "metrics_dict") else dict(m)
+    names = MetricsView.get_fields()
+    return {n: (int(round(x)) if n in _INT_METRICS else float(x)) for n, x in zip(names, m)}
 
 
 def _merge_outcomes(serves: list[dict], outcomes: list) -> None:
+    """Copy the referee's judged outcomes into the per-serve records (codes as strings:
+    outcome = the ``Outcome`` name in lower case, stroke F/B/J/none, contact_t NaN if none)."""
     for rec in outcomes:
-        j = int(_get(rec, "serve_index"))
+        j = int(rec.serve_index)
         if 0 <= j < len(serves):
-            ct = _get(rec, "contact_t", np.nan)
-            serves[j]["contact_t"] = float(np.nan if ct is None else ct)
-            serves[j]["outcome"] = str(_get(rec, "outcome"))
-            serves[j]["stroke"] = str(_get(rec, "stroke", "none"))
-
-
-def _get(rec, name, default=None):
-    if isinstance(rec, dict):
-        return rec.get(name, default)
-    return getattr(rec, name, default)
+            serves[j]["contact_t"] = float(rec.contact_t_s) if rec.contact_t_s >= 0 else np.nan
+            serves[j]["outcome"] = rec.outcome.name.lower()
+            serves[j]["stroke"] = "none" if rec.stroke.name == "NONE" else rec.stroke.name
 
 
 def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
@@ -390,7 +396,6 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
     set_home_state(h.plant, plant_ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     machine_ctx = h.serve_machine.GetMyMutableContextFromRoot(root)
-    impact_ctx = h.impact.GetMyMutableContextFromRoot(root)
     chunker = _Chunker(diagram, h)
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
                             with_z=h.low_level is not None)  # fmt: skip
@@ -434,7 +439,6 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
                 on_serve(j)
             record = h.serve_machine.serve(machine_ctx)
             launch_shuttle(h.plant, plant_ctx, h.robot.shuttle, record)
-            h.impact.set_drag_k(impact_ctx, record.k_per_m)
             writer.serves.append(record.as_log_dict())
             bar.update(1)
             bar.set_postfix(t=f"{t_serve:.1f}s", rtf=f"{t_serve / max(state['wall_s'], 1e-9):.2f}")

@@ -1,0 +1,70 @@
+"""The replay renders from a saved rally log and from a truncated one, headless."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hb_drake.config import load_config
+from hb_drake.diagrams.rally import run_rally
+from hb_drake.diagrams.rally_log import RallyLogError, load_rally_log
+from hb_drake.diagrams.replay import main, render_replay
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    cfg = load_config(overrides={"serve": {"interval_range_s": [0.5, 0.5]},
+                                 "rally": {"tail_s": 0.5, "replay_max_frames": 20}})  # fmt: skip
+    out = tmp_path_factory.mktemp("rally")
+    run_rally(cfg, serves=2, out_dir=out, progress=False, render=True)
+    return out
+
+
+def _check_files(files):
+    from PIL import Image
+
+    for name in ("animation", "shuttle_trajectory", "racket_speed", "joint_torques", "outcomes"):
+        assert files[name].is_file() and files[name].stat().st_size > 1000, name
+    gif = Image.open(files["animation"])
+    assert gif.n_frames >= 5
+
+
+def test_rally_renders_its_replay(run_dir):
+    for f in ("replay.gif", "shuttle_trajectory.png", "outcomes.png"):
+        assert (run_dir / f).is_file()
+
+
+def test_replay_from_saved_log(run_dir, tmp_path, capsys):
+    assert main([str(run_dir / "rally_log.npz"), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "2 serve(s) launched of 2 planned" in out and "t = 0.00 .. 1.50 s" in out
+    _check_files({"animation": tmp_path / "replay.gif",
+                  **{n: tmp_path / f"{n}.png" for n in ("shuttle_trajectory", "racket_speed",
+                                                        "joint_torques", "outcomes")}})  # fmt: skip
+
+
+def test_replay_from_truncated_log(run_dir, tmp_path):
+    """A log cut after the first serve (as a crash leaves it) still renders, and says so."""
+    log = load_rally_log(run_dir / "rally_log.npz")
+    keep = log["t"] <= 0.8
+    cut = {k: (v[keep] if k in ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p",
+                                "estimate_v", "pred_cross_t", "pred_cross_p", "pred_valid",
+                                "racket_p", "racket_R", "joint_targets", "tau")
+               else v[:1] if k != "q_names" else v) for k, v in log.items()}  # fmt: skip
+    cut["outcome"] = np.array(["pending"])
+    np.savez(tmp_path / "rally_log.npz", **cut)
+    (tmp_path / "summary.json").write_text(json.dumps(
+        {"serves_planned": 10, "complete": False, "stopped_by": "KeyboardInterrupt"}))
+    res = render_replay(tmp_path / "rally_log.npz", config=load_config(), max_frames=10)
+    assert "1 serve(s) launched of 10 planned (run stopped early: KeyboardInterrupt)" in res.extent
+    assert "0 decided" in res.extent and "t = 0.00 .. 0.80 s" in res.extent
+    _check_files(res.files)
+
+
+def test_replay_refuses_a_broken_log(tmp_path):
+    np.savez(tmp_path / "rally_log.npz", t=np.zeros(3))
+    with pytest.raises(RallyLogError, match="missing keys"):
+        render_replay(tmp_path / "rally_log.npz")
+    assert main([str(tmp_path / "nothing.npz")]) == 2
