@@ -1,0 +1,1 @@
+"""Training tasks on the vectorized env (the ``Task`` protocol of ``training.env``)."""

@@ -1,0 +1,34 @@
+"""Building the Stage 1 environment: worlds configured for the task, the task, the VecEnv."""
+
+from __future__ import annotations
+
+import os
+
+from hb_drake.config import load_config
+from training.config.stage1_schema import Stage1Config
+from training.env import BatchedWorlds, TaskVecEnv, load_env_config
+from training.motions.clip import MotionClip
+from training.tasks.stage1 import Stage1Task
+
+
+def stage1_env_config(cfg: Stage1Config, env_config_path=None):
+    """``env.yaml`` (or ``env_config_path``) with what Stage 1 needs: its tracked bodies, its
+    episode length and no serves (Stage 1 hits virtual targets; the shuttle stays parked)."""
+    return load_env_config(env_config_path, overrides={
+        "tracked_bodies": list(cfg.task.tracked_bodies),
+        "episode_length_s": cfg.task.episode_length_s,
+        "serves_enabled": False,
+    })  # fmt: skip
+
+
+def make_stage1_env(cfg: Stage1Config, *, num_envs: int, seed: int, device: str = "cpu",
+                    backend: str = "cpu", threads: int = 0, clips: list[MotionClip] | None = None,
+                    env_config_path=None) -> TaskVecEnv:  # fmt: skip
+    """The Stage 1 ``TaskVecEnv`` (``threads`` 0 = one rollout thread per CPU core)."""
+    threads = threads or max(1, len(os.sched_getaffinity(0)))
+    worlds = BatchedWorlds(load_config(), num_worlds=num_envs, seed=seed, backend=backend,
+                           threads=threads, env_cfg=stage1_env_config(cfg, env_config_path))
+    task = Stage1Task(cfg, worlds, clips)
+    return TaskVecEnv(worlds, task, device=device,
+                      cfg={"stage": 1, "num_envs": num_envs,
+                           "clips": list(task.ref.names)})  # fmt: skip
