@@ -36,6 +36,10 @@ _HANDLED_WARNINGS = (
     # <option timestep>: Drake takes the step from MultibodyPlantConfig, built from the same
     # config value (sim.physics_rate_hz) that wrote the MJCF's timestep.
     "'timestep' found in a 'option' tag",
+    # <option cone/impratio>: MuJoCo's friction-cone settings; Drake's friction cone is always
+    # the isotropic Coulomb cone that cone="elliptic" gives MuJoCo (hb_drake.models.contact_params).
+    "'cone' found in a 'option' tag",
+    "'impratio' found in a 'option' tag",
     # The floor half-space and deformable contact: this model has no deformable bodies.
     "half spaces are not currently supported for deformable contact",
 )

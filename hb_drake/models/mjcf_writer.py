@@ -64,7 +64,8 @@ def build_mjcf_string(table: RobotTable, court: CourtGeometry, *, shuttle_mass_k
     lines = [
         f'<mujoco model="{table.model_name}">',
         '  <compiler angle="radian"/>',
-        f'  <option timestep="{time_step_s!r}" gravity="0 0 -9.81"/>',
+        f'  <option timestep="{time_step_s!r}" gravity="0 0 -9.81" cone="{table.friction_cone}" '
+        f'impratio="{table.impratio!r}"/>',
         # Contact compliance from the table (MuJoCo reads it; Drake's parser does not, and
         # drake_plant.apply_contact_material sets the point contact derived from it).
         f'  <default><geom solref="{_f(table.solref)}" solimp="{_f(table.solimp)}"/></default>',

@@ -183,6 +183,8 @@ class RobotTable:
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     impact_restitution: float = 0.5
     impact_friction: float = 0.3
+    friction_cone: str = "pyramidal"  # MuJoCo <option cone>; Drake's cone is always isotropic
+    impratio: float = 1.0             # MuJoCo <option impratio>
 
     def joint(self, name: str) -> Joint:
         for b in self.bodies:
@@ -282,7 +284,11 @@ def _parse(raw: dict, sha: str) -> RobotTable:
         solref=_t(raw["contact"].get("solref", (0.02, 1.0))),
         solimp=_t(raw["contact"].get("solimp", (0.9, 0.95, 0.001, 0.5, 2.0))),
         impact_restitution=float(raw.get("impact", {}).get("restitution", 0.5)),
-        impact_friction=float(raw.get("impact", {}).get("friction", 0.3)))  # fmt: skip
+        impact_friction=float(raw.get("impact", {}).get("friction", 0.3)),
+        friction_cone=str(raw["contact"].get("cone", "pyramidal")),
+        impratio=float(raw["contact"].get("impratio", 1.0)))  # fmt: skip
+    if table.friction_cone not in ("pyramidal", "elliptic") or table.impratio < 1.0:
+        raise ValueError(f"{TABLE_PATH}: contact.cone must be pyramidal|elliptic, impratio >= 1")
     if len(table.solref) != 2 or len(table.solimp) != 5:
         raise ValueError(f"{TABLE_PATH}: contact.solref needs 2 numbers, contact.solimp 5")
     if not 0.0 <= table.impact_restitution <= 1.0 or table.impact_friction < 0.0:

@@ -1,0 +1,24 @@
+"""Free shuttle flight, 1.5 s, at several speeds and k: Drake (plant + ShuttleAerodynamics) vs
+MuJoCo (xfrc_applied drag per step), and both vs the analytic RK4 flight model."""
+
+from __future__ import annotations
+
+import pytest
+
+from hb_drake.config import load_config
+from hb_drake.parity.scenarios import free_flight
+
+ISSUE_BOUND_M = 0.005  # issue 7.3: trajectories within 5 mm of each other
+# Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.
+# Their gap is the Euler step's O(dt) error: measured 2.8 cm at 20 m/s, k 0.2 over 1.5 s. It
+# is what the estimator's / training env's analytic flight differs from the engines by.
+EULER_VS_RK4_BOUND_M = 0.05
+
+
+@pytest.mark.parametrize("speed_mps,k_per_m", [(6.0, 0.15), (18.0, 0.22), (30.0, 0.30)])
+def test_free_flight_engines_agree(speed_mps, k_per_m):
+    r = free_flight(load_config(), speed_mps, k_per_m)
+    print(r)
+    assert r.max_engine_gap_m < ISSUE_BOUND_M
+    assert r.max_drake_vs_rk4_m < EULER_VS_RK4_BOUND_M
+    assert r.max_mujoco_vs_rk4_m < EULER_VS_RK4_BOUND_M

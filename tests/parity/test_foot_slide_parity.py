@@ -1,0 +1,22 @@
+"""Foot-floor friction: the horizontal push on both standing feet at which they start to
+slide, Drake vs MuJoCo (and vs Coulomb's mu M g / 2)."""
+
+from __future__ import annotations
+
+from hb_drake.config import load_config
+from hb_drake.parity.scenarios import foot_slide
+
+GAP_REL = 0.10  # issue 7.3: within 10 %
+# Onset = feet faster than 5 cm/s while the push ramps at 100 N/s: the detection lags the true
+# Coulomb limit by the time to accelerate, ~8 N (6 %) in both engines alike.
+VS_COULOMB_REL = 0.12
+CREEP_MPS = 0.002  # MuJoCo's soft friction creep below the limit (elliptic cone, impratio 10)
+
+
+def test_slide_onset_agrees():
+    r = foot_slide(load_config())
+    print(r)
+    assert r.gap_rel < GAP_REL
+    for f in (r.slide_force_drake_N, r.slide_force_mujoco_N):
+        assert abs(f - r.coulomb_force_N) / r.coulomb_force_N < VS_COULOMB_REL
+    assert r.creep_mujoco_mps < CREEP_MPS and r.creep_drake_mps < CREEP_MPS
