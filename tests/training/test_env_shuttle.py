@@ -149,3 +149,39 @@ def test_net_hit_net_crossing_and_landing_point():
     ground.terminal, ground.direction = True, -1
     ref = _reference(p0[2], v0[2], 0.2, 3.0, events=(ground,))
     assert np.linalg.norm(landing_p[2] - ref.y_events[0][0][:3]) < 1e-3
+
+
+def test_swinging_racket_cannot_tunnel_through_a_shuttle():
+    """A racket swung about a vertical axis 0.5 m away at 80 rad/s (string-bed centre at 40 m/s)
+    meets resting shuttles placed at many angular phases ahead of it: each is hit exactly once
+    by the forehand face and leaves at about (1 + e) x the contact point's speed."""
+    import mujoco
+
+    omega, radius, n, steps = 80.0, 0.5, 30, 12
+    theta0 = -np.linspace(0.0, omega * DT, n, endpoint=False) - 0.2  # sub-step phases
+    t = np.arange(steps + 1) * DT
+    theta = theta0[:, None] + omega * t[None, :]
+    c, s = np.cos(theta), np.sin(theta)
+    p = np.stack([radius * c, radius * s, np.ones_like(c)], -1)
+    v = np.stack([-radius * omega * s, radius * omega * c, np.zeros_like(c)], -1)
+    q = np.zeros((n, steps + 1, 4))
+    for i in range(n):
+        for j in range(steps + 1):
+            # x_R radial (the shaft), z_R along the swing (forehand face first), y_R = z x x.
+            rot = np.array([[c[i, j], 0.0, -s[i, j]], [s[i, j], 0.0, c[i, j]], [0.0, -1.0, 0.0]])
+            mujoco.mju_mat2Quat(q[i, j], rot.ravel())
+    w = np.tile([0.0, 0.0, omega], (n, steps + 1, 1))
+    batch = ShuttleBatch(n, PARAMS, NO_NET, (8.0, 0.0, 1.0))
+    batch.launch(np.arange(n), np.tile([radius, 0.0, 1.0], (n, 1)), np.zeros((n, 3)), np.zeros(n))
+    racket = RacketSamples(p, q, v, w)
+    hits, side, v_exit = np.zeros(n, dtype=int), np.zeros(n), np.zeros((n, 3))
+    for i in range(steps):
+        batch.physics_step(racket, i, np.full(n, i * DT), DT)
+        ev = batch.events
+        hits += ev.hit
+        side = np.where(ev.hit, ev.hit_side, side)
+        v_exit = np.where(ev.hit[:, None], ev.hit_exit_v_mps, v_exit)
+        batch.begin_policy_step()
+    assert np.all(hits == 1)
+    assert np.all(side == 1.0)
+    assert np.allclose(v_exit[:, 1], (1.0 + 0.5) * omega * radius, rtol=0.05)

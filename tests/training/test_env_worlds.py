@@ -9,7 +9,7 @@ import pytest
 
 from hb_drake.physics.drag import propagate
 from hb_drake.physics.impact import impact_velocity
-from training.env import BatchedWorlds, load_env_config
+from training.env import BatchedWorlds, backend_for_device, load_env_config
 from training.env.mj_model import FULL_PHYSICS
 from training.rewards.rotations import quat_rotate
 
@@ -144,3 +144,6 @@ def test_input_checks_and_warp_backend_error():
             BatchedWorlds(num_worlds=2, backend="warp")
     with pytest.raises(ValueError, match="unknown backend"):
         BatchedWorlds(num_worlds=2, backend="tpu")
+    assert [backend_for_device(d) for d in ("cpu", "cuda", "cuda:1")] == ["cpu", "warp", "warp"]
+    with pytest.raises(ValueError, match="unknown device"):
+        backend_for_device("mps")

@@ -38,6 +38,16 @@ class PhysicsBackend(Protocol):
         """Release threads / device memory."""
 
 
+def backend_for_device(device: str) -> str:
+    """The backend a ``--device`` choice means: "cpu" -> "cpu", "cuda"/"cuda:N" -> "warp"."""
+    d = str(device)
+    if d == "cpu":
+        return "cpu"
+    if d == "cuda" or d.startswith("cuda:"):
+        return "warp"
+    raise ValueError(f"unknown device {device!r}; expected 'cpu' or 'cuda[:N]'")
+
+
 def make_backend(name: str, model, num_worlds: int, threads: int, per_world_models: bool):
     """The backend ``name`` ("cpu" | "warp") for ``model`` (an ``mujoco.MjModel``)."""
     if name == "cpu":

@@ -203,29 +203,43 @@ class BatchedWorlds:
                                w_radps=samples[:, :, lay.body_angvel[r]])  # fmt: skip
         self.shuttle.begin_policy_step()
         self.served[:] = False
-        pelvis_xy = samples[:, :, lay.body_pos[0][:2]]
+        # Serves due in this policy step launch at the first physics step at or after their
+        # scheduled time, aimed at the pelvis position at the start of the policy step; they
+        # are drawn together (one batched solve when the serve machine offers one).
+        launch_step = np.ceil((self.next_serve_t_s - self.time_s) / self.dt_s - 1e-6)
+        due = np.flatnonzero(launch_step < n)
+        if due.size:
+            launch_step = np.maximum(launch_step[due], 0).astype(int)
+            p0, v0, k = self._draw_serves(due, (self.physics_steps[due] + launch_step) * self.dt_s,
+                                          samples[due, 0][:, lay.body_pos[0][:2]])  # fmt: skip
         for i in range(n):
             t = (self.physics_steps + i) * self.dt_s
-            due = np.flatnonzero(t >= self.next_serve_t_s - 1e-9)
-            if due.size:
-                self._launch_serves(due, t, pelvis_xy[:, i])
+            if due.size and np.any(launch_step == i):
+                now = launch_step == i
+                self.shuttle.launch(due[now], p0[now], v0[now], k[now])
             self.shuttle.physics_step(racket, i, t, self.dt_s)
         self.physics_steps += n
         self._sensors[:] = samples[:, n]
         self.torque_Nm[:] = samples[:, n - 1, lay.actuator_force]
         self._samples = samples
 
-    def _launch_serves(self, ids: np.ndarray, t_s: np.ndarray, base_xy_m: np.ndarray) -> None:
-        from hb_drake.systems.serve_machine import sample_serve
+    def _draw_serves(self, ids: np.ndarray, t_s: np.ndarray, base_xy_m: np.ndarray):
+        """Serve records for worlds ``ids`` launching at ``t_s`` (each from its world's
+        generator, in the world's serve order); schedules each world's next serve."""
+        from hb_drake.systems import serve_machine
 
         cfg = self.cfg
+        rngs = [self.rngs[i] for i in ids]
+        batched = getattr(serve_machine, "sample_serves", None)
+        if batched is not None:
+            records = batched(rngs, cfg.serve, cfg.shuttle, base_xy_m, t_s,
+                              self.serve_count[ids])  # fmt: skip
+        else:
+            records = [serve_machine.sample_serve(rng, cfg.serve, cfg.shuttle, base_xy_m[row],
+                                                  float(t_s[row]), int(self.serve_count[i]))
+                       for row, (rng, i) in enumerate(zip(rngs, ids))]  # fmt: skip
         lo, hi = cfg.serve.interval_range_s
-        p0, v0, k = np.empty((ids.size, 3)), np.empty((ids.size, 3)), np.empty(ids.size)
-        for row, i in enumerate(ids):
-            rng = self.rngs[i]
-            rec = sample_serve(rng, cfg.serve, cfg.shuttle, base_xy_m[i], float(t_s[i]),
-                               serve_index=int(self.serve_count[i]))  # fmt: skip
-            p0[row], v0[row], k[row] = rec.p0_C_m, rec.v0_C_mps, rec.k_per_m
+        for rng, i, rec in zip(rngs, ids, records):
             self.serve_t_s[i] = rec.t_s
             self.serve_target_p_m[i] = rec.target_p_C_m
             self.serve_p0_m[i], self.serve_v0_mps[i] = rec.p0_C_m, rec.v0_C_mps
@@ -234,7 +248,8 @@ class BatchedWorlds:
             self.next_serve_t_s[i] += rng.uniform(lo, hi)
         self.serve_count[ids] += 1
         self.served[ids] = True
-        self.shuttle.launch(ids, p0, v0, k)
+        return (np.array([r.p0_C_m for r in records]), np.array([r.v0_C_mps for r in records]),
+                np.array([r.k_per_m for r in records]))  # fmt: skip
 
     # ------------------------------------------------------------------------------------
     # randomness for tasks

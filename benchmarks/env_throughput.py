@@ -1,0 +1,150 @@
+"""Training-env throughput (issue 6.7): BatchedWorlds / TaskVecEnv on CPU vs the raw rate of
+``mujoco.rollout`` on the same model with the same substeps (the machine's physical limit) and
+vs a naive Python loop of ``mj_step`` per world.
+
+Figures: policy steps x worlds per second and physics steps per second. The raw rollout steps
+the project's MJCF as loaded (robot + MuJoCo shuttle body, no sensors), ``decimation``
+substeps per call, with zero control as the issue specifies, and a second raw row with the
+home-posture targets the env runs with (zero control lets the robot collapse, which changes the
+contact load). The variants are timed call by call in one interleaved loop, so load from other
+processes on the shared machine falls on all of them alike; ratios are of summed times.
+The mujoco_warp (GPU) backend is not measured here: no GPU and no mujoco_warp on this machine.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import rollout
+
+from benchmarks.registry import Figure, benchmark
+from hb_drake.config import load_config
+from hb_drake.models import g1_racket_mjcf
+from training.env import BatchedWorlds, StandTask, TaskVecEnv, load_env_config
+from training.env.mj_model import FULL_PHYSICS
+
+
+class _RawRollout:
+    """mujoco.rollout of the shared MJCF, one call per policy step, state carried over."""
+
+    def __init__(self, n_worlds: int, substeps: int, threads: int, targets: np.ndarray | None):
+        self.model = mujoco.MjModel.from_xml_path(str(g1_racket_mjcf()))
+        data = mujoco.MjData(self.model)
+        probe = BatchedWorlds(num_worlds=1)  # the home standing qpos (robot part of the model)
+        data.qpos[:probe.model.nq] = probe.env_model.home_qpos(-2.5, 0.0, 0.0)
+        probe.close()
+        state = np.empty(mujoco.mj_stateSize(self.model, FULL_PHYSICS))
+        mujoco.mj_getState(self.model, data, state, FULL_PHYSICS)
+        self.states = np.tile(state, (n_worlds, 1))
+        self.ctrl = np.zeros((n_worlds, substeps, self.model.nu))
+        if targets is not None:
+            self.ctrl[:] = targets
+        self.datas = [mujoco.MjData(self.model) for _ in range(threads)]
+        self.pool = rollout.Rollout(nthread=threads)
+
+    def __call__(self) -> None:
+        out, _ = self.pool.rollout(self.model, self.datas, self.states, self.ctrl)
+        self.states = out[:, -1].copy()
+
+    def close(self) -> None:
+        self.pool.close()
+
+
+def _worlds(n_worlds: int, threads: int, serves: bool) -> BatchedWorlds:
+    """Worlds with every shuttle in flight from the start (serves=False: launched by hand, no
+    serve sampling) or with the serve schedule in steady state (first serves staggered over one
+    serve interval, so serve sampling runs at its average rate)."""
+    cfg = load_config()
+    lo, hi = cfg.serve.interval_range_s
+    overrides = ({"first_serve_delay_range_s": [0.0, 0.5 * (lo + hi)]} if serves
+                 else {"serves_enabled": False})  # fmt: skip
+    return BatchedWorlds(cfg, n_worlds, seed=0, threads=threads,
+                         env_cfg=load_env_config(overrides=overrides))  # fmt: skip
+
+
+def _launch_by_hand(worlds: BatchedWorlds) -> None:
+    n = worlds.num_worlds
+    worlds.shuttle.launch(np.arange(n), np.tile([4.0, 0.0, 1.5], (n, 1)),
+                          np.tile([-3.0, 0.0, 9.0], (n, 1)), np.full(n, 0.2))  # fmt: skip
+
+
+def _python_loop_rate(n_worlds: int, substeps: int, calls: int) -> float:
+    model = mujoco.MjModel.from_xml_path(str(g1_racket_mjcf()))
+    datas = [mujoco.MjData(model) for _ in range(n_worlds)]
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        for d in datas:
+            for _ in range(substeps):
+                mujoco.mj_step(model, d)
+    return n_worlds * substeps * calls / (time.perf_counter() - t0)
+
+
+def _serve_cost_s(count: int = 5) -> float:
+    from hb_drake.systems.serve_machine import sample_serve
+
+    cfg = load_config()
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    for _ in range(count):
+        sample_serve(rng, cfg.serve, cfg.shuttle, np.array(cfg.robot.base_xy_m), 0.0)
+    return (time.perf_counter() - t0) / count
+
+
+@benchmark("env_throughput")
+def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
+    substeps = load_config().sim.decimation
+    home = BatchedWorlds(num_worlds=1)
+    home_targets = home.home_q_rad
+    home.close()
+    raw_zero = _RawRollout(n_worlds, substeps, threads, None)
+    raw_home = _RawRollout(n_worlds, substeps, threads, home_targets)
+    worlds = _worlds(n_worlds, threads, serves=False)
+    _launch_by_hand(worlds)
+    env = TaskVecEnv(_worlds(n_worlds, threads, serves=False), StandTask(n_worlds))
+    _launch_by_hand(env.worlds)
+    env_serves = TaskVecEnv(_worlds(n_worlds, threads, serves=True), StandTask(n_worlds))
+    targets = np.tile(home_targets, (n_worlds, 1))
+    zeros = torch.zeros(n_worlds, 29)
+    variants = {
+        "raw_zero": raw_zero, "raw_home": raw_home, "worlds": lambda: worlds.step(targets),
+        "env": lambda: env.step(zeros), "env_serves": lambda: env_serves.step(zeros),
+    }  # fmt: skip
+    spent = dict.fromkeys(variants, 0.0)
+    for fn in variants.values():  # warm-up (thread pools, caches)
+        fn()
+    for _ in range(calls):
+        for name, fn in variants.items():
+            t0 = time.perf_counter()
+            fn()
+            spent[name] += time.perf_counter() - t0
+    for closable in (raw_zero, raw_home, worlds, env, env_serves):
+        closable.close()
+    rate = {k: n_worlds * substeps * calls / v for k, v in spent.items()}
+    loop = _python_loop_rate(min(n_worlds, 16), substeps, max(2, calls // 8))
+    serve_s = _serve_cost_s()
+    note = f"{n_worlds} worlds, {substeps} substeps, {threads} threads"
+    return [
+        Figure("raw mujoco.rollout, zero control", rate["raw_zero"], "phys steps/s", note),
+        Figure("raw mujoco.rollout, home targets", rate["raw_home"], "phys steps/s", note),
+        Figure("BatchedWorlds.step, shuttles in flight", rate["worlds"], "phys steps/s", note),
+        Figure("TaskVecEnv.step (StandTask), shuttles in flight", rate["env"], "phys steps/s",
+               note),  # fmt: skip
+        Figure("TaskVecEnv.step (StandTask), shuttles in flight", rate["env"] / substeps,
+               "pol steps*worlds/s", note),  # fmt: skip
+        Figure("TaskVecEnv.step with serves (steady state)", rate["env_serves"], "phys steps/s",
+               note),  # fmt: skip
+        Figure("naive Python loop of mj_step (1 thread)", loop, "phys steps/s"),
+        Figure("sample_serve (launch solve) per serve", serve_s * 1e3, "ms"),
+        Figure("TaskVecEnv / raw rollout (zero control)", rate["env"] / rate["raw_zero"], "x",
+               "goal >= 0.8"),  # fmt: skip
+        Figure("TaskVecEnv / raw rollout (home targets)", rate["env"] / rate["raw_home"], "x",
+               "goal >= 0.8"),  # fmt: skip
+        Figure("TaskVecEnv with serves / raw (home targets)",
+               rate["env_serves"] / rate["raw_home"], "x", "goal >= 0.8"),  # fmt: skip
+        Figure("BatchedWorlds / raw rollout (home targets)", rate["worlds"] / rate["raw_home"],
+               "x"),  # fmt: skip
+        Figure("TaskVecEnv / naive Python loop", rate["env"] / loop, "x"),
+    ]
