@@ -62,7 +62,13 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
     ik.get_mutable_context().SetTimeStateAndParametersFrom(plant_context)
     q = ik.q()
     prog = ik.get_mutable_prog()
-    q_ref = plant.GetPositions(plant_context)
+    q_ref = plant.GetPositions(plant_context).copy()
+    # The held floating-base quaternions must be exactly unit: InverseKinematics adds a
+    # unit-norm constraint on them, which a simulated state's (1e-9-off) quaternion held by the
+    # bounding box below would make infeasible.
+    for body in (handles.pelvis, handles.shuttle):
+        i = body.floating_positions_start()
+        q_ref[i:i + 4] /= np.linalg.norm(q_ref[i:i + 4])
     q_idx = handles.joint_position_indices(plant)
     free = np.zeros(plant.num_positions(), bool)
     for name in SWING_JOINT_NAMES:

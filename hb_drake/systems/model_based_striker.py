@@ -296,7 +296,8 @@ class ModelBasedStriker(LeafSystem):
         best = None
         for face, tol_deg, tol_m in ((first, c.ik_normal_tol_deg, c.ik_position_tol_m),
                                      (_other(first), c.ik_normal_tol_deg, c.ik_position_tol_m),
-                                     (first, 3 * c.ik_normal_tol_deg, 3 * c.ik_position_tol_m)):
+                                     (first, 3 * c.ik_normal_tol_deg, 3 * c.ik_position_tol_m),
+                                     (first, 60.0, 3 * c.ik_position_tol_m)):
             r = solve_arm_pose(plant, ctx, h, p_C, strike.n_W, face, normal_tol_deg=tol_deg,
                                position_tol_m=tol_m, **kw)  # fmt: skip
             if best is None or r.info["position_error_m"] < best.info["position_error_m"]:

@@ -1,0 +1,119 @@
+"""ModelBasedStriker: ports and limits, the stance standing, and one scripted serve hit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from hb_drake.config import load_config
+from hb_drake.control.stance_gains import apply_stance_gains, stance_gains
+from hb_drake.control.striker_harness import build_bench, run_bench
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.robot_table import NUM_JOINTS, robot_table
+from hb_drake.physics.serve_solver import solve_launch_velocity
+from hb_drake.systems.model_based_striker import ModelBasedStriker
+from hb_drake.systems.serve_machine import ServeRecord
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+@pytest.fixture(scope="module")
+def striker_setup(cfg):
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    handles = add_g1_racket(plant, sg, cfg)
+    apply_stance_gains(plant, handles, cfg.striker)
+    plant.Finalize()
+    return plant, handles, ModelBasedStriker(plant, handles, cfg)
+
+
+def test_stance_gains_applied(cfg, striker_setup):
+    plant, handles, _ = striker_setup
+    kp, kd = stance_gains(cfg.striker)
+    table = robot_table()
+    assert np.allclose(kp[:12], table.kp_Nm_per_rad()[:12] * cfg.striker.leg_kp_scale)
+    for i, a in enumerate(handles.actuators):
+        g = a.get_controller_gains()
+        assert g.p == pytest.approx(kp[i]) and g.d == pytest.approx(kd[i])
+    with pytest.raises(RuntimeError, match="before plant.Finalize"):
+        apply_stance_gains(plant, handles, cfg.striker)
+
+
+def test_ports_shapes_limits_and_plan(cfg, striker_setup):
+    plant, handles, striker = striker_setup
+    pc = plant.CreateDefaultContext()
+    set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
+    ctx = striker.CreateDefaultContext()
+    x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
+    striker.GetInputPort("robot_state").FixValue(ctx, x)
+    striker.GetInputPort("predicted_crossing").FixValue(ctx, [np.nan] * 4 + [0.0])
+    lo = plant.GetPositionLowerLimits()[handles.joint_position_indices(plant)]
+    hi = plant.GetPositionUpperLimits()[handles.joint_position_indices(plant)]
+    out = striker.GetOutputPort("desired_state").Eval(ctx)
+    assert out.shape == (2 * NUM_JOINTS,)
+    assert np.allclose(out[:NUM_JOINTS], robot_table().home_q_rad(), atol=0.03)  # t = 0: home
+    # An invalid prediction makes no plan (the periodic events run in a Simulator of the
+    # striker alone, inputs fixed).
+    sim = Simulator(striker, ctx)
+    sim.AdvanceTo(1.0)
+    assert striker.plan(ctx).n_plans == 0
+    # A valid one 0.8 s ahead, in front of the right shoulder: one plan, timed for the crossing.
+    base = np.asarray(cfg.robot.base_xy_m)
+    p_cross = [base[0] + 0.35, base[1] - 0.25, 1.35]
+    striker.GetInputPort("predicted_crossing").FixValue(ctx, [1.8, *p_cross, 1.0])
+    sim.AdvanceTo(1.01)
+    plan = striker.plan(ctx)
+    assert plan.n_plans == 1 and plan.face == "forehand"
+    assert plan.t_hit_s == pytest.approx(1.8 - cfg.striker.timing_lead_s)
+    assert plan.ik_info["position_error_m"] < 0.03
+    for t in np.linspace(1.0, 3.5, 60):
+        ctx.SetTime(t)
+        out = striker.GetOutputPort("desired_state").Eval(ctx)
+        assert np.all(np.isfinite(out))
+        assert np.all(out[:NUM_JOINTS] >= lo - 1e-9) and np.all(out[:NUM_JOINTS] <= hi + 1e-9)
+    # At the hit time the command is the IK posture, moving.
+    ctx.SetTime(plan.t_hit_s)
+    out = striker.GetOutputPort("desired_state").Eval(ctx)
+    assert np.linalg.norm(out[NUM_JOINTS:]) > 1.0
+
+
+def test_stance_stands(cfg):
+    bench = build_bench(cfg, [])
+    bench.simulator.AdvanceTo(4.0)
+    pc = bench.plant.GetMyContextFromRoot(bench.simulator.get_context())
+    p = bench.plant.EvalBodyPoseInWorld(pc, bench.handles.pelvis).translation()
+    assert p[2] > 0.75
+    assert np.linalg.norm(p[:2] - np.asarray(cfg.robot.base_xy_m)) < 0.03
+
+
+def test_table_gains_fall_without_stance(cfg):
+    """The control case: the table's 10 Hz PD (scale 1) does not hold the stance."""
+    soft = load_config(overrides={"striker": {"leg_kp_scale": 1.0, "leg_kd_scale": 1.0,
+                                              "waist_kp_scale": 1.0, "waist_kd_scale": 1.0}})
+    bench = build_bench(soft, [])
+    bench.simulator.AdvanceTo(3.0)
+    pc = bench.plant.GetMyContextFromRoot(bench.simulator.get_context())
+    assert bench.plant.EvalBodyPoseInWorld(pc, bench.handles.pelvis).translation()[2] < 0.6
+
+
+def test_scripted_serve_is_hit(cfg):
+    base = np.asarray(cfg.robot.base_xy_m)
+    target = np.array([base[0] + 0.35, base[1] - 0.2, 1.45])
+    p0 = np.array([4.0, -0.3, 1.5])
+    k, T = 0.22, 1.1
+    rec = ServeRecord(t_s=1.5, p0_C_m=p0, v0_C_mps=solve_launch_velocity(p0, target, T, k),
+                      k_per_m=k, target_p_C_m=target, flight_time_s=T, needs_jump=False)
+    bench = build_bench(cfg, [rec])
+    res = run_bench(bench, cfg)
+    (o,) = res["outcomes"]
+    assert res["falls"] == 0
+    assert o.outcome in ("success", "out", "net"), o
+    assert o.stroke == "F"
+    assert abs(o.contact_t_s - (rec.t_s + T)) < 0.05
+    assert o.racket_speed_mps > 1.0
