@@ -16,7 +16,9 @@ A hit target is drawn around the reference stroke's racket position at its hit f
 
 ``scale`` (target-range study, 0.5x / 1x / 2x) multiplies the half-widths of the position box and
 of the yaw and pitch perturbations. The speed range and the 30 deg face-normal cone are not
-scaled: the cone is the allowed face error, not a spread of targets.
+scaled: the cone is the allowed face error, not a spread of targets. With scale > 1 the pitch
+can pass +-90 deg (45 deg nominal + 60 deg); it is clipped to [-90, 90] deg there, so the
+velocity never points back over the robot.
 
 Targets are resampled online at every hit window: the task calls :func:`sample_hit_targets`
 for the worlds entering a window (or :func:`resample_rows` to refresh rows of a batch). All draws
@@ -127,6 +129,8 @@ def sample_hit_targets(rng: np.random.Generator, p_racket_ref_C, scale: float = 
     yaw = rng.uniform(-scale * YAW_HALF_RANGE_RAD, scale * YAW_HALF_RANGE_RAD, size=n)
     pitch = nominal_pitch_rad(position[:, 2]) + rng.uniform(
         -scale * PITCH_HALF_RANGE_RAD, scale * PITCH_HALF_RANGE_RAD, size=n)
+    # Beyond +-90 deg the "pitch" would turn the heading around; only reachable when scale > 1.
+    pitch = np.clip(pitch, -0.5 * np.pi, 0.5 * np.pi)
     direction = direction_from_angles(yaw, pitch)
     normal = sample_cone(rng, direction, FACE_CONE_HALF_ANGLE_RAD)
     return HitTargets(position_C_m=position, velocity_C_mps=speed[:, None] * direction,
