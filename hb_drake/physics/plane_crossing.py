@@ -12,9 +12,10 @@ import numpy as np
 
 from hb_drake.physics.drag import rk4_step
 
-# Coarse RK4 step of the search: 20 ms keeps the flight error near 3 um per second of flight at
-# k <= 0.3 1/m and 20 m/s (tests/physics/test_plane_crossing.py checks 1.5 s against solve_ivp).
-DEFAULT_SEARCH_STEP_S = 0.02
+# Coarse RK4 step of the search: 30 ms keeps the crossing error near 0.1 mm for a 1 s flight at
+# k = 0.3 1/m and 18 m/s (tests/physics/test_plane_crossing.py checks it against solve_ivp),
+# 200x below the estimator's 2 cm requirement, at a third of the cost of 10 ms steps.
+DEFAULT_SEARCH_STEP_S = 0.03
 
 
 @dataclass(frozen=True)

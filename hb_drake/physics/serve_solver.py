@@ -9,13 +9,13 @@ Frames: court frame C (metres, seconds).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import root
 
 from hb_drake.physics.drag import GRAVITY_C_MPS2, rk4_step
 
-# RK4 step of the shooting integration: 5 ms keeps the end-point error near 1e-8 m for 1 s
+# RK4 step of the shooting integration: 10 ms keeps the end-point error near 2e-7 m for 1 s
 # flights at k <= 0.3 1/m (tests/physics/test_serve_solver.py checks the launch with solve_ivp).
-_MAX_STEP_S = 5e-3
+_MAX_STEP_S = 1e-2
 # Launches faster than this are refused as unreachable (the fastest smashes are ~120 m/s).
 _MAX_LAUNCH_SPEED_MPS = 200.0
 # Forward-difference step of the Jacobian (m/s).
@@ -29,7 +29,7 @@ class ServeSolveError(RuntimeError):
 def flight_end_position(p0_C_m, v0_C_mps, k_per_m: float, flight_time_s: float,
                         n_steps: int | None = None) -> np.ndarray:  # fmt: skip
     """Position (m, C) after ``flight_time_s`` of drag flight from (p0, v0), batched over the
-    leading axes of ``v0_C_mps`` (uniform RK4 steps of at most 5 ms)."""
+    leading axes of ``v0_C_mps`` (uniform RK4 steps of at most 10 ms)."""
     if n_steps is None:
         n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
     dt = flight_time_s / n_steps
@@ -52,7 +52,8 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
     """Launch velocity v0 (m/s, C) such that the drag flight from ``p0`` passes through
     ``target`` exactly ``flight_time_s`` after launch.
 
-    Solved with ``scipy.optimize.least_squares`` (3 unknowns, 3 residuals: the end-point miss)
+    Solved with ``scipy.optimize.root`` (Levenberg-Marquardt; 3 unknowns, 3 residuals: the
+    end-point miss)
     over the shared RK4 flight model, started from the drag-free solution scaled up by the 1-D
     drag law's speed loss.
 
@@ -74,16 +75,12 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
         raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")
     n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
 
-    def miss(v0):
-        return flight_end_position(p0, v0, k_per_m, flight_time_s, n_steps) - target
-
-    def jacobian(v0):
-        # The three forward-difference trajectories as one batched propagation (the Python
-        # loop over RK4 steps is the cost; batching makes the Jacobian cost one flight).
-        v_batch = v0[None, :] + _JAC_STEP_MPS * np.eye(3)
+    def miss_and_jacobian(v0):
+        # The end point and its forward-difference Jacobian from one batched propagation of 4
+        # flights (the Python loop over RK4 steps is the cost; batching makes it one flight).
+        v_batch = np.vstack([v0[None, :], v0[None, :] + _JAC_STEP_MPS * np.eye(3)])
         ends = flight_end_position(p0, v_batch, k_per_m, flight_time_s, n_steps)
-        base = flight_end_position(p0, v0, k_per_m, flight_time_s, n_steps)
-        return (ends - base).T / _JAC_STEP_MPS
+        return ends[0] - target, ((ends[1:] - ends[0]) / _JAC_STEP_MPS).T
 
     v_guess = ballistic_launch_velocity(p0, target, flight_time_s)
     # Horizontal distance d covered in time T under 1-D drag: d = ln(1 + k u T) / k, so the
@@ -96,7 +93,7 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
         raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "
                               f"with k={k_per_m:.3f} 1/m: needs over "
                               f"{_MAX_LAUNCH_SPEED_MPS:.0f} m/s")  # fmt: skip
-    sol = least_squares(miss, v_guess, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12)
+    sol = root(miss_and_jacobian, v_guess, jac=True, method="lm", tol=1e-10)
     err = float(np.linalg.norm(sol.fun))
     if not np.isfinite(err) or err > tol_m:
         raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "

@@ -45,17 +45,37 @@ class DragFit:
     iterations: int
 
 
-def _flights(theta_batch: np.ndarray, dts: np.ndarray):
-    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times (first at 0,
-    then after each of ``dts`` (N-1,)), and the final velocities (B, 3)."""
+def _flights(theta_batch: np.ndarray, t_s: np.ndarray):
+    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times ``t_s`` (N,)
+    (theta is the state at t_s[0]), and the velocities at the last sample (B, 3).
+
+    RK4 nodes at most 25 ms apart on the sample times; the samples between two nodes come from
+    the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 * |d4p/dt4| ~ 10 um for
+    the fastest serves: 100x below the 1 mm noise), a third of the RK4 steps of one per frame.
+    """
     p, v, k = theta_batch[:, 0:3], theta_batch[:, 3:6], theta_batch[:, 6]
-    out = np.empty((theta_batch.shape[0], len(dts) + 1, 3))
+    n_s = len(t_s)
+    out = np.empty((theta_batch.shape[0], n_s, 3))
     out[:, 0] = p
-    for i, dt in enumerate(dts):
+    i = 0
+    while i < n_s - 1:
+        j = i + 1
+        while j + 1 < n_s and t_s[j + 1] - t_s[i] <= _MAX_STEP_S + 1e-12:
+            j += 1
+        dt = t_s[j] - t_s[i]
         n = max(1, int(np.ceil(dt / _MAX_STEP_S - 1e-9)))
+        p1, v1 = p, v
         for _ in range(n):
-            p, v = rk4_step(p, v, k, dt / n)
-        out[:, i + 1] = p
+            p1, v1 = rk4_step(p1, v1, k, dt / n)
+        if j > i + 1:
+            s = ((t_s[i + 1:j] - t_s[i]) / dt)[None, :, None]
+            s2, s3 = s * s, s * s * s
+            out[:, i + 1:j] = ((2 * s3 - 3 * s2 + 1) * p[:, None]
+                               + (s3 - 2 * s2 + s) * dt * v[:, None]
+                               + (3 * s2 - 2 * s3) * p1[:, None]
+                               + (s3 - s2) * dt * v1[:, None])  # fmt: skip
+        out[:, j] = p1
+        p, v, i = p1, v1, j
     return out, v
 
 
@@ -84,27 +104,30 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
     y = np.asarray(p_C_m, dtype=float)
     if len(t) < 2:
         raise ValueError(f"need at least 2 samples to fit a flight, got {len(t)}")
-    dts = np.diff(t)
     sigma = max(float(noise_std_m), 1e-4)
     theta = np.asarray(theta0, dtype=float).copy()
-    eye = np.diag(_FD_STEPS)
+    # Drag depends on v only, so the positions are p_a + f(v_a, k, t): d p_i / d p_a = I exactly
+    # and only v_a and k need finite differences (a batch of 5 flights, not 8).
+    eye = np.zeros((4, 7))
+    eye[np.arange(4), np.arange(3, 7)] = _FD_STEPS[3:]
+    n_s = len(t)
+    J = np.zeros((3 * n_s + 1, 7))
+    J[:-1, 0:3] = np.tile(np.eye(3), (n_s, 1)) / sigma
+    J[-1, 6] = 1.0 / k_prior_std_per_m
     it = 0
     for it in range(1, max_iterations + 1):
         batch = np.vstack([theta[None, :], theta[None, :] + eye])
-        pos, v_end = _flights(batch, dts)
+        pos, v_end = _flights(batch, t)
         r = np.concatenate([((pos[0] - y) / sigma).ravel(),
                             [(theta[6] - k_prior_per_m) / k_prior_std_per_m]])  # fmt: skip
-        J = np.empty((r.size, 7))
-        J[:-1] = (((pos[1:] - pos[0][None]) / sigma).reshape(7, -1) / _FD_STEPS[:, None]).T
-        J[-1] = 0.0
-        J[-1, 6] = 1.0 / k_prior_std_per_m
+        J[:-1, 3:7] = (((pos[1:] - pos[0][None]) / sigma).reshape(4, -1) / _FD_STEPS[3:, None]).T
         step, *_ = np.linalg.lstsq(J, -r, rcond=None)
         theta = theta + step
         # The fitted end state and residuals to first order in the step (the step is the last
         # Gauss-Newton correction, so the neglected term is second order: far below the noise);
         # this saves one more flight per call.
-        dp_end = ((pos[1:, -1] - pos[0, -1]) / _FD_STEPS[:, None]).T @ step
-        dv_end = ((v_end[1:] - v_end[0]) / _FD_STEPS[:, None]).T @ step
+        dp_end = step[0:3] + ((pos[1:, -1] - pos[0, -1]) / _FD_STEPS[3:, None]).T @ step[3:7]
+        dv_end = ((v_end[1:] - v_end[0]) / _FD_STEPS[3:, None]).T @ step[3:7]
         p_last, v_last = pos[0, -1] + dp_end, v_end[0] + dv_end
         res = (r[:-1] + J[:-1] @ step).reshape(-1, 3) * sigma
         if theta[6] < 0.0:  # k is physical only >= 0; clamp and let the next iteration adapt

@@ -262,6 +262,14 @@ class MocapEstimator(LeafSystem):
         s.fit_rms_m = fit.rms_m
         return np.concatenate([fit.p_last_C_m, fit.v_last_C_mps, [fit.theta[6]]])
 
+    def segment_frames(self, context):
+        """The frames of the current fit segment: (t_s (N,), p_C_m (N, 3)), oldest first (the
+        noisy measurements the estimate is fitted to; for benchmarks and logs)."""
+        buf = context.get_discrete_state(self._buffer).get_value()
+        W = self._window
+        keep = buf[4 * W:] > 0.5
+        return buf[:W][keep].copy(), buf[W:4 * W].reshape(W, 3)[keep].copy()
+
     # ---- outputs ----------------------------------------------------------------------------
 
     def _scalars_view(self, context) -> _ScalarView:

@@ -28,7 +28,7 @@ def test_crossing_matches_solve_ivp_event(k):
     c = predict_plane_crossing(p0, v0, k, -1.5)
     t_ref, p_ref = _reference(p0, v0, k, -1.5)
     assert c.found and p_ref[2] > 0.5
-    assert abs(c.dt_s - t_ref) < 1e-5 and np.linalg.norm(c.p_C_m - p_ref) < 1e-4
+    assert abs(c.dt_s - t_ref) < 1e-4 and np.linalg.norm(c.p_C_m - p_ref) < 5e-4
     assert c.p_C_m[0] == pytest.approx(-1.5, abs=1e-9)
 
 
