@@ -58,7 +58,7 @@ class FlightResult:
 
 
 def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.5,
-                p0_C_m=(-4.0, 2.0, 1.2), elevation_deg: float = 50.0) -> FlightResult:  # fmt: skip
+                p0_C_m=(-4.0, 2.0, 2.5), elevation_deg: float = 50.0) -> FlightResult:  # fmt: skip
     """The shuttle launched away from the net (toward -x) at ``speed_mps``, ``elevation_deg``."""
     e = np.radians(elevation_deg)
     v0 = speed_mps * np.array([-np.cos(e), 0.0, np.sin(e)])

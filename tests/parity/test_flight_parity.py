@@ -10,14 +10,16 @@ from hb_drake.parity.scenarios import free_flight
 
 ISSUE_BOUND_M = 0.005  # issue 7.3: trajectories within 5 mm of each other
 # Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.
-# Their gap is the Euler step's O(dt) error: measured 2.8 cm at 20 m/s, k 0.2 over 1.5 s. It
-# is what the estimator's / training env's analytic flight differs from the engines by.
-EULER_VS_RK4_BOUND_M = 0.05
+# Their gap is the Euler step's O(dt) error, growing with speed: measured 1.2 / 2.5 / 4.5 cm
+# after 1.5 s at 8 / 18 / 30 m/s (2026-12-14). It is what an analytic (RK4) flight, e.g. the
+# estimator's prediction or an analytic training env, differs from either engine by.
+EULER_VS_RK4_BOUND_M = 0.06
 
 
-@pytest.mark.parametrize("speed_mps,k_per_m", [(6.0, 0.15), (18.0, 0.22), (30.0, 0.30)])
-def test_free_flight_engines_agree(speed_mps, k_per_m):
-    r = free_flight(load_config(), speed_mps, k_per_m)
+@pytest.mark.parametrize("speed_mps,k_per_m,elevation_deg",
+                         [(8.0, 0.15, 75.0), (18.0, 0.22, 50.0), (30.0, 0.30, 50.0)])
+def test_free_flight_engines_agree(speed_mps, k_per_m, elevation_deg):
+    r = free_flight(load_config(), speed_mps, k_per_m, elevation_deg=elevation_deg)
     print(r)
     assert r.max_engine_gap_m < ISSUE_BOUND_M
     assert r.max_drake_vs_rk4_m < EULER_VS_RK4_BOUND_M

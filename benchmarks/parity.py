@@ -1,0 +1,69 @@
+"""Sim-to-sim parity figures (issue 7.3): the same initial state and joint targets in Drake and
+MuJoCo; each figure is measured in this run (``hb_drake.parity.scenarios``)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from tqdm import tqdm
+
+from benchmarks.registry import Figure, benchmark
+from hb_drake.config import load_config
+from hb_drake.parity import scenarios
+
+
+@benchmark("parity")
+def run() -> list[Figure]:
+    cfg = load_config()
+    figs: list[Figure] = []
+    flights = [(8.0, 75.0), (18.0, 50.0), (30.0, 50.0)]
+    for (speed, elev), k in tqdm(list(itertools.product(flights, (0.15, 0.30))), desc="flight"):
+        r = scenarios.free_flight(cfg, speed, k, elevation_deg=elev)
+        figs.append(Figure(f"flight {speed:.0f} m/s k={k}: max |p_drake - p_mujoco|",
+                           1000 * r.max_engine_gap_m, "mm", "bound 5 mm, 1.5 s"))  # fmt: skip
+        figs.append(Figure(f"flight {speed:.0f} m/s k={k}: max |p_engine - p_RK4|",
+                           1000 * max(r.max_drake_vs_rk4_m, r.max_mujoco_vs_rk4_m), "mm",
+                           "semi-implicit Euler vs the analytic RK4 model"))  # fmt: skip
+    cases = list(itertools.product((5.0, 10.0, 15.0, 20.0, 25.0, 30.0), (0.0, 20.0, 40.0, 60.0),
+                                   (1.0, -1.0)))  # fmt: skip
+    res = [scenarios.impact(cfg, s, a, side) for s, a, side in tqdm(cases, desc="impacts")]
+    figs += [
+        Figure("impacts: cases", len(res), "", "5-30 m/s x 0-60 deg x both faces"),
+        Figure("impacts: max exit-speed gap Drake vs MuJoCo",
+               100 * max(r.speed_gap_rel for r in res), "%", "bound 5 %"),
+        Figure("impacts: max exit-direction gap Drake vs MuJoCo",
+               max(r.direction_gap_deg for r in res), "deg", "bound 3 deg"),
+        Figure("impacts: max exit-speed gap engines vs model",
+               100 * max(r.speed_vs_model_rel for r in res), "%",
+               "model on the launch state; 1.5 steps of flight before the hit"),
+        Figure("impacts: max exit-direction gap engines vs model",
+               max(r.direction_vs_model_deg for r in res), "deg"),
+        Figure("impacts: hits per impact (max over cases, both engines)",
+               max(max(r.hits_drake, r.hits_mujoco) for r in res), "", "1 = no riding"),
+    ]  # fmt: skip
+    st = scenarios.stance_swing(cfg)
+    figs += [
+        Figure("stance 5 s + forehand 2 s: joint RMS Drake vs MuJoCo (swing)",
+               st.joint_rms_rad, "rad", "bound 0.05 rad"),
+        Figure(f"  worst joint RMS ({st.worst_joint})", st.worst_joint_rms_rad, "rad"),
+        Figure("  max base position gap (whole run)", 100 * st.base_max_gap_m, "cm",
+               "bound 2 cm"),
+        Figure("  base gap at the end of the stance", 1000 * st.base_gap_end_of_stance_m, "mm"),
+        Figure("  pelvis height end of stance, Drake - MuJoCo",
+               1000 * (st.pelvis_z_drake_m - st.pelvis_z_mujoco_m), "mm",
+               "contact calibrated to MuJoCo's static penetration"),
+        Figure("  arm tracking RMS |q - q_d| in Drake (swing)", st.tracking_rms_drake_rad, "rad"),
+    ]  # fmt: skip
+    fs = scenarios.foot_slide(cfg)
+    figs += [
+        Figure("foot slide onset (per foot), Drake", fs.slide_force_drake_N, "N",
+               f"Coulomb mu M g / 2 = {fs.coulomb_force_N:.1f} N"),
+        Figure("foot slide onset (per foot), MuJoCo", fs.slide_force_mujoco_N, "N"),
+        Figure("foot slide onset gap", 100 * fs.gap_rel, "%", "bound 10 %"),
+        Figure("foot creep below 75 % of the limit, Drake", 1000 * fs.creep_drake_mps, "mm/s"),
+        Figure("foot creep below 75 % of the limit, MuJoCo", 1000 * fs.creep_mujoco_mps, "mm/s",
+               "soft friction (elliptic cone, impratio 10)"),
+    ]  # fmt: skip
+    assert np.isfinite([f.value for f in figs]).all()
+    return figs
