@@ -36,6 +36,11 @@ class StandTask:
         self.min_pelvis_height_m = min_pelvis_height_m
         self.weights = {"upright": 1.0, "height": 1.0, "posture": 0.5, "action_rate": -0.01}
         self.weights.update(weights or {})
+        from hb_drake.models import robot_table
+
+        table = robot_table()
+        self._home, self._lower, self._upper = (table.home_q_rad(), table.joint_lower_rad(),
+                                                table.joint_upper_rad())  # fmt: skip
         self.actions = np.zeros((num_worlds, self.num_actions))
         self.prev_actions = np.zeros((num_worlds, self.num_actions))
 
@@ -45,11 +50,8 @@ class StandTask:
         return self._home_targets(actions)
 
     def _home_targets(self, actions: np.ndarray) -> np.ndarray:
-        from hb_drake.models import robot_table
-
-        t = robot_table()
-        q = t.home_q_rad() + self.action_scale_rad * actions
-        return np.clip(q, t.joint_lower_rad(), t.joint_upper_rad())
+        q = self._home + self.action_scale_rad * actions
+        return np.clip(q, self._lower, self._upper)
 
     def _proprio(self, w) -> np.ndarray:
         q = w.root_quat_wxyz
