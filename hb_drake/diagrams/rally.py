@@ -57,6 +57,7 @@ from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 MODEL_BASED = "model-based"
+_PROGRESS_CHUNK_S = 0.25  # simulated seconds between progress-bar updates
 
 
 @dataclass
@@ -373,7 +374,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
         serves: number of serves launched; the run ends ``rally.tail_s`` after the last one.
         policy: ``"model-based"`` or a checkpoint (see :func:`resolve_policy`).
         out_dir: run directory (default ``runs/rally-<UTC timestamp>/``).
-        progress: show a tqdm bar (one step per serve).
+        progress: show a tqdm bar (simulated seconds, with the serve and the real-time factor).
         render: render the replay at the end (default ``config.rally.render_replay``).
         on_serve: called with the serve index after each serve's log flush (a test hook).
 
@@ -382,7 +383,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     """
     from tqdm import tqdm
 
-    from hb_drake.systems.serve_machine import launch_shuttle
+    from hb_drake.systems.serve_machine import launch_shuttle, serve_wait_s
 
     if serves < 1:
         raise ValueError(f"serves must be >= 1, got {serves}")
@@ -426,26 +427,35 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
 
     simulator.Initialize()
     build_time_s = time.perf_counter() - build_t0
-    bar = tqdm(total=serves, desc="rally", unit="serve", disable=not progress)
-    t_end = None
+    # The serve schedule depends only on the seed (ServeMachine draws wait j from its own
+    # stream), so the bar's total simulated time is known up front.
+    t_total = sum(serve_wait_s(h.serve_machine.seed, j, config.serve) for j in range(serves))
+    t_total += config.rally.tail_s
+    bar = tqdm(total=round(t_total, 3), desc="rally", unit="sim s", disable=not progress,
+               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}"
+                          "{postfix}]")  # fmt: skip
+
+    def advance(t_target: float, serve_label: str) -> None:
+        # Short AdvanceTo chunks only to move the bar; the simulation is the same.
+        while root.get_time() < t_target - 1e-12:
+            t_next = min(t_target, root.get_time() + _PROGRESS_CHUNK_S)
+            w0 = time.perf_counter()
+            simulator.AdvanceTo(t_next)
+            state["wall_s"] += time.perf_counter() - w0
+            bar.update(min(t_next, bar.total) - bar.n)
+            bar.set_postfix_str(f"serve {serve_label}, "
+                                f"rtf {root.get_time() / max(state['wall_s'], 1e-9):.2f}")
+
     try:
         for j in range(serves):
-            t_serve = h.serve_machine.next_serve_time_s(machine_ctx)
-            w0 = time.perf_counter()
-            simulator.AdvanceTo(t_serve)
-            state["wall_s"] += time.perf_counter() - w0
+            advance(h.serve_machine.next_serve_time_s(machine_ctx), f"{j}/{serves}")
             flush()
             if on_serve is not None:
                 on_serve(j)
             record = h.serve_machine.serve(machine_ctx)
             launch_shuttle(h.plant, plant_ctx, h.robot.shuttle, record)
             writer.serves.append(record.as_log_dict())
-            bar.update(1)
-            bar.set_postfix(t=f"{t_serve:.1f}s", rtf=f"{t_serve / max(state['wall_s'], 1e-9):.2f}")
-        t_end = float(root.get_time()) + config.rally.tail_s
-        w0 = time.perf_counter()
-        simulator.AdvanceTo(t_end)
-        state["wall_s"] += time.perf_counter() - w0
+        advance(float(root.get_time()) + config.rally.tail_s, f"{serves}/{serves}")
         state["complete"], state["stopped_by"] = True, "finished"
     except BaseException as e:  # keep the completed serves on every exit path, then re-raise
         state["stopped_by"] = ("KeyboardInterrupt" if isinstance(e, KeyboardInterrupt)
