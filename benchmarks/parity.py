@@ -42,6 +42,15 @@ def run() -> list[Figure]:
         Figure("impacts: hits per impact (max over cases, both engines)",
                max(max(r.hits_drake, r.hits_mujoco) for r in res), "", "1 = no riding"),
     ]  # fmt: skip
+    for t in (0.65, 0.70, 0.75):
+        sw = scenarios.swing_impact(cfg, t_after_stance_s=t)
+        figs += [
+            Figure(f"swing impact t={sw.t_hit_s:.2f} s: racket speed Drake / MuJoCo",
+                   sw.racket_speed_drake_mps, "m/s", f"MuJoCo {sw.racket_speed_mujoco_mps:.3f}"),
+            Figure("  exit-speed gap Drake vs MuJoCo", 100 * sw.speed_gap_rel, "%", "bound 5 %"),
+            Figure("  exit-direction gap Drake vs MuJoCo", sw.direction_gap_deg, "deg",
+                   "bound 3 deg"),
+        ]  # fmt: skip
     st = scenarios.stance_swing(cfg)
     figs += [
         Figure("stance 5 s + forehand 2 s: joint RMS Drake vs MuJoCo (swing)",

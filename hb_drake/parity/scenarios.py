@@ -310,3 +310,67 @@ def foot_slide(config, settle_s: float = 0.3, f_start_N: float = 60.0,
         onset["dk"], onset["mj"], f_coulomb, abs(onset["dk"] - onset["mj"]) / f_coulomb,
         float(np.mean(creep["dk"])) if creep["dk"] else 0.0,
         float(np.mean(creep["mj"])) if creep["mj"] else 0.0)  # fmt: skip
+
+
+# -- an impact during the swing (moving racket) ----------------------------------------------
+@dataclass(frozen=True)
+class SwingImpactResult:
+    t_hit_s: float
+    racket_speed_drake_mps: float    # racket-frame origin speed at launch
+    racket_speed_mujoco_mps: float
+    v_out_drake: np.ndarray
+    v_out_mujoco: np.ndarray
+    speed_gap_rel: float             # | |v_dk| - |v_mj| | / |v_dk|
+    direction_gap_deg: float
+    hits_drake: int
+    hits_mujoco: int
+
+
+def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
+                 shuttle_speed_mps: float = 8.0, lead_steps: int = 2) -> SwingImpactResult:  # fmt: skip
+    """The scripted forehand after a short stance; ``lead_steps`` before ``t_after_stance_s``
+    a shuttle is put in both engines (same state) on the path of the moving face, coming at it
+    at ``shuttle_speed_mps`` along the face normal. Exit velocities compared; the racket's own
+    state differs between the engines only by the joint-trajectory gap."""
+    targets, _, _ = forehand_targets(stance_s)
+    dk, mj, smap = _pair(config, targets=targets)
+    _sync(dk, mj, smap)
+    sim = drake_simulator(dk)
+    dt = config.sim.time_step_s
+    n_launch = int(round((stance_s + t_after_stance_s) / dt)) - lead_steps
+    for i in range(1, n_launch + 1):
+        sim.AdvanceTo(i * dt)
+        mj.step()
+    X_WR = dk.plant.EvalBodyPoseInWorld(dk.plant_context, dk.handles.racket)
+    V_WR = dk.plant.EvalBodySpatialVelocityInWorld(dk.plant_context, dk.handles.racket)
+    R, p_R, v_R = X_WR.rotation().matrix(), X_WR.translation(), V_WR.translational()
+    side = 1.0 if v_R @ R[:, 2] >= 0.0 else -1.0  # the face that leads the swing
+    params = dk.impact.params
+    slab = params.net_half_thickness_m + params.shuttle_radius_m
+    t_lead = (lead_steps - 0.5) * dt
+    v_S = -side * shuttle_speed_mps * R[:, 2]
+    # Where the face point (0.02, 0, side slab) will be at the hit, minus the shuttle's travel.
+    p_hit = p_R + v_R * t_lead + R @ np.array([0.02, 0.0, side * slab])
+    p_S = p_hit - v_S * t_lead
+    set_drake_shuttle(dk, p_S, v_S)
+    a, d = mj.shuttle_qadr, mj.shuttle_dadr
+    mj.data.qpos[a:a + 3], mj.data.qpos[a + 3:a + 7] = p_S, (1.0, 0.0, 0.0, 0.0)
+    mj.data.qvel[d:d + 6] = np.concatenate([v_S, np.zeros(3)])
+    speed_mj = float(np.linalg.norm(mj.racket_pose_vel()[3]))
+    v_dk = v_mj = None
+    for i in range(n_launch + 1, n_launch + 2 * lead_steps + 3):
+        sim.AdvanceTo(i * dt)
+        n_mj = len(mj.hits)
+        mj.step()
+        if v_dk is None and dk.hit().count >= 1:
+            v_dk = dk.plant.EvalBodySpatialVelocityInWorld(
+                dk.plant_context, dk.handles.shuttle).translational().copy()
+        if v_mj is None and len(mj.hits) > n_mj:
+            v_mj = mj.shuttle_p_v()[1]
+    if v_dk is None or v_mj is None:
+        raise RuntimeError(f"swing impact missed (drake {v_dk is not None}, "
+                           f"mujoco {v_mj is not None})")  # fmt: skip
+    return SwingImpactResult(
+        stance_s + t_after_stance_s, float(np.linalg.norm(v_R)), speed_mj, v_dk, v_mj,
+        abs(np.linalg.norm(v_dk) - np.linalg.norm(v_mj)) / np.linalg.norm(v_dk),
+        _angle_deg(v_dk, v_mj), int(dk.hit().count), len(mj.hits))  # fmt: skip

@@ -27,3 +27,15 @@ def test_impact_exit_velocity_agrees(speed_mps, incidence_deg, side):
     assert r.speed_vs_model_rel < SPEED_REL and r.direction_vs_model_deg < DIRECTION_DEG
     # The shuttle leaves the face: positive normal component relative to the static face.
     assert np.linalg.norm(r.v_out_drake) > 0.2 * speed_mps
+
+
+def test_impact_on_the_swinging_racket_agrees():
+    """End to end: the forehand swings the racket (~6 m/s) in both engines; a shuttle put on
+    its path leaves with the same velocity within the issue's bounds (the engines' racket
+    states differ by their joint-trajectory gap only)."""
+    from hb_drake.parity.scenarios import swing_impact
+
+    r = swing_impact(load_config())
+    assert r.racket_speed_drake_mps > 3.0
+    assert r.hits_drake == 1 and r.hits_mujoco == 1
+    assert r.speed_gap_rel < SPEED_REL and r.direction_gap_deg < DIRECTION_DEG
