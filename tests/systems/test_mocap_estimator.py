@@ -212,3 +212,17 @@ def test_estimator_in_a_diagram_with_the_plant(cfg):
     assert np.linalg.norm(e[:3] - X.translation()) < 0.003
     assert np.linalg.norm(e[3:6] - V.translational()) < 0.1
     assert est.GetOutputPort("estimator_status").Eval(ec)[4] == pytest.approx(0.2, abs=0.03)
+
+
+def test_random_dropouts_from_config_keep_the_estimate(cfg):
+    """mocap.dropout_probability = 0.3: about 30% of frames are lost (seeded), the estimate
+    coasts through them and stays within a few noise levels."""
+    lossy = load_config(overrides={"mocap": {"dropout_probability": 0.3}})
+    record = sample_serve(serve_rng(11, 3), lossy.serve, lossy.shuttle, BASE_C_M[:2], 0.0)
+    rows = _run(MocapEstimator(lossy, 0, 1, seed=9), Truth(record), T_LAUNCH_S + 0.8)
+    flight = [r for r in rows if r["t"] >= T_LAUNCH_S + 0.1]
+    lost = np.mean([r["status"][0] for r in flight])
+    assert 0.2 < lost < 0.4
+    assert all(r["est"][6] == 1.0 for r in flight)
+    err = np.array([np.linalg.norm(r["est"][:3] - r["p"]) for r in flight])
+    assert np.sqrt(np.mean(err**2)) < 2 * np.sqrt(3) * lossy.mocap.noise_std_m
