@@ -11,13 +11,25 @@ from tensordict import TensorDict
 
 from training.env import BatchedWorlds, StandTask, TaskVecEnv, load_env_config
 
-# Every task built on the env registers a factory here: (num_worlds) -> task.
-TASKS = {"stand": lambda n: StandTask(n)}
+
+def _stand_env(n=3, **overrides) -> TaskVecEnv:
+    worlds = BatchedWorlds(num_worlds=n, seed=0, env_cfg=load_env_config(overrides=overrides))
+    return TaskVecEnv(worlds, StandTask(n))
+
+
+def _stage1_env(n=3) -> TaskVecEnv:
+    from training.config import load_stage1_config
+    from training.tasks.stage1_env import make_stage1_env
+
+    return make_stage1_env(load_stage1_config(), num_envs=n, seed=0, threads=2)
+
+
+# Every task built on the env registers an env factory here: (num_worlds) -> TaskVecEnv.
+TASKS = {"stand": _stand_env, "stage1": _stage1_env}
 
 
 def _env(task_name="stand", n=3, **overrides) -> TaskVecEnv:
-    worlds = BatchedWorlds(num_worlds=n, seed=0, env_cfg=load_env_config(overrides=overrides))
-    return TaskVecEnv(worlds, TASKS[task_name](n))
+    return TASKS[task_name](n, **overrides)
 
 
 @pytest.mark.parametrize("task_name", sorted(TASKS))
