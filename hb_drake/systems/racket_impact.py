@@ -47,7 +47,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.common.containers import namedview
 
 from hb_drake.physics.impact import (
@@ -96,6 +96,12 @@ class RacketImpact(LeafSystem):
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
         self._drag_k_index = self.DeclareNumericParameter(BasicVector([0.0]))
         self._drag_k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
+        # The prediction is computed once per step (cached on the inputs) and shared by the
+        # force output and the hit record.
+        self._step_hit = self.DeclareCacheEntry(
+            "predicted step hit", ValueProducer(allocate=lambda: AbstractValue.Make(_NoHit()),
+                                                calc=self._calc_step_hit),
+            {self.all_input_ports_ticket()})  # fmt: skip
         self._hit_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
         # An unrestricted (not discrete) update on purpose: with use_sampled_output_ports (the
         # MultibodyPlantConfig default) the plant steps in an unrestricted update, and Drake runs
@@ -117,15 +123,30 @@ class RacketImpact(LeafSystem):
         """Set the drag k (1/m) the aerodynamics applies, so the impulse cancels its step."""
         context.get_mutable_numeric_parameter(self._drag_k_index).SetAtIndex(0, float(k_per_m))
 
-    def _predict(self, context):
+    def _calc_step_hit(self, context, value) -> None:
         poses = self._body_poses.Eval(context)
         vels = self._body_velocities.Eval(context)
         X_WR = poses[int(self._racket_index)]
         V_WR = vels[int(self._racket_index)]
         p_WS = poses[int(self._shuttle_index)].translation()
         v_WS = vels[int(self._shuttle_index)].translational()
-        return predict_step_hit(X_WR.rotation().matrix(), X_WR.translation(), V_WR.rotational(),
-                                V_WR.translational(), p_WS, v_WS, self._dt_s, self._params)  # fmt: skip
+        p_WR = X_WR.translation()
+        w, v_R = V_WR.rotational(), V_WR.translational()
+        # Cheap rejection first (nearly every step): the shuttle centre cannot reach the
+        # string-bed slab within one step from this far away.
+        reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
+            self._params.shuttle_radius_m
+        travel = self._dt_s * (np.linalg.norm(v_WS) + np.linalg.norm(v_R)
+                               + np.linalg.norm(w) * reach)  # fmt: skip
+        if np.linalg.norm(p_WS - p_WR) > reach + travel + 1e-3:
+            value.set_value(_NoHit())
+            return
+        hit = predict_step_hit(X_WR.rotation().matrix(), p_WR, w, v_R, p_WS, v_WS,
+                               self._dt_s, self._params)  # fmt: skip
+        value.set_value(hit if bool(hit.hit) else _NoHit())
+
+    def _predict(self, context):
+        return self._step_hit.Eval(context)
 
     def _calc_forces(self, context, output) -> None:
         hit = self._predict(context)
@@ -160,3 +181,9 @@ class RacketImpact(LeafSystem):
         record.v_C_W_x, record.v_C_W_y, record.v_C_W_z = hit.v_C_W_mps
         record.v_in_W_x, record.v_in_W_y, record.v_in_W_z = hit.v_in_W_mps
         record.v_out_W_x, record.v_out_W_y, record.v_out_W_z = hit.v_out_W_mps
+
+
+class _NoHit:
+    """The cached prediction when the string bed is not hit this step."""
+
+    hit = False
