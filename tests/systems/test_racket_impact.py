@@ -188,3 +188,19 @@ def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compe
     X_WR = plant.EvalBodyPoseInWorld(pc, handles.racket)
     p_S = plant.EvalBodyPoseInWorld(pc, handles.shuttle).translation()
     assert (X_WR.rotation().matrix().T @ (p_S - X_WR.translation()))[2] > 0.03
+
+
+def test_fast_shuttle_from_afar_is_not_rejected_early(rig):
+    """The distance early-out must not drop a hit: 250 m/s, 0.2 m in front of the face, is
+    hit within the 1 ms step (the swept test cannot tunnel)."""
+    plant, handles, impact, _ = rig
+    ctx, pc = _start(rig)
+    _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.2], [0.0, 0.0, -250.0])
+    sc = impact.CreateDefaultContext()
+    impact.GetInputPort("body_poses").FixValue(sc, plant.get_body_poses_output_port().Eval(pc))
+    impact.GetInputPort("body_spatial_velocities").FixValue(
+        sc, plant.get_body_spatial_velocities_output_port().Eval(pc))
+    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 1
+    _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.3], [0.0, 0.0, -250.0])  # 2 steps away
+    impact.GetInputPort("body_poses").FixValue(sc, plant.get_body_poses_output_port().Eval(pc))
+    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 0
