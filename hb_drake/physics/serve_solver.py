@@ -99,3 +99,61 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
         raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "
                               f"with k={k_per_m:.3f} 1/m (best miss {err:.3g} m)")  # fmt: skip
     return sol.x
+
+
+def solve_launch_velocities(p0_C_m, target_C_m, flight_time_s, k_per_m, tol_m: float = 1e-4,
+                            max_iterations: int = 20) -> np.ndarray:  # fmt: skip
+    """Batched :func:`solve_launch_velocity` for N serves: p0, target (N, 3), flight time and
+    k (N,); returns v0 (N, 3).
+
+    Damped Newton on all N shooting problems at once (each iteration one batched propagation
+    of 4 N flights, all with the same number of RK4 steps of length T_i / n). scipy has no
+    batched root finder, and solving N serves one by one costs N Python integration loops
+    (~20 ms each); ``tests/physics/test_serve_solver.py`` checks this against the scipy solve.
+
+    Raises:
+        ValueError: bad shapes, non-finite arguments, non-positive flight times or k < 0.
+        ServeSolveError: when any serve misses its target by more than ``tol_m``.
+    """
+    p0 = np.atleast_2d(np.asarray(p0_C_m, dtype=float))
+    target = np.atleast_2d(np.asarray(target_C_m, dtype=float))
+    n = p0.shape[0]
+    T = np.broadcast_to(np.asarray(flight_time_s, dtype=float), (n,)).copy()
+    k = np.broadcast_to(np.asarray(k_per_m, dtype=float), (n,)).copy()
+    if p0.shape != (n, 3) or target.shape != (n, 3):
+        raise ValueError(f"p0 and target must be (N, 3), got {p0.shape} and {target.shape}")
+    if not all(np.all(np.isfinite(a)) for a in (p0, target, T, k)):
+        raise ValueError("non-finite serve arguments")
+    if np.any(T <= 0.0):
+        raise ValueError(f"flight_time_s must be > 0, got {T[T <= 0.0]}")
+    if np.any(k < 0.0):
+        raise ValueError(f"drag k must be >= 0 1/m, got {k[k < 0.0]}")
+    n_steps = max(1, int(np.ceil(T.max() / _MAX_STEP_S)))
+    dt = (T / n_steps)[:, None, None]
+    v = ballistic_launch_velocity(p0, target, T[:, None])
+    d = np.linalg.norm((target - p0)[:, :2], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where((k > 0) & (d > 0), np.expm1(np.minimum(k * d, 50.0)) / (k * d), 1.0)
+    v[:, :2] *= scale[:, None]
+    if np.any(np.linalg.norm(v, axis=1) > _MAX_LAUNCH_SPEED_MPS):
+        raise ServeSolveError(f"serves need over {_MAX_LAUNCH_SPEED_MPS:.0f} m/s: "
+                              f"{np.flatnonzero(np.linalg.norm(v, axis=1) > _MAX_LAUNCH_SPEED_MPS)}")
+    kb = np.repeat(k[:, None], 4, axis=1)
+    eye = _JAC_STEP_MPS * np.eye(3)
+    miss = np.full((n, 3), np.inf)
+    for _ in range(max_iterations):
+        vb = np.concatenate([v[:, None, :], v[:, None, :] + eye[None]], axis=1)  # (N, 4, 3)
+        pb = np.repeat(p0[:, None, :], 4, axis=1)
+        for _ in range(n_steps):
+            pb, vb = rk4_step(pb, vb, kb, dt)
+        miss = pb[:, 0] - target
+        if np.all(np.linalg.norm(miss, axis=1) < 0.01 * tol_m):
+            break
+        J = np.transpose((pb[:, 1:] - pb[:, :1]) / _JAC_STEP_MPS, (0, 2, 1))  # (N, 3, 3)
+        v = v - np.linalg.solve(J, miss[..., None])[..., 0]
+    err = np.linalg.norm(miss, axis=1)
+    if not np.all(np.isfinite(err)) or np.any(err > tol_m):
+        bad = np.flatnonzero(~(err <= tol_m))
+        raise ServeSolveError(f"serves {bad.tolist()} miss their targets (worst "
+                              f"{np.nanmax(err):.3g} m)")  # fmt: skip
+    return v

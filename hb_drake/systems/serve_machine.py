@@ -20,7 +20,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.serve_solver import solve_launch_velocity
+from hb_drake.physics.serve_solver import solve_launch_velocities, solve_launch_velocity
 
 ServeRecordView = namedview("ServeRecordView", [
     "serve_index",  # -1 before the first serve
@@ -103,6 +103,24 @@ def serve_wait_s(seed: int, serve_index: int, serve_cfg) -> float:
     return float(np.random.default_rng([int(seed), int(serve_index), 1]).uniform(lo, hi))
 
 
+def _draw_serve(rng: np.random.Generator, serve_cfg, shuttle_cfg, base_xy_m):
+    """The random part of a serve, in the fixed draw order: (p0, k, flight_time, needs_jump,
+    target)."""
+    base = np.asarray(base_xy_m, dtype=float)
+    if base.shape != (2,) or not np.all(np.isfinite(base)):
+        raise ValueError(f"base_xy_m must be a finite (x, y), got {base_xy_m!r}")
+    p0 = np.array([rng.uniform(*serve_cfg.launch_x_range_m), rng.uniform(*serve_cfg.launch_y_range_m),
+                   rng.uniform(*serve_cfg.launch_z_range_m)])  # fmt: skip
+    k = float(rng.uniform(*shuttle_cfg.drag_k_range_per_m))
+    flight_time = float(rng.uniform(*serve_cfg.flight_time_range_s))
+    needs_jump = bool(rng.random() < serve_cfg.jump_probability)
+    dy = rng.uniform(*serve_cfg.target_y_offset_range_m)
+    z_range = serve_cfg.jump_target_z_range_m if needs_jump else serve_cfg.target_z_range_m
+    target = np.array([base[0] + serve_cfg.target_plane_offset_m, base[1] + dy,
+                       rng.uniform(*z_range)])  # fmt: skip
+    return p0, k, flight_time, needs_jump, target
+
+
 def sample_serve(rng: np.random.Generator, serve_cfg, shuttle_cfg, base_xy_m, t_s: float,
                  serve_index: int = 0) -> ServeRecord:  # fmt: skip
     """Draw one serve and solve its launch velocity under drag.
@@ -118,22 +136,40 @@ def sample_serve(rng: np.random.Generator, serve_cfg, shuttle_cfg, base_xy_m, t_
         base_xy_m: the robot base position (m, C) the serve is aimed at.
         t_s: launch time (s).
     """
-    base = np.asarray(base_xy_m, dtype=float)
-    if base.shape != (2,) or not np.all(np.isfinite(base)):
-        raise ValueError(f"base_xy_m must be a finite (x, y), got {base_xy_m!r}")
-    p0 = np.array([rng.uniform(*serve_cfg.launch_x_range_m), rng.uniform(*serve_cfg.launch_y_range_m),
-                   rng.uniform(*serve_cfg.launch_z_range_m)])  # fmt: skip
-    k = float(rng.uniform(*shuttle_cfg.drag_k_range_per_m))
-    flight_time = float(rng.uniform(*serve_cfg.flight_time_range_s))
-    needs_jump = bool(rng.random() < serve_cfg.jump_probability)
-    dy = rng.uniform(*serve_cfg.target_y_offset_range_m)
-    z_range = serve_cfg.jump_target_z_range_m if needs_jump else serve_cfg.target_z_range_m
-    target = np.array([base[0] + serve_cfg.target_plane_offset_m, base[1] + dy,
-                       rng.uniform(*z_range)])  # fmt: skip
+    p0, k, flight_time, needs_jump, target = _draw_serve(rng, serve_cfg, shuttle_cfg, base_xy_m)
     v0 = solve_launch_velocity(p0, target, flight_time, k)
     return ServeRecord(t_s=float(t_s), p0_C_m=p0, v0_C_mps=v0, k_per_m=k, target_p_C_m=target,
                        flight_time_s=flight_time, needs_jump=needs_jump,
                        serve_index=int(serve_index))  # fmt: skip
+
+
+def sample_serves(rngs, serve_cfg, shuttle_cfg, base_xy_m, t_s, serve_indices=None
+                  ) -> list[ServeRecord]:  # fmt: skip
+    """N serves at once (training's batched worlds): serve i draws from ``rngs[i]`` exactly as
+    :func:`sample_serve` does (same draws, same order), and all launch velocities are solved in
+    one batch (``solve_launch_velocities``: ~0.5 ms per serve instead of ~20 ms). The v0 agree
+    with ``sample_serve``'s to ~1e-5 m/s (both reach the target within 0.1 mm).
+
+    Args:
+        rngs: N generators; base_xy_m: (N, 2) aims (m, C); t_s: (N,) launch times (s);
+        serve_indices: (N,) serve numbers for the records (default 0).
+    """
+    n = len(rngs)
+    base = np.broadcast_to(np.asarray(base_xy_m, dtype=float), (n, 2))
+    times = np.broadcast_to(np.asarray(t_s, dtype=float), (n,))
+    idx = np.zeros(n, dtype=int) if serve_indices is None else np.asarray(serve_indices)
+    draws = [_draw_serve(rng, serve_cfg, shuttle_cfg, base[i]) for i, rng in enumerate(rngs)]
+    if n == 0:
+        return []
+    p0 = np.array([d[0] for d in draws])
+    k = np.array([d[1] for d in draws])
+    flight = np.array([d[2] for d in draws])
+    target = np.array([d[4] for d in draws])
+    v0 = solve_launch_velocities(p0, target, flight, k)
+    return [ServeRecord(t_s=float(times[i]), p0_C_m=p0[i], v0_C_mps=v0[i], k_per_m=float(k[i]),
+                        target_p_C_m=target[i], flight_time_s=float(flight[i]),
+                        needs_jump=draws[i][3], serve_index=int(idx[i]))
+            for i in range(n)]  # fmt: skip
 
 
 def launch_shuttle(plant, plant_context, shuttle_body, record: ServeRecord) -> None:

@@ -49,3 +49,20 @@ def test_unreachable_target_raises():
     # 60 m in 0.5 s with k = 2 1/m needs exp(120)-scale speeds: refused, not a silent miss.
     with pytest.raises((ServeSolveError, ValueError)):
         solve_launch_velocity([4.0, 0.0, 1.5], [-56.0, 0.0, 1.5], 0.5, 2.0)
+
+
+def test_batched_solve_equals_scipy_solve():
+    from hb_drake.physics.serve_solver import solve_launch_velocities
+
+    rng = np.random.default_rng(0)
+    n = 16
+    p0 = np.column_stack([rng.uniform(3, 5, n), rng.uniform(-1, 1, n), rng.uniform(1, 2, n)])
+    target = np.column_stack([np.full(n, -2.15), rng.uniform(-0.5, 0.5, n), rng.uniform(1, 2.3, n)])
+    T, k = rng.uniform(0.9, 1.3, n), rng.uniform(0.15, 0.3, n)
+    v = solve_launch_velocities(p0, target, T, k)
+    for i in range(0, n, 5):
+        np.testing.assert_allclose(v[i], solve_launch_velocity(p0[i], target[i], T[i], k[i]),
+                                   atol=1e-4)  # fmt: skip
+        assert np.linalg.norm(_solve_ivp_end(p0[i], v[i], k[i], T[i]) - target[i]) < 1e-3
+    with pytest.raises(ValueError, match="k must be >= 0"):
+        solve_launch_velocities(p0[:2], target[:2], T[:2], [0.2, -0.1])

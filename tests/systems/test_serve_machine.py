@@ -92,3 +92,18 @@ def test_launch_shuttle_sets_plant_state(drake_plant, cfg):
     np.testing.assert_allclose(X.translation(), rec.p0_C_m)
     np.testing.assert_allclose(V.translational(), rec.v0_C_mps)
     np.testing.assert_allclose(V.rotational(), 0.0)
+
+
+def test_batched_sample_serves_match_sample_serve(cfg):
+    from hb_drake.systems.serve_machine import sample_serves
+
+    base = np.array([[-2.5, 0.0], [-2.0, 0.4], [-3.0, -0.3]])
+    batch = sample_serves([serve_rng(4, j) for j in range(3)], cfg.serve, cfg.shuttle, base,
+                          [1.0, 2.0, 3.0], [0, 1, 2])  # fmt: skip
+    for j, rec in enumerate(batch):
+        one = sample_serve(serve_rng(4, j), cfg.serve, cfg.shuttle, base[j], 1.0 + j, j)
+        assert rec.serve_index == one.serve_index and rec.needs_jump == one.needs_jump
+        np.testing.assert_array_equal(rec.p0_C_m, one.p0_C_m)
+        np.testing.assert_array_equal(rec.target_p_C_m, one.target_p_C_m)
+        np.testing.assert_allclose(rec.v0_C_mps, one.v0_C_mps, atol=1e-4)
+    assert sample_serves([], cfg.serve, cfg.shuttle, np.zeros((0, 2)), []) == []
