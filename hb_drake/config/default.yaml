@@ -38,7 +38,7 @@ mocap:
   dropout_probability: 0.0
   history_length: 5
   fit_window_samples: 30          # 0.25 s at 120 Hz: drag-model fit of (p, v, k)
-  crossing_plane_offset_m: 0.0    # predicted crossing of the plane x = x_base + offset
+  crossing_plane_offset_m: 0.35   # predicted crossing of the plane x = x_base + offset (= serve.target_plane_offset_m: where the model-based striker hits)
   prediction_horizon_s: 2.5
 
 robot:
@@ -74,6 +74,9 @@ striker:
   replan_position_m: 0.03
   replan_time_s: 0.01
   commit_before_hit_s: 0.12
+  replan_min_interval_s: 0.1
+  hit_height_range_m: [0.7, 2.3]
+  max_ik_error_m: 0.05
   backhand_y_offset_m: 0.10
   balance_rate_hz: 200.0
   balance_gain: 0.0

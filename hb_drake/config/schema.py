@@ -138,6 +138,10 @@ class StrikerConfig:
     replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")
     replan_time_s: float = param(0.0, 1.0, unit="s", doc="re-time if the crossing time moves")
     commit_before_hit_s: float = param(0.0, 1.0, unit="s", doc="no re-plan this close")
+    replan_min_interval_s: float = param(0.0, 1.0, unit="s", doc="least time between plans")
+    hit_height_range_m: tuple[float, float] = param(0.0, 3.0, unit="m",
+                                                    doc="crossings outside are not swung at")
+    max_ik_error_m: float = param(0.0, 1.0, unit="m", doc="no swing if the IK misses by more")
     backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",
                                        doc="crossings with y - y_base above this: backhand")
     balance_rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="ankle-strategy loop rate")

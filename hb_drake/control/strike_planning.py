@@ -20,7 +20,6 @@ from scipy.optimize import least_squares
 
 from hb_drake.physics.drag import rk4_step
 from hb_drake.physics.impact import StringBedParams, impact_velocity
-from hb_drake.physics.serve_solver import solve_launch_velocity
 
 _FLIGHT_DT_S = 0.005  # RK4 step of the planning roll-outs (error << 1 mm over 2 s at k ~ 0.2)
 
@@ -37,31 +36,52 @@ def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIG
     return p, v
 
 
-def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0) -> float:
+def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0,
+                        dt_s: float = _FLIGHT_DT_S) -> float:  # fmt: skip
     """Height (m) at which a flight from (p0, v0) crosses the net plane x = 0 (-inf if it does
     not reach it before landing or ``t_max_s``)."""
     p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
     t = 0.0
     while t < t_max_s and p[2] > 0.0:
-        p1, v1 = rk4_step(p, v, k_per_m, _FLIGHT_DT_S)
+        p1, v1 = rk4_step(p, v, k_per_m, dt_s)
         if p[0] < 0.0 <= p1[0]:
             s = -p[0] / (p1[0] - p[0])
             return float(p[2] + s * (p1[2] - p[2]))
-        p, v, t = p1, v1, t + _FLIGHT_DT_S
+        p, v, t = p1, v1, t + dt_s
     return -np.inf
 
 
-def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0) -> np.ndarray:
+def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
+                  dt_s: float = _FLIGHT_DT_S) -> np.ndarray:  # fmt: skip
     """Where (x, y, 0) a flight from (p0, v0) meets the floor (linear interpolation)."""
     p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
     t = 0.0
     while t < t_max_s:
-        p1, v1 = rk4_step(p, v, k_per_m, _FLIGHT_DT_S)
+        p1, v1 = rk4_step(p, v, k_per_m, dt_s)
         if p1[2] <= 0.0:
             s = p[2] / (p[2] - p1[2])
             return p + s * (p1 - p)
-        p, v, t = p1, v1, t + _FLIGHT_DT_S
+        p, v, t = p1, v1, t + dt_s
     return np.full(3, np.nan)
+
+
+_PLAN_DT_S = 0.025  # coarse RK4 step of the return solve: < 1 mm end error over 1.5 s at k 0.3
+
+
+def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float) -> np.ndarray:
+    """v0 with fly(p0, v0, k, T) = target, by least squares from the drag-free answer.
+
+    The serve solver (``hb_drake.physics.serve_solver.solve_launch_velocity``) solves the same
+    problem to 1e-8 m with 5 ms steps (~0.1 s here); a return only needs centimetres and this
+    runs inside the 50 Hz planner, so a 25 ms RK4 step (~10x cheaper) is used instead.
+    """
+    p0 = np.asarray(p0_C_m, float)
+    target = np.asarray(target_C_m, float)
+    g = np.array([0.0, 0.0, -9.81])
+    v_guess = (target - p0 - 0.5 * g * flight_time_s**2) / flight_time_s
+    sol = least_squares(lambda v: fly(p0, v, k_per_m, flight_time_s, _PLAN_DT_S)[0] - target,
+                        v_guess, xtol=1e-5, ftol=1e-6, max_nfev=40)  # fmt: skip
+    return sol.x
 
 
 @dataclass(frozen=True)
@@ -93,9 +113,10 @@ def return_velocity(p_hit_C_m, target_xy_m, flight_time_s: float, k_per_m: float
     plan = None
     for i in range(6):
         T = flight_time_s * (1.0 + 0.15 * i)
-        v0 = solve_launch_velocity(p_hit_C_m, target, T, k_per_m)
-        margin = net_crossing_height(p_hit_C_m, v0, k_per_m) - net_height_m
-        plan = ReturnPlan(v0, landing_point(p_hit_C_m, v0, k_per_m), float(margin), T)
+        v0 = launch_velocity(p_hit_C_m, target, T, k_per_m)
+        margin = net_crossing_height(p_hit_C_m, v0, k_per_m, dt_s=_PLAN_DT_S) - net_height_m
+        plan = ReturnPlan(v0, landing_point(p_hit_C_m, v0, k_per_m, dt_s=_PLAN_DT_S),
+                          float(margin), T)  # fmt: skip
         if margin >= clearance_m:
             break
     return plan

@@ -114,6 +114,8 @@ class StrikePlan:
     plan_wall_s: float = 0.0
     v_out_C_mps: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     ik_info: dict = field(default_factory=dict)
+    t_planned_s: float = float("-inf")
+    swing: bool = False
 
 
 def _move(q0: np.ndarray, q1: np.ndarray, t0_s: float, t1_s: float):
@@ -244,10 +246,14 @@ class ModelBasedStriker(LeafSystem):
         if not np.all(np.isfinite(crossing[:4])):
             return
         c = self._cfg
+        if not c.hit_height_range_m[0] <= p_C[2] <= c.hit_height_range_m[1]:
+            return  # out of the standing reach: do not swing at it
         same_serve = np.isfinite(plan.t_hit_s) and abs(t_s - plan.t_cross_s) < _SAME_SERVE_S
         if same_serve:
             if plan.t_hit_s - t < c.commit_before_hit_s:
                 return  # committed: the swing is under way
+            if t - plan.t_planned_s < c.replan_min_interval_s - 1e-9:
+                return  # bounds the IK solves per serve (the estimate converges meanwhile)
             moved = np.linalg.norm(p_C - plan.p_cross_C_m) > c.replan_position_m
             retimed = abs(t_s - plan.t_cross_s) > c.replan_time_s
             if not (moved or retimed):
@@ -265,7 +271,7 @@ class ModelBasedStriker(LeafSystem):
         if self._shuttle_estimate.HasValue(context):
             est = self._shuttle_estimate.Eval(context)
             if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
-                return sp.fly(est[:3], est[3:6], self._k_nominal, max(t_s - t, 0.0))[1]
+                return sp.fly(est[:3], est[3:6], self._k_nominal, max(t_s - t, 0.0), 0.025)[1]
         return np.asarray(self._cfg.nominal_incoming_C_mps, float)
 
     def _make_plan(self, plan: StrikePlan, t: float, t_s: float, p_C: np.ndarray,
@@ -305,6 +311,20 @@ class ModelBasedStriker(LeafSystem):
             if r.success:
                 best = r
                 break
+        q_now, qd_now = self._command_at(plan, t)
+        common = dict(p_cross_C_m=p_C.copy(), t_cross_s=t_s, t_planned_s=t,
+                      n_plans=plan.n_plans + 1, v_out_C_mps=np.asarray(v_out, float),
+                      plan_wall_s=plan.plan_wall_s)  # fmt: skip
+        if best.info["position_error_m"] > c.max_ik_error_m:
+            # Unreachable: no swing; go (back) to the ready posture and wait for a better
+            # prediction (re-planned after replan_min_interval_s if it moves).
+            t_end = t + max(c.recover_s, 1e-2)
+            traj = PiecewisePolynomial.CubicHermite(
+                [t, t_end], np.column_stack([q_now, self._q_ready]),
+                np.column_stack([qd_now, np.zeros(NUM_JOINTS)]))  # fmt: skip
+            common["plan_wall_s"] += time.perf_counter() - wall0
+            return StrikePlan(traj=traj, dtraj=traj.MakeDerivative(1), t_hit_s=t_s - c.timing_lead_s,
+                              ik_info=dict(best.info), swing=False, **common)  # fmt: skip
         face = best.info["face"]
         q_hit_full = best.q
         # Achieved face normal and the racket speed along it for the wanted exit velocity.
@@ -316,7 +336,6 @@ class ModelBasedStriker(LeafSystem):
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
 
-        q_now, qd_now = self._command_at(plan, t)
         t_hit_cmd = t_s - c.timing_lead_s
         k0, k_w, k_h, k_f, k_r = sp.swing_knots(t, t_hit_cmd, c.swing_duration_s, c.prepare_min_s,
                                                 c.follow_through_s, c.recover_s)  # fmt: skip
@@ -327,12 +346,11 @@ class ModelBasedStriker(LeafSystem):
         Qd = np.column_stack([qd_now, np.zeros(NUM_JOINTS), qd_hit, np.zeros(NUM_JOINTS),
                               np.zeros(NUM_JOINTS)])  # fmt: skip
         traj = PiecewisePolynomial.CubicHermite(breaks, Q, Qd)
-        return StrikePlan(traj=traj, dtraj=traj.MakeDerivative(1), t_hit_s=t_hit_cmd,
-                          p_cross_C_m=p_C.copy(), t_cross_s=t_s, face=face, n_hit_W=n_ik,
-                          v_racket_W_mps=v_racket, ik_success=bool(best.success),
-                          n_plans=plan.n_plans + 1, v_out_C_mps=np.asarray(v_out, float),
-                          ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full),
-                          plan_wall_s=plan.plan_wall_s + time.perf_counter() - wall0)  # fmt: skip
+        common["plan_wall_s"] += time.perf_counter() - wall0
+        return StrikePlan(traj=traj, dtraj=traj.MakeDerivative(1), t_hit_s=t_hit_cmd, face=face,
+                          n_hit_W=n_ik, v_racket_W_mps=v_racket, ik_success=bool(best.success),
+                          ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
+                          **common)  # fmt: skip
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""
