@@ -54,6 +54,25 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "breaks", "base_x", "base_y", "base_z", "base_yaw", "history_filled",
 ])  # fmt: skip
 
+
+
+def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
+    """The planner's observation (35, or (..., 35) batched) from the last 5 shuttle positions
+    ``history_C_m`` (..., 5, 3) (oldest first, m, C), the base position (..., 3) and yaw (...,)
+    (rad): [history in C (15), history in the yaw frame Y (15), base (3), cos yaw, sin yaw] with
+    p_Y = Rz(-yaw) (p_C - p_base). One implementation for the Drake estimator and training."""
+    hist = np.asarray(history_C_m, dtype=float)
+    base = np.asarray(base_C_m, dtype=float)
+    yaw = np.asarray(base_yaw_rad, dtype=float)
+    c, sn = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+    d = hist - base[..., None, :]
+    hist_Y = np.stack([c * d[..., 0] + sn * d[..., 1], -sn * d[..., 0] + c * d[..., 1], d[..., 2]],
+                      axis=-1)  # fmt: skip
+    lead = hist.shape[:-2]
+    return np.concatenate([hist.reshape(lead + (-1,)), hist_Y.reshape(lead + (-1,)), base,
+                           np.cos(yaw)[..., None], np.sin(yaw)[..., None]], axis=-1)  # fmt: skip
+
+
 # Frames in a segment before the estimate is called valid (50 ms at 120 Hz).
 MIN_VALID_SAMPLES = 6
 # Mocap random stream id (keeps it apart from the serve machine's [seed, j, 0|1] streams).
@@ -203,6 +222,10 @@ class MocapEstimator(LeafSystem):
         else:
             s.missing, s.coasting = 0.0, 0.0
             est = self._refit(s, buf_t, buf_p, buf_f, est)
+        if not np.all(np.isfinite(est)):  # a diverged fit: drop it rather than emit NaN
+            est = np.concatenate([np.zeros(6), [self._k_prior]])
+            s.has_fit, s.breaks = 0.0, s.breaks + 1
+            buf_f[:-1] = 0.0
         s.est_t_s = t
         s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz = est[:6]
         s.segment_samples = float(np.count_nonzero(buf_f))
@@ -254,6 +277,11 @@ class MocapEstimator(LeafSystem):
             s.breaks += 1
             t, p = buf_t[idx[-3:]], buf_p[idx[-3:]]
             fit = self._fit(t, p, initial_guess(t, p, self._k_prior), 4)
+        finite = (np.all(np.isfinite(fit.theta)) and np.all(np.isfinite(fit.p_last_C_m))
+                  and np.all(np.isfinite(fit.v_last_C_mps)) and np.isfinite(fit.rms_m))
+        if not finite:  # never store (or emit) a diverged fit
+            s.has_fit = 0.0
+            return np.concatenate([buf_p[-1], np.zeros(3), [self._k_prior]])
         s.has_fit = float(fit.rms_m <= self._rms_gate_m)
         s.anchor_t_s = t[0]
         s.anchor_px, s.anchor_py, s.anchor_pz = fit.theta[0:3]
@@ -278,14 +306,11 @@ class MocapEstimator(LeafSystem):
     def _calc_observation(self, context, output) -> None:
         s = self._scalars_view(context)
         hist = context.get_discrete_state(self._history).get_value().reshape(-1, 3)
-        yaw = float(s.base_yaw)
-        c, sn = np.cos(yaw), np.sin(yaw)
         base = np.array([s.base_x, s.base_y, s.base_z])
-        d = hist - base
-        hist_Y = np.column_stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1], d[:, 2]])
-        if s.history_filled < 0.5:
-            hist_Y = np.zeros_like(hist_Y)
-        output.SetFromVector(np.concatenate([hist.ravel(), hist_Y.ravel(), base, [c, sn]]))
+        obs = planner_observation(hist, base, float(s.base_yaw))
+        if s.history_filled < 0.5:  # no shuttle frame yet: no fake relative positions
+            obs[15:30] = 0.0
+        output.SetFromVector(obs)
 
     def _estimate_now(self, context):
         """(p, v, k, valid) flown from the last frame to the context time."""

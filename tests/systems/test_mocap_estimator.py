@@ -226,3 +226,15 @@ def test_random_dropouts_from_config_keep_the_estimate(cfg):
     assert all(r["est"][6] == 1.0 for r in flight)
     err = np.array([np.linalg.norm(r["est"][:3] - r["p"]) for r in flight])
     assert np.sqrt(np.mean(err**2)) < 2 * np.sqrt(3) * lossy.mocap.noise_std_m
+
+
+def test_planner_observation_pure_function_batched():
+    from hb_drake.systems.mocap_estimator import planner_observation
+
+    hist = np.array([[[0.0, 1.0, 1.5]] * 5, [[1.0, 0.0, 2.0]] * 5])
+    base = np.array([[-2.0, 1.0, 0.78], [0.0, 0.0, 0.8]])
+    obs = planner_observation(hist, base, np.array([np.pi / 2, 0.0]))
+    assert obs.shape == (2, 35)
+    np.testing.assert_allclose(obs[0, 15:18], [0.0, -2.0, 0.72], atol=1e-12)
+    np.testing.assert_allclose(obs[1, 15:18], [1.0, 0.0, 1.2], atol=1e-12)
+    np.testing.assert_allclose(obs[:, 33:], [[0.0, 1.0], [1.0, 0.0]], atol=1e-12)
