@@ -79,7 +79,6 @@ class RallyHandles:
     planner: object | None = None
     low_level: object | None = None
     loggers: dict = field(default_factory=dict)
-    actuator_order: np.ndarray | None = None  # instance actuation index of each JOINT_NAMES joint
 
 
 def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
