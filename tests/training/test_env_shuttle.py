@@ -185,3 +185,16 @@ def test_swinging_racket_cannot_tunnel_through_a_shuttle():
     assert np.all(hits == 1)
     assert np.all(side == 1.0)
     assert np.allclose(v_exit[:, 1], (1.0 + 0.5) * omega * radius, rtol=0.05)
+
+
+def test_quaternion_to_rotation_matches_mujoco():
+    import mujoco
+
+    from training.env.shuttle_flight import quat_to_rotation
+
+    q = np.random.default_rng(3).normal(size=(5, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    for qi, R in zip(q, quat_to_rotation(q)):
+        ref = np.empty(9)
+        mujoco.mju_quat2Mat(ref, qi)
+        assert np.allclose(R, ref.reshape(3, 3), atol=1e-12)

@@ -8,24 +8,22 @@ Why analytic flight with swept contact, not MuJoCo's fluid model:
     switched off, and its k follows only indirectly).
   - racket contact is the project's shared impact (hb_drake.physics.impact): the MJCF's
     collision bits exclude shuttle-racket pairs in both engines. A swept test of the shuttle's
-    path relative to the racket, between racket poses read per physics step from sensors, cannot
-    tunnel at any speed, whereas a 14 mm sphere against a 15 mm thick string bed in discrete
-    contact misses once the relative speed exceeds ~29 mm per 1 ms step (29 m/s).
+    path relative to the racket over each physics step, from the racket pose and velocity read
+    from sensors at every physics step, cannot tunnel at any speed, whereas a 14 mm sphere
+    against a 15 mm thick string bed in discrete contact misses once the relative speed exceeds
+    ~43 mm per 1 ms step (43 m/s), and grazes unreliably well below that.
   - it is cheap: a few numpy operations on (N, 3) arrays per physics step.
 
 Per physics step (dt), for every world whose shuttle is in flight:
   1. free flight p0, v0 -> p1, v1 by one RK4 step;
-  2. swept test of p0 in the racket frame at the step's start against p1 in the racket frame at
-     its end (racket poses from consecutive sensor samples). On a hit at fraction s: the
-     shuttle's state and the racket's velocity are interpolated to s, the contact point's
-     velocity is v_R + w_R x (p - p_R), the exit velocity is impact_velocity(...), and the
-     shuttle continues from the contact point with it for the rest of the step;
+  2. racket contact by ``hb_drake.physics.impact.predict_step_hit`` from the racket's pose and
+     spatial velocity at the step's start (sensor sample i) and the shuttle's state: the same
+     prediction the Drake runtime's RacketImpact makes from its plant state. On a hit the step
+     ends at v1 = v_out, p1 = p0 + dt v_out, which is where Drake's discrete plant ends the step
+     under RacketImpact's force (see ``impact_force_N``), so both sides agree;
   3. net (plane x = 0, |y| <= half width, centre height within [net bottom, net top + r]): the
      shuttle stops there (net hit); otherwise a crossing is reported with its height;
   4. floor (z <= r): the shuttle stops at the interpolated landing point.
-Step 2 uses the interpolated state rather than the Drake RacketImpact's "apply the impulse over
-the next step" (B's system); the two differ by at most s*dt*|v_out - v| in position (< 4 cm at a
-40 m/s change, one step), and this is the one closer to a real instantaneous impact.
 """
 
 from __future__ import annotations
@@ -35,10 +33,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from hb_drake.physics.drag import rk4_step
-from hb_drake.physics.impact import StringBedParams, impact_velocity, swept_hit
-from training.rewards.rotations import quat_rotate, quat_rotate_inverse
-
-_Z = np.array([0.0, 0.0, 1.0])
+from hb_drake.physics.impact import StringBedParams, predict_step_hit
 
 
 @dataclass
@@ -52,7 +47,8 @@ class NetGeometry:
 
 @dataclass
 class RacketSamples:
-    """Racket kinematics at the physics-step boundaries t_0 ... t_n of one policy step.
+    """Racket kinematics at the physics-step boundaries t_0 ... t_n of one policy step (the
+    contact uses sample i for step i; sample n is the state after the policy step).
 
     Arrays (N, n + 1, ...): origin position p_WR (m), orientation quaternion (wxyz), origin
     velocity v_WR (m/s) and angular velocity w_WR (rad/s), all in the world (= court) frame.
@@ -102,6 +98,16 @@ class ShuttleEvents:
     def clear(self) -> None:
         for f in fields(self):
             getattr(self, f.name)[...] = 0
+
+
+def quat_to_rotation(q_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4) (w, x, y, z)."""
+    w, x, y, z = np.moveaxis(np.asarray(q_wxyz, dtype=float), -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)  # fmt: skip
 
 
 class ShuttleBatch:
@@ -165,7 +171,7 @@ class ShuttleBatch:
         p1, v1 = rk4_step(p0, v0, self.k_per_m[ids], dt_s)
 
         # -- racket: only worlds with the shuttle near the string bed -----------------------
-        pr0, pr1 = racket.p_m[ids, i], racket.p_m[ids, i + 1]
+        pr0 = racket.p_m[ids, i]
         vr0 = racket.v_mps[ids, i]
         wr0 = racket.w_radps[ids, i]
         travel = (np.linalg.norm(v0, axis=1) + np.linalg.norm(vr0, axis=1)
@@ -173,38 +179,28 @@ class ShuttleBatch:
         near = np.linalg.norm(p0 - pr0, axis=1) <= self._reach_m + travel
         if near.any():
             sel = np.flatnonzero(near)
-            w = ids[sel]
-            q0, q1 = racket.quat_wxyz[w, i], racket.quat_wxyz[w, i + 1]
-            p0_R = quat_rotate_inverse(q0, p0[sel] - pr0[sel])
-            p1_R = quat_rotate_inverse(q1, p1[sel] - pr1[sel])
-            hit, s, side = swept_hit(p0_R, p1_R, self.params)
-            if hit.any():
+            R_WR = quat_to_rotation(racket.quat_wxyz[ids[sel], i])
+            pred = predict_step_hit(R_WR, pr0[sel], wr0[sel], vr0[sel], p0[sel], v0[sel], dt_s,
+                                    self.params)  # fmt: skip
+            if pred.hit.any():
+                hit = pred.hit
                 h = sel[hit]
                 wh = ids[h]
-                s_h = s[hit][:, None]
-                p_c = p0[h] + s_h * (p1[h] - p0[h])
-                v_in = v0[h] + s_h * (v1[h] - v0[h])
-                pr_c = pr0[h] + s_h * (pr1[h] - pr0[h])
-                vr_c = vr0[h] + s_h * (racket.v_mps[wh, i + 1] - vr0[h])
-                wr_c = wr0[h] + s_h * (racket.w_radps[wh, i + 1] - wr0[h])
-                v_contact = vr_c + np.cross(wr_c, p_c - pr_c)
-                q_c = np.where(s_h < 0.5, q0[hit], q1[hit])
-                n_W = side[hit][:, None] * quat_rotate(q_c, np.broadcast_to(_Z, p_c.shape))
-                v_out = impact_velocity(v_in, v_contact, n_W, self.params)
-                p1[h] = p_c + (1.0 - s_h) * dt_s * v_out
+                v_out = pred.v_out_W_mps[hit]
+                p1[h] = p0[h] + dt_s * v_out
                 v1[h] = v_out
                 self.hits_this_serve[wh] += 1
                 ev = self.events
                 first = ~ev.hit[wh]
                 wf = wh[first]
                 ev.hit[wf] = True
-                ev.hit_time_s[wf] = t_s[wf] + s_h[first, 0] * dt_s
-                ev.hit_p_m[wf] = p_c[first]
-                ev.hit_racket_v_mps[wf] = v_contact[first]
+                ev.hit_time_s[wf] = t_s[wf] + pred.s[hit][first] * dt_s
+                ev.hit_p_m[wf] = pred.p_WS_m[hit][first]
+                ev.hit_racket_v_mps[wf] = pred.v_C_W_mps[hit][first]
                 ev.hit_exit_v_mps[wf] = v_out[first]
-                ev.hit_in_v_mps[wf] = v_in[first]
-                ev.hit_normal[wf] = n_W[first]
-                ev.hit_side[wf] = side[hit][first]
+                ev.hit_in_v_mps[wf] = pred.v_in_W_mps[hit][first]
+                ev.hit_normal[wf] = pred.n_W[hit][first]
+                ev.hit_side[wf] = pred.side[hit][first]
 
         # -- net (x = 0) and floor (z = r), whichever comes first ---------------------------
         r = self.params.shuttle_radius_m
