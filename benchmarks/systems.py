@@ -63,7 +63,7 @@ def _prediction_errors(cfg, n_serves: int, leads_s):
     for j in tqdm(range(n_serves), desc="serves", leave=False):
         record = sample_serve(serve_rng(2024, j), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
         sol = _true_flight(record)
-        t_cross = brentq(lambda s: sol(s)[0] - x_plane, 0.05, 2.4)
+        t_cross = brentq(lambda s, f=sol: f(s)[0] - x_plane, 0.05, 2.4)
         p_cross = sol(t_cross)[:3]
         est = MocapEstimator(cfg, 0, 1, seed=j)
         ctx = est.CreateDefaultContext()
@@ -126,7 +126,8 @@ def _costs(cfg):
     for n in range(n_frames):
         t = n * est.period_s
         ec.SetTime(t)
-        port.FixValue(ec, AbstractValue.Make([RigidTransform(sol(t)[:3]), RigidTransform(BASE_C_M)]))
+        poses = [RigidTransform(sol(t)[:3]), RigidTransform(BASE_C_M)]
+        port.FixValue(ec, AbstractValue.Make(poses))
         t0 = time.process_time()
         ec.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ec))
         spent["update"] += time.process_time() - t0

@@ -135,9 +135,10 @@ def solve_launch_velocities(p0_C_m, target_C_m, flight_time_s, k_per_m, tol_m: f
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = np.where((k > 0) & (d > 0), np.expm1(np.minimum(k * d, 50.0)) / (k * d), 1.0)
     v[:, :2] *= scale[:, None]
-    if np.any(np.linalg.norm(v, axis=1) > _MAX_LAUNCH_SPEED_MPS):
-        raise ServeSolveError(f"serves need over {_MAX_LAUNCH_SPEED_MPS:.0f} m/s: "
-                              f"{np.flatnonzero(np.linalg.norm(v, axis=1) > _MAX_LAUNCH_SPEED_MPS)}")
+    too_fast = np.flatnonzero(np.linalg.norm(v, axis=1) > _MAX_LAUNCH_SPEED_MPS)
+    if too_fast.size:
+        raise ServeSolveError(f"serves {too_fast.tolist()} need over "
+                              f"{_MAX_LAUNCH_SPEED_MPS:.0f} m/s")  # fmt: skip
     kb = np.repeat(k[:, None], 4, axis=1)
     eye = _JAC_STEP_MPS * np.eye(3)
     miss = np.full((n, 3), np.inf)

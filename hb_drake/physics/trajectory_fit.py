@@ -130,8 +130,7 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
         dv_end = ((v_end[1:] - v_end[0]) / _FD_STEPS[3:, None]).T @ step[3:7]
         p_last, v_last = pos[0, -1] + dp_end, v_end[0] + dv_end
         res = (r[:-1] + J[:-1] @ step).reshape(-1, 3) * sigma
-        if theta[6] < 0.0:  # k is physical only >= 0; clamp and let the next iteration adapt
-            theta[6] = 0.0
+        theta[6] = max(theta[6], 0.0)  # k is physical only >= 0; the next iteration adapts
         # Size of the update in position space: how much the fitted samples move.
         if np.abs(J[:-1] @ step).max() * sigma < tol_m:
             break

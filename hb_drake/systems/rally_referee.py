@@ -258,7 +258,8 @@ class RallyReferee(LeafSystem):
         a = -p_prev[0] / (p[0] - p_prev[0])
         y, z = p_prev[1] + a * (p[1] - p_prev[1]), p_prev[2] + a * (p[2] - p_prev[2])
         s.net_checked = 1.0
-        s.net_cleared = float(z >= self._court.net_height_m and abs(y) <= self._court.net_half_width_m)
+        court = self._court
+        s.net_cleared = float(z >= court.net_height_m and abs(y) <= court.net_half_width_m)
 
     def _finish_by_model(self, s, table) -> None:
         """A return still flying at the next launch: fly the last seen state to the floor."""
@@ -304,7 +305,7 @@ class RallyReferee(LeafSystem):
             s.prev_valid = 0.0  # the shuttle was just teleported to the launch point
 
         feet, other = floor_contacts(self._contacts.Eval(context), self._geometry_body,
-                                     self._world, self._feet, self._robot, self._floor_h)  # fmt: skip
+                                     self._world, self._feet, self._robot, self._floor_h)
         fallen = poses[self._pelvis].translation()[2] < self._pelvis_min or other
         if fallen and s.fallen < 0.5:
             s.falls += 1

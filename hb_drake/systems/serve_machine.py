@@ -35,8 +35,8 @@ ServeRecordView = namedview("ServeRecordView", [
 SERVE_RECORD_SIZE = len(ServeRecordView.get_fields())
 
 # The machine's discrete state: the time of the next serve, then the current serve's record.
-_ServeMachineStateView = namedview("ServeMachineStateView",
-                                   ["next_serve_t_s"] + list(ServeRecordView.get_fields()))  # fmt: skip
+_ServeMachineStateView = namedview(
+    "ServeMachineStateView", ["next_serve_t_s"] + list(ServeRecordView.get_fields()))
 
 
 @dataclass(frozen=True)
@@ -76,14 +76,14 @@ class ServeRecord:
         return v[:].copy()
 
     @classmethod
-    def from_vector(cls, x) -> "ServeRecord":
+    def from_vector(cls, x) -> ServeRecord:
         v = ServeRecordView(np.asarray(x, dtype=float))
         return cls(t_s=float(v.t_s), p0_C_m=np.array([v.p0_x_m, v.p0_y_m, v.p0_z_m]),
                    v0_C_mps=np.array([v.v0_x_mps, v.v0_y_mps, v.v0_z_mps]),
                    k_per_m=float(v.k_per_m),
                    target_p_C_m=np.array([v.target_x_m, v.target_y_m, v.target_z_m]),
                    flight_time_s=float(v.flight_time_s), needs_jump=bool(v.needs_jump > 0.5),
-                   serve_index=int(round(v.serve_index)))  # fmt: skip
+                   serve_index=round(v.serve_index))  # fmt: skip
 
     def as_log_dict(self) -> dict:
         """JSON-ready dict (lists instead of arrays)."""
@@ -109,7 +109,8 @@ def _draw_serve(rng: np.random.Generator, serve_cfg, shuttle_cfg, base_xy_m):
     base = np.asarray(base_xy_m, dtype=float)
     if base.shape != (2,) or not np.all(np.isfinite(base)):
         raise ValueError(f"base_xy_m must be a finite (x, y), got {base_xy_m!r}")
-    p0 = np.array([rng.uniform(*serve_cfg.launch_x_range_m), rng.uniform(*serve_cfg.launch_y_range_m),
+    p0 = np.array([rng.uniform(*serve_cfg.launch_x_range_m),
+                   rng.uniform(*serve_cfg.launch_y_range_m),
                    rng.uniform(*serve_cfg.launch_z_range_m)])  # fmt: skip
     k = float(rng.uniform(*shuttle_cfg.drag_k_range_per_m))
     flight_time = float(rng.uniform(*serve_cfg.flight_time_range_s))
@@ -263,7 +264,7 @@ class ServeMachine(LeafSystem):
         then put the shuttle at the record's launch state with ``launch_shuttle``.
         """
         view = self._view(context)
-        j = int(round(view.serve_index)) + 1
+        j = round(view.serve_index) + 1
         aim = self._base_xy_m if base_xy_m is None else np.asarray(base_xy_m, dtype=float)
         record = sample_serve(serve_rng(self._seed, j), self._serve_cfg, self._shuttle_cfg, aim,
                               context.get_time(), serve_index=j)  # fmt: skip

@@ -57,12 +57,12 @@ class ShuttleAerodynamics(LeafSystem):
         self._velocities = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
         self._k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
-        self.DeclareAbstractOutputPort("spatial_forces",
-                                       lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-                                       self._calc_forces)  # fmt: skip
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc_forces)
 
     @classmethod
-    def from_plant(cls, plant, shuttle_body, k_per_m: float = 0.225) -> "ShuttleAerodynamics":
+    def from_plant(cls, plant, shuttle_body, k_per_m: float = 0.225) -> ShuttleAerodynamics:
         """Build for ``shuttle_body`` of ``plant`` with the body's default mass."""
         return cls(shuttle_body.index(), shuttle_body.default_mass(), k_per_m)
 
@@ -90,7 +90,8 @@ class ShuttleAerodynamics(LeafSystem):
         force = ExternallyAppliedSpatialForce()
         force.body_index = self._body_index
         force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(np.zeros(3), drag_force_N(v, self.drag_k(context), self._mass_kg))
+        f_W = drag_force_N(v, self.drag_k(context), self._mass_kg)
+        force.F_Bq_W = SpatialForce(np.zeros(3), f_W)
         output.set_value([force])
 
 

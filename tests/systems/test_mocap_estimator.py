@@ -65,7 +65,7 @@ def _run(est, truth, t_end, occluded=lambda t: False, nan_at=()):
                          est=est.GetOutputPort("shuttle_estimate").Eval(ctx).copy(),
                          cross=est.GetOutputPort("predicted_crossing").Eval(ctx).copy(),
                          obs=est.GetOutputPort("planner_observation").Eval(ctx).copy(),
-                         status=est.GetOutputPort("estimator_status").Eval(ctx).copy()))  # fmt: skip
+                         status=est.GetOutputPort("estimator_status").Eval(ctx).copy()))
     return rows
 
 

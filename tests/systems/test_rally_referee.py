@@ -141,7 +141,8 @@ def test_successful_return_and_stroke_class(world, side, contact, stroke):
     assert o.landing_xy_m[0] == pytest.approx(_landing_x(4.4, 5.0), abs=0.03)
     m = MetricsView(g.ref.GetOutputPort("metrics").Eval(g.ctx))
     assert (m.serves, m.hits, m.successes, m.sr) == (1, 1, 1, 1.0)
-    assert (m.sr_f, m.sr_b, m.sr_j) == tuple(float(stroke == s) for s in (Stroke.F, Stroke.B, Stroke.J))
+    expected = tuple(float(stroke == s) for s in (Stroke.F, Stroke.B, Stroke.J))
+    assert (m.sr_f, m.sr_b, m.sr_j) == expected
 
 
 def test_net_fault_under_the_net_and_short(world):
@@ -157,7 +158,8 @@ def test_net_fault_under_the_net_and_short(world):
     g.ballistic_return([1.0, 0.0, 3.0])  # lands at x = -1.3 m: never reaches the net
     a, b = _outcomes(g)
     assert a.outcome == Outcome.NET and b.outcome == Outcome.NET
-    assert b.landing_xy_m[0] == pytest.approx(_landing_x(1.0, 3.0), abs=0.01) and b.landing_xy_m[0] < 0
+    assert b.landing_xy_m[0] == pytest.approx(_landing_x(1.0, 3.0), abs=0.01)
+    assert b.landing_xy_m[0] < 0
 
 
 def test_out_of_bounds(world):
@@ -171,7 +173,8 @@ def test_out_of_bounds(world):
     g.contact(1.0)
     g.ballistic_return([4.4, 2.5, 5.0])  # lands at y = 3.05 m > 5.18 / 2: out
     a, b = _outcomes(g)
-    assert a.outcome == Outcome.OUT and a.landing_xy_m[0] == pytest.approx(_landing_x(9.0, 5.0), abs=0.05)
+    assert a.outcome == Outcome.OUT
+    assert a.landing_xy_m[0] == pytest.approx(_landing_x(9.0, 5.0), abs=0.05)
     assert b.outcome == Outcome.OUT and abs(b.landing_xy_m[1]) > 2.59
 
 

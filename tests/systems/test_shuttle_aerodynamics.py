@@ -67,7 +67,8 @@ def _shuttle_diagram(time_step_s: float, k_per_m: float, k_from_port: bool):
     plant = builder.AddSystem(MultibodyPlant(time_step_s))
     body = plant.AddRigidBody("shuttle", SpatialInertia.SolidSphereWithMass(MASS_KG, 0.014))
     plant.Finalize()
-    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, body, k_per_m=0.0 if k_from_port else k_per_m))
+    k_param = 0.0 if k_from_port else k_per_m
+    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, body, k_per_m=k_param))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(aero.GetOutputPort("spatial_forces"),
