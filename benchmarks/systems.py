@@ -65,7 +65,7 @@ def _prediction_errors(cfg, n_serves: int, leads_s):
         sol = _true_flight(record)
         t_cross = brentq(lambda s, f=sol: f(s)[0] - x_plane, 0.05, 2.4)
         p_cross = sol(t_cross)[:3]
-        est = MocapEstimator(cfg, 0, 1, seed=j)
+        est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=j)
         ctx = est.CreateDefaultContext()
         port = est.GetInputPort("body_poses")
         pending = sorted(leads_s, reverse=True)
@@ -117,7 +117,7 @@ def _costs(cfg):
     # the time and the input change every frame): the update, then the outputs read once each.
     record = sample_serve(serve_rng(5, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     sol = _true_flight(record)
-    est = MocapEstimator(cfg, 0, 1)
+    est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0)
     ec = est.CreateDefaultContext()
     port = est.GetInputPort("body_poses")
     names = ("predicted_crossing", "planner_observation", "shuttle_estimate")

@@ -116,16 +116,19 @@ class MocapEstimator(LeafSystem):
             seed: noise/dropout seed; default ``config.seed``.
             base_marker_baseline_m: spacing of the base markers; the heading noise is
                 noise_std / baseline (rad).
-            plant_time_step_s: pass ``plant.time_step()`` when the poses come from a discrete
-                plant. Between its steps t_n < t < t_n+1 a discrete plant holds x(t_n+1) (the
-                step's result), so a frame read at t is the state at t_n+1: frames are then
-                taken off the step grid (phase 0.36 h) and stamped with t_n+1. Without it
-                (continuous plant, fixed inputs) a frame is stamped with the context time.
+            plant_time_step_s: the time step h of the discrete plant the poses come from;
+                default ``config.sim.time_step_s`` (the rally's plant). Between its steps
+                t_n < t < t_n+1 a discrete plant holds x(t_n+1) (the step's result), so a frame
+                read at t is the state at t_n+1: frames are taken off the step grid (phase
+                0.36 h) and stamped with t_n+1. Pass 0 for a continuous plant or fixed inputs:
+                frames are then taken on t = n / rate and stamped with the context time.
         """
         super().__init__()
         m = config.mocap
         self._period_s = 1.0 / m.rate_hz
-        self._plant_h = None if not plant_time_step_s else float(plant_time_step_s)
+        if plant_time_step_s is None:
+            plant_time_step_s = config.sim.time_step_s
+        self._plant_h = None if plant_time_step_s <= 0.0 else float(plant_time_step_s)
         offset_s = 0.0 if self._plant_h is None else 0.3618 * self._plant_h
         self._sigma_m = float(m.noise_std_m)
         self._sigma_yaw = self._sigma_m / base_marker_baseline_m

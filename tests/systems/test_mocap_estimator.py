@@ -82,7 +82,7 @@ def test_error_statistics_against_known_noise(cfg, serve_index):
     truth = Truth(record)
     x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
     t_cross, p_cross = truth.crossing(x_plane)
-    est = MocapEstimator(cfg, 0, 1, seed=100 + serve_index)
+    est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=100 + serve_index)
     rows = _run(est, truth, t_cross)
     for r in rows:
         assert np.all(np.isfinite(r["est"])) and np.all(np.isfinite(r["obs"]))
@@ -108,7 +108,8 @@ def test_short_dropout_coasts_and_long_dropout_is_flagged_invalid(cfg):
     def occluded(t):
         return t1 <= t < t1 + 0.1 or t2 <= t < t2 + window_s + 0.05
 
-    rows = _run(MocapEstimator(cfg, 0, 1), truth, t2 + window_s + 0.1, occluded)
+    est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0)
+    rows = _run(est, truth, t2 + window_s + 0.1, occluded)
     for r in rows:
         assert np.all(np.isfinite(r["est"])) and np.all(np.isfinite(r["cross"]))
         assert np.all(np.isfinite(r["obs"]))
@@ -127,7 +128,7 @@ def test_short_dropout_coasts_and_long_dropout_is_flagged_invalid(cfg):
 def test_nan_shuttle_pose_is_a_flagged_lost_frame(cfg):
     record = sample_serve(serve_rng(11, 1), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     n_bad = int((T_LAUNCH_S + 0.3) * cfg.mocap.rate_hz)
-    rows = _run(MocapEstimator(cfg, 0, 1), Truth(record), T_LAUNCH_S + 0.35,
+    rows = _run(MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0), Truth(record), T_LAUNCH_S + 0.35,
                 nan_at=(n_bad,))  # fmt: skip
     bad = rows[n_bad]
     assert bad["status"][0] == 1.0 and bad["status"][1] == 1.0  # coasting, 1 missing frame
@@ -136,7 +137,7 @@ def test_nan_shuttle_pose_is_a_flagged_lost_frame(cfg):
 
 
 def test_non_finite_base_pose_raises(cfg):
-    est = MocapEstimator(cfg, 0, 1)
+    est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0)
     ctx = est.CreateDefaultContext()
     est.GetInputPort("body_poses").FixValue(
         ctx, AbstractValue.Make([RigidTransform(REST_C_M), RigidTransform([np.nan, 0.0, 0.8])]))
@@ -147,16 +148,16 @@ def test_non_finite_base_pose_raises(cfg):
 def test_same_seed_same_frames(cfg):
     record = sample_serve(serve_rng(11, 2), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     truth = Truth(record)
-    a = _run(MocapEstimator(cfg, 0, 1, seed=5), truth, 0.4)
-    b = _run(MocapEstimator(cfg, 0, 1, seed=5), truth, 0.4)
-    c = _run(MocapEstimator(cfg, 0, 1, seed=6), truth, 0.4)
+    a = _run(MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=5), truth, 0.4)
+    b = _run(MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=5), truth, 0.4)
+    c = _run(MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=6), truth, 0.4)
     np.testing.assert_array_equal(a[-1]["obs"], b[-1]["obs"])
     assert not np.array_equal(a[-1]["obs"], c[-1]["obs"])
 
 
 def test_observation_layout_hand_computed():
     cfg = load_config(overrides={"mocap": {"noise_std_m": 0.0}})
-    est = MocapEstimator(cfg, shuttle_body_index=1, base_body_index=0)
+    est = MocapEstimator(cfg, shuttle_body_index=1, base_body_index=0, plant_time_step_s=0.0)
     ctx = est.CreateDefaultContext()
     X_base = RigidTransform(RollPitchYaw(0, 0, np.pi / 2), [-2.0, 1.0, 0.78])
     p_S = np.array([0.0, 1.0, 1.5])
@@ -219,7 +220,8 @@ def test_random_dropouts_from_config_keep_the_estimate(cfg):
     coasts through them and stays within a few noise levels."""
     lossy = load_config(overrides={"mocap": {"dropout_probability": 0.3}})
     record = sample_serve(serve_rng(11, 3), lossy.serve, lossy.shuttle, BASE_C_M[:2], 0.0)
-    rows = _run(MocapEstimator(lossy, 0, 1, seed=9), Truth(record), T_LAUNCH_S + 0.8)
+    est = MocapEstimator(lossy, 0, 1, plant_time_step_s=0.0, seed=9)
+    rows = _run(est, Truth(record), T_LAUNCH_S + 0.8)
     flight = [r for r in rows if r["t"] >= T_LAUNCH_S + 0.1]
     lost = np.mean([r["status"][0] for r in flight])
     assert 0.2 < lost < 0.4

@@ -32,8 +32,8 @@ def test_wired_diagram_serves_flies_and_tracks():
     machine = builder.AddSystem(ServeMachine(cfg))
     aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, handles.shuttle))
     impact = builder.AddSystem(RacketImpact(plant, handles, config=cfg))
-    est = builder.AddSystem(MocapEstimator(cfg, handles.shuttle.index(), handles.pelvis.index(),
-                                           plant_time_step_s=plant.time_step()))  # fmt: skip
+    # Default plant_time_step_s: the config's physics step, which is this plant's.
+    est = builder.AddSystem(MocapEstimator(cfg, handles.shuttle.index(), handles.pelvis.index()))
     ref = builder.AddSystem(RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m))
     mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
     poses = plant.get_body_poses_output_port()
@@ -71,7 +71,7 @@ def test_wired_diagram_serves_flies_and_tracks():
     ec = est.GetMyContextFromRoot(root)
     e = est.GetOutputPort("shuttle_estimate").Eval(ec)
     p_true = plant.EvalBodyPoseInWorld(pc, handles.shuttle).translation()
-    assert e[6] == 1.0 and np.linalg.norm(e[:3] - p_true) < 0.01
+    assert e[6] == 1.0 and np.linalg.norm(e[:3] - p_true) < 0.005
     status = est.GetOutputPort("estimator_status").Eval(ec)
     assert status[4] == pytest.approx(record.k_per_m, abs=0.03)  # the serve's own k was flown
     crossing = est.GetOutputPort("predicted_crossing").Eval(ec)
