@@ -67,6 +67,17 @@ def test_serve_launch_time_and_flight_equal_the_drag_model():
         assert np.all(w.next_serve_t_s - 0.1 >= w.cfg.serve.interval_range_s[0])
 
 
+def test_serves_drawn_in_batches_launch_at_their_scheduled_physics_step():
+    with _worlds(n=4, first_serve_delay_range_s=[0.05, 0.6], serve_draw_period_s=0.25) as w:
+        scheduled = w.next_serve_t_s.copy()
+        launched_at = np.full(4, np.nan)
+        for _ in range(40):
+            w.step(np.tile(w.home_q_rad, (4, 1)))
+            launched_at = np.where(w.served, w.serve_t_s, launched_at)
+        assert np.all(w.serve_count == 1)
+        assert np.allclose(launched_at, np.ceil(scheduled / w.dt_s - 1e-6) * w.dt_s, atol=1e-12)
+
+
 def test_shuttle_thrown_at_the_racket_is_hit_with_the_shared_impact_model():
     with _worlds(n=2, serves_enabled=False) as w:
         n_W = quat_rotate(w.racket_quat_wxyz, np.tile([0.0, 0.0, 1.0], (2, 1)))
@@ -103,9 +114,11 @@ def test_same_seed_same_rollouts_and_worlds_independent_of_count():
     assert np.array_equal(q_a, q_b) and np.array_equal(s_a, s_b) and np.array_equal(e_a, e_b)
     q_c, s_c, _ = _rollout(3, seed=6)
     assert not np.allclose(q_a, q_c) and not np.allclose(s_a, s_c)
-    # World 0 and 1 with 2 worlds equal worlds 0, 1 of 3 (same targets rows, same streams).
+    # World 0 and 1 with 2 worlds equal worlds 0, 1 of 3 (same targets rows, same streams);
+    # the serves of a draw are solved in one batch, so launches agree to the solver's
+    # convergence (well inside its 0.1 mm target tolerance), not bit for bit.
     q_d, s_d, _ = _rollout(2, seed=5)
-    assert np.array_equal(q_d, q_a[:2]) and np.array_equal(s_d, s_a[:2])
+    assert np.array_equal(q_d, q_a[:2]) and np.allclose(s_d, s_a[:2], rtol=0.0, atol=1e-6)
 
 
 def test_randomization_per_world_within_ranges_and_redrawn_at_reset():

@@ -39,6 +39,7 @@ class EnvConfig:
     episode_length_s: float = param(0.1, 600.0, unit="s")
     serves_enabled: bool = param()
     first_serve_delay_range_s: tuple[float, float] = param(0.0, 60.0, unit="s")
+    serve_draw_period_s: float = param(0.0, 5.0, unit="s", doc="serves are drawn in batches")
     tracked_bodies: tuple[str, ...] = param()
     foot_bodies: tuple[str, ...] = param()
     reset_joint_noise_rad: float = param(0.0, 0.5, unit="rad")

@@ -110,6 +110,16 @@ class BatchedWorlds:
         self.serve_flight_time_s = np.full(n, np.nan)
         self.serve_needs_jump = np.zeros(n, dtype=bool)
         self.served = np.zeros(n, dtype=bool)  # a serve was launched in the last policy step
+        # Serves drawn ahead of their launch (see EnvConfig.serve_draw_period_s).
+        self._pending = np.zeros(n, dtype=bool)
+        self._pending_step = np.zeros(n, dtype=np.int64)  # absolute physics step of the launch
+        self._pending_records: list = [None] * n
+        self._policy_steps = 0
+        period = self.env_cfg.serve_draw_period_s
+        self._draw_period_steps = max(1, int(round(period / self.policy_dt_s)))
+        if self.env_cfg.serves_enabled and period > self.cfg.serve.interval_range_s[0]:
+            raise ValueError(f"serve_draw_period_s ({period}) must not exceed the shortest serve "
+                             f"interval ({self.cfg.serve.interval_range_s[0]} s)")  # fmt: skip
         if SHUTTLE_BODY_NAME in {self.model.body(i).name for i in range(self.model.nbody)}:
             raise RuntimeError("the env model must not contain the MuJoCo shuttle body")
         self.reset(np.arange(n))
@@ -175,6 +185,9 @@ class BatchedWorlds:
         self.serve_flight_time_s[ids] = np.nan
         self.serve_needs_jump[ids] = False
         self.served[ids] = False
+        self._pending[ids] = False
+        for i in ids:
+            self._pending_records[i] = None
 
     def _full_state(self, d: mujoco.MjData) -> np.ndarray:
         s = np.empty(self.backend.nstate)
@@ -203,53 +216,72 @@ class BatchedWorlds:
                                w_radps=samples[:, :, lay.body_angvel[r]])  # fmt: skip
         self.shuttle.begin_policy_step()
         self.served[:] = False
-        # Serves due in this policy step launch at the first physics step at or after their
-        # scheduled time, aimed at the pelvis position at the start of the policy step; they
-        # are drawn together (one batched solve when the serve machine offers one).
-        launch_step = np.ceil((self.next_serve_t_s - self.time_s) / self.dt_s - 1e-6)
-        due = np.flatnonzero(launch_step < n)
-        if due.size:
-            launch_step = np.maximum(launch_step[due], 0).astype(int)
-            p0, v0, k = self._draw_serves(due, (self.physics_steps[due] + launch_step) * self.dt_s,
-                                          samples[due, 0][:, lay.body_pos[0][:2]])  # fmt: skip
+        self._draw_due_serves()
+        launching = np.flatnonzero(self._pending)
+        offset = self._pending_step[launching] - self.physics_steps[launching]
+        launching, offset = launching[offset < n], offset[offset < n]
         for i in range(n):
             t = (self.physics_steps + i) * self.dt_s
-            if due.size and np.any(launch_step == i):
-                now = launch_step == i
-                self.shuttle.launch(due[now], p0[now], v0[now], k[now])
+            now = launching[offset == i]
+            if now.size:
+                self._launch(now)
             self.shuttle.physics_step(racket, i, t, self.dt_s)
+        self._policy_steps += 1
         self.physics_steps += n
         self._sensors[:] = samples[:, n]
         self.torque_Nm[:] = samples[:, n - 1, lay.actuator_force]
         self._samples = samples
 
-    def _draw_serves(self, ids: np.ndarray, t_s: np.ndarray, base_xy_m: np.ndarray):
-        """Serve records for worlds ``ids`` launching at ``t_s`` (each from its world's
-        generator, in the world's serve order); schedules each world's next serve."""
+    def _draw_due_serves(self) -> None:
+        """Draw (before this policy step's physics) the serves of the worlds without a pending
+        one whose launch falls in this policy step, and, every ``serve_draw_period_s``, those
+        whose launch falls before the next draw: one batched launch solve for all of them.
+        A serve launches at the first physics step at or after its scheduled time, aimed at the
+        pelvis position at the draw."""
+        n = self.decimation
+        launch_step = np.ceil(self.next_serve_t_s / self.dt_s - 1e-6)  # inf when no serves
+        ahead = n * (self._draw_period_steps if self._policy_steps % self._draw_period_steps == 0
+                     else 1)  # fmt: skip
+        ids = np.flatnonzero(~self._pending & (launch_step < self.physics_steps + ahead))
+        if ids.size == 0:
+            return
         from hb_drake.systems import serve_machine
 
         cfg = self.cfg
+        steps = np.maximum(launch_step[ids], self.physics_steps[ids]).astype(np.int64)
+        t_s = steps * self.dt_s
+        base_xy = self.root_pos_m[ids, :2]
         rngs = [self.rngs[i] for i in ids]
         batched = getattr(serve_machine, "sample_serves", None)
         if batched is not None:
-            records = batched(rngs, cfg.serve, cfg.shuttle, base_xy_m, t_s,
-                              self.serve_count[ids])  # fmt: skip
+            records = batched(rngs, cfg.serve, cfg.shuttle, base_xy, t_s, self.serve_count[ids])
         else:
-            records = [serve_machine.sample_serve(rng, cfg.serve, cfg.shuttle, base_xy_m[row],
+            records = [serve_machine.sample_serve(rng, cfg.serve, cfg.shuttle, base_xy[row],
                                                   float(t_s[row]), int(self.serve_count[i]))
                        for row, (rng, i) in enumerate(zip(rngs, ids))]  # fmt: skip
         lo, hi = cfg.serve.interval_range_s
-        for rng, i, rec in zip(rngs, ids, records):
+        for rng, i, rec, step in zip(rngs, ids, records, steps):
+            self._pending_records[i] = rec
+            self._pending_step[i] = step
+            self.next_serve_t_s[i] += rng.uniform(lo, hi)
+        self._pending[ids] = True
+
+    def _launch(self, ids: np.ndarray) -> None:
+        """Launch the pending serves of worlds ``ids`` and make them the current serves."""
+        records = [self._pending_records[i] for i in ids]
+        for i, rec in zip(ids, records):
             self.serve_t_s[i] = rec.t_s
             self.serve_target_p_m[i] = rec.target_p_C_m
             self.serve_p0_m[i], self.serve_v0_mps[i] = rec.p0_C_m, rec.v0_C_mps
             self.serve_flight_time_s[i] = rec.flight_time_s
             self.serve_needs_jump[i] = rec.needs_jump
-            self.next_serve_t_s[i] += rng.uniform(lo, hi)
+            self._pending_records[i] = None
+        self._pending[ids] = False
         self.serve_count[ids] += 1
         self.served[ids] = True
-        return (np.array([r.p0_C_m for r in records]), np.array([r.v0_C_mps for r in records]),
-                np.array([r.k_per_m for r in records]))  # fmt: skip
+        self.shuttle.launch(ids, np.array([r.p0_C_m for r in records]),
+                            np.array([r.v0_C_mps for r in records]),
+                            np.array([r.k_per_m for r in records]))  # fmt: skip
 
     # ------------------------------------------------------------------------------------
     # randomness for tasks
