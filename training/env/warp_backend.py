@@ -46,8 +46,9 @@ class WarpBackend:
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         self._m = mjw.put_model(model)
-        self._d = mjw.put_data(model, data, nworld=num_worlds,
-                               nconmax=nconmax_per_world * num_worlds,
+        # nconmax / njmax per world (the meaning in current mujoco_warp; early releases took
+        # nconmax for all worlds).
+        self._d = mjw.put_data(model, data, nworld=num_worlds, nconmax=nconmax_per_world,
                                njmax=njmax_per_world)  # fmt: skip
         self._graphs: dict[int, object] = {}
         self._samples: dict[int, object] = {}
