@@ -173,6 +173,28 @@ def test_committed_dataset_contents(dataset):
                               else ("+z",) * len(c.hit_frames))  # fmt: skip
 
 
+def test_committed_clips_end_where_they_start(dataset):
+    for c in dataset:
+        np.testing.assert_array_equal(c.joint_pos_rad[-1], c.joint_pos_rad[0])
+        np.testing.assert_array_equal(c.root_pos_C_m[-1], c.root_pos_C_m[0])
+
+
+@pytest.mark.parametrize("keys, message", [
+    ((Key(0.0), Key(0.31)), "frame grid"),
+    ((Key(0.1), Key(0.3)), "start at 0 s"),
+    ((Key(0.0), Key(0.2, left=None)), "one foot airborne"),
+    ((Key(0.0), Key(0.2, left=None, right=None)), "take-off and landing"),
+    ((Key(0.0), Key(0.2, right=FootPlacement(0.0, -0.3)),
+      Key(0.4, right=FootPlacement(0.0, -0.3), copy_pose_of=0)),
+     "feet differ"),
+])  # fmt: skip
+def test_bad_scripts_are_refused(keys, message):
+    from training.motions.synthesizer import SynthesisError
+
+    with pytest.raises(SynthesisError, match=message):
+        synthesize_clip(StrokeScript("bad", "footwork", keys))
+
+
 def test_committed_dataset_is_physical(dataset):
     for clip in dataset:
         check_clip_physical(clip)

@@ -52,6 +52,8 @@ class Key:
         hit: This key is a hit frame t*.
         pelvis_z_m: Nominal pelvis height (cost), m. pelvis_yaw_rad: nominal pelvis heading.
         posture: Nominal joint angles (cost) overriding the ready posture, by joint name.
+        copy_pose_of: Index of an earlier key whose whole-body pose this key repeats (same
+            foot placements required; its other fields are then ignored).
     """
 
     t_s: float
@@ -66,6 +68,7 @@ class Key:
     pelvis_z_m: float = READY_PELVIS_Z_M
     pelvis_yaw_rad: float = 0.0
     posture: dict[str, float] = field(default_factory=dict)
+    copy_pose_of: int | None = None
 
     def face_direction_C(self, hit_height_m: float) -> np.ndarray:
         if self.face_dir is not None:
@@ -111,6 +114,11 @@ def _ready(t: float, **kw) -> Key:
     return Key(t_s=t, racket_p_S_m=READY_RACKET, racket_tol_m=0.05, **kw)
 
 
+def _back(t: float) -> Key:
+    """Back in the clip's first pose (the ready stance), so a clip ends where it starts."""
+    return Key(t_s=t, copy_pose_of=0)
+
+
 def _forehand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back=0.72,
               t_hit=0.86, t_follow=1.0, t_end=1.9, pelvis_z=READY_PELVIS_Z_M) -> StrokeScript:  # fmt: skip
     return StrokeScript(name, "forehand", (
@@ -121,7 +129,7 @@ def _forehand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back
             posture={"waist_yaw_joint": 0.0}),
         Key(t_follow, racket_p_S_m=follow_p, racket_tol_m=0.05, pelvis_z_m=pelvis_z,
             posture={"waist_yaw_joint": 0.45}),
-        _ready(t_end - 0.2), _ready(t_end),
+        _back(t_end - 0.2), _back(t_end),
     ))  # fmt: skip
 
 
@@ -135,7 +143,7 @@ def _backhand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back
             posture={"waist_yaw_joint": 0.0}),
         Key(t_follow, racket_p_S_m=follow_p, racket_tol_m=0.05, pelvis_z_m=pelvis_z,
             posture={"waist_yaw_joint": -0.4}),
-        _ready(t_end - 0.2), _ready(t_end),
+        _back(t_end - 0.2), _back(t_end),
     ))  # fmt: skip
 
 
@@ -157,7 +165,7 @@ def _jump_smash(name: str, hit_p: tuple, *, t_crouch=0.4, t_takeoff=0.76, flight
             posture={**EXTENDED, "waist_yaw_joint": 0.35}),
         Key(round(t_land + 0.3, 2), racket_p_S_m=(0.3, 0.0, 0.85), racket_tol_m=0.08,
             pelvis_z_m=0.64, posture={**CROUCH, "waist_yaw_joint": 0.2}),
-        _ready(t_end - 0.2), _ready(t_end),
+        _back(t_end - 0.2), _back(t_end),
     ))  # fmt: skip
 
 
@@ -198,7 +206,7 @@ def default_scripts() -> tuple[StrokeScript, ...]:
         _ready(3.06, left=l1, right=r1, pelvis_z_m=0.7),
         _ready(3.36, right=r1, pelvis_z_m=0.7),
         _ready(3.6, right=r1, pelvis_z_m=0.7),
-        _ready(3.92), _ready(4.2),
+        _ready(3.92), _back(4.2), _back(4.5),
     ))  # fmt: skip
 
     # The mirror image to the left with a backhand.
@@ -220,7 +228,7 @@ def default_scripts() -> tuple[StrokeScript, ...]:
         _ready(3.06, left=l1m, right=r1m, pelvis_z_m=0.7),
         _ready(3.36, left=l1m, pelvis_z_m=0.7),
         _ready(3.6, left=l1m, pelvis_z_m=0.7),
-        _ready(3.92), _ready(4.2),
+        _ready(3.92), _back(4.2), _back(4.5),
     ))  # fmt: skip
 
     # Forward lunge with the right foot and a low forehand lift, then back to the ready stance.
@@ -234,6 +242,6 @@ def default_scripts() -> tuple[StrokeScript, ...]:
         Key(1.34, right=r_lunge, racket_p_S_m=(0.5, -0.15, 1.15), racket_tol_m=0.06,
             pelvis_z_m=0.64, posture={**CROUCH, "waist_yaw_joint": 0.3}),
         _ready(1.9, right=r_lunge, pelvis_z_m=0.68),
-        _ready(2.4), _ready(2.7),
+        _back(2.4), _back(2.7),
     ), swing_lift_m=0.05)  # fmt: skip
     return (fh_mid, fh_high, fh_low, bh_mid, bh_low, js_a, js_b, step_r, step_l, lunge)

@@ -50,8 +50,12 @@ VELOCITY_LIMIT_FRACTION = 0.9
 
 PLANTED, SWING, AIR = "planted", "swing", "air"
 # Keys after the first pull the arms (joints without a posture hint) toward the previous key's
-# solution instead of the ready posture, so consecutive keys stay on one arm branch.
-ARM_CONTINUITY = True
+# solution (weight ARM_CONTINUITY, the rest toward the ready posture), so consecutive keys stay on
+# one arm branch. Measured over the dataset: 1.0 gives the smoothest racket motion (RMS racket
+# acceleration 60 m/s^2, vs 64 with 0.5 and racket whips to 17 m/s with 0.0).
+ARM_CONTINUITY = 1.0
+CONTINUITY_PREFIXES = ("left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
+                       "right_elbow", "right_wrist")  # fmt: skip
 
 
 class SynthesisError(RuntimeError):
@@ -208,8 +212,11 @@ def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[
         return spec, xy
 
     guess = None
+    keys = script.keys
     order = [k for k in range(len(script.keys)) if sch.flight_of_key(k) is None]
     order += [k for k in range(len(script.keys)) if sch.flight_of_key(k) is not None]
+    copies = [k for k in range(len(keys)) if keys[k].copy_pose_of is not None]
+    order = [k for k in order if k not in copies]
     for k in order:
         spec, xy = spec_of(k)
         fl = sch.flight_of_key(k)
@@ -222,16 +229,32 @@ def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[
             guess[cp.q_base_idx[6]] += spec.com_point_m[2] - c0[2]
         q_nom = _nominal_q(cp, script.keys[k], xy, q_template)
         prev = next((qs[j] for j in range(k - 1, -1, -1) if qs[j] is not None), None)
-        if prev is not None and ARM_CONTINUITY:
+        if prev is not None and ARM_CONTINUITY > 0:
             hinted = {**script.keys[k].posture}
             for i, n in enumerate(JOINT_NAMES):
-                if ("shoulder" in n or "elbow" in n or "wrist" in n) and n not in hinted:
-                    q_nom[cp.q_joint_idx[i]] = prev[cp.q_joint_idx[i]]
+                if n.startswith(CONTINUITY_PREFIXES) and n not in hinted:
+                    qi = cp.q_joint_idx[i]
+                    q_nom[qi] = ARM_CONTINUITY * prev[qi] + (1 - ARM_CONTINUITY) * q_nom[qi]
         if guess is None:
             guess = q_nom
         qs[k] = solve_pose(cp, spec, q_nom, guess, weights,
                            what=f"{script.name} key {k} (t={script.keys[k].t_s} s)")  # fmt: skip
         guess = qs[k]
+    for k in copies:
+        src = keys[k].copy_pose_of
+        if not (0 <= src < k) or keys[src].copy_pose_of is not None:
+            raise SynthesisError(f"{script.name}: key {k} copies key {src}, which must be an "
+                                 "earlier key that is not itself a copy")  # fmt: skip
+        if (keys[k].left, keys[k].right) != (keys[src].left, keys[src].right):
+            raise SynthesisError(f"{script.name}: key {k} copies key {src} but its feet differ")
+        spec, _ = spec_of(k)
+        com = _com(cp, qs[src])
+        if spec.com_halfspaces is not None:
+            A, b = spec.com_halfspaces
+            if np.any(A @ com[:2] > b + 1e-9):
+                raise SynthesisError(f"{script.name}: key {k} copies key {src}, whose CoM is "
+                                     "outside this key's support polygon")  # fmt: skip
+        qs[k] = qs[src].copy()
     return sch, qs
 
 
