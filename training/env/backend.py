@@ -48,8 +48,10 @@ def backend_for_device(device: str) -> str:
     raise ValueError(f"unknown device {device!r}; expected 'cpu' or 'cuda[:N]'")
 
 
-def make_backend(name: str, model, num_worlds: int, threads: int, per_world_models: bool):
-    """The backend ``name`` ("cpu" | "warp") for ``model`` (an ``mujoco.MjModel``)."""
+def make_backend(name: str, model, num_worlds: int, threads: int, per_world_models: bool,
+                 device: str | None = None):  # fmt: skip
+    """The backend ``name`` ("cpu" | "warp") for ``model`` (an ``mujoco.MjModel``); ``device``
+    (e.g. "cuda:1") picks the GPU of the warp backend."""
     if name == "cpu":
         from training.env.cpu_backend import RolloutBackend
 
@@ -57,5 +59,5 @@ def make_backend(name: str, model, num_worlds: int, threads: int, per_world_mode
     if name == "warp":
         from training.env.warp_backend import WarpBackend
 
-        return WarpBackend(model, num_worlds)
+        return WarpBackend(model, num_worlds, device=device)
     raise ValueError(f"unknown backend {name!r}; expected one of {BACKENDS}")

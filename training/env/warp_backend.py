@@ -12,6 +12,8 @@ shuttle update is ported to warp/torch as well.
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 
@@ -34,10 +36,15 @@ def _import_warp():
 class WarpBackend:
     """N worlds stepped by mujoco_warp on one GPU (see the module docstring: untested)."""
 
-    def __init__(self, model: mujoco.MjModel, num_worlds: int, nconmax_per_world: int = 64,
-                 njmax_per_world: int = 256):  # fmt: skip
+    def __init__(self, model: mujoco.MjModel, num_worlds: int, device: str | None = None,
+                 nconmax_per_world: int = 64, njmax_per_world: int = 256):  # fmt: skip
         self._mjw, self._wp = _import_warp()
         mjw, wp = self._mjw, self._wp
+        # One GPU per process: the given device, else cuda:LOCAL_RANK under torchrun.
+        rank = os.environ.get("LOCAL_RANK")
+        device = device if device is not None else (f"cuda:{rank}" if rank is not None else None)
+        if device is not None and device != "cpu":
+            wp.set_device(device)
         self.num_worlds = num_worlds
         self.model = model
         self.nstate = mujoco.mj_stateSize(model, FULL_PHYSICS)

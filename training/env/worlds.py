@@ -51,6 +51,8 @@ class BatchedWorlds:
         backend: "cpu" (mujoco.rollout) or "warp" (mujoco_warp, GPU).
         threads: CPU rollout threads.
         env_cfg: an ``EnvConfig`` (``env.yaml`` when None).
+        device: the GPU of the warp backend ("cuda:N"; default cuda:LOCAL_RANK under torchrun,
+            else warp's default device); ignored by the CPU backend.
 
     State accessors (arrays over worlds, court frame, SI units) after :meth:`reset`/:meth:`step`:
     ``qpos`` (N, 36), ``qvel`` (N, 35), ``joint_pos_rad``/``joint_vel_radps`` (N, 29),
@@ -64,7 +66,8 @@ class BatchedWorlds:
     """
 
     def __init__(self, model_cfg=None, num_worlds: int = 1, seed: int = 0, backend: str = "cpu",
-                 threads: int = 2, env_cfg: EnvConfig | None = None):  # fmt: skip
+                 threads: int = 2, env_cfg: EnvConfig | None = None,
+                 device: str | None = None):  # fmt: skip
         self.cfg = model_cfg if model_cfg is not None else load_config()
         self.env_cfg = env_cfg if env_cfg is not None else load_env_config()
         if num_worlds < 1:
@@ -84,7 +87,8 @@ class BatchedWorlds:
         self._racket = self.body_names.index("racket")
         self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(n)]
         dr = self.env_cfg.randomization
-        self.backend = make_backend(backend, self.model, n, threads, per_world_models=dr.enabled)
+        self.backend = make_backend(backend, self.model, n, threads, per_world_models=dr.enabled,
+                                    device=device)
         court = self.cfg.court
         self.shuttle = ShuttleBatch(n, string_bed_params(self.cfg),
                                     NetGeometry(court.net_bottom_m, court.net_height_m,
