@@ -169,7 +169,8 @@ class PolicyCheckpoint:
 
     def __post_init__(self):
         n = len(self.arch.layer_shapes()) // 2
-        layers = [(self.params[f"{2 * i}.weight"], self.params[f"{2 * i}.bias"]) for i in range(n)]
+        layers = [(np.ascontiguousarray(self.params[f"{2 * i}.weight"]), self.params[f"{2 * i}.bias"])
+                  for i in range(n)]  # fmt: skip
         object.__setattr__(self, "_layers", layers)
         object.__setattr__(self, "_act", _np_activation(self.arch.activation))
         object.__setattr__(self, "_out_act", _np_activation(self.arch.output_activation))
@@ -179,6 +180,11 @@ class PolicyCheckpoint:
         """The raw network output for an already normalized input ((..., input_dim))."""
         x = np.asarray(obs_normalized, dtype=np.float64)
         layers = self._layers
+        if x.ndim == 1:  # one observation (the runtime's case): matrix-vector products
+            for W, b in layers[:-1]:
+                x = self._act(W @ x + b)
+            W, b = layers[-1]
+            return self._out_act(W @ x + b)
         for W, b in layers[:-1]:
             x = self._act(x @ W.T + b)
         W, b = layers[-1]
