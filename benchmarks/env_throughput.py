@@ -9,10 +9,14 @@ home-posture targets the env runs with (zero control lets the robot collapse, wh
 contact load). The variants are timed call by call in one interleaved loop, so load from other
 processes on the shared machine falls on all of them alike; ratios are of summed times.
 The mujoco_warp (GPU) backend is not measured here: no GPU and no mujoco_warp on this machine.
+On a machine with both, ``HB_ENV_BACKEND=warp [HB_ENV_WORLDS=4096] python -m benchmarks.run
+env_throughput`` adds the GPU figure (issue goal: >= 500K physics steps/s on one H100); that
+path has never been run.
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import mujoco
@@ -93,6 +97,24 @@ def _serve_cost_s(count: int = 5) -> float:
     return (time.perf_counter() - t0) / count
 
 
+def _warp_figures(substeps: int) -> list[Figure]:
+    """BatchedWorlds on the mujoco_warp backend (only when HB_ENV_BACKEND=warp)."""
+    n = int(os.environ.get("HB_ENV_WORLDS", "4096"))
+    worlds = BatchedWorlds(num_worlds=n, backend="warp",
+                           env_cfg=load_env_config(overrides={"serves_enabled": False}))
+    _launch_by_hand(worlds)
+    targets = np.tile(worlds.home_q_rad, (n, 1))
+    worlds.step(targets)  # graph capture
+    calls = 20
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        worlds.step(targets)
+    rate = n * substeps * calls / (time.perf_counter() - t0)
+    worlds.close()
+    return [Figure("BatchedWorlds.step, warp backend", rate, "phys steps/s",
+                   f"{n} worlds; goal >= 5e5")]  # fmt: skip
+
+
 @benchmark("env_throughput")
 def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
     substeps = load_config().sim.decimation
@@ -126,7 +148,8 @@ def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
     loop = _python_loop_rate(min(n_worlds, 16), substeps, max(2, calls // 8))
     serve_s = _serve_cost_s()
     note = f"{n_worlds} worlds, {substeps} substeps, {threads} threads"
-    return [
+    gpu = _warp_figures(substeps) if os.environ.get("HB_ENV_BACKEND") == "warp" else []
+    return gpu + [
         Figure("raw mujoco.rollout, zero control", rate["raw_zero"], "phys steps/s", note),
         Figure("raw mujoco.rollout, home targets", rate["raw_home"], "phys steps/s", note),
         Figure("BatchedWorlds.step, shuttles in flight", rate["worlds"], "phys steps/s", note),
