@@ -136,7 +136,24 @@ class Stage1Runner(OnPolicyRunner):
         # rsl-rl's load() sets the counter to the *completed* iteration, and learn() starts at
         # the counter, which would redo it: continue after it instead.
         self.current_learning_iteration += 1
+        self._truncate_csv(self.current_learning_iteration)
         return self.current_learning_iteration
+
+    def _truncate_csv(self, next_iteration: int) -> None:
+        """Drop CSV rows of iterations a killed run logged after its newest checkpoint (they
+        are redone now), so every iteration appears once."""
+        path = self._csv_path
+        if path is None or not path.exists():
+            return
+        with open(path) as f:
+            reader = csv.DictReader(f)
+            header, rows = reader.fieldnames or [], list(reader)
+        keep = [r for r in rows if int(r["iteration"]) < next_iteration]
+        if len(keep) != len(rows):
+            with open(path, "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=header)
+                w.writeheader()
+                w.writerows(keep)
 
     # -- logging ----------------------------------------------------------------------------
     def _log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float,
@@ -232,7 +249,7 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
                          joint_names=JOINT_NAMES,
                          policy_rate_hz=task.policy_rate_hz,
                          physics_rate_hz=task.physics_rate_hz,
-                         action_scale=task.action_scale, action_offset=task.home_q)  # fmt: skip
+                         action_scale=task.action_scale, action_offset=task.action_offset)  # fmt: skip
     config_dict = dataclasses.asdict(cfg)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)

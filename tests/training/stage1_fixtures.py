@@ -8,10 +8,11 @@ from hb_drake.models import JOINT_NAMES, robot_table
 from training.motions.clip import MotionClip
 
 
-def swing_clip(env_model, num_frames: int = 100, hit_frame: int = 60,
-               name: str = "test_swing") -> MotionClip:  # fmt: skip
+def swing_clip(env_model, num_frames: int = 100, hit_frames: tuple[int, ...] = (60,),
+               hit_face: tuple[str, ...] | None = None, name: str = "test_swing") -> MotionClip:
     """Standing in the home posture while the right arm swings (shoulder pitch and elbow),
-    one forehand hit at ``hit_frame``; pelvis at the home height, facing +x."""
+    hits at ``hit_frames`` (forehand face unless ``hit_face`` says otherwise); pelvis at the
+    home height, facing +x."""
     t = np.arange(num_frames) / 50.0
     q = np.tile(robot_table().home_q_rad(), (num_frames, 1))
     sp = JOINT_NAMES.index("right_shoulder_pitch_joint")
@@ -22,4 +23,5 @@ def swing_clip(env_model, num_frames: int = 100, hit_frame: int = 60,
     return MotionClip(name=name, label="forehand", fps=50.0, joint_names=JOINT_NAMES,
                       joint_pos_rad=q, root_pos_C_m=np.tile(home[:3], (num_frames, 1)),
                       root_quat_wxyz=np.tile(home[3:7], (num_frames, 1)),
-                      hit_frames=(hit_frame,), hit_face=("+z",))  # fmt: skip
+                      hit_frames=tuple(hit_frames),
+                      hit_face=tuple(hit_face or ("+z",) * len(hit_frames)))  # fmt: skip

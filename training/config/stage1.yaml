@@ -13,7 +13,11 @@ task:
                    left_knee_link, right_knee_link, left_ankle_roll_link, right_ankle_roll_link,
                    left_shoulder_roll_link, right_shoulder_roll_link, left_elbow_link,
                    right_elbow_link, left_wrist_yaw_link, right_wrist_yaw_link, racket]
-  action_scale_factor: 0.25  # mjlab convention: scale_j = 0.25 * effort_j / kp_j
+  action_scale_factor: 0.25  # mjlab convention: scale_j = 0.25 * effort_j / kp_j ...
+  action_scale_min_rad: 0.25 # ... but at least this: the 5 N m wrists would get 0.075 rad
+  # Action 0 commands this pose. The strokes hold the racket with the right wrist flexed
+  # (pitch -1.34 rad on average, home 0): from the home posture that is ~18 units of action.
+  action_offset_pose: clip_mean
   target_scale: 1.0          # augmentation range (1.0 = the reference design's ranges)
   time_to_hit_horizon_s: 2.0
   terminations:

@@ -110,6 +110,10 @@ class TaskConfig:
     tracked_bodies: tuple[str, ...] = param()
     action_scale_factor: float = param(0.01, 2.0,
                                        doc="action scale = factor * effort / kp (per joint)")
+    action_scale_min_rad: float = param(0.0, 2.0, unit="rad",
+                                        doc="floor on the per-joint action scale")
+    action_offset_pose: str = param(choices=("home", "clip_mean"),
+                                    doc="pose action 0 commands: home posture or clip mean")
     target_scale: float = param(0.0, 4.0, doc="hit-target augmentation range scale")
     time_to_hit_horizon_s: float = param(0.1, 20.0, unit="s",
                                          doc="time-to-hit saturates here (no hit ahead)")

@@ -72,10 +72,20 @@ def select_clips(cfg: Stage1Config) -> list[MotionClip]:
     return [by_name[n] for n in cfg.task.clips]
 
 
-def action_scale_rad(factor: float) -> np.ndarray:
-    """Per-joint action scale (rad per unit action): factor * effort / kp (mjlab convention)."""
+def action_scale_rad(factor: float, min_rad: float = 0.0) -> np.ndarray:
+    """Per-joint action scale (rad per unit action): factor * effort / kp (mjlab convention),
+    at least ``min_rad``."""
     t = robot_table()
-    return factor * t.effort_limits_Nm() / t.kp_Nm_per_rad()
+    return np.maximum(factor * t.effort_limits_Nm() / t.kp_Nm_per_rad(), min_rad)
+
+
+def action_offset_rad(pose: str, clips: Sequence[MotionClip]) -> np.ndarray:
+    """The joint targets of action 0: the home posture or the clips' mean pose (all frames)."""
+    if pose == "home":
+        return robot_table().home_q_rad()
+    if pose == "clip_mean":
+        return np.concatenate([c.joint_pos_rad for c in clips]).mean(axis=0)
+    raise ValueError(f"unknown action_offset_pose {pose!r}")
 
 
 def _heading_quat(q_W: np.ndarray) -> np.ndarray:
@@ -110,9 +120,9 @@ class Stage1Task:
         self.num_actions = len(JOINT_NAMES)
         self.policy_rate_hz = 1.0 / worlds.policy_dt_s
         self.physics_rate_hz = 1.0 / worlds.dt_s
-        self.ref: ReferenceMotions = build_reference(
-            worlds.env_model, clips if clips is not None else select_clips(cfg),
-            self.policy_rate_hz)  # fmt: skip
+        clips = clips if clips is not None else select_clips(cfg)
+        self.ref: ReferenceMotions = build_reference(worlds.env_model, clips,
+                                                     self.policy_rate_hz)  # fmt: skip
         self.body_names = tuple(tcfg.tracked_bodies)
         self.anchor = self.body_names.index(tcfg.anchor_body)
         self.racket = self.ref.racket_index
@@ -128,7 +138,9 @@ class Stage1Task:
         self.home_q = table.home_q_rad()
         self.q_lower = table.joint_lower_rad()
         self.q_upper = table.joint_upper_rad()
-        self.action_scale = action_scale_rad(tcfg.action_scale_factor)
+        self.action_scale = action_scale_rad(tcfg.action_scale_factor, tcfg.action_scale_min_rad)
+        # Action 0 <-> this pose; exported as the checkpoint's action_offset.
+        self.action_offset = action_offset_rad(tcfg.action_offset_pose, clips)
         self.lookahead = np.asarray(tcfg.reference_lookahead_ticks, dtype=int)
         self.half_width = cfg.rewards.hit_window_half_width_ticks
         rw = cfg.rewards
@@ -174,7 +186,7 @@ class Stage1Task:
         self.prev_actions[:] = self.actions
         self.actions[:] = actions
         self.frame += 1  # the state after this step is the next reference frame's
-        return self.home_q + self.action_scale * actions
+        return self.action_offset + self.action_scale * actions
 
     def reset(self, worlds, ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         ids = np.atleast_1d(np.asarray(ids, dtype=int))
