@@ -108,15 +108,22 @@ class WarpBackend:
         return np.ascontiguousarray(np.swapaxes(self._samples[nstep].numpy(), 0, 1))
 
     def set_model_params(self, ids: np.ndarray, params: dict[str, np.ndarray]) -> None:
+        """Per-world model fields: the first call expands a field to one row per world (a new
+        device array, so captured graphs are dropped once); later calls write into it in place
+        (graphs stay valid)."""
         wp = self._wp
         for name, values in params.items():
             field = getattr(self._m, name)
             host = field.numpy()
-            if host.shape[0] != self.num_worlds:  # expand the shared field to one per world
+            expanded = host.shape[0] == self.num_worlds and self.num_worlds > 1
+            if not expanded:
                 host = np.repeat(host[:1] if host.ndim > 1 else host[None], self.num_worlds, 0)
             host[ids] = values
-            setattr(self._m, name, wp.array(host, dtype=field.dtype))
-        self._graphs.clear()  # captured graphs hold the old arrays
+            if expanded:
+                wp.copy(field, wp.array(host, dtype=field.dtype))
+            else:
+                setattr(self._m, name, wp.array(host, dtype=field.dtype))
+                self._graphs.clear()
 
     def world_model(self, i: int) -> mujoco.MjModel:
         return self.model
