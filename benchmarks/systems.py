@@ -5,7 +5,8 @@ each system's calc costs.
    mocap noise at 120 Hz), the MocapEstimator's predicted crossing of the plane x = x_base,
    made ``lead`` seconds before the true crossing, against a drag-free ballistic fit (p0, v0
    with gravity only, linear least squares) of the *same* frames the estimator is fitting at
-   that instant, predicting the same plane. Figures: mean error of each and their ratio.
+   that instant (and, as the drag-free fit's best case, of only the last 0.1 s of them),
+   predicting the same plane. Figures: mean error of each and the ratios.
 2. Cost: microseconds per call of each system's calc (the periodic update handlers of the
    estimator and the referee, the output calcs), called directly on a prepared context (Drake's
    Eval would return cached values), and the CPU each system would take per simulated second
@@ -59,7 +60,8 @@ def _ballistic_crossing(t_s, p_C_m, x_plane, t_now):
 def _prediction_errors(cfg, n_serves: int, leads_s):
     x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
     base = RigidTransform(BASE_C_M)
-    errors = {lead: ([], []) for lead in leads_s}
+    errors = {lead: ([], [], []) for lead in leads_s}
+    short = int(round(0.1 * cfg.mocap.rate_hz))  # a drag-free fit's best case: its last 0.1 s
     for j in tqdm(range(n_serves), desc="serves", leave=False):
         record = sample_serve(serve_rng(2024, j), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
         sol = _true_flight(record)
@@ -81,8 +83,10 @@ def _prediction_errors(cfg, n_serves: int, leads_s):
                 err_drag = np.linalg.norm(c[1:4] - p_cross) if c[4] > 0.5 else np.inf
                 tf, pf = est.segment_frames(ctx)
                 _, p_ball = _ballistic_crossing(tf, pf, x_plane, t)
+                _, p_short = _ballistic_crossing(tf[-short:], pf[-short:], x_plane, t)
                 errors[lead][0].append(err_drag)
                 errors[lead][1].append(np.linalg.norm(p_ball - p_cross))
+                errors[lead][2].append(np.linalg.norm(p_short - p_cross))
     return errors
 
 
@@ -185,7 +189,7 @@ def run(n_serves: int = 20, leads_s=(0.3, 0.5)) -> list[Figure]:
     figures = []
     errors = _prediction_errors(cfg, n_serves, leads_s)
     for lead in leads_s:
-        drag, ball = (np.array(e) for e in errors[lead])
+        drag, ball, ball_short = (np.array(e) for e in errors[lead])
         note = f"{n_serves} seeded serves, 1 mm noise, 120 Hz, same frames"
         figures += [
             Figure(f"crossing error {lead:.1f} s ahead: drag-aware estimator (mean)",
@@ -196,6 +200,10 @@ def run(n_serves: int = 20, leads_s=(0.3, 0.5)) -> list[Figure]:
                    1e3 * float(np.mean(ball)), "mm"),
             Figure(f"crossing error {lead:.1f} s ahead: ballistic / drag-aware",
                    float(np.mean(ball) / np.mean(drag)), "x"),
+            Figure(f"crossing error {lead:.1f} s ahead: ballistic fit of the last 0.1 s (mean)",
+                   1e3 * float(np.mean(ball_short)), "mm", "a drag-free fit's best window"),
+            Figure(f"crossing error {lead:.1f} s ahead: ballistic last 0.1 s / drag-aware",
+                   float(np.mean(ball_short) / np.mean(drag)), "x"),
         ]  # fmt: skip
     for name, us, rate in _costs(cfg) + [_referee_cost(cfg)]:
         figures.append(Figure(f"{name}", us, "us/call", f"{us * rate / 1e3:.1f} ms CPU per "

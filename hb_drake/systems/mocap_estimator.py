@@ -4,10 +4,11 @@ estimate, and the predicted crossing of the robot's plane.
 Why a sliding-window fit and not an EKF: the unknown that matters is the shuttle's drag k (it
 varies +-33% between shuttles and moves a 0.3 s prediction by decimetres), and a serve's first
 frames carry no velocity prior. A batch fit of (p, v, k) through the drag ODE over the last
-0.25 s is the maximum-a-posteriori estimate of exactly that window (no process-noise tuning, no
-linearization drift), restarts cleanly at launches and racket hits by dropping the samples before
-the jump, and handles dropped frames as missing residual rows. Its cost (one batched Gauss-Newton
-iteration per frame, about a millisecond) is measured by ``benchmarks/systems.py``.
+``mocap.fit_window_samples`` frames (0.5 s by default) is the maximum-a-posteriori estimate of
+exactly that window (no process-noise tuning, no linearization drift), restarts cleanly at
+launches and racket hits by dropping the samples before the jump, and handles dropped frames as
+missing residual rows. Its cost (one batched Gauss-Newton iteration per frame, about a
+millisecond) is measured by ``benchmarks/systems.py``.
 
 Frames: court frame C = plant world W. Yaw frame Y: origin at the measured base position,
 x along the base heading, z up (p_Y = Rz(-yaw) (p_C - p_base)).
