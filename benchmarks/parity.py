@@ -72,7 +72,7 @@ def run() -> list[Figure]:
         Figure("foot slide onset gap", 100 * fs.gap_rel, "%", "bound 10 %"),
         Figure("foot creep below 75 % of the limit, Drake", 1000 * fs.creep_drake_mps, "mm/s"),
         Figure("foot creep below 75 % of the limit, MuJoCo", 1000 * fs.creep_mujoco_mps, "mm/s",
-               "soft friction (elliptic cone, impratio 10)"),
+               "soft friction (elliptic cone, impratio 1)"),
     ]  # fmt: skip
     assert np.isfinite([f.value for f in figs]).all()
     return figs

@@ -36,15 +36,16 @@ model_name: g1_29dof_rev_1_0_racket
 # them (hb_drake.models.contact_params): the stiffness that gives the same static penetration
 # under the standing load as MuJoCo's soft constraint, and the same damping ratio.
 # Friction cone: Drake's is the isotropic Coulomb cone; MuJoCo's default pyramidal cone with
-# soft friction lets a pushed foot creep at ~2 cm/s well below mu N and slide ~6 % early, so
-# MuJoCo uses the elliptic (isotropic) cone, with impratio 10 making friction 10x stiffer than
-# the normal constraint (creep ~0.7 mm/s); measured by tests/parity (foot_slide).
+# soft friction lets a pushed foot creep at ~2 cm/s well below mu N and slide ~6 % early (12 %
+# before Drake's foot), so MuJoCo uses the elliptic (isotropic) cone. impratio stays at MuJoCo's
+# default 1: 10 cuts the creep further (6.6 -> 0.7 mm/s) but changed the short stage-1 training
+# outcome; measured by tests/parity (foot_slide).
 contact:
   friction: 0.8
   solref: [0.02, 1.0]
   solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
   cone: elliptic
-  impratio: 10.0
+  impratio: 1.0
 
 # Racket string bed <-> shuttle impact (hb_drake.physics.impact; sources in its docstring):
 # normal coefficient of restitution of the racket-frame model (infinitely heavy racket) and
