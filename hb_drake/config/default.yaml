@@ -64,7 +64,7 @@ striker:
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.0
   net_clearance_m: 0.2
-  max_racket_speed_mps: 8.0
+  max_racket_speed_mps: 4.5
   ik_position_tol_m: 0.01
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
@@ -76,7 +76,8 @@ striker:
   commit_before_hit_s: 0.12
   replan_min_interval_s: 0.1
   hit_height_range_m: [0.7, 2.3]
-  max_ik_error_m: 0.05
+  max_ik_error_m: 0.06
+  max_normal_error_deg: 35.0
   backhand_y_offset_m: 0.10
   balance_rate_hz: 200.0
   balance_gain: 0.0
@@ -95,13 +96,13 @@ rally:
   replay_max_frames: 240
 
 # Analytic verification (python -m hb_drake.diagrams.verification). Grid in the robot frame B
-# (origin on the floor under the pelvis, +x forward = toward the net). 0.15 m keeps the first map
-# (two modes, ~2.6k IK solves each) to a few minutes on 2 cores; re-runs hit the cache.
+# (origin on the floor under the pelvis, +x forward = toward the net). 0.25 m (8 x 11 x 11 points,
+# two modes) keeps the first map to a few minutes on 2 cores; re-runs hit the cache.
 verification:
   grid_x_range_m: [-0.5, 1.2]
   grid_y_range_m: [-1.2, 1.2]
   grid_z_range_m: [0.3, 2.6]
-  grid_step_m: 0.15
+  grid_step_m: 0.25
   face_normal_B: [1.0, 0.0, 0.0]    # hit toward the opponent
   normal_tol_deg: 30.0
   face: either                      # forehand (+z_R) or backhand (-z_R)

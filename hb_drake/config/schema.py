@@ -142,6 +142,8 @@ class StrikerConfig:
     hit_height_range_m: tuple[float, float] = param(0.0, 3.0, unit="m",
                                                     doc="crossings outside are not swung at")
     max_ik_error_m: float = param(0.0, 1.0, unit="m", doc="no swing if the IK misses by more")
+    max_normal_error_deg: float = param(0.0, 180.0, unit="deg",
+                                        doc="no swing if the face misses the wanted normal by more")
     backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",
                                        doc="crossings with y - y_base above this: backhand")
     balance_rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="ankle-strategy loop rate")

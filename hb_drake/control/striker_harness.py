@@ -153,6 +153,9 @@ class ServeOutcome:
     exit_v_C_mps: tuple
     landing_C_m: tuple
     miss_distance_m: float  # closest shuttle-to-string-bed-centre distance (racket frame)
+    n_contact_W: tuple = (np.nan,) * 3  # face normal toward the shuttle at the contact
+    v_contact_W_mps: tuple = (np.nan,) * 3  # racket velocity at the contact point
+    v_in_W_mps: tuple = (np.nan,) * 3  # shuttle velocity before the contact
 
 
 def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log: np.ndarray,
@@ -194,7 +197,7 @@ def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log:
                 stroke = "J" if rec.needs_jump else ("F" if side > 0 else "B")
                 return ServeOutcome(rec.serve_index, outcome, stroke, float(t_log[prev_i]),
                                     float(np.linalg.norm(v_c)), tuple(v_out), tuple(land),
-                                    best_d)  # fmt: skip
+                                    best_d, tuple(n_W), tuple(v_c), tuple(v_S[k0]))  # fmt: skip
         V = plant.EvalBodySpatialVelocityInWorld(ctx, h.racket)
         prev, prev_i = (p_R, X_WR, V, k), i
     return ServeOutcome(rec.serve_index, "miss", "none", float("nan"), float("nan"),

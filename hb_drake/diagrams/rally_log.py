@@ -42,8 +42,10 @@ serve and on every exit path.
 
 from __future__ import annotations
 
+import ast
 import os
 import tempfile
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -137,27 +139,115 @@ class RallyLogWriter:
         return out
 
     def flush(self) -> Path:
-        """Write the file atomically (the previous version stays until the new one is whole)."""
-        _atomic_savez(self.path, self.arrays())
+        """Write the file atomically (the previous version stays until the new one is whole).
+
+        Members are written small first (per-serve records, names, then the series from ``t``
+        on), so a file cut short by something else (a copy, a full disk) still yields the serve
+        table and the first rows of every series (:func:`read_rally_log`).
+        """
+        arrays = self.arrays()
+        order = [*SERVE_KEYS, *NAME_KEYS, *self.series_keys]
+        _atomic_savez(self.path, {k: arrays[k] for k in order})
         return self.path
 
 
 def load_rally_log(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a rally log and check its keys and shapes.
+    """Read a rally log (salvaging a byte-truncated file) and check its keys and shapes.
 
     Raises:
-        RallyLogError: missing file, not an npz, a missing key, or inconsistent shapes.
+        RallyLogError: missing file, nothing recoverable, a missing key, inconsistent shapes.
     """
+    return read_rally_log(path)[0]
+
+
+def read_rally_log(path: str | Path) -> tuple[dict[str, np.ndarray], str]:
+    """(log, note): the checked log and "" or a note saying what a truncated file still held."""
     path = Path(path)
     if not path.is_file():
         raise RallyLogError(f"{path}: rally log not found")
+    note = ""
     try:
         with np.load(path, allow_pickle=False) as z:
             log = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
-        raise RallyLogError(f"{path}: not a readable rally log ({e})") from e
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        log, note = _salvage(path, e)
     check_log(log, str(path))
-    return log
+    return log, note
+
+
+def _npy_prefix(buf: bytes) -> np.ndarray | None:
+    """The complete leading-axis rows of a (possibly cut) .npy member, or None."""
+    if len(buf) < 10 or buf[:6] != b"\x93NUMPY":
+        return None
+    major = buf[6]
+    hlen_size = 2 if major == 1 else 4
+    hlen = int.from_bytes(buf[8:8 + hlen_size], "little")
+    start = 8 + hlen_size + hlen
+    if len(buf) < start:
+        return None
+    header = ast.literal_eval(buf[8 + hlen_size:start].decode("latin1"))
+    dtype, shape = np.dtype(header["descr"]), tuple(header["shape"])
+    if header.get("fortran_order") or dtype.hasobject:
+        return None
+    row = dtype.itemsize * int(np.prod(shape[1:], dtype=np.int64)) if shape else dtype.itemsize
+    if not shape:
+        return np.frombuffer(buf[start:start + row], dtype=dtype).reshape(()) if len(buf) >= start + row else None
+    n = min(shape[0], (len(buf) - start) // row) if row else shape[0]
+    return np.frombuffer(buf[start:start + n * row], dtype=dtype).reshape((n, *shape[1:])).copy()
+
+
+def _salvage(path: Path, error: Exception) -> tuple[dict[str, np.ndarray], str]:
+    """Recover the members of a cut zip written by np.savez (stored, local headers in order).
+
+    Why by hand: the zip directory sits at the end of the file, so ``zipfile`` rejects a cut
+    file outright, while np.savez's members are uncompressed and self-describing (.npy
+    headers), so every complete row before the cut is still there.
+    """
+    data = path.read_bytes()
+    pos, members = 0, {}
+    while data[pos:pos + 4] == b"PK\x03\x04" and pos + 30 <= len(data):
+        method = int.from_bytes(data[pos + 8:pos + 10], "little")
+        size = int.from_bytes(data[pos + 18:pos + 22], "little")
+        name_len = int.from_bytes(data[pos + 26:pos + 28], "little")
+        extra_len = int.from_bytes(data[pos + 28:pos + 30], "little")
+        name = data[pos + 30:pos + 30 + name_len].decode("utf8", "replace")
+        extra = data[pos + 30 + name_len:pos + 30 + name_len + extra_len]
+        if size == 0xFFFFFFFF:  # zip64: the sizes are in the extra field (id 0x0001)
+            i = 0
+            while i + 4 <= len(extra):
+                hid, hsz = int.from_bytes(extra[i:i + 2], "little"), int.from_bytes(extra[i + 2:i + 4], "little")
+                if hid == 1:
+                    size = int.from_bytes(extra[i + 12:i + 20], "little")
+                    break
+                i += 4 + hsz
+        start = pos + 30 + name_len + extra_len
+        if method != 0:
+            break
+        arr = _npy_prefix(data[start:start + size])
+        key = name[:-4] if name.endswith(".npy") else name
+        if arr is not None:
+            members[key] = arr
+        pos = start + size
+    if not members:
+        raise RallyLogError(f"{path}: not a readable rally log ({error}); nothing recoverable")
+    present = [k for k in SERIES_KEYS + OPTIONAL_SERIES_KEYS if k in members]
+    T = min((len(members[k]) for k in present), default=0)
+    for k in present:
+        members[k] = members[k][:T]
+    missing = [k for k in SERIES_KEYS if k not in members]
+    if "t" not in members or "q" not in members:
+        raise RallyLogError(f"{path}: truncated before the time series ({error}); recovered "
+                            f"only {sorted(members)}")  # fmt: skip
+    nq = members["q"].shape[1]
+    for k in missing:  # cut before this member: present as NaN so the rest still renders
+        trailing = TRAILING_SHAPES.get(k, (nq - 1,) if k == "v" else (nq,))
+        members[k] = np.full((T, *trailing), np.nan)
+    for k in SERVE_KEYS + NAME_KEYS:
+        if k not in members:
+            raise RallyLogError(f"{path}: truncated log lacks {k} ({error})")
+    note = (f"file truncated at {len(data)} bytes: recovered {T} complete samples"
+            + (f"; series lost (NaN): {missing}" if missing else ""))
+    return members, note
 
 
 def check_log(log: Mapping[str, np.ndarray], where: str = "rally log") -> None:

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hb_drake.diagrams.rally_log import PENDING, RallyLogError, load_rally_log
+from hb_drake.diagrams.rally_log import PENDING, RallyLogError, read_rally_log
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -419,7 +419,7 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
     """
     start = time.perf_counter()
     log_path = Path(log_path)
-    log = load_rally_log(log_path)
+    log, note = read_rally_log(log_path)
     summary = _read_summary(log_path)
     if config is None:
         from hb_drake.config import load_config
@@ -430,7 +430,7 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
                 config = load_config(overrides=summary["config"])
             except Exception:  # noqa: BLE001 - an unreadable embedded config: fall back
                 pass
-    extent = describe_extent(log, summary)
+    extent = describe_extent(log, summary) + (f" [{note}]" if note else "")
     out = Path(out_dir) if out_dir is not None else log_path.parent
     out.mkdir(parents=True, exist_ok=True)
     kin = _Kinematics(log["q_names"].tolist(), config)

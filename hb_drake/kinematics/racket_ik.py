@@ -18,7 +18,7 @@ Constraints (all in the world frame W of ``plant``):
   * feet ``"free"``: each ankle-roll frame within ``foot_free_xy_m`` horizontally of its
     reference, lifted by 0..``max_foot_lift_m``, soles within ``foot_tilt_tol_deg`` of their
     reference orientation; the CoM over the reference support polygon (a vertical jump lands
-    where it took off);
+    where it took off) and, with ``max_com_height_m``, below the jump's apex;
   * optional body keep-out (``body_clearance_m`` not None): the racket centre stays at least
     ``body_clearance_m`` outside every collision primitive of the robot except the right arm's
     (capsules as chains of spheres), so "reachable" never means "through the torso". Link-link
@@ -174,7 +174,7 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
                normal_tol_deg, position_tol_m, posture_weight, base_weight, q_seed, q_posture,
                foot_poses_W, max_foot_lift_m, foot_free_xy_m, foot_tilt_tol_deg, com_margin_m,
                max_iterations, check_slack, body_clearance_m, keepout_in_program,
-               optimality_tol):  # fmt: skip
+               optimality_tol, max_com_height_m):  # fmt: skip
     t0 = time.perf_counter()
     W = plant.world_frame()
     ik = InverseKinematics(plant, with_joint_limits=True)
@@ -212,8 +212,12 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
             ik.AddPointToPointDistanceConstraint(R, np.zeros(3), body.body_frame(), p_B,
                                                  r + body_clearance_m, np.inf)  # fmt: skip
     A3 = np.hstack([A_xy, np.zeros((A_xy.shape[0], 1))])
+    b3 = b_xy
+    if max_com_height_m is not None:  # airborne: the CoM cannot rise above the jump apex
+        A3 = np.vstack([A3, [0.0, 0.0, 1.0]])
+        b3 = np.append(b_xy, max_com_height_m)
     com = ComInPolyhedronConstraint(plant, [handles.model_instance], W, A3,
-                                    np.full(len(b_xy), -np.inf), b_xy, ctx)  # fmt: skip
+                                    np.full(len(b3), -np.inf), b3, ctx)  # fmt: skip
     prog.AddConstraint(com, q)
 
     # Posture cost: joints toward the home posture, base weakly toward its reference.
@@ -240,6 +244,8 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
              and info["normal_error_deg"] <= normal_tol_deg + np.rad2deg(check_slack) * 10
              and info["joint_limit_violation_rad"] <= check_slack
              and (feet == "free" or info["foot_position_error_m"] <= check_slack)
+             and (max_com_height_m is None
+                  or info["p_W_com_m"][2] <= max_com_height_m + check_slack)
              and (body_clearance_m is None
                   or info["body_clearance_m"] >= body_clearance_m - check_slack))  # fmt: skip
     info.update(solver=solver.solver_id().name(), solution_result=str(result.get_solution_result()),
@@ -297,7 +303,8 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
                       max_iterations: int = 300, check_slack: float = 1e-4,
                       body_clearance_m: float | None = 0.03,
                       either_best: bool = False,
-                      optimality_tol: float = 1e-4) -> RacketIkResult:
+                      optimality_tol: float = 1e-4,
+                      max_com_height_m: float | None = None) -> RacketIkResult:
     """Find a whole-body posture putting the racket centre at ``p_W_target`` with its face
     normal near ``n_W_target``.
 
@@ -330,6 +337,8 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
         either_best: with ``face="either"``, solve both faces and return the cheaper success.
         optimality_tol: SNOPT major optimality tolerance (IPOPT ``tol``); larger is faster,
             the posture less optimal; feasibility is unaffected (checked by FK).
+        max_com_height_m: upper bound on the CoM height in W, m (the apex of a jump; see
+            ``hb_drake.verification.jump_apex``); None: no bound.
 
     Returns:
         RacketIkResult; ``info["face"]`` says which face was used.
@@ -356,7 +365,8 @@ def solve_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
               q_posture=q_posture, foot_poses_W=foot_poses_W, max_foot_lift_m=max_foot_lift_m,
               foot_free_xy_m=foot_free_xy_m, foot_tilt_tol_deg=foot_tilt_tol_deg,
               com_margin_m=com_margin_m, max_iterations=max_iterations, check_slack=check_slack,
-              body_clearance_m=body_clearance_m, optimality_tol=optimality_tol)
+              body_clearance_m=body_clearance_m, optimality_tol=optimality_tol,
+              max_com_height_m=max_com_height_m)
     faces = ("forehand", "backhand") if face == "either" else (face,)
     results, total = [], 0.0
     for f in faces:

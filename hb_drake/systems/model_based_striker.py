@@ -182,8 +182,9 @@ class ModelBasedStriker(LeafSystem):
                                                     self._update_plan)  # fmt: skip
         # Balance: the ankle pitch offset (rad) of the ankle strategy (hb_drake.control.balance).
         self._ankle_index = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / self._cfg.balance_rate_hz, 0.0,
-                                                self._update_balance)  # fmt: skip
+        if self._cfg.balance_gain > 0.0:  # off by default (see hb_drake.control.balance)
+            self.DeclarePeriodicDiscreteUpdateEvent(1.0 / self._cfg.balance_rate_hz, 0.0,
+                                                    self._update_balance)  # fmt: skip
         self._desired = self.DeclareVectorOutputPort(
             "desired_state", BasicVector(2 * NUM_JOINTS), self._calc_desired_state,
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index),
@@ -300,10 +301,15 @@ class ModelBasedStriker(LeafSystem):
         # Nearest the ready posture: the smallest swing.
         kw = dict(q_seed=seed, joint_weights=self._posture_w, q_nominal_joints=self._q_ready)
         best = None
+        # Fallbacks: the other face, then a looser position (the string bed is 0.1 m in
+        # radius), then a looser normal (the racket velocity makes up for it, see below).
+        loose_m = 4 * c.ik_position_tol_m
         for face, tol_deg, tol_m in ((first, c.ik_normal_tol_deg, c.ik_position_tol_m),
                                      (_other(first), c.ik_normal_tol_deg, c.ik_position_tol_m),
-                                     (first, 3 * c.ik_normal_tol_deg, 3 * c.ik_position_tol_m),
-                                     (first, 60.0, 3 * c.ik_position_tol_m)):
+                                     (first, c.ik_normal_tol_deg, loose_m),
+                                     (_other(first), c.ik_normal_tol_deg, loose_m),
+                                     (first, 3 * c.ik_normal_tol_deg, loose_m),
+                                     (first, 60.0, loose_m)):
             r = solve_arm_pose(plant, ctx, h, p_C, strike.n_W, face, normal_tol_deg=tol_deg,
                                position_tol_m=tol_m, **kw)  # fmt: skip
             if best is None or r.info["position_error_m"] < best.info["position_error_m"]:
@@ -315,7 +321,9 @@ class ModelBasedStriker(LeafSystem):
         common = dict(p_cross_C_m=p_C.copy(), t_cross_s=t_s, t_planned_s=t,
                       n_plans=plan.n_plans + 1, v_out_C_mps=np.asarray(v_out, float),
                       plan_wall_s=plan.plan_wall_s)  # fmt: skip
-        if best.info["position_error_m"] > c.max_ik_error_m:
+        n_err_deg = np.rad2deg(np.arccos(np.clip(
+            _face_normal(plant, ctx, h, best.q, best.info["face"]) @ strike.n_W, -1.0, 1.0)))
+        if best.info["position_error_m"] > c.max_ik_error_m or n_err_deg > c.max_normal_error_deg:
             # Unreachable: no swing; go (back) to the ready posture and wait for a better
             # prediction (re-planned after replan_min_interval_s if it moves).
             t_end = t + max(c.recover_s, 1e-2)
@@ -331,6 +339,9 @@ class ModelBasedStriker(LeafSystem):
         plant.SetPositions(ctx, q_hit_full)
         X_WR = plant.EvalBodyPoseInWorld(ctx, h.racket)
         n_ik = X_WR.rotation().matrix()[:, 2] * (1.0 if face == "forehand" else -1.0)
+        # Racket moving along its achieved normal (a swing "through" the face). A velocity with
+        # a large tangential part can fit a poor normal's exit better (sticking contact), but on
+        # the bench those sideways swings missed more and tipped the stance.
         speed = sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
         v_racket = speed * n_ik
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
@@ -367,6 +378,13 @@ class ModelBasedStriker(LeafSystem):
 
     def _clip(self, q: np.ndarray) -> np.ndarray:
         return np.clip(q, self._q_lo, self._q_hi)
+
+
+def _face_normal(plant, ctx, handles, q, face: str) -> np.ndarray:
+    """The chosen face's unit normal in W at plant q (sets q in ``ctx``)."""
+    plant.SetPositions(ctx, q)
+    z_R = plant.EvalBodyPoseInWorld(ctx, handles.racket).rotation().matrix()[:, 2]
+    return z_R * (1.0 if face == "forehand" else -1.0)
 
 
 def _other(face: str) -> str:
