@@ -28,8 +28,8 @@ serve:
   flight_time_range_s: [0.9, 1.3]
   target_y_offset_range_m: [-0.5, 0.5]
   target_z_range_m: [1.0, 1.8]
-  jump_probability: 0.2      # high balls (target 2.0-2.3 m) that need a jump; reference SR-J ~ 20%
-  jump_target_z_range_m: [2.0, 2.3]
+  jump_probability: 0.2      # high balls that need a jump; reference SR-J ~ 20%
+  jump_target_z_range_m: [2.1, 2.3]   # above the feet-planted racket reach at the target plane (shared IK, 2026-12-14: 2.05 m at y = 0, 1.99 m at |y| = 0.5)
   target_plane_offset_m: 0.35
 
 mocap:
