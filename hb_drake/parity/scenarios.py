@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -356,6 +357,7 @@ def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
     a, d = mj.shuttle_qadr, mj.shuttle_dadr
     mj.data.qpos[a:a + 3], mj.data.qpos[a + 3:a + 7] = p_S, (1.0, 0.0, 0.0, 0.0)
     mj.data.qvel[d:d + 6] = np.concatenate([v_S, np.zeros(3)])
+    mujoco.mj_forward(mj.model, mj.data)  # kinematics of the current state for the figure
     speed_mj = float(np.linalg.norm(mj.racket_pose_vel()[3]))
     v_dk = v_mj = None
     for i in range(n_launch + 1, n_launch + 2 * lead_steps + 3):
