@@ -15,7 +15,10 @@ from hb_drake.models.drake_plant import foot_contact_points_F
 from hb_drake.models.robot_table import FOOT_BODY_NAMES, JOINT_NAMES, robot_table
 from training.augmentation import nominal_pitch_rad
 from training.motions.clip import DEFAULT_DATASET_DIR, STROKE_LABELS, load_dataset, save_clip
-from training.motions.forward_kinematics import com_C, foot_poses_C, racket_pose_C
+from hb_drake.kinematics.racket_ik import body_keepout_spheres
+from training.motions.forward_kinematics import (
+    body_poses_C, clip_plant, com_C, foot_poses_C, racket_pose_C,
+)  # fmt: skip
 from training.motions.strokes import (
     LEFT_READY, RIGHT_READY, FootPlacement, Key, StrokeScript, default_scripts,
 )  # fmt: skip
@@ -76,6 +79,18 @@ def check_clip_physical(clip, *, tol_m=1e-3):
         assert depth > 0.005, f"{clip.name}: CoM {depth * 1e3:.1f} mm inside the support at {i}"
 
     p_R, R_R = racket_pose_C(clip)
+    # The racket centre stays >= 5 cm outside the body (all collision primitives but the
+    # racket arm's: the shared keep-out spheres of hb_drake.kinematics.racket_ik).
+    cp = clip_plant()
+    spheres = body_keepout_spheres(cp.plant, cp.handles)
+    bodies = sorted({b.name() for b, _, _ in spheres})
+    p_B, R_B = body_poses_C(clip, [cp.plant.GetBodyByName(n, cp.handles.model_instance)
+                                   for n in bodies])  # fmt: skip
+    for b, p_local, r in spheres:
+        j = bodies.index(b.name())
+        centre = np.einsum("tij,j->ti", R_B[:, j], p_local) + p_B[:, j]
+        clearance = np.linalg.norm(p_R - centre, axis=1) - r
+        assert clearance.min() > 0.05 - tol_m, f"{clip.name}: racket in {b.name()}"
     for h, face in zip(clip.hit_frames, clip.hit_face):
         n = R_R[h, :, 2] * (1.0 if face == "+z" else -1.0)
         pitch = float(nominal_pitch_rad(p_R[h, 2]))

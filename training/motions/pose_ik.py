@@ -71,6 +71,8 @@ class PoseSpec:
         racket_p_C_m: String-bed centre target, or None. racket_tol_m: box half-width, m.
         face: "+z" or "-z" (which face's normal is constrained), face_dir_C: unit direction it
             must be within ``face_tol_deg`` of.
+        racket_keepout: (body, p_B, radius_m) spheres (``hb_drake.kinematics.racket_ik.
+            body_keepout_spheres``) the racket centre stays ``racket_clearance_m`` outside.
     """
 
     foot_poses: dict[int, RigidTransform] = field(default_factory=dict)
@@ -83,6 +85,8 @@ class PoseSpec:
     face: str | None = None
     face_dir_C: np.ndarray | None = None
     face_tol_deg: float = 20.0
+    racket_keepout: tuple = ()
+    racket_clearance_m: float = 0.0
 
 
 def default_weights(cp: ClipPlant, *, root_pos=10.0, root_rot=10.0, legs=1.0, waist=4.0,
@@ -155,6 +159,9 @@ def solve_pose(cp: ClipPlant, spec: PoseSpec, q_nominal: np.ndarray, q_guess: np
                                             np.asarray(spec.face_dir_C, dtype=float), 0.0,
                                             np.radians(spec.face_tol_deg))  # fmt: skip
 
+    for body, p_B, radius in spec.racket_keepout:
+        ik.AddPointToPointDistanceConstraint(racket, np.zeros(3), body.body_frame(), p_B,
+                                             radius + spec.racket_clearance_m, np.inf)  # fmt: skip
     prog.AddQuadraticErrorCost(np.diag(weights), q_nominal, q)
     prog.SetInitialGuess(q, q_guess)
     options = SolverOptions()

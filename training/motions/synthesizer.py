@@ -54,6 +54,9 @@ PLANTED, SWING, AIR = "planted", "swing", "air"
 # one arm branch. Measured over the dataset: 1.0 gives the smoothest racket motion (RMS racket
 # acceleration 60 m/s^2, vs 64 with 0.5 and racket whips to 17 m/s with 0.0).
 ARM_CONTINUITY = 1.0
+# The racket centre keeps at least this much clearance from the body's collision primitives, m
+# (the string bed's 0.1 m radius is not covered: the centre, not the rim, is kept out).
+RACKET_CLEARANCE_M = 0.05
 CONTINUITY_PREFIXES = ("left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
                        "right_elbow", "right_wrist")  # fmt: skip
 
@@ -179,6 +182,15 @@ def _com(cp: ClipPlant, q: np.ndarray) -> np.ndarray:
     return cp.plant.CalcCenterOfMassPositionInWorld(ctx)
 
 
+def _add_keepout(cp: ClipPlant, spec: PoseSpec) -> None:
+    """Keep the racket centre out of the body (the shared keep-out spheres of the racket IK:
+    every robot collision primitive except the racket arm's)."""
+    from hb_drake.kinematics.racket_ik import body_keepout_spheres
+
+    spec.racket_keepout = tuple(body_keepout_spheres(cp.plant, cp.handles))
+    spec.racket_clearance_m = RACKET_CLEARANCE_M
+
+
 def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[_Schedule, list[np.ndarray]]:
     """The whole-body configuration (plant q) of every key of ``script``."""
     cp = cp or clip_plant()
@@ -219,6 +231,7 @@ def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[
     order = [k for k in order if k not in copies]
     for k in order:
         spec, xy = spec_of(k)
+        _add_keepout(cp, spec)
         fl = sch.flight_of_key(k)
         if fl is not None:
             c0, c1 = _com(cp, qs[fl.takeoff]), _com(cp, qs[fl.landing])
@@ -307,6 +320,7 @@ def _segment_specs(cp: ClipPlant, script: StrokeScript, sch: _Schedule, qs, time
                     [spec.foot_poses[f] for f in support])
                 if s in z_profiles:
                     spec.com_z_m = float(z_profiles[s](t))
+            _add_keepout(cp, spec)
             specs[i] = spec
     return specs, planted
 
