@@ -7,7 +7,7 @@ the project's MJCF as loaded (robot + MuJoCo shuttle body, no sensors), ``decima
 substeps per call, with zero control as the issue specifies, and a second raw row with the
 home-posture targets the env runs with (zero control lets the robot collapse, which changes the
 contact load). The variants are timed call by call in one interleaved loop, so load from other
-processes on the shared machine falls on all of them alike; ratios are of summed times.
+processes on the shared machine falls on all of them alike; rates and ratios are medians over the rounds (a load burst spoils a round, not the figure).
 The mujoco_warp (GPU) backend is not measured here: no GPU and no mujoco_warp on this machine.
 On a machine with both, ``HB_ENV_BACKEND=warp [HB_ENV_WORLDS=4096] python -m benchmarks.run
 env_throughput`` adds the GPU figure (issue goal: >= 500K physics steps/s on one H100); that
@@ -116,7 +116,7 @@ def _warp_figures(substeps: int) -> list[Figure]:
 
 
 @benchmark("env_throughput")
-def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
+def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
     substeps = load_config().sim.decimation
     home = BatchedWorlds(num_worlds=1)
     home_targets = home.home_q_rad
@@ -134,17 +134,23 @@ def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
         "raw_zero": raw_zero, "raw_home": raw_home, "worlds": lambda: worlds.step(targets),
         "env": lambda: env.step(zeros), "env_serves": lambda: env_serves.step(zeros),
     }  # fmt: skip
-    spent = dict.fromkeys(variants, 0.0)
+    times = {k: [] for k in variants}
     for fn in variants.values():  # warm-up (thread pools, caches)
         fn()
     for _ in range(calls):
         for name, fn in variants.items():
             t0 = time.perf_counter()
             fn()
-            spent[name] += time.perf_counter() - t0
+            times[name].append(time.perf_counter() - t0)
     for closable in (raw_zero, raw_home, worlds, env, env_serves):
         closable.close()
-    rate = {k: n_worlds * substeps * calls / v for k, v in spent.items()}
+    # Medians over rounds: a load burst from another process spoils a round, not the figure.
+    t = {k: np.asarray(v) for k, v in times.items()}
+    rate = {k: n_worlds * substeps / float(np.median(v)) for k, v in t.items()}
+
+    def ratio(a: str, b: str) -> float:
+        return float(np.median(t[b] / t[a]))
+
     loop = _python_loop_rate(min(n_worlds, 16), substeps, max(2, calls // 8))
     serve_s = _serve_cost_s()
     note = f"{n_worlds} worlds, {substeps} substeps, {threads} threads"
@@ -157,17 +163,22 @@ def run(n_worlds: int = 64, calls: int = 40, threads: int = 2) -> list[Figure]:
                note),  # fmt: skip
         Figure("TaskVecEnv.step (StandTask), shuttles in flight", rate["env"] / substeps,
                "pol steps*worlds/s", note),  # fmt: skip
-        Figure("TaskVecEnv.step with serves (steady state)", rate["env_serves"], "phys steps/s",
-               note),  # fmt: skip
+        Figure("TaskVecEnv.step with serves (steady state)",
+               n_worlds * substeps * calls / float(t["env_serves"].sum()), "phys steps/s",
+               note + ", mean"),  # fmt: skip
         Figure("naive Python loop of mj_step (1 thread)", loop, "phys steps/s"),
         Figure("sample_serve (launch solve) per serve", serve_s * 1e3, "ms"),
-        Figure("TaskVecEnv / raw rollout (zero control)", rate["env"] / rate["raw_zero"], "x",
+        Figure("TaskVecEnv / raw rollout (zero control)", ratio("env", "raw_zero"), "x",
+               "goal >= 0.8; median over rounds"),  # fmt: skip
+        Figure("TaskVecEnv / raw rollout (home targets)", ratio("env", "raw_home"), "x",
                "goal >= 0.8"),  # fmt: skip
-        Figure("TaskVecEnv / raw rollout (home targets)", rate["env"] / rate["raw_home"], "x",
-               "goal >= 0.8"),  # fmt: skip
+        # Serve draws happen in 1 round of every serve_draw_period_s: a median would hide them,
+        # so this ratio is of the summed times (includes load bursts, hence conservative).
         Figure("TaskVecEnv with serves / raw (home targets)",
-               rate["env_serves"] / rate["raw_home"], "x", "goal >= 0.8"),  # fmt: skip
-        Figure("BatchedWorlds / raw rollout (home targets)", rate["worlds"] / rate["raw_home"],
-               "x"),  # fmt: skip
+               float(t["raw_home"].sum() / t["env_serves"].sum()), "x",
+               "goal >= 0.8; summed times"),  # fmt: skip
+        Figure("TaskVecEnv / raw (home targets), summed times",
+               float(t["raw_home"].sum() / t["env"].sum()), "x", "same rounds, for comparison"),
+        Figure("BatchedWorlds / raw rollout (home targets)", ratio("worlds", "raw_home"), "x"),
         Figure("TaskVecEnv / naive Python loop", rate["env"] / loop, "x"),
     ]
