@@ -4,6 +4,8 @@ MuJoCo; each figure is measured in this run (``hb_drake.parity.scenarios``)."""
 from __future__ import annotations
 
 import itertools
+import os
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -52,6 +54,7 @@ def run() -> list[Figure]:
                    "bound 3 deg"),
         ]  # fmt: skip
     st = scenarios.stance_swing(cfg)
+    plot = _plot_stance_swing(st, Path(os.environ.get("HB_PARITY_PLOT_DIR", "runs/parity")))
     figs += [
         Figure("stance 5 s + forehand 2 s: joint RMS Drake vs MuJoCo (swing)",
                st.joint_rms_rad, "rad", "bound 0.05 rad"),
@@ -62,7 +65,8 @@ def run() -> list[Figure]:
         Figure("  pelvis height end of stance, Drake - MuJoCo",
                1000 * (st.pelvis_z_drake_m - st.pelvis_z_mujoco_m), "mm",
                "contact calibrated to MuJoCo's static penetration"),
-        Figure("  arm tracking RMS |q - q_d| in Drake (swing)", st.tracking_rms_drake_rad, "rad"),
+        Figure("  arm tracking RMS |q - q_d| in Drake (swing)", st.tracking_rms_drake_rad, "rad",
+               f"plot: {plot}"),
     ]  # fmt: skip
     fs = scenarios.foot_slide(cfg)
     figs += [
@@ -76,3 +80,36 @@ def run() -> list[Figure]:
     ]  # fmt: skip
     assert np.isfinite([f.value for f in figs]).all()
     return figs
+
+
+def _plot_stance_swing(st, out_dir: Path) -> Path:
+    """Right-arm and waist joints in both engines over the swing, and their difference."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hb_drake.models import JOINT_NAMES
+
+    names = ["waist_yaw_joint", "right_shoulder_pitch_joint", "right_shoulder_roll_joint",
+             "right_shoulder_yaw_joint", "right_elbow_joint", "right_wrist_pitch_joint"]  # fmt: skip
+    idx = [JOINT_NAMES.index(n) for n in names]
+    w = st.times_s > st.times_s[-1] - 2.0
+    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for i, n in zip(idx, names):
+        (line,) = ax0.plot(st.times_s[w], st.q_drake[w, i], label=n.replace("_joint", ""))
+        ax0.plot(st.times_s[w], st.q_mujoco[w, i], "--", color=line.get_color())
+        ax1.plot(st.times_s[w], 1000 * (st.q_drake[w, i] - st.q_mujoco[w, i]),
+                 color=line.get_color())  # fmt: skip
+    ax0.set_ylabel("joint angle (rad)\nsolid Drake, dashed MuJoCo")
+    ax0.legend(fontsize=7, ncol=2)
+    ax1.set_ylabel("Drake - MuJoCo (mrad)")
+    ax1.set_xlabel("time (s)")
+    ax0.set_title(f"forehand after a 5 s stance: joint RMS {1000 * st.joint_rms_rad:.2f} mrad, "
+                  f"base gap max {100 * st.base_max_gap_m:.2f} cm")  # fmt: skip
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "stance_swing.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
