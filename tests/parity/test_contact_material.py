@@ -49,3 +49,18 @@ def test_drake_geometries_carry_the_derived_point_contact(drake_plant):
             mat.hunt_crossley_dissipation_s_per_m)
         assert props.GetProperty("material", "relaxation_time") == pytest.approx(
             mat.relaxation_time_s)
+
+
+def test_one_parameter_set_reaches_both_engines(mj_model, drake_plant):
+    """Time step, friction cone and friction: the config / table values in both engines."""
+    import mujoco
+
+    from hb_drake.config import load_config
+
+    plant, _, _, _ = drake_plant
+    t, cfg = robot_table(), load_config()
+    assert mj_model.opt.timestep == cfg.sim.time_step_s == plant.time_step()
+    assert mj_model.opt.cone == {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
+                                 "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}[t.friction_cone]
+    assert mj_model.opt.impratio == t.impratio
+    np.testing.assert_allclose(mj_model.geom_friction[:, 0], t.friction)
