@@ -121,7 +121,8 @@ class RallyLogWriter:
         out = {}
         for k in self.series_keys:
             if self._chunks[k]:
-                out[k] = np.concatenate(self._chunks[k])
+                # C order: rows are contiguous, so a cut file still holds whole leading rows
+                out[k] = np.ascontiguousarray(np.concatenate(self._chunks[k]))
             else:
                 trailing = TRAILING_SHAPES.get(k)
                 if trailing is None:

@@ -39,6 +39,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 _CONTACT_WINDOW_S = 0.3
 _TRAIL_S = 0.6
+_EMPTY = np.zeros(0)  # (matplotlib's 3-D lines need arrays, not lists, to mask NaN)
 
 
 @dataclass(frozen=True)
@@ -60,8 +61,8 @@ def describe_extent(log: dict, summary: dict | None = None) -> str:
     if len(t) == 0:
         span = "no time samples"
     else:
-        rate = (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else float("nan")
-        span = f"t = {t[0]:.2f} .. {t[-1]:.2f} s ({len(t)} samples, {rate:.0f} Hz)"
+        rate = f", {(len(t) - 1) / (t[-1] - t[0]):.0f} Hz" if len(t) > 1 and t[-1] > t[0] else ""
+        span = f"t = {t[0]:.2f} .. {t[-1]:.2f} s ({len(t)} samples{rate})"
     planned = ""
     if summary and "serves_planned" in summary:
         planned = f" of {summary['serves_planned']} planned"
@@ -147,6 +148,8 @@ class _Kinematics:
         self.plant.SetPositions(self.ctx, q_full)
 
     def racket_speed(self, q: np.ndarray, v: np.ndarray) -> float:
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            return float("nan")  # a series lost to a truncated file
         self.set_q(q)
         v_full = np.zeros(self.plant.num_velocities())
         v_full[self.v_cols] = v
@@ -255,7 +258,7 @@ def render_animation(log: dict, path: Path, kin: _Kinematics, *, fps: float,
         if rings:
             ring_line.set_data_3d(*rings[0].T)
         p = log["shuttle_p"][i]
-        shuttle_pt.set_data_3d([p[0]], [p[1]], [p[2]])
+        shuttle_pt.set_data_3d(*(np.array([c]) for c in p))
         lo = max(0, i - trail_n)
         s = int(np.searchsorted(serve_t, t[i], side="right")) - 1
         if s >= 0:  # the trail never reaches back before the current serve's launch
@@ -264,9 +267,9 @@ def render_animation(log: dict, path: Path, kin: _Kinematics, *, fps: float,
         trail.set_data_3d(tr[:, 0], tr[:, 1], tr[:, 2])
         if log["pred_valid"][i] > 0.5:
             c = log["pred_cross_p"][i]
-            cross_pt.set_data_3d([c[0]], [c[1]], [c[2]])
+            cross_pt.set_data_3d(*(np.array([x]) for x in c))
         else:
-            cross_pt.set_data_3d([], [], [])
+            cross_pt.set_data_3d(_EMPTY, _EMPTY, _EMPTY)
         label = f"serve {s + 1}: {outcome[s]}" if s >= 0 else "before the first serve"
         title.set_text(f"t = {t[i]:5.2f} s   {label}")
         fig.canvas.restore_region(background)

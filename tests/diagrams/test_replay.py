@@ -22,13 +22,13 @@ def run_dir(tmp_path_factory):
     return out
 
 
-def _check_files(files):
+def _check_files(files, min_frames=5):
     from PIL import Image
 
     for name in ("animation", "shuttle_trajectory", "racket_speed", "joint_torques", "outcomes"):
         assert files[name].is_file() and files[name].stat().st_size > 1000, name
     gif = Image.open(files["animation"])
-    assert gif.n_frames >= 5
+    assert gif.n_frames >= min_frames
 
 
 def test_rally_renders_its_replay(run_dir):
@@ -61,6 +61,26 @@ def test_replay_from_truncated_log(run_dir, tmp_path):
     assert "1 serve(s) launched of 10 planned (run stopped early: KeyboardInterrupt)" in res.extent
     assert "0 decided" in res.extent and "t = 0.00 .. 0.80 s" in res.extent
     _check_files(res.files)
+
+
+def test_replay_from_a_byte_truncated_file(run_dir, tmp_path):
+    """A file cut mid-write by something else (a copy, a full disk): the serve table and the
+    complete leading rows of the series before the cut are recovered and rendered."""
+    from hb_drake.diagrams.rally_log import read_rally_log
+
+    whole = load_rally_log(run_dir / "rally_log.npz")
+    data = (run_dir / "rally_log.npz").read_bytes()
+    cut = tmp_path / "rally_log.npz"
+    cut.write_bytes(data[: int(0.7 * len(data))])
+    log, note = read_rally_log(cut)
+    assert note.startswith(f"file truncated at {int(0.7 * len(data))} bytes")
+    T = len(log["t"])
+    assert 0 < T < len(whole["t"])
+    np.testing.assert_array_equal(log["q"], whole["q"][:T])
+    np.testing.assert_array_equal(log["serve_t"], whole["serve_t"])
+    res = render_replay(cut, config=load_config(), max_frames=10)
+    assert "file truncated" in res.extent
+    _check_files(res.files, min_frames=2)
 
 
 def test_replay_refuses_a_broken_log(tmp_path):
