@@ -195,13 +195,21 @@ def _frame_indices(t: np.ndarray, fps: float, max_frames: int) -> np.ndarray:
     return np.unique(np.clip(np.searchsorted(t, times), 0, len(t) - 1))
 
 
-def _court_lines(ax, court) -> None:
+def _court_lines(ax, court, clip: bool = False) -> None:
+    """Singles lines of both halves and the net outline (densely sampled so that a clipped
+    close-up view still shows the parts inside its limits)."""
     x0, x1, y0, y1 = court.landing_region_C()
-    for xs in ((x0, x1), (-x1, -x0)):
-        ax.plot([xs[0], xs[1], xs[1], xs[0], xs[0]], [y0, y0, y1, y1, y0], [0] * 5, color="0.6",
-                lw=0.8)  # fmt: skip
+
+    def poly(xs, ys, zs, **kw):
+        pts = np.array([xs, ys, zs], dtype=float).T
+        dense = np.concatenate([np.linspace(a, b, 40, endpoint=False) for a, b in
+                                zip(pts[:-1], pts[1:])] + [pts[-1:]])  # fmt: skip
+        ax.plot(*dense.T, axlim_clip=clip, **kw)
+
+    for xa, xb in ((x0, x1), (-x1, -x0)):
+        poly([xa, xb, xb, xa, xa], [y0, y0, y1, y1, y0], [0] * 5, color="0.6", lw=0.8)
     w, zt, zb = court.net_half_width_m, court.net_height_m, court.net_bottom_m
-    ax.plot([0, 0, 0, 0, 0], [-w, w, w, -w, -w], [zb, zb, zt, zt, zb], color="0.3", lw=1.0)
+    poly([0, 0, 0, 0, 0], [-w, w, w, -w, -w], [zb, zb, zt, zt, zb], color="0.3", lw=1.0)
 
 
 def render_animation(log: dict, path: Path, kin: _Kinematics, *, fps: float,
@@ -221,30 +229,45 @@ def render_animation(log: dict, path: Path, kin: _Kinematics, *, fps: float,
 
     t = log["t"]
     idx = _frame_indices(t, fps, max_frames)
-    fig = plt.figure(figsize=(6.4, 4.8), dpi=72)
-    ax = fig.add_subplot(projection="3d")
-    ax.set_xlim(-4.5, 5.0), ax.set_ylim(-3.0, 3.0), ax.set_zlim(0.0, 3.0)
-    ax.set_box_aspect((9.5, 6.0, 3.0), zoom=1.2)
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.95)
-    ax.set_xlabel("x (m)"), ax.set_ylabel("y (m)"), ax.set_zlabel("z (m)")
-    ax.view_init(elev=18, azim=-60)
-    _court_lines(ax, kin.court)
+    names = log["q_names"].tolist()
+    base_xy = log["q"][0, [names.index("pelvis_x"), names.index("pelvis_y")]]
+    fig = plt.figure(figsize=(10.0, 4.6), dpi=72)
+    views = [  # (limits, box aspect, zoom, view): the court, and a close-up around the robot
+        (((-4.5, 5.0), (-3.0, 3.0), (0.0, 3.0)), (9.5, 6.0, 3.0), 1.25, (18, -60)),
+        (((base_xy[0] - 1.0, base_xy[0] + 1.4), (base_xy[1] - 1.2, base_xy[1] + 1.2), (0.0, 2.4)),
+         (2.4, 2.4, 2.4), 1.0, (12, -35)),
+    ]  # fmt: skip
     segs0, widths, _, edges0, _ = kin.primitives_W(log["q"][idx[0]])
-    body_lines = Line3DCollection(segs0, linewidths=np.clip(widths * 160, 1.0, 8.0),
-                                  colors="tab:blue")  # fmt: skip
-    ax.add_collection3d(body_lines, autolim=False)
-    box_lines = Line3DCollection(edges0 or [np.zeros((2, 3))], linewidths=0.8, colors="tab:blue")
-    ax.add_collection3d(box_lines, autolim=False)
-    (sphere_pts,) = ax.plot([], [], [], "o", color="tab:blue", ms=3)
-    (ring_line,) = ax.plot([], [], [], "-", color="tab:red", lw=1.5)
-    (shuttle_pt,) = ax.plot([], [], [], "o", color="k", ms=4)
-    (trail,) = ax.plot([], [], [], "-", color="0.2", lw=0.8)
-    (cross_pt,) = ax.plot([], [], [], "x", color="tab:green", ms=7, mew=2)
-    title = fig.text(0.5, 0.96, "", ha="center", va="center", fontsize=10)
-    moving = [body_lines, box_lines, sphere_pts, ring_line, shuttle_pt, trail, cross_pt]
-    for a in (*moving, title):
-        a.set_animated(True)
-    fig.canvas.draw()  # the static scene; fixes ax.M, the projection the blits use
+    panels = []
+    for k, (lims, aspect, zoom, (elev, azim)) in enumerate(views):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        ax.set_xlim(*lims[0]), ax.set_ylim(*lims[1]), ax.set_zlim(*lims[2])
+        ax.set_box_aspect(aspect, zoom=zoom)
+        ax.set_xlabel("x (m)"), ax.set_ylabel("y (m)"), ax.set_zlabel("z (m)")
+        ax.view_init(elev=elev, azim=azim)
+        clip = k == 1  # the close-up hides what lies outside its limits
+        _court_lines(ax, kin.court, clip)
+        scale = 160 if k == 0 else 420  # capsule radius (m) -> line width (pt) in each view
+        art = {"body": Line3DCollection(segs0, linewidths=np.clip(widths * scale, 1.0, 14.0),
+                                        colors="tab:blue"),
+               "boxes": Line3DCollection(edges0 or [np.zeros((2, 3))], linewidths=0.8,
+                                         colors="tab:blue")}  # fmt: skip
+        ax.add_collection3d(art["body"], autolim=False)
+        ax.add_collection3d(art["boxes"], autolim=False)
+        (art["spheres"],) = ax.plot([], [], [], "o", color="tab:blue", ms=3 if k == 0 else 6)
+        (art["ring"],) = ax.plot([], [], [], "-", color="tab:red", lw=1.5 if k == 0 else 2.5)
+        (art["shuttle"],) = ax.plot([], [], [], "o", color="k", ms=4 if k == 0 else 6,
+                                   axlim_clip=clip)
+        (art["trail"],) = ax.plot([], [], [], "-", color="0.2", lw=0.8, axlim_clip=clip)
+        (art["cross"],) = ax.plot([], [], [], "x", color="tab:green", ms=7, mew=2,
+                                 axlim_clip=clip)
+        for a in art.values():
+            a.set_animated(True)
+        panels.append((ax, art))
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.93, wspace=0.0)
+    title = fig.text(0.5, 0.96, "", ha="center", va="center", fontsize=11)
+    title.set_animated(True)
+    fig.canvas.draw()  # the static scene; fixes each ax.M, the projection the blits use
     background = fig.canvas.copy_from_bbox(fig.bbox)
     serve_t, outcome = log["serve_t"], log["outcome"]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
@@ -252,31 +275,32 @@ def render_animation(log: dict, path: Path, kin: _Kinematics, *, fps: float,
     frames = []
     for i in idx:
         segs, _, spheres, edges, rings = kin.primitives_W(log["q"][i])
-        body_lines.set_segments(segs)
-        box_lines.set_segments(edges or [np.zeros((2, 3))])
-        sphere_pts.set_data_3d(*spheres.T)
-        if rings:
-            ring_line.set_data_3d(*rings[0].T)
         p = log["shuttle_p"][i]
-        shuttle_pt.set_data_3d(*(np.array([c]) for c in p))
         lo = max(0, i - trail_n)
         s = int(np.searchsorted(serve_t, t[i], side="right")) - 1
         if s >= 0:  # the trail never reaches back before the current serve's launch
             lo = max(lo, int(np.searchsorted(t, serve_t[s])))
         tr = log["shuttle_p"][lo:i + 1]
-        trail.set_data_3d(tr[:, 0], tr[:, 1], tr[:, 2])
-        if log["pred_valid"][i] > 0.5:
-            c = log["pred_cross_p"][i]
-            cross_pt.set_data_3d(*(np.array([x]) for x in c))
-        else:
-            cross_pt.set_data_3d(_EMPTY, _EMPTY, _EMPTY)
+        c = log["pred_cross_p"][i] if log["pred_valid"][i] > 0.5 else None
+        fig.canvas.restore_region(background)
+        for ax, art in panels:
+            art["body"].set_segments(segs)
+            art["boxes"].set_segments(edges or [np.zeros((2, 3))])
+            art["spheres"].set_data_3d(*spheres.T)
+            if rings:
+                art["ring"].set_data_3d(*rings[0].T)
+            art["shuttle"].set_data_3d(*(np.array([x]) for x in p))
+            art["trail"].set_data_3d(tr[:, 0], tr[:, 1], tr[:, 2])
+            if c is not None:
+                art["cross"].set_data_3d(*(np.array([x]) for x in c))
+            else:
+                art["cross"].set_data_3d(_EMPTY, _EMPTY, _EMPTY)
+            for a in art.values():
+                if hasattr(a, "do_3d_projection"):
+                    a.do_3d_projection()
+                ax.draw_artist(a)
         label = f"serve {s + 1}: {outcome[s]}" if s >= 0 else "before the first serve"
         title.set_text(f"t = {t[i]:5.2f} s   {label}")
-        fig.canvas.restore_region(background)
-        for a in moving:
-            if hasattr(a, "do_3d_projection"):
-                a.do_3d_projection()
-            ax.draw_artist(a)
         fig.draw_artist(title)
         frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()))
     plt.close(fig)
