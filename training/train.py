@@ -42,6 +42,7 @@ from hb_drake.models import JOINT_NAMES
 from rsl_rl.runners import OnPolicyRunner
 from training.config import load_stage1_config
 from training.config.stage1_schema import Stage1Config
+from training.env.backend import backend_for_device
 from training.export import make_layout
 from training.tasks.stage1 import ACTOR_GROUPS, CRITIC_GROUPS
 
@@ -312,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
     if device.startswith("cuda") and not torch.cuda.is_available():
         print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
         return 2
-    backend = args.backend or ("warp" if device.startswith("cuda") else "cpu")
+    backend = args.backend or backend_for_device(device)
     existing = checkpoints(out) if out.is_dir() else []
     if existing and not args.resume:
         print(f"error: {out} already holds checkpoints; pass --resume to continue or choose "

@@ -30,7 +30,7 @@ def make_stage1_env(cfg: Stage1Config, *, num_envs: int, seed: int, device: str 
     threads = threads or max(1, len(os.sched_getaffinity(0)))
     model_cfg = model_cfg if model_cfg is not None else load_config()
     worlds = BatchedWorlds(model_cfg, num_worlds=num_envs, seed=seed, backend=backend,
-                           threads=threads,
+                           threads=threads, device=device if backend == "warp" else None,
                            env_cfg=env_cfg or stage1_env_config(cfg, env_config_path))
     task = Stage1Task(cfg, worlds, clips)
     return TaskVecEnv(worlds, task, device=device,
