@@ -141,3 +141,14 @@ def test_bad_checkpoint_is_refused_clearly(tmp_path, capsys):
     assert "checkpoint refused" in err and "policy_rate_hz" in err
     assert main(["--policy", str(tmp_path / "nowhere")]) == 2
     assert "neither 'model-based' nor an existing checkpoint" in capsys.readouterr().err
+
+
+def test_every_subsystem_is_named():
+    diagram, h = build_rally_diagram(load_config())
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert names == {"plant", "scene_graph", "serve_machine", "shuttle_aerodynamics",
+                     "racket_impact", "mocap_estimator", "rally_referee", "force_mux",
+                     "model_based_striker", "log_state", "log_estimate", "log_crossing",
+                     "log_desired", "log_tau"}  # fmt: skip
+    assert h.plant.time_step() == pytest.approx(1e-3)
+    assert h.plant.get_discrete_contact_approximation().name == "kSap"
