@@ -1,0 +1,1 @@
+"""Analytic feasibility checks on the shared plant: reachability, jump apex, contact windows."""

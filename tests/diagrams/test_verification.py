@@ -1,0 +1,130 @@
+"""Verification pipeline: analytic contact windows, a tiny end-to-end run, the cache."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from hb_drake.verification.contact_windows import crossing_windows, window_report
+from hb_drake.verification.reachability import ReachabilityMap
+
+GRAVITY = 9.81
+
+
+def _box_map():
+    """A map whose reachable nodes form the box x in [0.2, 0.6], y in [-0.3, 0.3],
+    z in [0.8, 1.4] (0.1 m grid). Trilinear interpolation puts the 0.5 level half-way to the
+    first outside node, so the indicator's set is x in [0.15, 0.65], |y| <= 0.35,
+    z in [0.75, 1.45]."""
+    x = np.round(np.arange(-0.5, 1.21, 0.1), 10)
+    y = np.round(np.arange(-1.0, 1.01, 0.1), 10)
+    z = np.round(np.arange(0.3, 2.61, 0.1), 10)
+    X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
+    box = ((X >= 0.2 - 1e-9) & (X <= 0.6 + 1e-9) & (np.abs(Y) <= 0.3 + 1e-9)
+           & (Z >= 0.8 - 1e-9) & (Z <= 1.4 + 1e-9))  # fmt: skip
+    zeros = np.zeros(box.shape)
+    return ReachabilityMap(x, y, z, {"standing": box}, {"standing": box.astype(np.int8)},
+                           {"standing": zeros}, key="box")  # fmt: skip
+
+
+def test_straight_flight_through_box_matches_analytic_crossings():
+    ind = _box_map().indicator("standing")
+    t = np.arange(0.0, 1.0, 1e-3)
+    vx = 3.7
+    p = np.stack([-0.5 + vx * t, 0.05 + 0 * t, 1.02 + 0 * t], axis=1)
+    (w,) = crossing_windows(t, ind(p))
+    assert w[0] == pytest.approx((0.15 + 0.5) / vx, abs=1e-3)
+    assert w[1] == pytest.approx((0.65 + 0.5) / vx, abs=1e-3)
+
+
+def test_ballistic_flight_through_box_top_matches_analytic_crossings():
+    """Drag-free parabola entering through the top face (z = 1.45) and leaving through the
+    front face (x = 0.15) of the indicator's box; crossing times solved by hand."""
+    ind = _box_map().indicator("standing")
+    p0 = np.array([2.0, 0.1, 2.2])
+    v0 = np.array([-4.0, 0.0, 0.5])
+    t = np.arange(0.0, 1.2, 1e-3)
+    p = p0 + np.outer(t, v0) + np.outer(0.5 * t**2, [0.0, 0.0, -GRAVITY])
+    wins = crossing_windows(t, ind(p))
+    assert len(wins) == 1
+    # z(t) = 1.45: 2.2 + 0.5 t - 4.905 t^2 = 1.45 -> positive root
+    a, b, c = -0.5 * GRAVITY, 0.5, 2.2 - 1.45
+    t_top = (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+    x_top = p0[0] + v0[0] * t_top
+    assert 0.15 < x_top < 0.65  # enters through the top face
+    t_front = (0.15 - p0[0]) / v0[0]
+    z_front = p0[2] + v0[2] * t_front - 0.5 * GRAVITY * t_front**2
+    assert 0.75 < z_front < 1.45  # leaves through the front face
+    assert wins[0][0] == pytest.approx(t_top, abs=1e-3)
+    assert wins[0][1] == pytest.approx(t_front, abs=1e-3)
+
+
+def test_window_ticks_and_hit_window():
+    t = np.arange(0.0, 1.0, 1e-3)
+    value = ((t >= 0.325) & (t <= 0.575)).astype(float)
+    w = window_report(t, value, period_s=0.02, half_ticks=2)
+    assert w.ticks == 12  # ticks 17 .. 28 (0.34 .. 0.56 s)
+    assert w.t_star_s == pytest.approx(0.44) or w.t_star_s == pytest.approx(0.46)
+    assert w.hit_window_fits and w.ticks_worst_phase == 12
+    short = ((t >= 0.301) & (t <= 0.379)).astype(float)  # 78 ms: ticks 16..18 only
+    w2 = window_report(t, short, period_s=0.02, half_ticks=2)
+    assert w2.ticks == 3 and not w2.hit_window_fits and not w2.hit_window_fits_any_phase
+    none = window_report(t, np.zeros_like(t), 0.02, 2)
+    assert none.duration_s == 0.0 and none.ticks == 0 and not none.hit_window_fits
+
+
+def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
+    from hb_drake.config import load_config
+    from hb_drake.diagrams.verification import run_verification
+
+    monkeypatch.setenv("HB_DRAKE_CACHE", str(tmp_path / "cache"))
+    cfg = load_config(overrides={"verification": {
+        "grid_x_range_m": [0.2, 0.5], "grid_y_range_m": [-0.5, -0.2],
+        "grid_z_range_m": [1.0, 1.3], "grid_step_m": 0.3, "num_serves": 3, "workers": 1,
+        "sensitivity_target_scales": [0.5, 2.0]}})  # fmt: skip
+    t0 = time.perf_counter()
+    s1 = run_verification(cfg, tmp_path / "run1", progress=False)
+    first = time.perf_counter() - t0
+    assert not s1["cache_hit"]["reachability"] and not s1["cache_hit"]["serves"]
+    out = tmp_path / "run1"
+    for name in ("reachability.npz", "reachability_standing.png", "reachability_jump.png",
+                 "contact_windows.json", "contact_windows.png", "sensitivity.png",
+                 "summary.json"):  # fmt: skip
+        assert (out / name).is_file(), name
+    rmap = ReachabilityMap.load_npz(out / "reachability.npz")
+    assert rmap.reachable["standing"].shape == (2, 2, 2)
+    # Jump mode relaxes standing: everything reachable standing is reachable jumping.
+    assert np.all(rmap.reachable["jump"] >= rmap.reachable["standing"])
+    # These targets (right of the body, chest height, 0.2-0.5 m ahead) are reachable standing.
+    assert rmap.reachable["standing"].mean() >= 0.5
+    cw = json.loads((out / "contact_windows.json").read_text())
+    assert cw["num_serves"] == 3 and len(cw["per_serve"]) == 3
+    assert sum(cw["fractions"].values()) == pytest.approx(1.0)
+    assert len(cw["sensitivity"]) == 4  # two target scales + the two k ends
+    ap = s1["jump_apex"]
+    assert ap["apex_rise_m"] == pytest.approx(ap["takeoff_speed_mps"] ** 2 / (2 * GRAVITY))
+    assert ap["takeoff_speed_mps"] <= ap["takeoff_speed_work_mps"] + 1e-12
+    assert ap["apex_com_height_m"] == pytest.approx(ap["takeoff_com_height_m"] + ap["apex_rise_m"])
+
+    t1 = time.perf_counter()
+    s2 = run_verification(cfg, tmp_path / "run2", progress=False)
+    second = time.perf_counter() - t1
+    assert s2["cache_hit"] == {"reachability": True, "serves": True}
+    assert s2["map_key"] == s1["map_key"]
+    r2 = ReachabilityMap.load_npz(tmp_path / "run2" / "reachability.npz")
+    np.testing.assert_array_equal(r2.reachable["jump"], rmap.reachable["jump"])
+    assert s2["contact_windows"]["fractions"] == s1["contact_windows"]["fractions"]
+    assert second < first
+    # A different IK setting is a different key (no stale hit).
+    cfg3 = load_config(overrides={"verification": {
+        "grid_x_range_m": [0.2, 0.5], "grid_y_range_m": [-0.5, -0.2],
+        "grid_z_range_m": [1.0, 1.3], "grid_step_m": 0.3, "normal_tol_deg": 20.0}})  # fmt: skip
+    from hb_drake.models import g1_racket_fingerprint
+    from hb_drake.verification.reachability import grid_axes, map_key
+
+    k1 = map_key(g1_racket_fingerprint(cfg), grid_axes(cfg.verification), cfg.verification, 1.0)
+    k3 = map_key(g1_racket_fingerprint(cfg3), grid_axes(cfg3.verification), cfg3.verification, 1.0)
+    assert k1 != k3
