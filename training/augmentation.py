@@ -69,6 +69,10 @@ class HitTargets:
         return self.velocity_C_mps / self.speed_mps[:, None]
 
 
+# The name used in the team interfaces (one class holds the whole batch).
+HitTarget = HitTargets
+
+
 def nominal_pitch_rad(height_m) -> np.ndarray:
     """Nominal upward pitch of the hit velocity for a hit at ``height_m`` (array-like), rad."""
     (h0, a0), (h1, a1) = PITCH_LAW_LOW, PITCH_LAW_HIGH
@@ -91,7 +95,8 @@ def _orthonormal_basis(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sample_cone(rng: np.random.Generator, axis: np.ndarray, half_angle_rad: float) -> np.ndarray:
-    """(N, 3) unit vectors uniform in solid angle within ``half_angle_rad`` of unit ``axis`` rows."""
+    """(N, 3) unit vectors, uniform in solid angle, within ``half_angle_rad`` of each unit
+    ``axis`` row."""
     axis = np.atleast_2d(axis)
     n = axis.shape[0]
     cos_a = rng.uniform(np.cos(half_angle_rad), 1.0, size=n)
@@ -134,7 +139,7 @@ def sample_hit_targets(rng: np.random.Generator, p_racket_ref_C, scale: float = 
     direction = direction_from_angles(yaw, pitch)
     normal = sample_cone(rng, direction, FACE_CONE_HALF_ANGLE_RAD)
     return HitTargets(position_C_m=position, velocity_C_mps=speed[:, None] * direction,
-                      face_normal_C=normal, speed_mps=speed, yaw_rad=yaw, pitch_rad=pitch)  # fmt: skip
+                      face_normal_C=normal, speed_mps=speed, yaw_rad=yaw, pitch_rad=pitch)
 
 
 def nominal_hit_target(p_racket_ref_C) -> HitTargets:

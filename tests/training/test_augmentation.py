@@ -136,6 +136,7 @@ def test_the_checks_have_power():
     h = rng.uniform(0.6, 2.6, N)
     unclamped = np.radians(45.0) * (2.2 - h) / 1.2
     noise = rng.uniform(-np.radians(30), np.radians(30), N)
-    assert not _uniform_ok(unclamped + noise - nominal_pitch_rad(h), -np.radians(30), np.radians(30))
+    dpitch = unclamped + noise - nominal_pitch_rad(h)
+    assert not _uniform_ok(dpitch, -np.radians(30), np.radians(30))
     angle = rng.uniform(0, np.radians(30), N)
     assert not _uniform_ok(np.cos(angle), np.cos(np.radians(30)), 1.0)

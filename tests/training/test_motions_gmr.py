@@ -60,7 +60,8 @@ def test_resampled_to_50hz_matches_the_analytic_motion(tmp_path):
 
 
 def test_quaternion_order_is_xyzw(tmp_path):
-    # A 90 deg yaw written xyzw = (0, 0, sin 45, cos 45) must come out wxyz = (cos 45, 0, 0, sin 45).
+    # A 90 deg yaw written xyzw = (0, 0, sin 45, cos 45) must come out
+    # wxyz = (cos 45, 0, 0, sin 45).
     n = 4
     s = np.sqrt(0.5)
     path = _write(tmp_path / "q.pkl", root_rot=np.tile([0.0, 0.0, s, s], (n, 1)),
@@ -108,6 +109,7 @@ def test_missing_keys_and_limits(tmp_path):
     with pytest.raises(GmrFormatError, match="left_knee_joint"):
         load_gmr_motion(path, label="forehand")
     clip = load_gmr_motion(path, label="forehand", clip_to_limits=True)
-    assert np.max(clip.joint_pos_rad[:, knee]) == pytest.approx(robot_table().joint_upper_rad()[knee])
+    upper = robot_table().joint_upper_rad()[knee]
+    assert np.max(clip.joint_pos_rad[:, knee]) == pytest.approx(upper)
     with pytest.raises(GmrFormatError, match="hit times"):
         load_gmr_motion(_write(tmp_path / "h.pkl"), label="forehand", hit_times_s=(5.0,))

@@ -19,9 +19,7 @@ from hb_drake.kinematics.racket_ik import body_keepout_spheres
 from training.motions.forward_kinematics import (
     body_poses_C, clip_plant, com_C, foot_poses_C, racket_pose_C,
 )  # fmt: skip
-from training.motions.strokes import (
-    LEFT_READY, RIGHT_READY, FootPlacement, Key, StrokeScript, default_scripts,
-)  # fmt: skip
+from training.motions.strokes import FootPlacement, Key, StrokeScript, default_scripts
 from training.motions.synthesizer import synthesize_clip
 
 SOLE_RADIUS_M = 0.01
@@ -37,7 +35,8 @@ def check_clip_physical(clip, *, tol_m=1e-3):
     """Every property the issue asks of a reference clip, from FK."""
     table = robot_table()
     q = clip.joint_pos_rad
-    assert np.all(q >= table.joint_lower_rad() - 1e-6) and np.all(q <= table.joint_upper_rad() + 1e-6)
+    assert np.all(q >= table.joint_lower_rad() - 1e-6)
+    assert np.all(q <= table.joint_upper_rad() + 1e-6)
     v = np.abs(np.diff(q, axis=0)) * clip.fps
     assert np.all(v <= table.velocity_limits_radps()), (
         f"{clip.name}: {JOINT_NAMES[np.argmax(v.max(0) / table.velocity_limits_radps())]} too fast")
@@ -48,7 +47,7 @@ def check_clip_physical(clip, *, tol_m=1e-3):
     for f in (0, 1):
         for i in range(clip.num_frames):
             pts = _sole_points_C(p_feet[i, f], R_feet[i, f], f)
-            assert pts[:, 2].min() >= SOLE_RADIUS_M - tol_m, f"{clip.name}: foot {f} in the floor at {i}"
+            assert pts[:, 2].min() >= SOLE_RADIUS_M - tol_m, f"{clip.name}: foot {f} in floor, {i}"
         # Contiguous planted runs: the foot pose does not change, sole flat on the floor.
         i = 0
         while i < clip.num_frames:
@@ -64,7 +63,8 @@ def check_clip_physical(clip, *, tol_m=1e-3):
             rel = np.einsum("tji,jk->tik", run_R, run_R[0])
             ang = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1) / 2, -1, 1))
             assert ang.max() < 1e-3
-            sole_z = np.array([_sole_points_C(run_p[k], run_R[k], f)[:, 2] for k in range(len(run_p))])
+            sole_z = np.array([_sole_points_C(run_p[k], run_R[k], f)[:, 2]
+                               for k in range(len(run_p))])
             assert np.max(np.abs(sole_z - SOLE_RADIUS_M)) < tol_m  # flat on the floor
             i = j + 1
 
@@ -108,7 +108,8 @@ def check_clip_physical(clip, *, tol_m=1e-3):
         np.testing.assert_allclose(acc, -G, atol=0.05)  # free fall between take-off and landing
         assert clip.root_pos_C_m[idx, 2].max() > clip.root_pos_C_m[a, 2] + 0.05  # root rises
         for f in (0, 1):
-            soles = np.array([_sole_points_C(p_feet[i, f], R_feet[i, f], f)[:, 2].min() for i in idx])
+            soles = np.array([_sole_points_C(p_feet[i, f], R_feet[i, f], f)[:, 2].min()
+                              for i in idx])
             assert soles.min() >= SOLE_RADIUS_M - tol_m  # never into the floor
             assert soles.max() > SOLE_RADIUS_M + 0.05  # and clearly off the ground in flight
     return p_R
@@ -169,7 +170,8 @@ def test_synthesis_is_deterministic(short_clips, tmp_path):
     again = synthesize_clip(_short_step())
     np.testing.assert_array_equal(again.joint_pos_rad, first.joint_pos_rad)
     np.testing.assert_array_equal(again.root_quat_wxyz, first.root_quat_wxyz)
-    assert save_clip(again, tmp_path / "a").read_bytes() == save_clip(first, tmp_path / "b").read_bytes()
+    a, b = save_clip(again, tmp_path / "a"), save_clip(first, tmp_path / "b")
+    assert a.read_bytes() == b.read_bytes()
 
 
 @pytest.fixture(scope="module")

@@ -60,7 +60,7 @@ def _show(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m training.motions", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p_syn = sub.add_parser("synthesize", help="build the reference strokes with Drake IK")
     p_syn.add_argument("--out", required=True, help="directory for the .npz clips")

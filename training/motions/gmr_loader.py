@@ -98,7 +98,7 @@ def gmr_dict_to_clip(data: dict, *, name: str, label: str, hit_times_s: tuple[fl
     n = dof_pos.shape[0]
     if root_pos.shape != (n, 3) or root_rot.shape != (n, 4):
         raise GmrFormatError(f"{where}: root_pos {root_pos.shape} / root_rot {root_rot.shape} "
-                             f"must be ({n}, 3) / ({n}, 4) to match dof_pos {dof_pos.shape}")  # fmt: skip
+                             f"must be ({n}, 3) / ({n}, 4) to match dof_pos {dof_pos.shape}")
     if n < 2:
         raise GmrFormatError(f"{where}: need at least 2 frames, got {n}")
     for key, arr in (("root_pos", root_pos), ("root_rot", root_rot), ("dof_pos", dof_pos)):
@@ -134,7 +134,7 @@ def gmr_dict_to_clip(data: dict, *, name: str, label: str, hit_times_s: tuple[fl
                                 axis=0))[0]  # fmt: skip
         if len(bad):
             raise GmrFormatError(f"{where}: joints outside the robot's limits: "
-                                 f"{[JOINT_NAMES[i] for i in bad]} (clip_to_limits=True clips)")  # fmt: skip
+                                 f"{[JOINT_NAMES[i] for i in bad]} (clip_to_limits=True clips)")
         q_out = np.clip(q_out, lo, hi)
     hit_frames = tuple(sorted({int(round(t * CLIP_FPS)) for t in hit_times_s}))
     if any(h < 0 or h >= len(t_out) for h in hit_frames):

@@ -38,14 +38,15 @@ class PoseIkError(RuntimeError):
     """The pose problem had no solution (the message says which constraints were asked)."""
 
 
-def foot_pose_on_floor(x_m: float, y_m: float, yaw_rad: float, lift_m: float = 0.0) -> RigidTransform:
+def foot_pose_on_floor(x_m: float, y_m: float, yaw_rad: float,
+                       lift_m: float = 0.0) -> RigidTransform:
     """X_CF of a foot frame with its sole flat, ``lift_m`` above the floor, heading ``yaw_rad``."""
     return RigidTransform(RollPitchYaw(0.0, 0.0, yaw_rad),
                           [x_m, y_m, sole_half_height_m() + lift_m])  # fmt: skip
 
 
 def support_polygon_halfspaces(foot_poses: list[RigidTransform],
-                               margin_m: float = SUPPORT_MARGIN_M) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                               margin_m: float = SUPPORT_MARGIN_M) -> tuple[np.ndarray, np.ndarray]:
     """(A, b) with A p_xy <= b inside the convex hull of the planted soles' contact points."""
     pts = []
     for X in foot_poses:
@@ -131,10 +132,11 @@ def solve_pose(cp: ClipPlant, spec: PoseSpec, q_nominal: np.ndarray, q_guess: np
         ik.AddPositionConstraint(F, [0.1, 0, 0], W, X_CF, [-inf, 0, 0], [inf, 0, 0])
         ik.AddPositionConstraint(F, [0, 0.1, 0], W, X_CF, [-inf, -inf, 0], [inf, inf, 0])
     for i in spec.airborne_feet:
-        radius = sole_half_height_m() - float(-np.min(foot_contact_points_F()[FOOT_BODY_NAMES[i]][:, 2]))
-        for p_F in foot_contact_points_F()[FOOT_BODY_NAMES[i]]:
+        sole_F = foot_contact_points_F()[FOOT_BODY_NAMES[i]]
+        radius = sole_half_height_m() + float(np.min(sole_F[:, 2]))  # sphere radius
+        for p_F in sole_F:
             ik.AddPositionConstraint(feet[i].body_frame(), p_F, W,
-                                     [-np.inf, -np.inf, radius], [np.inf, np.inf, np.inf])  # fmt: skip
+                                     [-np.inf, -np.inf, radius], [np.inf, np.inf, np.inf])
 
     if spec.com_halfspaces is not None or spec.com_point_m is not None or spec.com_z_m is not None:
         r = prog.NewContinuousVariables(3, "p_CCm")
@@ -176,7 +178,7 @@ def solve_pose(cp: ClipPlant, spec: PoseSpec, q_nominal: np.ndarray, q_guess: np
         raise PoseIkError(f"{what}: no solution ({result.get_solution_result()}); asked: "
                           f"feet {sorted(spec.foot_poses)}, airborne {spec.airborne_feet}, "
                           f"com_point {spec.com_point_m}, com_z {spec.com_z_m}, "
-                          f"racket {spec.racket_p_C_m} face {spec.face} -> {spec.face_dir_C}")  # fmt: skip
+                          f"racket {spec.racket_p_C_m} face {spec.face} -> {spec.face_dir_C}")
     q_sol = result.GetSolution(q)
     q_sol[cp.q_base_idx[:4]] /= np.linalg.norm(q_sol[cp.q_base_idx[:4]])
     return q_sol

@@ -120,7 +120,7 @@ def _back(t: float) -> Key:
 
 
 def _forehand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back=0.72,
-              t_hit=0.86, t_follow=1.0, t_end=1.9, pelvis_z=READY_PELVIS_Z_M) -> StrokeScript:  # fmt: skip
+              t_hit=0.86, t_follow=1.0, t_end=1.9, pelvis_z=READY_PELVIS_Z_M) -> StrokeScript:
     return StrokeScript(name, "forehand", (
         _ready(0.0), _ready(0.2),
         Key(t_back, racket_p_S_m=back_p, racket_tol_m=0.04, pelvis_z_m=pelvis_z,
@@ -134,7 +134,7 @@ def _forehand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back
 
 
 def _backhand(name: str, hit_p: tuple, back_p: tuple, follow_p: tuple, *, t_back=0.72,
-              t_hit=0.86, t_follow=1.0, t_end=1.9, pelvis_z=READY_PELVIS_Z_M) -> StrokeScript:  # fmt: skip
+              t_hit=0.86, t_follow=1.0, t_end=1.9, pelvis_z=READY_PELVIS_Z_M) -> StrokeScript:
     return StrokeScript(name, "backhand", (
         _ready(0.0), _ready(0.2),
         Key(t_back, racket_p_S_m=back_p, racket_tol_m=0.04, pelvis_z_m=pelvis_z,
@@ -188,7 +188,8 @@ def default_scripts() -> tuple[StrokeScript, ...]:
     # Chasse to the right (right foot out, left foot follows, right foot out again), forehand,
     # then the same steps back. The feet stay at most 0.40 m apart: with the CoM held over the
     # stance sole while the other foot swings, a wider step is out of the leg's reach.
-    r1, l1, r2 = FootPlacement(-0.03, -0.25), FootPlacement(-0.03, -0.05), FootPlacement(-0.03, -0.45)
+    r1, l1 = FootPlacement(-0.03, -0.25), FootPlacement(-0.03, -0.05)
+    r2 = FootPlacement(-0.03, -0.45)
     step_r = StrokeScript("footwork_chasse_forehand", "footwork", (
         _ready(0.0), _ready(0.2), _ready(0.44),
         _ready(0.76, right=r1, pelvis_z_m=0.7),
@@ -210,7 +211,8 @@ def default_scripts() -> tuple[StrokeScript, ...]:
     ))  # fmt: skip
 
     # The mirror image to the left with a backhand.
-    l1m, r1m, l2m = FootPlacement(-0.03, 0.25), FootPlacement(-0.03, 0.05), FootPlacement(-0.03, 0.45)
+    l1m, r1m = FootPlacement(-0.03, 0.25), FootPlacement(-0.03, 0.05)
+    l2m = FootPlacement(-0.03, 0.45)
     step_l = StrokeScript("footwork_chasse_backhand", "footwork", (
         _ready(0.0), _ready(0.2), _ready(0.44),
         _ready(0.76, left=l1m, pelvis_z_m=0.7),

@@ -142,7 +142,8 @@ class _Schedule:
         return None
 
 
-def _nominal_q(cp: ClipPlant, key: Key, support_xy: np.ndarray, q_template: np.ndarray) -> np.ndarray:
+def _nominal_q(cp: ClipPlant, key: Key, support_xy: np.ndarray,
+               q_template: np.ndarray) -> np.ndarray:
     q = q_template.copy()
     joints = np.zeros(len(JOINT_NAMES))
     posture = {**READY_POSTURE, **key.posture}
@@ -191,7 +192,8 @@ def _add_keepout(cp: ClipPlant, spec: PoseSpec) -> None:
     spec.racket_clearance_m = RACKET_CLEARANCE_M
 
 
-def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[_Schedule, list[np.ndarray]]:
+def solve_keyframes(script: StrokeScript,
+                    cp: ClipPlant | None = None) -> tuple[_Schedule, list[np.ndarray]]:
     """The whole-body configuration (plant q) of every key of ``script``."""
     cp = cp or clip_plant()
     sch = _Schedule(script)
@@ -236,7 +238,7 @@ def solve_keyframes(script: StrokeScript, cp: ClipPlant | None = None) -> tuple[
         if fl is not None:
             c0, c1 = _com(cp, qs[fl.takeoff]), _com(cp, qs[fl.landing])
             spec.com_point_m = _ballistic_com(c0, c1, script.keys[fl.takeoff].t_s,
-                                              script.keys[fl.landing].t_s, script.keys[k].t_s)  # fmt: skip
+                                              script.keys[fl.landing].t_s, script.keys[k].t_s)
             xy = spec.com_point_m[:2]
             guess = qs[fl.takeoff].copy()
             guess[cp.q_base_idx[6]] += spec.com_point_m[2] - c0[2]
@@ -314,7 +316,7 @@ def _segment_specs(cp: ClipPlant, script: StrokeScript, sch: _Schedule, qs, time
             if sch.is_flight_seg(s):
                 fl = next(fl for fl in sch.flights if fl.takeoff <= s < fl.landing)
                 spec.com_point_m = _ballistic_com(coms[fl.takeoff], coms[fl.landing],
-                                                  keys[fl.takeoff].t_s, keys[fl.landing].t_s, t)  # fmt: skip
+                                                  keys[fl.takeoff].t_s, keys[fl.landing].t_s, t)
             else:
                 spec.com_halfspaces = support_polygon_halfspaces(
                     [spec.foot_poses[f] for f in support])
@@ -399,4 +401,4 @@ def check_limits(clip: MotionClip, fraction: float = VELOCITY_LIMIT_FRACTION) ->
     if ratio.max() > fraction:
         i, j = np.unravel_index(np.argmax(ratio), ratio.shape)
         raise SynthesisError(f"{clip.name}: {JOINT_NAMES[j]} at frame {i} moves at "
-                             f"{ratio[i, j]:.2f} x its velocity limit (allowed {fraction})")  # fmt: skip
+                             f"{ratio[i, j]:.2f} x its velocity limit (allowed {fraction})")
