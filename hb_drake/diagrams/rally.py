@@ -99,6 +99,11 @@ def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
                             f"checkpoint file or directory")  # fmt: skip
 
 
+def default_run_dir() -> Path:
+    """``runs/rally-<UTC timestamp>/`` (relative to the working directory)."""
+    return Path("runs") / ("rally-" + datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S"))
+
+
 def _check_rates(config) -> None:
     from hb_drake.config import ConfigError
 
@@ -386,8 +391,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
 
     if serves < 1:
         raise ValueError(f"serves must be >= 1, got {serves}")
-    out = Path(out_dir) if out_dir is not None else Path("runs") / (
-        "rally-" + datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S"))
+    out = Path(out_dir) if out_dir is not None else default_run_dir()
     out.mkdir(parents=True, exist_ok=True)
     build_t0 = time.perf_counter()
     diagram, h = build_rally_diagram(config, policy)
@@ -494,19 +498,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default=None, help="run directory (default runs/rally-<timestamp>/)")
     p.add_argument("--no-replay", action="store_true", help="skip rendering the replay")
     args = p.parse_args(argv)
+    out = Path(args.out) if args.out else default_run_dir()
     try:
         config = load_config(args.config)
         if args.seed is not None:
             config = dataclasses.replace(config, seed=int(args.seed))
         if args.serves < 1:
             raise ValueError(f"--serves must be >= 1, got {args.serves}")
-        res = run_rally(config, serves=args.serves, policy=args.policy, out_dir=args.out,
+        res = run_rally(config, serves=args.serves, policy=args.policy, out_dir=out,
                         render=False if args.no_replay else None)  # fmt: skip
     except (ConfigError, CheckpointError, FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted: the log holds every completed serve", file=sys.stderr)
+        print(f"interrupted: {out / 'rally_log.npz'} holds every completed serve; render it with "
+              f"python -m hb_drake.diagrams.replay {out / 'rally_log.npz'}", file=sys.stderr)
         return 130
     s = res.summary
     print(f"{s['serves']} serves, {s['hits']} hits, {s['successes']} returned: SR {s['sr']}, "
