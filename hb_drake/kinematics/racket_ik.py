@@ -251,7 +251,8 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
     info.update(solver=solver.solver_id().name(), solution_result=str(result.get_solution_result()),
                 solver_success=bool(result.is_success()), fk_check=bool(ok_fk), feet=feet,
                 cost=float(result.get_optimal_cost()))  # fmt: skip
-    return RacketIkResult(bool(result.is_success() and ok_fk), q_sol, time.perf_counter() - t0, info)
+    ok = bool(result.is_success() and ok_fk)
+    return RacketIkResult(ok, q_sol, time.perf_counter() - t0, info)
 
 
 def check_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHandles, q: np.ndarray,

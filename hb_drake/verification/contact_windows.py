@@ -14,6 +14,11 @@ worst phase gives floor(duration * rate)), the hit time t* (the tick nearest the
 and whether [t* - n, t* + n] ticks fits inside the window. Latency budget: mocap latency +
 estimator convergence (``estimator_convergence_samples`` mocap frames) + one control period,
 against the time from launch to t*.
+
+What the windows do not check (so they are necessary, not sufficient, conditions): the time the
+robot needs to move from its ready posture to the hit posture (the reachable set is static), and
+in the jump mode that the body is near its apex only briefly (the jump set is the envelope of
+every height the jump passes through, so a jump-mode window is an upper bound).
 """
 
 from __future__ import annotations

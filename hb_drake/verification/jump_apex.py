@@ -91,7 +91,8 @@ def _posture_q(plant, handles, kappa: float) -> np.ndarray:
 
 
 def estimate_jump_apex(plant, handles: G1PlantHandles, crouch_knee_rad: float = 1.4,
-                       takeoff_knee_rad: float = 0.15, num_samples: int = 41) -> JumpApex:  # fmt: skip
+                       takeoff_knee_rad: float = 0.15,
+                       num_samples: int = 41) -> JumpApex:  # fmt: skip
     """Vertical-jump apex of the G1 from its leg torque and velocity limits (see module doc)."""
     if not 0.0 <= takeoff_knee_rad < crouch_knee_rad:
         raise ValueError(f"need 0 <= takeoff_knee_rad < crouch_knee_rad, got "
@@ -138,7 +139,8 @@ def estimate_jump_apex(plant, handles: G1PlantHandles, crouch_knee_rad: float = 
     v2 = np.zeros(len(heights))
     v2_free = np.zeros(len(heights))  # the same without the velocity cap (reported)
     for i in range(len(heights) - 1):
-        dw = 2.0 * (0.5 * (forces[i] + forces[i + 1]) / mass - GRAVITY_MPS2) * (heights[i + 1] - heights[i])
+        f_mean = 0.5 * (forces[i] + forces[i + 1])
+        dw = 2.0 * (f_mean / mass - GRAVITY_MPS2) * (heights[i + 1] - heights[i])
         v2[i + 1] = max(0.0, min(v2[i] + dw, v_cap[i + 1] ** 2))
         v2_free[i + 1] = max(0.0, v2_free[i] + dw)
     i_to = int(np.argmax(v2))

@@ -93,7 +93,8 @@ def sensitivity_plot(rows: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     names = [r["variant"] for r in rows]
     bottom = np.zeros(len(rows))
-    for c, color in (("standing", "tab:blue"), ("jump_only", "tab:red"), ("infeasible", "tab:gray")):
+    colors = (("standing", "tab:blue"), ("jump_only", "tab:red"), ("infeasible", "tab:gray"))
+    for c, color in colors:
         vals = np.array([100 * r["fractions"][c] for r in rows])
         ax.bar(names, vals, bottom=bottom, color=color, label=c)
         bottom += vals

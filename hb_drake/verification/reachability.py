@@ -124,8 +124,9 @@ class ReachabilityMap:
             last = i == len(edges) - 2
             sel = (self.z_m >= lo) & ((self.z_m <= hi) if last else (self.z_m < hi))
             r = self.reachable[mode][:, :, sel]
+            frac = float(r.mean()) if r.size else float("nan")
             out.append(dict(z_lo_m=float(lo), z_hi_m=float(hi), points=int(r.size),
-                            reachable_fraction=float(r.mean()) if r.size else float("nan")))  # fmt: skip
+                            reachable_fraction=frac))  # fmt: skip
         return out
 
     def indicator(self, mode: str):
@@ -134,7 +135,8 @@ class ReachabilityMap:
         from scipy.interpolate import RegularGridInterpolator
 
         rgi = RegularGridInterpolator(self.axes, self.reachable[mode].astype(float),
-                                      method="linear", bounds_error=False, fill_value=0.0)  # fmt: skip
+                                      method="linear", bounds_error=False,
+                                      fill_value=0.0)  # fmt: skip
         return lambda p: rgi(np.atleast_2d(p))
 
 
@@ -263,7 +265,8 @@ def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = 
             pool.join()
     wall = time.perf_counter() - t0
     meta = dict(modes=list(modes), normal_B=normal.tolist(), ik=base, mode_settings=per_mode,
-                workers=n_workers, map_wall_time_s=wall, points=int(len(modes) * x.size * y.size * z.size),
+                workers=n_workers, map_wall_time_s=wall,
+                points=int(len(modes) * x.size * y.size * z.size),
                 solves_time_s=float(sum(t.sum() for t in times.values())),
                 apex_com_height_m=float(apex_com_height_m))  # fmt: skip
     rmap = ReachabilityMap(x, y, z, reach, faces, times, key, meta)
