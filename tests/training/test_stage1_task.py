@@ -148,3 +148,16 @@ def test_action_to_targets_mjlab_scale_and_offset(env):
     a = np.linspace(-1, 1, 3 * 29).reshape(3, 29)
     np.testing.assert_allclose(task.action_to_targets(a), clip_mean + task.action_scale * a)
     np.testing.assert_array_equal(task.actions, a)
+
+
+def test_observation_noise_on_actor_context_only(env):
+    task, w = env.task, env.worlds
+    noisy = task.observations(w)
+    clean = task._context_obs(w)
+    d = noisy["policy"] - clean
+    names = task.observation_names()["policy"]
+    jv = np.array([n.startswith("joint_vel/") for n in names])
+    la = np.array([n.startswith("last_action/") for n in names])
+    assert 0.3 < d[:, jv].std() < 0.7  # stage1.yaml: joint_vel std 0.5
+    np.testing.assert_array_equal(d[:, la], 0.0)  # the policy's own last action is exact
+    np.testing.assert_array_equal(noisy["critic"], task._privileged_obs(w))

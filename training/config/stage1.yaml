@@ -20,6 +20,12 @@ task:
   action_offset_pose: clip_mean
   target_scale: 1.0          # augmentation range (1.0 = the reference design's ranges)
   time_to_hit_horizon_s: 2.0
+  obs_noise:                 # std on the actor's robot context (mjlab-like magnitudes)
+    base_lin_vel_B: 0.1
+    base_ang_vel_B: 0.1
+    projected_gravity_B: 0.025
+    joint_pos_rel: 0.01
+    joint_vel: 0.5
   terminations:
     min_pelvis_height_m: 0.35
     max_anchor_height_error_m: 0.25

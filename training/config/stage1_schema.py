@@ -97,6 +97,18 @@ class Terminations:
 
 
 @dataclass(frozen=True)
+class ObservationNoise:
+    """Gaussian noise (std, in each group's units) on the actor's robot-context observation,
+    drawn from each world's generator; the critic sees clean values."""
+
+    base_lin_vel_B: float = param(0.0, 10.0, unit="m/s")
+    base_ang_vel_B: float = param(0.0, 10.0, unit="rad/s")
+    projected_gravity_B: float = param(0.0, 1.0)
+    joint_pos_rel: float = param(0.0, 1.0, unit="rad")
+    joint_vel: float = param(0.0, 10.0, unit="rad/s")
+
+
+@dataclass(frozen=True)
 class TaskConfig:
     """The Stage 1 task on the vectorized env."""
 
@@ -118,6 +130,7 @@ class TaskConfig:
     time_to_hit_horizon_s: float = param(0.1, 20.0, unit="s",
                                          doc="time-to-hit saturates here (no hit ahead)")
     terminations: Terminations
+    obs_noise: ObservationNoise
 
     def validate(self) -> None:
         if not self.tracked_bodies:

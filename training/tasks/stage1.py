@@ -15,7 +15,8 @@ per policy tick (clips are at the policy rate). At reference frame f of clip c:
 
 Observation groups (rsl-rl TensorDict keys; the env's contract names "policy" and "critic"):
 
-  - "policy": the robot context [s, a_{t-1}], in the vocabulary of
+  - "policy": the robot context [s, a_{t-1}] (with seeded observation noise on s), in the
+    vocabulary of
     ``hb_drake.policies.observation_terms`` (:data:`CONTEXT_GROUPS`), so the exported
     low-level policy's inputs are exactly what the Drake ``LowLevelPolicy`` assembles;
   - "skill": what only the skill encoder sees: upcoming reference frames (joint angles, root
@@ -162,7 +163,11 @@ class Stage1Task:
         self.target_p = np.zeros((n, 3))
         self.target_v = np.zeros((n, 3))
         self.target_n = np.tile([0.0, 0.0, 1.0], (n, 1))
-        self._rng = None
+        noise = tcfg.obs_noise
+        widths = {"base_lin_vel_B": 3, "base_ang_vel_B": 3, "projected_gravity_B": 3,
+                  "joint_pos_rel": 29, "joint_vel": 29, "last_action": 29}  # fmt: skip
+        self._noise_std = np.concatenate([np.full(widths[g], getattr(noise, g, 0.0))
+                                          for g in CONTEXT_GROUPS])  # fmt: skip
         self.last_raw: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------------------------------
@@ -209,7 +214,10 @@ class Stage1Task:
 
     def observations(self, worlds) -> dict[str, np.ndarray]:
         self._refresh_targets(np.arange(self.num_worlds), worlds.rngs)
-        return {"skill": self._skill_obs(worlds), "policy": self._context_obs(worlds),
+        context = self._context_obs(worlds)
+        if np.any(self._noise_std > 0.0):
+            context = context + worlds.noise((context.shape[1],), self._noise_std)
+        return {"skill": self._skill_obs(worlds), "policy": context,
                 "critic": self._privileged_obs(worlds)}  # fmt: skip
 
     def rewards(self, worlds) -> tuple[np.ndarray, dict[str, np.ndarray]]:
