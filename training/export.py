@@ -107,7 +107,8 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
         obs_names=z_names + [actor_names[i] for i in ctx_idx],
         obs_mean=np.concatenate([np.zeros(latent_dim), mean[ctx_idx]]),
         obs_std=np.concatenate([np.ones(latent_dim), std[ctx_idx]]),
-        action_scale=np.asarray(lay["action_scale"]), action_offset=np.asarray(lay["action_offset"]),
+        action_scale=np.asarray(lay["action_scale"]),
+        action_offset=np.asarray(lay["action_offset"]),
         extra=extra, **common)  # fmt: skip
     enc = save_policy_checkpoint(
         out_dir / "skill_encoder.npz", kind="skill_encoder",
@@ -118,7 +119,8 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m training.export", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m training.export",
+                                description=__doc__.split("\n")[0])
     p.add_argument("model", help="a model_*.pt file or a training run directory (newest model)")
     p.add_argument("--out", default=None, help="output directory (default: <run>/export)")
     args = p.parse_args(argv)

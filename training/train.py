@@ -250,7 +250,8 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
                          joint_names=JOINT_NAMES,
                          policy_rate_hz=task.policy_rate_hz,
                          physics_rate_hz=task.physics_rate_hz,
-                         action_scale=task.action_scale, action_offset=task.action_offset)  # fmt: skip
+                         action_scale=task.action_scale,
+                         action_offset=task.action_offset)  # fmt: skip
     config_dict = dataclasses.asdict(cfg)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)

@@ -62,7 +62,8 @@ def test_export_round_trip_matches_torch(tmp_path):
     actor.train()
     actor.update_normalization(obs)  # non-trivial normalizer statistics
     actor.eval()
-    names = [f"skill/{i}" for i in range(SKILL)] + [f"joint_vel/{JOINT_NAMES[i]}" for i in range(CTX)]
+    names = ([f"skill/{i}" for i in range(SKILL)]
+             + [f"joint_vel/{JOINT_NAMES[i]}" for i in range(CTX)])
     scale = np.linspace(0.1, 0.5, A)
     offset = np.linspace(-0.2, 0.2, A)
     layout = make_layout(actor_obs_names=names, activation="elu", latent_dim=Z,

@@ -101,7 +101,8 @@ def test_hit_windows_gate_rewards_and_targets_are_resampled_per_window(env):
     task.frame[:] = HITS[1] + 3
     task.observations(w)
     assert np.all(task.target_hit == -1)
-    np.testing.assert_allclose(task.time_to_hit_s(), load_stage1_config().task.time_to_hit_horizon_s)
+    horizon = load_stage1_config().task.time_to_hit_horizon_s
+    np.testing.assert_allclose(task.time_to_hit_s(), horizon)
 
 
 def test_terminations_fall_and_clip_end(env):

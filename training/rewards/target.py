@@ -15,7 +15,10 @@ def racket_position(p_W_racket: np.ndarray, p_W_target: np.ndarray, sigma_m2: fl
 
 def racket_velocity(v_W_racket: np.ndarray, v_W_target: np.ndarray,
                     sigma_m2ps2: float) -> np.ndarray:  # fmt: skip
-    """String-bed centre velocity vs target velocity: err = |v - v_t|^2 ((m/s)^2). (N, 3) -> (N,)."""
+    """String-bed centre velocity vs target velocity: err = |v - v_t|^2 ((m/s)^2).
+
+    Shapes (N, 3) -> (N,).
+    """
     return exp_kernel(np.sum(np.square(v_W_racket - v_W_target), axis=-1), sigma_m2ps2)
 
 

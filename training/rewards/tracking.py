@@ -97,7 +97,8 @@ def body_linear_velocity(v_W_body: np.ndarray, q_W_anchor: np.ndarray, v_W_body_
 
 
 def body_angular_velocity(w_W_body: np.ndarray, q_W_anchor: np.ndarray, w_W_body_ref: np.ndarray,
-                          q_W_anchor_ref: np.ndarray, sigma_rad2ps2: float) -> np.ndarray:  # fmt: skip
+                          q_W_anchor_ref: np.ndarray,
+                          sigma_rad2ps2: float) -> np.ndarray:  # fmt: skip
     """Body angular velocities, each in its anchor heading frame: err = mean_b |dw|^2.
 
     Shapes: (N, B, 3), anchors (N, 4) -> (N,).

@@ -107,7 +107,7 @@ class Stage1Task:
     Args:
         cfg: the Stage 1 configuration.
         worlds: the batched worlds (their env config must track ``cfg.task.tracked_bodies`` in
-            that order, see :func:`training.train.make_env`).
+            that order: :func:`training.tasks.stage1_env.make_stage1_env` builds them so).
         clips: the reference clips (``select_clips(cfg)`` when None).
     """
 
@@ -116,7 +116,8 @@ class Stage1Task:
         tcfg = cfg.task
         if tuple(worlds.body_names) != tuple(tcfg.tracked_bodies):
             raise ValueError(f"the worlds track {worlds.body_names}, the task needs "
-                             f"{tcfg.tracked_bodies} (build them with training.train.make_env)")
+                             f"{tcfg.tracked_bodies} (build them with "
+                             f"training.tasks.stage1_env.make_stage1_env)")  # fmt: skip
         self.num_worlds = n = worlds.num_worlds
         self.num_actions = len(JOINT_NAMES)
         self.policy_rate_hz = 1.0 / worlds.policy_dt_s
@@ -297,7 +298,8 @@ class Stage1Task:
                                         w.body_quat_wxyz[:, a])  # fmt: skip
         rel_ref = tracking.in_heading_frame(ref.body_pos[c, f] - ref.body_pos[c, f, a][:, None],
                                             ref.body_quat[c, f, a])  # fmt: skip
-        body_off = np.max(np.linalg.norm(rel - rel_ref, axis=-1), axis=1) > term.max_body_pos_error_m
+        body_err = np.max(np.linalg.norm(rel - rel_ref, axis=-1), axis=1)
+        body_off = body_err > term.max_body_pos_error_m
         terminated = fell | height_off | tilt | body_off
         time_out = self.frame >= ref.num_frames[c] - 1
         return terminated, time_out & ~terminated

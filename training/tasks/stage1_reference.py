@@ -108,7 +108,8 @@ def build_reference(env_model: EnvModel, clips: list[MotionClip],
     for c in clips:
         if abs(c.fps - policy_rate_hz) > 1e-9:
             raise ValueError(f"clip {c.name!r} is at {c.fps} Hz but the policy runs at "
-                             f"{policy_rate_hz} Hz; resample the clip (training.motions)")  # fmt: skip
+                             f"{policy_rate_hz} Hz; resample the clip "
+                             f"(training.motions)")  # fmt: skip
     if "racket" not in env_model.tracked_bodies:
         raise ValueError("the env must track the 'racket' body")
     per = [_clip_arrays(env_model, c) for c in clips]
