@@ -233,8 +233,12 @@ def run(duration_s: float = 6.0) -> list[Figure]:
         Figure("full rally / bare plant", full / bare, "ratio", "goal >= 0.7; >= 1.0x real time"),
     ]
     python_s = sum(timers.total_s.values())
-    figs.append(Figure("split: plant step + framework (not Python)", 1e3 * (wall - python_s) / duration_s,
-                       "ms/sim s", f"{100 * (wall - python_s) / wall:.0f}% of wall (timed run)"))
+    rest_ms = 1e3 * (wall - python_s) / duration_s
+    figs.append(Figure("split: plant step + framework (not Python)", rest_ms, "ms/sim s",
+                       f"{100 * (wall - python_s) / wall:.0f}% of wall (timed run)"))
+    figs.append(Figure("  of which beyond the bare plant's step", rest_ms - 1e3 / bare, "ms/sim s",
+                       "callback dispatch, force lists, contact results, harder SAP solves "
+                       "while swinging"))  # fmt: skip
     for label, s in sorted(timers.total_s.items(), key=lambda kv: -kv[1]):
         figs.append(Figure(f"split: {label}", 1e3 * s / duration_s, "ms/sim s",
                            f"{100 * s / wall:.0f}% of wall, {timers.calls[label] / duration_s:.0f} "
