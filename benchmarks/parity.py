@@ -68,6 +68,16 @@ def run() -> list[Figure]:
         Figure("  arm tracking RMS |q - q_d| in Drake (swing)", st.tracking_rms_drake_rad, "rad",
                f"plot: {plot}"),
     ]  # fmt: skip
+    tg = scenarios.table_gain_stance(cfg)
+    figs += [
+        Figure("table 10 Hz gains, PD-only stance: falls at, Drake / MuJoCo",
+               tg.fall_time_drake_s, "s", f"MuJoCo {tg.fall_time_mujoco_s:.2f} s (pelvis < 0.6 m)"),
+        Figure("  joint RMS Drake vs MuJoCo over 0-0.5 s / 0-1 s", tg.joint_rms_first_half_s_rad,
+               "rad", f"{tg.joint_rms_first_s_rad:.4f} rad over 0-1 s"),
+        Figure("  joint RMS over 0-2.5 s (the fall included)", tg.joint_rms_whole_rad, "rad"),
+        Figure("  base gap at 1 s / at 2.5 s", 100 * tg.base_gap_at_1s_m, "cm",
+               f"{100 * tg.base_gap_end_m:.1f} cm at 2.5 s"),
+    ]  # fmt: skip
     fs = scenarios.foot_slide(cfg)
     figs += [
         Figure("foot slide onset (per foot), Drake", fs.slide_force_drake_N, "N",

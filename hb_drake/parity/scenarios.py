@@ -28,9 +28,10 @@ from hb_drake.physics.impact import impact_velocity
 BASE_XY_M = (-2.5, 0.0)
 
 
-def _pair(config, **kw):
-    """(DrakeRig, MujocoRig, StateMap) with the stance gains and the same home initial state."""
-    kp, kd = stance_gains(config.striker)
+def _pair(config, gains: str = "stance", **kw):
+    """(DrakeRig, MujocoRig, StateMap) with the stance gains (or the table's, ``gains="table"``)
+    and the same home initial state."""
+    kp, kd = stance_gains(config.striker) if gains == "stance" else (None, None)
     dk = build_drake(config, kp=kp, kd=kd, **kw)
     mj = MujocoRig(config, kp=kp, kd=kd, **kw)
     smap = StateMap.build(mj.model, dk.plant, dk.handles.model_instance)
@@ -376,3 +377,48 @@ def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
         stance_s + t_after_stance_s, float(np.linalg.norm(v_R)), speed_mj, v_dk, v_mj,
         abs(np.linalg.norm(v_dk) - np.linalg.norm(v_mj)) / np.linalg.norm(v_dk),
         _angle_deg(v_dk, v_mj), int(dk.hit().count), len(mj.hits))  # fmt: skip
+
+
+# -- the table's own gains (reported, not bounded) -------------------------------------------
+@dataclass(frozen=True)
+class TableGainStanceResult:
+    fall_time_drake_s: float         # first time the pelvis is below 0.6 m (inf: stood)
+    fall_time_mujoco_s: float
+    joint_rms_first_half_s_rad: float  # Drake vs MuJoCo, over [0, 0.5 s]
+    joint_rms_first_s_rad: float       # over [0, 1 s]
+    joint_rms_whole_rad: float         # over the whole run (the fall included)
+    base_gap_at_1s_m: float
+    base_gap_end_m: float
+
+
+def table_gain_stance(config, duration_s: float = 2.5) -> TableGainStanceResult:
+    """The PD-only stance with the robot table's 10 Hz gains, home targets, in both engines:
+    when each falls and how fast the two diverge (why the suite compares stance gains)."""
+    dk, mj, smap = _pair(config, gains="table")
+    _sync(dk, mj, smap)
+    sim = drake_simulator(dk)
+    dt = config.sim.time_step_s
+    qi = dk.handles.joint_position_indices(dk.plant)
+    mj_q = np.array([mj.model.joint(nm).qposadr[0] for nm in JOINT_NAMES])
+    t_log, dq, z_dk, z_mj, gap = [], [], [], [], []
+    for i in range(1, int(round(duration_s / dt)) + 1):
+        sim.AdvanceTo(i * dt)
+        mj.step()
+        if i % 10 == 0:
+            p_dk = dk.plant.EvalBodyPoseInWorld(dk.plant_context, dk.handles.pelvis).translation()
+            t_log.append(i * dt)
+            dq.append(dk.plant.GetPositions(dk.plant_context)[qi] - mj.data.qpos[mj_q])
+            z_dk.append(p_dk[2])
+            z_mj.append(mj.data.qpos[2])
+            gap.append(np.linalg.norm(p_dk - mj.data.qpos[:3]))
+    t, dq, z_dk, z_mj = np.array(t_log), np.array(dq), np.array(z_dk), np.array(z_mj)
+
+    def fall(z):
+        below = np.nonzero(z < 0.6)[0]
+        return float(t[below[0]]) if len(below) else float("inf")
+
+    def rms(t_max):
+        return float(np.sqrt(np.mean(dq[t <= t_max] ** 2)))
+
+    return TableGainStanceResult(fall(z_dk), fall(z_mj), rms(0.5), rms(1.0), rms(duration_s),
+                                 float(gap[int(np.searchsorted(t, 1.0))]), float(gap[-1]))  # fmt: skip

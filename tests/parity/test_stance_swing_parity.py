@@ -19,3 +19,15 @@ def test_stance_then_forehand_agree():
     assert r.base_max_gap_m < BASE_GAP_M
     # The swing is not trivial: the arm lags its targets (so the comparison has something to see).
     assert r.tracking_rms_drake_rad > 1e-3
+
+
+def test_table_gains_fall_alike_in_both_engines():
+    """Reported difference: with the table's own 10 Hz gains the PD-only stance falls in both
+    engines (measured 1.25 / 1.24 s); until the fall they agree (2 mrad over the first second),
+    after it they diverge (base 4.3 cm apart at 2.5 s, over the 2 cm bound)."""
+    from hb_drake.parity.scenarios import table_gain_stance
+
+    r = table_gain_stance(load_config())
+    assert r.fall_time_drake_s < 2.0 and r.fall_time_mujoco_s < 2.0  # both fall
+    assert abs(r.fall_time_drake_s - r.fall_time_mujoco_s) < 0.1
+    assert r.joint_rms_first_s_rad < 0.01
