@@ -45,12 +45,16 @@ class _Drag(LeafSystem):
         output.set_value([f])
 
 
-@pytest.fixture(scope="module", params=[True, False], ids=["sampled", "unsampled"])
+@pytest.fixture(scope="module", params=[(True, "lagged"), (False, "lagged"), (True, "sap")],
+                ids=["sampled-lagged", "unsampled-lagged", "sampled-sap"])
 def rig(request):
-    """The diagram, with the plant's output ports sampled (the default) and not: the hit
-    record must read the same pre-step state as the plant's step in both."""
+    """The diagram, with the plant's output ports sampled (the default) and not, and with the
+    default (lagged) and the SAP contact approximation: the hit record must read the same
+    pre-step state as the plant's step, and the step must end at v_out, in each."""
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(time_step=1e-3, use_sampled_output_ports=request.param)
+    sampled, approximation = request.param
+    config = MultibodyPlantConfig(time_step=1e-3, use_sampled_output_ports=sampled,
+                                  discrete_contact_approximation=approximation)  # fmt: skip
     plant, sg = AddMultibodyPlant(config, builder)
     handles = add_g1_racket(plant, sg)
     plant.Finalize()
