@@ -211,6 +211,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         else:
             zero = add(ConstantVectorSource(np.zeros(low.z_input.size())), "z_zero")
             builder.Connect(zero.get_output_port(), low.GetInputPort("z"))
+            handles.policy_name += " (no planner.npz: z held at 0)"
         desired = low.GetOutputPort("desired_state")
         handles.low_level = low
     builder.Connect(desired, plant.get_desired_state_input_port(inst))
@@ -515,6 +516,7 @@ def main(argv: list[str] | None = None) -> int:
               f"python -m hb_drake.diagrams.replay {out / 'rally_log.npz'}", file=sys.stderr)
         return 130
     s = res.summary
+    print(f"policy: {s['policy']}")
     print(f"{s['serves']} serves, {s['hits']} hits, {s['successes']} returned: SR {s['sr']}, "
           f"falls {s['falls']}; {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s "
           f"(real-time factor {s['real_time_factor']:.2f})")  # fmt: skip

@@ -130,6 +130,10 @@ def test_learned_policy_stack_runs_and_logs_z(tmp_path):
     assert log["z"].shape == (len(log["t"]), 8) and np.all(np.abs(log["z"]) <= 1.0)
     assert np.any(log["z"] != 0.0)
     assert res.summary["policy"] == str(ck)
+    # without a planner checkpoint z is held at 0 and the summary says so
+    (ck / "planner.npz").unlink()
+    _, h = build_rally_diagram(cfg, policy=str(ck))
+    assert h.planner is None and "z held at 0" in h.policy_name
 
 
 def test_bad_checkpoint_is_refused_clearly(tmp_path, capsys):
