@@ -517,7 +517,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     s = res.summary
     print(f"policy: {s['policy']}")
-    print(f"{s['serves']} serves, {s['hits']} hits, {s['successes']} returned: SR {s['sr']}, "
+    print(f"{s['serves_launched']} serves launched, {s['serves']} judged, {s['hits']} hits, "
+          f"{s['successes']} returned: SR {s['sr']:.2f}, "
           f"falls {s['falls']}; {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s "
           f"(real-time factor {s['real_time_factor']:.2f})")  # fmt: skip
     print(f"log: {res.log_path}")
