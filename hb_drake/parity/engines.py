@@ -44,6 +44,8 @@ from hb_drake.physics.impact import (
 from hb_drake.systems.racket_impact import RacketHit, RacketImpact
 from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
 
+DRAKE_CONTACT_APPROXIMATION = "sap"
+
 # A push on bodies as a function of time: t_s -> list of (body name, point in body frame (m),
 # force in world (N)).
 PushFn = Callable[[float], list]
@@ -113,7 +115,10 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     table's when None; joint targets ``targets(t)``, home when None)."""
     table = robot_table()
     builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s), builder)
+    # SAP, as the rally runtime (hb_drake/diagrams/rally.py) runs the plant.
+    plant_config = MultibodyPlantConfig(time_step=config.sim.time_step_s,
+                                        discrete_contact_approximation=DRAKE_CONTACT_APPROXIMATION)
+    plant, sg = AddMultibodyPlant(plant_config, builder)
     handles = add_g1_racket(plant, sg, config)
     if kp is not None:
         for i, act in enumerate(handles.actuators):

@@ -11,7 +11,7 @@ GAP_REL = 0.10  # issue 7.3: within 10 %
 # Coulomb limit by the time to accelerate, ~8 N (6 %) in both engines alike.
 VS_COULOMB_REL = 0.12
 # MuJoCo's soft friction creeps below the limit (elliptic cone, impratio 1): measured 6.6 mm/s
-# (Drake 0.06 mm/s), 2026-12-14; with the pyramidal cone it was ~19 mm/s.
+# (Drake, SAP: 0.005 mm/s), 2026-12-14; with the pyramidal cone it was ~19 mm/s.
 CREEP_MPS = 0.010
 
 

@@ -24,7 +24,7 @@ def test_stance_then_forehand_agree():
 def test_table_gains_fall_alike_in_both_engines():
     """Reported difference: with the table's own 10 Hz gains the PD-only stance falls in both
     engines (measured 1.25 / 1.24 s); until the fall they agree (2 mrad over the first second),
-    after it they diverge (base 4.3 cm apart at 2.5 s, over the 2 cm bound)."""
+    through it they drift apart (base 1.8 cm apart at 2.5 s with SAP, 4.3 cm with lagged)."""
     from hb_drake.parity.scenarios import table_gain_stance
 
     r = table_gain_stance(load_config())
