@@ -58,6 +58,7 @@ from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 MODEL_BASED = "model-based"
 _PROGRESS_CHUNK_S = 0.25  # simulated seconds between progress-bar updates
+_WRITE_BUDGET_INV = 10.0  # a log write may take at most ~1/10 of the wall time between writes
 
 
 @dataclass
@@ -381,10 +382,13 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
         out_dir: run directory (default ``runs/rally-<UTC timestamp>/``).
         progress: show a tqdm bar (simulated seconds, with the serve and the real-time factor).
         render: render the replay at the end (default ``config.rally.render_replay``).
-        on_serve: called with the serve index after each serve's log flush (a test hook).
+        on_serve: called with the serve index at each serve boundary, after the log is written
+            (a test hook).
 
-    The log and the summary are rewritten after every serve and on every exit path, so an
-    exception or Ctrl-C keeps every completed serve (the exception is re-raised).
+    The log and the summary are rewritten at every serve boundary (skipped only while a rewrite
+    of the growing file would take over ~10% of the wall time since the last one) and always on
+    every exit path, so an exception or Ctrl-C keeps every completed serve (the exception is
+    re-raised) and even a hard kill loses at most the last few serves of a long rally.
     """
     from tqdm import tqdm
 
@@ -407,11 +411,18 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     summary_path = out / "summary.json"
     state = {"wall_s": 0.0, "complete": False, "stopped_by": "running"}
 
-    def flush():
+    io = {"last_write": -np.inf, "write_s": 0.0}
+
+    def flush(force: bool = True):
         chunk = chunker.drain(root)
         if chunk is not None:
             writer.append_series(chunk)
         _merge_outcomes(writer.serves, _outcomes(h, root))
+        # Every serve boundary writes, unless writing would cost more than ~10% of the wall time
+        # (a long rally's log is rewritten whole each time); exit paths always write.
+        now = time.perf_counter()
+        if not (force or now - io["last_write"] >= _WRITE_BUDGET_INV * io["write_s"]):
+            return None
         writer.flush()
         metrics = _metrics(h, root)
         sim_t = float(root.get_time())
@@ -427,6 +438,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             "build_time_s": build_time_s,
         }  # fmt: skip
         _atomic_write_text(summary_path, json.dumps(summary, indent=2, default=_json_default))
+        io["write_s"], io["last_write"] = time.perf_counter() - now, time.perf_counter()
         return summary
 
     simulator.Initialize()
@@ -453,7 +465,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     try:
         for j in range(serves):
             advance(h.serve_machine.next_serve_time_s(machine_ctx), f"{j}/{serves}")
-            flush()
+            flush(force=False)
             if on_serve is not None:
                 on_serve(j)
             record = h.serve_machine.serve(machine_ctx)
