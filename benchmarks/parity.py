@@ -102,7 +102,8 @@ def _plot_stance_swing(st, out_dir: Path) -> Path:
     from hb_drake.models import JOINT_NAMES
 
     names = ["waist_yaw_joint", "right_shoulder_pitch_joint", "right_shoulder_roll_joint",
-             "right_shoulder_yaw_joint", "right_elbow_joint", "right_wrist_pitch_joint"]  # fmt: skip
+             "right_shoulder_yaw_joint", "right_elbow_joint",
+             "right_wrist_pitch_joint"]  # fmt: skip
     idx = [JOINT_NAMES.index(n) for n in names]
     w = st.times_s > st.times_s[-1] - 2.0
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)

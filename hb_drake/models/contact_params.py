@@ -102,4 +102,5 @@ def drake_point_contact(table: RobotTable) -> DrakePointContact:
         stiffness_N_per_m=2.0 * k_pair,
         hunt_crossley_dissipation_s_per_m=c_pair / (k_pair * r_star),
         relaxation_time_s=0.5 * c_pair / k_pair,
-        pair_stiffness_N_per_m=k_pair, static_penetration_m=r_star, reference_mass_kg=m_ref)  # fmt: skip
+        pair_stiffness_N_per_m=k_pair, static_penetration_m=r_star,
+        reference_mass_kg=m_ref)  # fmt: skip

@@ -110,7 +110,8 @@ class DrakeRig:
 
 def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
                 targets: Callable[[float], np.ndarray] | None = None,
-                push: PushFn | None = None, params: StringBedParams | None = None) -> DrakeRig:  # fmt: skip
+                push: PushFn | None = None,
+                params: StringBedParams | None = None) -> DrakeRig:  # fmt: skip
     """The Drake diagram for one parity run (gains ``kp``/``kd`` in JOINT_NAMES order; the
     table's when None; joint targets ``targets(t)``, home when None)."""
     table = robot_table()
@@ -139,7 +140,8 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
     q_home = table.home_q_rad()
     tgt = builder.AddSystem(_JointTargets(targets if targets is not None else (lambda t: q_home)))
-    builder.Connect(tgt.get_output_port(), plant.get_desired_state_input_port(handles.model_instance))
+    builder.Connect(tgt.get_output_port(),
+                    plant.get_desired_state_input_port(handles.model_instance))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     pc = plant.GetMyMutableContextFromRoot(context)
@@ -155,9 +157,11 @@ def drake_home_state(rig: DrakeRig, base_xy_m=(-2.5, 0.0)) -> np.ndarray:
 
 
 def set_drake_shuttle(rig: DrakeRig, p_W, v_W) -> None:
-    rig.plant.SetFreeBodyPose(rig.plant_context, rig.handles.shuttle, RigidTransform(np.asarray(p_W, float)))
-    rig.plant.SetFreeBodySpatialVelocity(rig.plant_context, rig.handles.shuttle,
-                                         SpatialVelocity(np.zeros(3), np.asarray(v_W, float)))  # fmt: skip
+    """Shuttle at p_W (m) with velocity v_W (m/s), no spin, in the rig's plant context."""
+    plant, ctx, body = rig.plant, rig.plant_context, rig.handles.shuttle
+    plant.SetFreeBodyPose(ctx, body, RigidTransform(np.asarray(p_W, float)))
+    plant.SetFreeBodySpatialVelocity(ctx, body,
+                                     SpatialVelocity(np.zeros(3), np.asarray(v_W, float)))
 
 
 def drake_simulator(rig: DrakeRig) -> Simulator:
@@ -180,7 +184,8 @@ class MujocoRig:
 
     def __init__(self, config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
                  targets: Callable[[float], np.ndarray] | None = None,
-                 push: PushFn | None = None, params: StringBedParams | None = None) -> None:  # fmt: skip
+                 push: PushFn | None = None,
+                 params: StringBedParams | None = None) -> None:  # fmt: skip
         self.model = mujoco.MjModel.from_xml_path(str(g1_racket_mjcf(config)))
         m = self.model
         if abs(m.opt.timestep - config.sim.time_step_s) > 1e-15:

@@ -238,7 +238,8 @@ def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10) -> Stanc
     gap = np.linalg.norm(bd - bm, axis=1)
     return StanceSwingResult(
         joint_rms_rad=float(np.sqrt(np.mean((qd[w] - qm[w]) ** 2))),
-        worst_joint_rms_rad=float(per_joint.max()), worst_joint=JOINT_NAMES[int(per_joint.argmax())],
+        worst_joint_rms_rad=float(per_joint.max()),
+        worst_joint=JOINT_NAMES[int(per_joint.argmax())],
         base_max_gap_m=float(gap.max()), base_gap_end_of_stance_m=float(gap[j_end]),
         base_drift_drake_m=float(np.linalg.norm(bd[j_end] - base0)),
         base_drift_mujoco_m=float(np.linalg.norm(bm[j_end] - base0)),
@@ -329,7 +330,8 @@ class SwingImpactResult:
 
 
 def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
-                 shuttle_speed_mps: float = 8.0, lead_steps: int = 2) -> SwingImpactResult:  # fmt: skip
+                 shuttle_speed_mps: float = 8.0,
+                 lead_steps: int = 2) -> SwingImpactResult:  # fmt: skip
     """The scripted forehand after a short stance; ``lead_steps`` before ``t_after_stance_s``
     a shuttle is put in both engines (same state) on the path of the moving face, coming at it
     at ``shuttle_speed_mps`` along the face normal. Exit velocities compared; the racket's own
@@ -420,5 +422,6 @@ def table_gain_stance(config, duration_s: float = 2.5) -> TableGainStanceResult:
     def rms(t_max):
         return float(np.sqrt(np.mean(dq[t <= t_max] ** 2)))
 
+    gap_1s = float(gap[int(np.searchsorted(t, 1.0))])
     return TableGainStanceResult(fall(z_dk), fall(z_mj), rms(0.5), rms(1.0), rms(duration_s),
-                                 float(gap[int(np.searchsorted(t, 1.0))]), float(gap[-1]))  # fmt: skip
+                                 gap_1s, float(gap[-1]))  # fmt: skip

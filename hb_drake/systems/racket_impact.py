@@ -43,12 +43,12 @@ All zero before the first hit.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
-from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
-from pydrake.common.containers import namedview
 
 from hb_drake.physics.impact import (
     StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,

@@ -116,7 +116,8 @@ def test_batched_prediction_matches_single_calls():
 
 
 def test_impact_force_gives_v_out_after_one_euler_step():
-    v_in, v_out, m, dt, k = np.array([3.0, -1.0, -12.0]), np.array([9.0, 2.0, 8.0]), 0.005, 1e-3, 0.2
+    v_in, v_out = np.array([3.0, -1.0, -12.0]), np.array([9.0, 2.0, 8.0])
+    m, dt, k = 0.005, 1e-3, 0.2
     f = impact_force_N(v_in, v_out, m, dt, k)
     v1 = v_in + dt * (f / m + drag_acceleration(v_in, k))  # drag_acceleration includes g
     np.testing.assert_allclose(v1, v_out, atol=1e-12)
