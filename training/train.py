@@ -13,6 +13,7 @@ iteration K. The run directory holds:
     means, ``Episode_Reward/<term>`` episode sums, performance);
   - ``rewards.csv``: one row per iteration with the same per-term rewards, mean episode reward
     and length, losses and timings;
+  - ``rewards.png``: those curves plotted at the end of the run;
   - ``config.yaml``: the resolved configuration; ``rsl_rl.log``: rsl-rl's per-iteration print.
 
 Multi-GPU: launch with ``torchrun --nproc_per_node=G -m training.train --stage 1 --device cuda``
@@ -331,6 +332,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
     t0 = time.time()
     runner.learn_to(cfg.training.iterations)
+    if rank == 0 and (out / "rewards.csv").exists():
+        from training.run_plots import plot_rewards_csv
+
+        plot_rewards_csv(out / "rewards.csv", out / "rewards.png")
     print(f"done: {cfg.training.iterations} iterations in {out} ({time.time() - t0:.0f} s)",
           file=sys.stderr)  # fmt: skip
     runner.env.close()

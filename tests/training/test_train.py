@@ -94,6 +94,7 @@ def test_resume_continues_counter_and_weights(tmp_path, tiny):
     assert not torch.equal(last["actor_state_dict"]["mlp.0.weight"],
                            first["actor_state_dict"]["mlp.0.weight"])  # fmt: skip
     assert list(out.glob("events.out.tfevents.*"))
+    assert (out / "rewards.png").stat().st_size > 10_000
     with open(out / "rewards.csv") as f:
         header = next(csv.reader(f))
     assert {"Reward/track/joint_pos", "Reward/target/racket_pos", "Reward/reg/action_rate",
