@@ -199,7 +199,8 @@ def _solve_column(task):
 def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = True,
                          progress: bool = True, workers: int | None = None,
                          modes=MODES) -> tuple[ReachabilityMap, bool]:  # fmt: skip
-    """The reachability map for ``config`` (an ``HbConfig``), from the cache when present.
+    """The reachability map for ``config`` (an ``HbConfig``), from the cache when present
+    (``use_cache=False`` recomputes and overwrites the cache entry).
 
     Args:
         apex_com_height_m: CoM height bound of the jump mode (``JumpApex.apex_com_height_m``).
@@ -270,6 +271,5 @@ def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = 
                 solves_time_s=float(sum(t.sum() for t in times.values())),
                 apex_com_height_m=float(apex_com_height_m))  # fmt: skip
     rmap = ReachabilityMap(x, y, z, reach, faces, times, key, meta)
-    if use_cache:
-        rmap.save_npz(path)
+    rmap.save_npz(path)  # also when use_cache is False: "recompute" refreshes the cache
     return rmap, False

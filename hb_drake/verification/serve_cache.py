@@ -70,16 +70,16 @@ def cached_serves(config, num_serves: int, *, use_cache: bool = True, pool=None)
         recs = [None] * num_serves
         for lo, part in pool.imap_unordered(_draw_chunk, chunks):
             recs[lo:lo + len(part)] = part
-    if use_cache:
-        ok = np.array([r is not None for r in recs])
-        arrays = {"solved": ok}
-        for f in _FIELDS:
-            vals = [getattr(r, f) if r is not None else None for r in recs]
-            proto = next((v for v in vals if v is not None), 0.0)
-            fill = np.zeros_like(np.asarray(proto, dtype=float))
-            arrays[f] = np.array([np.asarray(v, float) if v is not None else fill for v in vals])
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
+    # Written also when use_cache is False (a recompute refreshes the cache).
+    ok = np.array([r is not None for r in recs])
+    arrays = {"solved": ok}
+    for f in _FIELDS:
+        vals = [getattr(r, f) if r is not None else None for r in recs]
+        proto = next((v for v in vals if v is not None), 0.0)
+        fill = np.zeros_like(np.asarray(proto, dtype=float))
+        arrays[f] = np.array([np.asarray(v, float) if v is not None else fill for v in vals])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
     return recs, False
