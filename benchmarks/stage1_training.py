@@ -2,8 +2,8 @@
 full-scale run would take at those rates.
 
 Figures (CPU, measured in this run): policy steps x worlds per second of the Stage 1
-``TaskVecEnv`` (zero actions, all clips, 64 worlds) next to the same env stepping the plain
-``StandTask`` (the task's own overhead), the PPO update time per iteration with the
+``TaskVecEnv`` (zero actions, all clips, 64 worlds) and the share of it spent in physics (the
+rest is the task's NumPy work and the VecEnv), the PPO update time per iteration with the
 configured networks at a 64-world batch, and the time a full ``stage1.yaml`` run
 (``training.num_envs`` x ``ppo.num_steps_per_env`` x ``training.iterations`` samples) needs at
 the measured CPU sample rate. The GPU figure is a projection from mjlab's reported G1 tracking
@@ -24,32 +24,41 @@ STEPS = 30
 MJLAB_GPU_POLICY_STEPS_PER_S = 1.25e5  # FACTS.md: mjlab G1 tracking, one RTX 5090
 
 
-def _rate(env, steps: int) -> float:
+def _rate_and_physics_share(env, steps: int) -> tuple[float, float]:
+    """Policy steps x worlds per second of ``env`` and the share of the step spent in the
+    worlds' physics call (the rest is the task, the VecEnv and tensor conversion)."""
+    worlds = env.worlds
+    inner = worlds.step
+    spent_physics = [0.0]
+
+    def timed(targets):
+        t0 = time.perf_counter()
+        inner(targets)
+        spent_physics[0] += time.perf_counter() - t0
+
+    worlds.step = timed
     a = torch.zeros(env.num_envs, env.num_actions)
     env.step(a)  # warm-up (buffers)
+    spent_physics[0] = 0.0
     t0 = time.perf_counter()
     for _ in range(steps):
         env.step(a)
-    return steps * env.num_envs / (time.perf_counter() - t0)
+    total = time.perf_counter() - t0
+    worlds.step = inner
+    return steps * env.num_envs / total, spent_physics[0] / total
 
 
 @benchmark("stage1_training")
 def stage1_training() -> list[Figure]:
     from training.config import load_stage1_config
-    from training.env import BatchedWorlds, StandTask, TaskVecEnv
     from training.tasks.stage1_env import make_stage1_env
     from training.train import build_runner
 
     cfg = load_stage1_config()
     torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=NUM_WORLDS, seed=0, threads=2)
-    stage1 = _rate(env, STEPS)
-    w = env.worlds
-    stand_env = TaskVecEnv(BatchedWorlds(w.cfg, NUM_WORLDS, seed=0, threads=2,
-                                         env_cfg=w.env_cfg), StandTask(NUM_WORLDS))  # fmt: skip
-    stand = _rate(stand_env, STEPS)
+    stage1, physics_share = _rate_and_physics_share(env, STEPS)
     env.close()
-    stand_env.close()
     runner = build_runner(cfg, out=None, num_envs=NUM_WORLDS, device="cpu", threads=2)
     alg = runner.alg
     obs = runner.env.get_observations()
@@ -69,8 +78,8 @@ def stage1_training() -> list[Figure]:
     cpu_rate = iter_samples / cpu_iter_s
     return [
         Figure("Stage 1 env, 64 worlds (policy steps x worlds/s)", stage1, "steps/s"),
-        Figure("same worlds, StandTask (policy steps x worlds/s)", stand, "steps/s",
-               f"Stage 1 task overhead {stand / stage1:.2f}x"),
+        Figure("share of the env step in physics (mujoco.rollout + shuttle)", physics_share,
+               "", f"task + VecEnv overhead {1.0 / physics_share:.2f}x"),
         Figure("PPO update, configured nets, 64 x 24 samples", update_s, "s"),
         Figure("CPU training rate (collect + update)", cpu_rate, "samples/s"),
         Figure("full stage1.yaml run: samples", samples, "samples",
