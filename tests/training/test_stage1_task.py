@@ -14,7 +14,12 @@ from hb_drake.models import robot_table
 from hb_drake.policies.observation_terms import obs_names
 from training.augmentation import POSITION_HALF_RANGE_M
 from training.config import load_stage1_config
-from training.tasks.stage1 import CONTEXT_GROUPS, action_offset_rad, action_scale_rad
+from training.tasks.stage1 import (
+    CONTEXT_GROUPS,
+    action_offset_rad,
+    action_scale_rad,
+    select_clips,
+)
 from training.tasks.stage1_env import make_stage1_env
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -162,3 +167,33 @@ def test_observation_noise_on_actor_context_only(env):
     assert 0.3 < d[:, jv].std() < 0.7  # stage1.yaml: joint_vel std 0.5
     np.testing.assert_array_equal(d[:, la], 0.0)  # the policy's own last action is exact
     np.testing.assert_array_equal(noisy["critic"], task._privileged_obs(w))
+
+
+def test_every_dataset_clip_plays_back_at_its_hit_frame():
+    """The committed dataset on the Stage 1 task: each clip's reference at its first hit frame
+    is reproduced exactly by a reset (all tracking terms 1), the hit window is open and the
+    target terms are finite and positive, a few steps later nothing is NaN."""
+    cfg = load_stage1_config()
+    n = len(select_clips(cfg))
+    e = make_stage1_env(cfg, num_envs=n, seed=0, threads=1)
+    task, w = e.task, e.worlds
+    task.clip[:] = np.arange(n)
+    task.frame[:] = task.ref.hit_frames[:, 0]
+    w.reset(np.arange(n), task.ref.qpos[task.clip, task.frame],
+            task.ref.qvel[task.clip, task.frame])  # fmt: skip
+    task.target_hit[:] = -2
+    task.observations(w)
+    task.actions[:] = task.prev_actions[:] = 0.0
+    task.rewards(w)
+    for name, value in task.last_raw.items():
+        if name.startswith("track/"):
+            np.testing.assert_allclose(value, 1.0, atol=1e-9, err_msg=name)
+    assert task.last_raw["in_window"].all()
+    for k in ("racket_pos", "racket_vel", "racket_face"):
+        v = task.last_raw[f"target/{k}"]
+        assert np.all(np.isfinite(v)) and np.all(v > 0.0), k
+    for _ in range(3):
+        obs, rew, _, _ = e.step(torch.zeros(n, 29))
+        assert all(torch.isfinite(obs[g]).all() for g in ("skill", "policy", "critic"))
+        assert torch.isfinite(rew).all()
+    e.close()
