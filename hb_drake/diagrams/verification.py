@@ -109,6 +109,7 @@ def run_verification(config, out_dir: Path, *, use_cache: bool = True, progress:
         serve_hits.append(hit)
         a = analyse_serves(cfg, rmap, recs, MODES)
         rows.append(dict(variant=name, fractions=a["fractions"],
+                         fractions_at_crossing=a["fractions_at_crossing"],
                          target_y_offset_range_m=cfg.serve.target_y_offset_range_m,
                          target_z_range_m=cfg.serve.target_z_range_m,
                          drag_k_range_per_m=cfg.shuttle.drag_k_range_per_m,
@@ -132,7 +133,9 @@ def run_verification(config, out_dir: Path, *, use_cache: bool = True, progress:
                   z_m=[float(rmap.z_m[0]), float(rmap.z_m[-1]), len(rmap.z_m)]),
         reachable_fraction={m: float(rmap.reachable[m].mean()) for m in MODES},
         height_bands=bands, jump_apex=apex.as_dict(), map_meta=rmap.meta,
-        contact_windows=dict(fractions=analysis["fractions"], summary=analysis["summary"],
+        contact_windows=dict(fractions=analysis["fractions"],
+                             fractions_at_crossing=analysis["fractions_at_crossing"],
+                             summary=analysis["summary"],
                              latency_budget=analysis["latency_budget"]),
         sensitivity=rows, timings_s=timings)  # fmt: skip
     (out_dir / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1))
@@ -214,10 +217,15 @@ def main(argv=None) -> int:
     print(f"serves: feasible standing {fr['standing']:.3f}, jump only {fr['jump_only']:.3f}, "
           f"infeasible {fr['infeasible']:.3f}; latency budget "
           f"{s['contact_windows']['latency_budget']['total_s'] * 1e3:.1f} ms")
+    fc = s["contact_windows"]["fractions_at_crossing"]
+    print(f"  at the planned crossing: standing {fc['standing']:.3f}, jump only "
+          f"{fc['jump_only']:.3f}, infeasible {fc['infeasible']:.3f}")
+    print("sensitivity (anywhere on the flight | at the planned crossing):")
     for r in s["sensitivity"]:
-        f = r["fractions"]
+        f, g = r["fractions"], r["fractions_at_crossing"]
         print(f"  {r['variant']:14s} standing {f['standing']:.3f} jump-only {f['jump_only']:.3f} "
-              f"infeasible {f['infeasible']:.3f}")
+              f"infeasible {f['infeasible']:.3f} | standing {g['standing']:.3f} jump-only "
+              f"{g['jump_only']:.3f} infeasible {g['infeasible']:.3f}")
     print(f"outputs in {args.out} ({s['timings_s']['total_s']:.1f} s)")
     return 0
 

@@ -132,10 +132,16 @@ def flights_B(records, base_xy_m, base_yaw_rad: float, dt_s: float, t_max_s: flo
         landed |= p[:, 2] < 0.0
         P[:, i + 1] = p
         P[landed, i + 1, 2] = -10.0
+    return np.arange(n + 1) * dt_s, court_to_B(P, base_xy_m, base_yaw_rad)
+
+
+def court_to_B(p_C_m, base_xy_m, base_yaw_rad: float) -> np.ndarray:
+    """Court-frame points (..., 3) in the robot frame B (origin on the floor at the base xy,
+    x along the base heading)."""
     c, s = np.cos(base_yaw_rad), np.sin(base_yaw_rad)
     R_BC = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # rotation C -> B (yaw^-1)
     base = np.array([base_xy_m[0], base_xy_m[1], 0.0])
-    return np.arange(n + 1) * dt_s, (P - base) @ R_BC.T
+    return (np.asarray(p_C_m, float) - base) @ R_BC.T
 
 
 def latency_budget_s(config) -> dict:
@@ -189,7 +195,10 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
 
     A serve is feasible in a mode when the hit window fits (launch on a tick) and t* leaves the
     latency budget. Classes: ``standing`` (feasible standing), ``jump_only`` (feasible in the
-    jump mode only), ``infeasible`` (neither, including unsolvable launches).
+    jump mode only), ``infeasible`` (neither, including unsolvable launches). ``fractions``
+    allow the hit anywhere on the flight (the longest window); ``fractions_at_crossing`` only at
+    the serve's planned crossing (its target point at ``flight_time_s``, where the model-based
+    striker aims): the hit window centred on the crossing tick must lie inside one window.
     """
     vcfg = config.verification
     period = config.sim.policy_period_s
@@ -211,6 +220,18 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                 d = dataclasses.asdict(w)
                 d["latency_margin_s"] = (w.t_star_s - lat["total_s"]) if w.ticks else np.nan
                 d["feasible"] = bool(w.hit_window_fits and d["latency_margin_s"] > 0.0)
+                # At the planned crossing (the serve's target, where the striker aims): the
+                # hit window centred on the tick nearest the crossing time inside one window.
+                T = valid[j].flight_time_s
+                jt = int(round(T / period))
+                n_half = vcfg.hit_window_half_ticks
+                d["at_crossing_reachable"] = bool(
+                    ind(court_to_B(valid[j].target_p_C_m, config.robot.base_xy_m,
+                                   config.robot.base_yaw_rad))[0] >= 0.5)  # fmt: skip
+                d["at_crossing_feasible"] = bool(
+                    T > lat["total_s"] and any(a <= (jt - n_half) * period + 1e-9
+                                               and (jt + n_half) * period <= b + 1e-9
+                                               for a, b in crossing_windows(t, vals[j])))  # fmt: skip
                 rec[m] = d
                 j += 1
         j = 0
@@ -218,17 +239,20 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
             if rec["solved"]:
                 r = valid[j]
                 rec.update(k_per_m=r.k_per_m, flight_time_s=r.flight_time_s,
-                           target_B_m=(np.asarray(r.target_p_C_m) -
-                                       [*config.robot.base_xy_m, 0.0]).tolist(),
+                           target_B_m=court_to_B(r.target_p_C_m, config.robot.base_xy_m,
+                                                 config.robot.base_yaw_rad).tolist(),
                            needs_jump=bool(r.needs_jump))  # fmt: skip
                 j += 1
-    classes = []
-    for rec in per_serve:
-        st = rec.get("standing", {}).get("feasible", False)
-        jp = rec.get("jump", {}).get("feasible", False)
-        classes.append("standing" if st else ("jump_only" if jp else "infeasible"))
-        rec["class"] = classes[-1]
     n = max(1, len(per_serve))
-    fractions = {c: classes.count(c) / n for c in ("standing", "jump_only", "infeasible")}
-    return dict(per_serve=per_serve, fractions=fractions, latency_budget=lat,
+    out = {}
+    for name, key in (("class", "feasible"), ("class_at_crossing", "at_crossing_feasible")):
+        classes = []
+        for rec in per_serve:
+            st = rec.get("standing", {}).get(key, False)
+            jp = rec.get("jump", {}).get(key, False)
+            classes.append("standing" if st else ("jump_only" if jp else "infeasible"))
+            rec[name] = classes[-1]
+        out[name] = {c: classes.count(c) / n for c in ("standing", "jump_only", "infeasible")}
+    return dict(per_serve=per_serve, fractions=out["class"],
+                fractions_at_crossing=out["class_at_crossing"], latency_budget=lat,
                 num_serves=len(per_serve), num_unsolved=len(records) - len(valid))  # fmt: skip
