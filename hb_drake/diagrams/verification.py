@@ -135,6 +135,7 @@ def run_verification(config, out_dir: Path, *, use_cache: bool = True, progress:
         height_bands=bands, jump_apex=apex.as_dict(), map_meta=rmap.meta,
         contact_windows=dict(fractions=analysis["fractions"],
                              fractions_at_crossing=analysis["fractions_at_crossing"],
+                             at_crossing_by_branch=analysis["at_crossing_by_branch"],
                              summary=analysis["summary"],
                              latency_budget=analysis["latency_budget"]),
         sensitivity=rows, timings_s=timings)  # fmt: skip
@@ -220,6 +221,9 @@ def main(argv=None) -> int:
     fc = s["contact_windows"]["fractions_at_crossing"]
     print(f"  at the planned crossing: standing {fc['standing']:.3f}, jump only "
           f"{fc['jump_only']:.3f}, infeasible {fc['infeasible']:.3f}")
+    for name, d in s["contact_windows"]["at_crossing_by_branch"].items():
+        print(f"    ServeMachine {name}: {d['serves']} serves -> standing {d['standing']}, "
+              f"jump only {d['jump_only']}, infeasible {d['infeasible']}")
     print("sensitivity (anywhere on the flight | at the planned crossing):")
     for r in s["sensitivity"]:
         f, g = r["fractions"], r["fractions_at_crossing"]

@@ -253,6 +253,14 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
             classes.append("standing" if st else ("jump_only" if jp else "infeasible"))
             rec[name] = classes[-1]
         out[name] = {c: classes.count(c) / n for c in ("standing", "jump_only", "infeasible")}
+    # Cross-check with the ServeMachine's own label (its jump branch aims above standing reach).
+    branch = {}
+    for label in (False, True):
+        recs = [r for r in per_serve if r.get("needs_jump") is label]
+        branch["jump_branch" if label else "standing_branch"] = dict(
+            serves=len(recs), **{c: sum(r["class_at_crossing"] == c for r in recs)
+                                 for c in ("standing", "jump_only", "infeasible")})  # fmt: skip
     return dict(per_serve=per_serve, fractions=out["class"],
-                fractions_at_crossing=out["class_at_crossing"], latency_budget=lat,
+                fractions_at_crossing=out["class_at_crossing"], at_crossing_by_branch=branch,
+                latency_budget=lat,
                 num_serves=len(per_serve), num_unsolved=len(records) - len(valid))  # fmt: skip
