@@ -244,6 +244,7 @@ def _solve_one(plant, plant_context, handles, p_W_target, n_W_target, face, *, f
              and info["normal_error_deg"] <= normal_tol_deg + np.rad2deg(check_slack) * 10
              and info["joint_limit_violation_rad"] <= check_slack
              and (feet == "free" or info["foot_position_error_m"] <= check_slack)
+             and info["foot_height_above_reference_m"] >= -check_slack
              and (max_com_height_m is None
                   or info["p_W_com_m"][2] <= max_com_height_m + check_slack)
              and (body_clearance_m is None
@@ -277,6 +278,9 @@ def check_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
     foot_err = max(float(np.linalg.norm(plant.EvalBodyPoseInWorld(ctx, b).translation()
                                         - X.translation()))
                    for b, X in zip(handles.feet, foot_poses_W))  # fmt: skip
+    # Lowest foot origin relative to its reference height (< 0: a foot sank into the floor).
+    foot_drop = min(float(plant.EvalBodyPoseInWorld(ctx, b).translation()[2] - X.translation()[2])
+                    for b, X in zip(handles.feet, foot_poses_W))  # fmt: skip
     p_com = plant.CalcCenterOfMassPositionInWorld(ctx, [handles.model_instance])
     p_WR = X_WR.translation()
     clearance = min(float(np.linalg.norm(plant.EvalBodyPoseInWorld(ctx, b).multiply(p_B) - p_WR))
@@ -288,6 +292,7 @@ def check_racket_pose(plant: MultibodyPlant, plant_context, handles: G1PlantHand
         normal_error_deg=float(np.rad2deg(np.arccos(np.clip(n_W @ n_t, -1.0, 1.0)))),
         joint_limit_violation_rad=viol,
         foot_position_error_m=foot_err,
+        foot_height_above_reference_m=foot_drop,
         com_margin_m=float(np.min(b_xy - A_xy @ p_com[:2])),
         p_W_com_m=p_com.tolist(),
         body_clearance_m=clearance,

@@ -100,3 +100,26 @@ def test_backhand_face_and_bad_input(standing):
         solve_racket_pose(plant, pc, handles, p_target, n_fore, feet="hopping")
     with pytest.raises(ValueError, match="nonzero"):
         solve_racket_pose(plant, pc, handles, p_target, [0.0, 0.0, 0.0])
+
+
+def test_jump_mode_reaches_above_standing_reach_within_the_com_cap(standing):
+    """2.2 m is above the standing reach (the map's top reachable height is ~1.9 m); with the
+    feet free and the CoM allowed 0.4 m above standing it is reachable, and FK confirms the CoM
+    cap and that no foot went below the floor."""
+    plant, handles, _, pc = standing
+    target = [0.3, -0.3, 2.2]
+    com0 = plant.CalcCenterOfMassPositionInWorld(pc, [handles.model_instance])[2]
+    cap = com0 + 0.4
+    st = solve_racket_pose(plant, pc, handles, target, [1.0, 0.0, 0.0], face="either")
+    assert not st.success
+    jp = solve_racket_pose(plant, pc, handles, target, [1.0, 0.0, 0.0], face="either",
+                           feet="free", max_foot_lift_m=2.0, max_com_height_m=cap)  # fmt: skip
+    assert jp.success, jp.info
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, jp.q)
+    assert plant.CalcCenterOfMassPositionInWorld(ctx, [handles.model_instance])[2] <= cap + 1e-4
+    for foot in handles.feet:
+        z0 = plant.EvalBodyPoseInWorld(pc, foot).translation()[2]
+        assert plant.EvalBodyPoseInWorld(ctx, foot).translation()[2] >= z0 - 1e-4
+    p = plant.EvalBodyPoseInWorld(ctx, handles.racket).translation()
+    assert np.linalg.norm(p - target) <= 0.01 + 1e-4
