@@ -119,5 +119,4 @@ verification:
   flight_dt_s: 0.001
   hit_window_half_ticks: 2          # [t*-2, t*+2] ticks at the policy rate
   mocap_latency_s: 0.005            # typical optical mocap pipeline latency (~5 ms)
-  estimator_convergence_samples: 5  # the planner observation's 5-sample shuttle history
   sensitivity_target_scales: [0.5, 1.0, 2.0]

@@ -199,7 +199,6 @@ class VerificationConfig:
     flight_dt_s: float = param(1e-4, 0.01, unit="s", doc="flight sampling step")
     hit_window_half_ticks: int = param(0, 20, doc="hit window [t*-n, t*+n] control ticks")
     mocap_latency_s: float = param(0.0, 0.5, unit="s", doc="capture to estimator input")
-    estimator_convergence_samples: int = param(1, 1000, doc="mocap frames to a valid estimate")
     sensitivity_target_scales: tuple[float, ...] = param(0.05, 10.0)
 
     def validate(self) -> None:

@@ -12,8 +12,8 @@ Per serve and mode: the longest window [t_in, t_out], its duration, the number o
 inside it (ticks at t = j / policy_rate_hz after launch, i.e. the serve launched on a tick; the
 worst phase gives floor(duration * rate)), the hit time t* (the tick nearest the window centre)
 and whether [t* - n, t* + n] ticks fits inside the window. Latency budget: mocap latency +
-estimator convergence (``estimator_convergence_samples`` mocap frames) + one control period,
-against the time from launch to t*.
+estimator convergence (``MocapEstimator``'s ``MIN_VALID_SAMPLES`` mocap frames) + one control
+period, against the time from launch to t*.
 
 What the windows do not check (so they are necessary, not sufficient, conditions): the time the
 robot needs to move from its ready posture to the hit posture (the reachable set is static), and
@@ -147,9 +147,13 @@ def court_to_B(p_C_m, base_xy_m, base_yaw_rad: float) -> np.ndarray:
 def latency_budget_s(config) -> dict:
     """The time between a serve and the first moment the controller can act on it."""
     v = config.verification
-    conv = v.estimator_convergence_samples / config.mocap.rate_hz
+    from hb_drake.systems.mocap_estimator import MIN_VALID_SAMPLES
+
+    # The estimator flags its estimate valid after MIN_VALID_SAMPLES frames of a segment.
+    conv = MIN_VALID_SAMPLES / config.mocap.rate_hz
     period = config.sim.policy_period_s
     return dict(mocap_latency_s=v.mocap_latency_s, estimator_convergence_s=conv,
+                estimator_min_valid_samples=MIN_VALID_SAMPLES,
                 control_period_s=period, total_s=v.mocap_latency_s + conv + period)  # fmt: skip
 
 
@@ -228,9 +232,9 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                 d["at_crossing_reachable"] = bool(
                     ind(court_to_B(valid[j].target_p_C_m, config.robot.base_xy_m,
                                    config.robot.base_yaw_rad))[0] >= 0.5)  # fmt: skip
+                lo_s, hi_s = (jt - n_half) * period, (jt + n_half) * period
                 d["at_crossing_feasible"] = bool(
-                    T > lat["total_s"] and any(a <= (jt - n_half) * period + 1e-9
-                                               and (jt + n_half) * period <= b + 1e-9
+                    T > lat["total_s"] and any(a <= lo_s + 1e-9 and hi_s <= b + 1e-9
                                                for a, b in crossing_windows(t, vals[j])))  # fmt: skip
                 rec[m] = d
                 j += 1
