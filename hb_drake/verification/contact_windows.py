@@ -233,9 +233,9 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                     ind(court_to_B(valid[j].target_p_C_m, config.robot.base_xy_m,
                                    config.robot.base_yaw_rad))[0] >= 0.5)  # fmt: skip
                 lo_s, hi_s = (jt - n_half) * period, (jt + n_half) * period
-                d["at_crossing_feasible"] = bool(
-                    T > lat["total_s"] and any(a <= lo_s + 1e-9 and hi_s <= b + 1e-9
-                                               for a, b in crossing_windows(t, vals[j])))  # fmt: skip
+                wins = crossing_windows(t, vals[j])
+                d["at_crossing_feasible"] = bool(T > lat["total_s"] and any(
+                    a <= lo_s + 1e-9 and hi_s <= b + 1e-9 for a, b in wins))
                 rec[m] = d
                 j += 1
         j = 0
