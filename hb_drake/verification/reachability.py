@@ -67,8 +67,12 @@ def cache_root() -> Path:
 
 
 def map_key(fingerprint: str, axes, vcfg, apex_com_height_m: float) -> str:
-    """Cache key: model fingerprint + grid + IK settings + jump apex + map version."""
-    payload = dict(version=_MAP_VERSION, model=fingerprint,
+    """Cache key: model fingerprint + grid + IK settings + jump apex + map version + the IK
+    module's source (a change to the IK formulation invalidates the maps)."""
+    import hb_drake.kinematics.racket_ik as racket_ik
+
+    ik_src = hashlib.sha256(Path(racket_ik.__file__).read_bytes()).hexdigest()[:16]
+    payload = dict(version=_MAP_VERSION, model=fingerprint, ik_source=ik_src,
                    axes=[np.round(a, 9).tolist() for a in axes],
                    normal_B=list(vcfg.face_normal_B), ik=ik_settings(vcfg),
                    modes=mode_settings(vcfg, round(apex_com_height_m, 9)))  # fmt: skip
