@@ -45,27 +45,28 @@ def crossing_windows(t_s: np.ndarray, value: np.ndarray, level: float = 0.5) -> 
     t = np.asarray(t_s, float)
     v = np.asarray(value, float) - level
     inside = v >= 0.0
+    if not inside.any():
+        return []
+    edges = np.diff(inside.astype(np.int8))
+    starts = list(np.flatnonzero(edges == 1) + 1)  # first inside sample of each run
+    ends = list(np.flatnonzero(edges == -1))  # last inside sample of each run
+    if inside[0]:
+        starts.insert(0, 0)
+    if inside[-1]:
+        ends.append(len(t) - 1)
     out = []
-    i, n = 0, len(t)
-    while i < n:
-        if not inside[i]:
-            i += 1
-            continue
+    for i, j in zip(starts, ends):
         if i == 0:
             t_in = t[0]
         else:
             a, b = v[i - 1], v[i]
             t_in = t[i - 1] + (t[i] - t[i - 1]) * (-a) / (b - a)
-        j = i
-        while j + 1 < n and inside[j + 1]:
-            j += 1
-        if j == n - 1:
+        if j == len(t) - 1:
             t_out = t[-1]
         else:
             a, b = v[j], v[j + 1]
             t_out = t[j] + (t[j + 1] - t[j]) * a / (a - b)
         out.append((float(t_in), float(t_out)))
-        i = j + 1
     return out
 
 
@@ -91,9 +92,10 @@ class WindowReport:
     n_windows: int
 
 
-def window_report(t_s, value, period_s: float, half_ticks: int) -> WindowReport:
-    """The longest reachable window of one flight (see module doc)."""
-    wins = crossing_windows(t_s, value)
+def window_report(t_s, value, period_s: float, half_ticks: int, wins=None) -> WindowReport:
+    """The longest reachable window of one flight (see module doc); ``wins`` the flight's
+    ``crossing_windows`` when already computed."""
+    wins = crossing_windows(t_s, value) if wins is None else wins
     if not wins:
         return WindowReport(np.nan, np.nan, 0.0, 0, 0, np.nan, False, False, 0)
     t_in, t_out = max(wins, key=lambda w: w[1] - w[0])
@@ -220,7 +222,8 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
             for rec in per_serve:
                 if not rec["solved"]:
                     continue
-                w = window_report(t, vals[j], period, vcfg.hit_window_half_ticks)
+                wins = crossing_windows(t, vals[j])
+                w = window_report(t, vals[j], period, vcfg.hit_window_half_ticks, wins)
                 d = dataclasses.asdict(w)
                 d["latency_margin_s"] = (w.t_star_s - lat["total_s"]) if w.ticks else np.nan
                 d["feasible"] = bool(w.hit_window_fits and d["latency_margin_s"] > 0.0)
@@ -233,7 +236,6 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                     ind(court_to_B(valid[j].target_p_C_m, config.robot.base_xy_m,
                                    config.robot.base_yaw_rad))[0] >= 0.5)  # fmt: skip
                 lo_s, hi_s = (jt - n_half) * period, (jt + n_half) * period
-                wins = crossing_windows(t, vals[j])
                 d["at_crossing_feasible"] = bool(T > lat["total_s"] and any(
                     a <= lo_s + 1e-9 and hi_s <= b + 1e-9 for a, b in wins))
                 rec[m] = d

@@ -141,7 +141,17 @@ class ReachabilityMap:
         rgi = RegularGridInterpolator(self.axes, self.reachable[mode].astype(float),
                                       method="linear", bounds_error=False,
                                       fill_value=0.0)  # fmt: skip
-        return lambda p: rgi(np.atleast_2d(p))
+        lo = np.array([a[0] for a in self.axes])
+        hi = np.array([a[-1] for a in self.axes])
+
+        def indicator(p):
+            p = np.atleast_2d(p)
+            out = np.zeros(len(p))
+            inside = np.all((p >= lo) & (p <= hi), axis=1)  # most flight samples are not
+            out[inside] = rgi(p[inside])
+            return out
+
+        return indicator
 
 
 # --- solving ------------------------------------------------------------------------------------

@@ -52,7 +52,8 @@ def cached_serves(config, num_serves: int, *, use_cache: bool = True, pool=None)
 
     path = cache_root() / f"serves-{serve_key(config, num_serves)}.npz"
     if use_cache and path.exists():
-        with np.load(path) as d:
+        with np.load(path) as npz:
+            d = {k: npz[k] for k in npz.files}  # read each array once
             ok = d["solved"]
             recs = [ServeRecord(t_s=float(d["t_s"][i]), p0_C_m=d["p0_C_m"][i],
                                 v0_C_mps=d["v0_C_mps"][i], k_per_m=float(d["k_per_m"][i]),

@@ -128,3 +128,14 @@ def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
     k1 = map_key(g1_racket_fingerprint(cfg), grid_axes(cfg.verification), cfg.verification, 1.0)
     k3 = map_key(g1_racket_fingerprint(cfg3), grid_axes(cfg3.verification), cfg3.verification, 1.0)
     assert k1 != k3
+
+
+def test_crossing_windows_open_ends_and_several_runs():
+    t = np.arange(0.0, 1.0, 0.1)
+    v = np.array([1, 1, 0, 0, 1, 1, 0, 1, 1, 1], float)
+    wins = crossing_windows(t, v)
+    assert len(wins) == 3
+    assert wins[0] == pytest.approx((0.0, 0.15))  # open at the first sample
+    assert wins[1] == pytest.approx((0.35, 0.55))
+    assert wins[2] == pytest.approx((0.65, 0.9))  # open at the last sample
+    assert crossing_windows(t, np.zeros_like(t)) == []
