@@ -56,31 +56,30 @@ striker:
   arm_kp_scale: 20.0
   arm_kd_scale: 5.0
   planning_rate_hz: 50.0
-  swing_duration_s: 0.40
-  follow_through_s: 0.30
-  recover_s: 0.80
-  prepare_min_s: 0.15
+  swing_duration_s: 0.60
+  follow_through_s: 0.60
+  recover_s: 1.00
+  prepare_min_s: 0.30
   timing_lead_s: 0.0
   return_target_xy_m: [1.5, 0.0]
-  return_flight_time_s: 1.0
+  return_flight_time_s: 1.3
   net_clearance_m: 0.2
-  max_racket_speed_mps: 4.5
+  max_racket_speed_mps: 4.0
   ik_position_tol_m: 0.01
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
-  ik_base_weight: 1000.0
   ik_waist_weight_scale: 20.0
-  ik_com_margin_m: 0.05
   replan_position_m: 0.03
   replan_time_s: 0.01
   commit_before_hit_s: 0.12
   replan_min_interval_s: 0.1
-  hit_height_range_m: [0.7, 2.3]
+  hit_height_range_m: [0.7, 1.9]
   max_ik_error_m: 0.06
+  max_prep_speed_radps: 8.0
   max_normal_error_deg: 35.0
   backhand_y_offset_m: 0.10
   balance_rate_hz: 200.0
-  balance_gain: 0.0
+  balance_gain: 0.2
   balance_max_rad: 0.2
   ready_racket_offset_m: [0.30, -0.30, 1.10]
   ready_transition_s: 1.0

@@ -131,10 +131,7 @@ class StrikerConfig:
     ik_position_tol_m: float = param(0.0, 0.1, unit="m")
     ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
     ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
-    ik_base_weight: float = param(0.0, 1.0e6, doc="pelvis pose kept: legs hold the stance")
     ik_waist_weight_scale: float = param(0.0, 1000.0, doc="x posture weight on the waist")
-    ik_com_margin_m: float = param(0.0, 0.08, unit="m",
-                                   doc="CoM this far inside the support polygon at the hit")
     replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")
     replan_time_s: float = param(0.0, 1.0, unit="s", doc="re-time if the crossing time moves")
     commit_before_hit_s: float = param(0.0, 1.0, unit="s", doc="no re-plan this close")
@@ -142,6 +139,8 @@ class StrikerConfig:
     hit_height_range_m: tuple[float, float] = param(0.0, 3.0, unit="m",
                                                     doc="crossings outside are not swung at")
     max_ik_error_m: float = param(0.0, 1.0, unit="m", doc="no swing if the IK misses by more")
+    max_prep_speed_radps: float = param(0.1, 30.0, unit="rad/s",
+                                        doc="no swing if reaching the wind-up needs more")
     max_normal_error_deg: float = param(0.0, 180.0, unit="deg",
                                         doc="no swing if the face misses the wanted normal by more")
     backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",

@@ -8,7 +8,7 @@ Everything in the court frame C (= Drake's world frame W in this project), SI un
   2. :func:`racket_for_exit` — inverts the string-bed model (``hb_drake.physics.impact``): the
      face normal n and racket speed s (racket point moving at s n) that turn the incoming
      shuttle velocity into that exit velocity.
-  3. :func:`swing_knots` — the knot times of a swing that arrives at the hit time.
+  3. :func:`speed_along` — the racket speed along the normal the IK reached.
 """
 
 from __future__ import annotations
@@ -180,21 +180,3 @@ def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
     sol = least_squares(lambda s: impact_velocity(v_in, s[0] * n, n, params) - v_out,
                         [1.0], bounds=([0.0], [max_speed_mps]))  # fmt: skip
     return float(sol.x[0])
-
-
-def swing_knots(t_now_s: float, t_hit_s: float, swing_s: float, prepare_min_s: float,
-                follow_s: float, recover_s: float) -> tuple[float, float, float, float, float]:
-    """Knot times (t_now, t_windup, t_hit, t_rest, t_ready) of a swing arriving at ``t_hit_s``.
-
-    The wind-up is reached ``swing_s`` before the hit; when there is less time than
-    ``prepare_min_s + swing_s``, the swing is shortened (down to a third of ``swing_s``) and the
-    preparation gets what is left, so the hit time is always kept.
-    """
-    avail = t_hit_s - t_now_s
-    swing = min(swing_s, max(avail - prepare_min_s, swing_s / 3.0))
-    prep = max(avail - swing, 1e-3)
-    swing = avail - prep
-    if swing <= 1e-3:
-        raise ValueError(f"no time to swing: hit in {avail:.3f} s")
-    t_w = t_now_s + prep
-    return t_now_s, t_w, t_hit_s, t_hit_s + follow_s, t_hit_s + follow_s + recover_s

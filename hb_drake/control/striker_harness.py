@@ -213,6 +213,7 @@ def run_bench(bench: StrikerBench, config, progress: bool = False) -> dict:
     pc = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     log = bench.logger.FindMutableLog(sim.get_mutable_context())
     outcomes, falls = [], 0
+    plans, plan_wall = 0, 0.0  # summed over striker restarts
     wall0 = time.perf_counter()
     for rec in tqdm(bench.serves, disable=not progress, desc="serves"):
         sim.AdvanceTo(rec.t_s + rec.flight_time_s + _AFTER_CROSSING_S)
@@ -225,7 +226,13 @@ def run_bench(bench: StrikerBench, config, progress: bool = False) -> dict:
             falls += 1
             outcomes.append(ServeOutcome(rec.serve_index, "fall", "none", float("nan"),
                                          float("nan"), (np.nan,) * 3, (np.nan,) * 3, np.nan))
+            # Stand the robot up again and restart the striker (plan and balance state) so the
+            # remaining serves are measured from a fresh stance (the rally diagram does not).
             set_home_state(plant, pc, h, config.robot.base_xy_m, config.robot.base_yaw_rad)
+            sctx = bench.striker.GetMyMutableContextFromRoot(sim.get_mutable_context())
+            plans += bench.striker.plan(sctx).n_plans
+            plan_wall += bench.striker.plan(sctx).plan_wall_s
+            bench.striker.restart(sctx)
             continue
         outcomes.append(score_serve(bench, rec, t_log, x_log, config.court, params))
     wall = time.perf_counter() - wall0
@@ -241,5 +248,5 @@ def run_bench(bench: StrikerBench, config, progress: bool = False) -> dict:
         sr_b=sum(o.stroke == "B" for o in succ) / max(n, 1),
         sr_j=sum(o.stroke == "J" for o in succ) / max(n, 1),
         falls=falls, sim_time_s=sim_t, wall_time_s=wall, real_time_factor=sim_t / wall,
-        plans=plan.n_plans, plan_wall_s=plan.plan_wall_s,
+        plans=plans + plan.n_plans, plan_wall_s=plan_wall + plan.plan_wall_s,
     )

@@ -8,10 +8,13 @@ From the estimator's predicted crossing it plans a stroke and streams PD joint t
   2. exit velocity landing at the configured return target over the net
      (:func:`hb_drake.control.strike_planning.return_velocity`), inverted through the string-bed
      model (``hb_drake.physics.impact``) into a face normal and a racket speed along it;
-  3. hit posture by the shared whole-body racket IK (``hb_drake.kinematics.racket_ik``: Drake
-     ``InverseKinematics``, joint limits, feet planted, CoM inside the support polygon, posture
-     cost toward the home posture); forehand for crossings right of ``backhand_y_offset_m``,
-     backhand left of it, the other face if the first is unreachable;
+  3. hit posture by Drake ``InverseKinematics`` over the waist yaw and the right arm, the stance
+     held (``hb_drake.control.arm_ik``: joint limits, feet planted exactly, posture cost toward
+     the ready posture with the waist 20x stiffer); forehand for crossings right of
+     ``backhand_y_offset_m``, backhand left of it; fallbacks: the other face, a looser position
+     (4 cm), then a looser normal; no swing when the best posture misses the point by more than
+     ``max_ik_error_m`` or the wanted normal by more than ``max_normal_error_deg``, or when the
+     crossing is outside ``hit_height_range_m`` (the jump branch's 2.0-2.3 m balls);
   4. hit joint velocity q̇_h = weighted pseudo-inverse of the racket-centre Jacobian (waist and
      right arm) times the racket velocity; a wind-up posture q_h - q̇_h T/2 so that the swing
      (C1 cubic Hermite, constant acceleration from rest) arrives at the hit time with q̇_h;
@@ -26,8 +29,10 @@ evaluated at the context time, i.e. a smooth target at whatever rate the plant s
 the targets stay C1 across re-plans.
 
 Balance: the legs hold a stiff stance (``hb_drake.control.stance_gains.apply_stance_gains``,
-called by the diagram builder before ``plant.Finalize()``) and track the IK's leg joints, which
-keep both feet where they are and the CoM over the support polygon.
+called by the diagram builder before ``plant.Finalize()``) at the home leg posture, the IK never
+moves the legs, waist roll/pitch or the left arm, and an ankle-strategy loop
+(``hb_drake.control.balance``, ``balance_rate_hz``, discrete state) leans the body with the
+ankle pitch joints to keep the capture point over the feet.
 
 Ports:
   inputs  "predicted_crossing" (5: t_s [absolute sim time, s], p_C_m (3), valid (>0.5)),
@@ -165,9 +170,9 @@ class ModelBasedStriker(LeafSystem):
         # member because creating a plant context per 5 ms tick costs more than the kinematics
         # (the pattern of Drake's own MultibodyPositionToGeometryPose).
         self._scratch = plant.CreateDefaultContext()
-        # Per-joint posture weights (racket_ik broadcasts an array over the 29 joints): the
-        # waist is what twists the 20 kg upper body, whose reaction torque tips the stance, so it
-        # moves only where the arm cannot reach.
+        # Per-joint posture weights of the IK (JOINT_NAMES order): the waist is what twists the
+        # 20 kg upper body, whose reaction torque tips the stance, so it moves only where the arm
+        # cannot reach.
         self._posture_w = np.full(NUM_JOINTS, self._cfg.ik_posture_weight)
         self._posture_w[12:15] *= self._cfg.ik_waist_weight_scale
         self._q_ready = self._solve_ready_posture()
@@ -206,6 +211,15 @@ class ModelBasedStriker(LeafSystem):
             raise RuntimeError(f"striker: ready posture unreachable ({r.info})")
         return np.clip(r.q[self._q_idx], self._q_lo, self._q_hi)
 
+    def restart(self, context) -> None:
+        """Reset the striker's state in ``context`` as at start-up, from the context's time:
+        no plan, balance offset 0, the home -> ready move (for benches that stand a fallen
+        robot up again between serves; the rally diagram never does)."""
+        t = context.get_time()
+        traj, dtraj = _move(self._q_home, self._q_ready, t, t + self._cfg.ready_transition_s)
+        context.SetAbstractState(self._plan_index, StrikePlan(traj, dtraj))
+        context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
+
     # ---- outputs -------------------------------------------------------------------------
     def plan(self, context) -> StrikePlan:
         """The current plan in ``context`` (for tests and logging)."""
@@ -220,10 +234,11 @@ class ModelBasedStriker(LeafSystem):
 
     def _calc_desired_state(self, context, output) -> None:
         q, v = self._command_at(self.plan(context), context.get_time())
-        q = q.copy()
-        q[self._ankle_pitch_cols] += context.get_discrete_state(self._ankle_index).GetAtIndex(0)
-        q_c = np.clip(q, self._q_lo, self._q_hi)
-        v = np.where(q_c != q, 0.0, v)  # a clipped target does not keep moving into the limit
+        if self._cfg.balance_gain > 0.0:
+            q = q.copy()
+            q[self._ankle_pitch_cols] += context.get_discrete_state(self._ankle_index)[0]
+        q_c = np.minimum(np.maximum(q, self._q_lo), self._q_hi)
+        v = v * (q_c == q)  # a clipped target does not keep moving into the limit
         output.SetFromVector(np.concatenate([q_c, v]))
 
     # ---- balance -------------------------------------------------------------------------
@@ -348,15 +363,38 @@ class ModelBasedStriker(LeafSystem):
         q_hit = q_hit_full[self._q_idx]
 
         t_hit_cmd = t_s - c.timing_lead_s
-        k0, k_w, k_h, k_f, k_r = sp.swing_knots(t, t_hit_cmd, c.swing_duration_s, c.prepare_min_s,
-                                                c.follow_through_s, c.recover_s)  # fmt: skip
-        q_w = self._clip(q_hit - qd_hit * (k_h - k_w) / 2.0)
-        q_f = self._clip(q_hit + qd_hit * (k_f - k_h) / 2.0)
-        breaks = [k0, k_w, k_h, k_f, k_r]
-        Q = np.column_stack([q_now, q_w, q_hit, q_f, self._q_ready])
-        Qd = np.column_stack([qd_now, np.zeros(NUM_JOINTS), qd_hit, np.zeros(NUM_JOINTS),
-                              np.zeros(NUM_JOINTS)])  # fmt: skip
+        # The swing is one cubic from rest at the ready posture (reached first, if there is
+        # time) to the hit state (q_hit, qd_hit) over swing_duration_s: it winds up by itself
+        # where the hit velocity needs it (a cubic with end slope v over T backs off by up to
+        # ~0.15 v T), with no separate wind-up posture far from ready (those preparation sweeps,
+        # tried first, spun the robot on its soles).
+        k0, k_h = t, t_hit_cmd
+        k_f, k_r = k_h + c.follow_through_s, k_h + c.follow_through_s + c.recover_s
+        k_w = k_h - c.swing_duration_s
+        q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
+        Z = np.zeros(NUM_JOINTS)
+        if k_w > k0 + c.prepare_min_s:
+            breaks = [k0, k_w, k_h, k_f, k_r]
+            Q = np.column_stack([q_now, self._q_ready, q_hit, q_f, self._q_ready])
+            Qd = np.column_stack([qd_now, Z, qd_hit, Z, Z])
+        else:
+            breaks = [k0, k_h, k_f, k_r]
+            Q = np.column_stack([q_now, q_hit, q_f, self._q_ready])
+            Qd = np.column_stack([qd_now, qd_hit, Z, Z])
         traj = PiecewisePolynomial.CubicHermite(breaks, Q, Qd)
+        # Gate: the approach (up to 0.1 s before the hit) must stay below max_prep_speed_radps.
+        dtraj = traj.MakeDerivative(1)
+        ts = np.linspace(k0, max(k0, k_h - 0.1), 16)
+        prep_speed = float(max(np.max(np.abs(dtraj.value(tt))) for tt in ts))
+        if prep_speed > c.max_prep_speed_radps:
+            t_end = t + max(c.recover_s, 1e-2)
+            traj = PiecewisePolynomial.CubicHermite(
+                [t, t_end], np.column_stack([q_now, self._q_ready]),
+                np.column_stack([qd_now, np.zeros(NUM_JOINTS)]))  # fmt: skip
+            common["plan_wall_s"] += time.perf_counter() - wall0
+            return StrikePlan(traj=traj, dtraj=traj.MakeDerivative(1), t_hit_s=t_hit_cmd,
+                              ik_info=dict(best.info, prep_speed_radps=prep_speed), swing=False,
+                              **common)  # fmt: skip
         common["plan_wall_s"] += time.perf_counter() - wall0
         return StrikePlan(traj=traj, dtraj=traj.MakeDerivative(1), t_hit_s=t_hit_cmd, face=face,
                           n_hit_W=n_ik, v_racket_W_mps=v_racket, ik_success=bool(best.success),

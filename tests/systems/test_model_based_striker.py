@@ -63,16 +63,16 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     sim = Simulator(striker, ctx)
     sim.AdvanceTo(1.0)
     assert striker.plan(ctx).n_plans == 0
-    # A valid one 0.8 s ahead, in front of the right shoulder: one plan, timed for the crossing.
+    # A valid one 1.2 s ahead, in front of the right shoulder: one plan, timed for the crossing.
     base = np.asarray(cfg.robot.base_xy_m)
     p_cross = [base[0] + 0.35, base[1] - 0.25, 1.35]
-    striker.GetInputPort("predicted_crossing").FixValue(ctx, [1.8, *p_cross, 1.0])
+    striker.GetInputPort("predicted_crossing").FixValue(ctx, [2.2, *p_cross, 1.0])
     sim.AdvanceTo(1.01)
     plan = striker.plan(ctx)
-    assert plan.n_plans == 1 and plan.face == "forehand"
-    assert plan.t_hit_s == pytest.approx(1.8 - cfg.striker.timing_lead_s)
-    assert plan.ik_info["position_error_m"] < 0.03
-    for t in np.linspace(1.0, 3.5, 60):
+    assert plan.n_plans == 1 and plan.swing and plan.face == "forehand"
+    assert plan.t_hit_s == pytest.approx(2.2 - cfg.striker.timing_lead_s)
+    assert plan.ik_info["position_error_m"] <= cfg.striker.max_ik_error_m
+    for t in np.linspace(1.0, 4.5, 70):
         ctx.SetTime(t)
         out = striker.GetOutputPort("desired_state").Eval(ctx)
         assert np.all(np.isfinite(out))

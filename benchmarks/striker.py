@@ -1,0 +1,78 @@
+"""Model-based striker: stance, per-call cost, and SR over 100 serves on the striker bench.
+
+1. stance: the G1 standing 10 s (1 kHz SAP) with the striker's stance gains, and with the
+   table's 10 Hz PD gains (the control case): pelvis height at the end.
+2. cost: the striker's ``desired_state`` output (evaluated by the plant every 1 ms step) and one
+   re-plan (return solve + impact inversion + arm IK), wall time per call.
+3. SR: 100 serves of the default distribution (``ServeMachine``'s sampler and schedule, seed 0)
+   on ``hb_drake.control.striker_harness`` (oracle crossing: a perfect estimator, 0.1 s after
+   launch; hits scored with the shared string-bed model); SR / SR-F / SR-B / SR-J, falls, and
+   the bench's real-time factor.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from benchmarks.registry import Figure, benchmark
+
+N_SERVES = 100
+
+
+def _stance_height(config, seconds: float) -> float:
+    from hb_drake.control.striker_harness import build_bench
+
+    bench = build_bench(config, [])
+    bench.simulator.AdvanceTo(seconds)
+    pc = bench.plant.GetMyContextFromRoot(bench.simulator.get_context())
+    return float(bench.plant.EvalBodyPoseInWorld(pc, bench.handles.pelvis).translation()[2])
+
+
+@benchmark("striker")
+def run() -> list[Figure]:
+    from hb_drake.config import load_config
+    from hb_drake.control.striker_harness import build_bench, make_serves, run_bench
+
+    cfg = load_config()
+    figs = []
+    figs.append(Figure("stance: pelvis z after 10 s, stance gains", _stance_height(cfg, 10.0), "m",
+                       "standing: 0.784 m"))  # fmt: skip
+    soft = load_config(overrides={"striker": {"leg_kp_scale": 1.0, "leg_kd_scale": 1.0,
+                                              "waist_kp_scale": 1.0, "waist_kd_scale": 1.0}})
+    figs.append(Figure("stance: pelvis z after 10 s, table 10 Hz PD gains",
+                       _stance_height(soft, 10.0), "m", "control case"))  # fmt: skip
+
+    # Per-call cost of the output (fixed inputs, a plan in progress).
+    bench = build_bench(cfg, [])
+    st = bench.striker
+    ctx = st.CreateDefaultContext()
+    pc = bench.plant.GetMyContextFromRoot(bench.simulator.get_context())
+    x = bench.plant.GetPositionsAndVelocities(pc, bench.handles.model_instance)
+    st.GetInputPort("robot_state").FixValue(ctx, x)
+    st.GetInputPort("predicted_crossing").FixValue(ctx, [np.nan] * 4 + [0.0])
+    out = st.AllocateOutput()
+    n = 3000
+    t0 = time.perf_counter()
+    for i in range(n):
+        ctx.SetTime(0.2 + i * 1e-4)
+        st.CalcOutput(ctx, out)
+    us = (time.perf_counter() - t0) / n * 1e6
+    figs.append(Figure("desired_state output calc", us, "us/call", "1 call per 1 ms plant step"))
+
+    serves = make_serves(cfg, N_SERVES, seed=0)
+    res = run_bench(build_bench(cfg, serves), cfg, progress=True)
+    figs += [
+        Figure("bench SR (oracle crossing)", res["sr"], "", f"{N_SERVES} serves, seed 0"),
+        Figure("bench SR-F", res["sr_f"], ""), Figure("bench SR-B", res["sr_b"], ""),
+        Figure("bench SR-J", res["sr_j"], ""),
+        Figure("bench hits", res["hits"], "serves"),
+        Figure("bench falls", res["falls"], "serves"),
+        Figure("plans (IK re-plans) per serve", res["plans"] / N_SERVES, ""),
+        Figure("wall time per plan", 1e3 * res["plan_wall_s"] / max(res["plans"], 1), "ms",
+               "return solve + impact inversion + arm IK (1-6 SNOPT solves)"),
+        Figure("bench real-time factor", res["real_time_factor"], "x",
+               "plant + striker + oracle, no estimator/referee"),
+    ]
+    return figs
