@@ -192,8 +192,8 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
         planner = PlannerPolicy(plant, robot, Path(d) / "pl.npz", config.sim)
     pctx = plant.CreateDefaultContext()
     set_home_state(plant, pctx, robot)
-    states = [plant.GetPositionsAndVelocities(pctx, robot.model_instance) + rng.normal(size=84) * 1e-3
-              for _ in range(2)]  # fmt: skip
+    x0 = plant.GetPositionsAndVelocities(pctx, robot.model_instance)
+    states = [x0 + rng.normal(size=x0.shape) * 1e-3 for _ in range(2)]
     ctx = low.CreateDefaultContext()
     low.GetInputPort("z").FixValue(ctx, np.zeros(8))
     t0 = time.perf_counter()

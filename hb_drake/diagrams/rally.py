@@ -172,7 +172,8 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     # Shuttle forces: drag + string-bed impulse -> the plant.
     _connect_aerodynamics(builder, plant, robot, serve_machine, aero)
     builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
-    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"), impact.GetInputPort("drag_k_per_m"))
+    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"),
+                    impact.GetInputPort("drag_k_per_m"))  # fmt: skip
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     impact.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(aero.GetOutputPort("spatial_forces"), mux.get_input_port(0))
@@ -184,7 +185,8 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     handles = RallyHandles(config=config, plant=plant, scene_graph=scene_graph, robot=robot,
                            layout=layout, serve_machine=serve_machine, aerodynamics=aero,
                            impact=impact, estimator=estimator, referee=referee,
-                           policy_name=MODEL_BASED if low_path is None else str(policy))  # fmt: skip
+                           policy_name=MODEL_BASED if low_path is None
+                           else str(policy))  # fmt: skip
     if low_path is None:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
@@ -253,7 +255,8 @@ def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, re
                     referee.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(plant.get_contact_results_output_port(),
                     referee.GetInputPort("contact_results"))  # fmt: skip
-    builder.Connect(serve_machine.GetOutputPort("serve_record"), referee.GetInputPort("serve_record"))
+    builder.Connect(serve_machine.GetOutputPort("serve_record"),
+                    referee.GetInputPort("serve_record"))  # fmt: skip
     builder.Connect(impact.GetOutputPort("hit"), referee.GetInputPort("racket_hit"))
 
 

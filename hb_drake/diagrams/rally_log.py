@@ -192,7 +192,9 @@ def _npy_prefix(buf: bytes) -> np.ndarray | None:
         return None
     row = dtype.itemsize * int(np.prod(shape[1:], dtype=np.int64)) if shape else dtype.itemsize
     if not shape:
-        return np.frombuffer(buf[start:start + row], dtype=dtype).reshape(()) if len(buf) >= start + row else None
+        if len(buf) < start + row:
+            return None
+        return np.frombuffer(buf[start:start + row], dtype=dtype).reshape(())
     n = min(shape[0], (len(buf) - start) // row) if row else shape[0]
     return np.frombuffer(buf[start:start + n * row], dtype=dtype).reshape((n, *shape[1:])).copy()
 
@@ -216,7 +218,8 @@ def _salvage(path: Path, error: Exception) -> tuple[dict[str, np.ndarray], str]:
         if size == 0xFFFFFFFF:  # zip64: the sizes are in the extra field (id 0x0001)
             i = 0
             while i + 4 <= len(extra):
-                hid, hsz = int.from_bytes(extra[i:i + 2], "little"), int.from_bytes(extra[i + 2:i + 4], "little")
+                hid = int.from_bytes(extra[i:i + 2], "little")
+                hsz = int.from_bytes(extra[i + 2:i + 4], "little")
                 if hid == 1:
                     size = int.from_bytes(extra[i + 12:i + 20], "little")
                     break

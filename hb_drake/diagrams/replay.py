@@ -339,7 +339,8 @@ def render_plots(log: dict, out_dir: Path, kin: _Kinematics, extent: str) -> dic
     names = log["q_names"].tolist()
     pelvis = log["q"][:, [names.index(f"pelvis_{c}") for c in "xyz"]]
     fig, axs = plt.subplots(3, 1, figsize=(9, 9))
-    for ax, (a, b), lab in ((axs[0], (0, 2), "side view (x-z)"), (axs[1], (0, 1), "top view (x-y)")):
+    for ax, (a, b), lab in ((axs[0], (0, 2), "side view (x-z)"),
+                            (axs[1], (0, 1), "top view (x-y)")):  # fmt: skip
         ax.plot(sp[:, a], sp[:, b], "-", color="k", lw=1, label="true")
         ax.plot(est[:, a], est[:, b], ".", color="tab:orange", ms=2, label="estimate")
         ax.plot(log["pred_cross_p"][valid, a], log["pred_cross_p"][valid, b], "x",

@@ -58,7 +58,8 @@ class CheckpointMismatch(CheckpointError):
         self.path = str(path)
         self.differences = tuple(differences)
         lines = "\n  - ".join(self.differences)
-        super().__init__(f"{path}: checkpoint refused, it does not match this runtime:\n  - {lines}")
+        super().__init__(f"{path}: checkpoint refused, it does not match this runtime:"
+                         f"\n  - {lines}")
 
 
 @dataclass(frozen=True)
@@ -169,8 +170,8 @@ class PolicyCheckpoint:
 
     def __post_init__(self):
         n = len(self.arch.layer_shapes()) // 2
-        layers = [(np.ascontiguousarray(self.params[f"{2 * i}.weight"]), self.params[f"{2 * i}.bias"])
-                  for i in range(n)]  # fmt: skip
+        layers = [(np.ascontiguousarray(self.params[f"{2 * i}.weight"]),
+                   self.params[f"{2 * i}.bias"]) for i in range(n)]  # fmt: skip
         object.__setattr__(self, "_layers", layers)
         object.__setattr__(self, "_act", _np_activation(self.arch.activation))
         object.__setattr__(self, "_out_act", _np_activation(self.arch.output_activation))

@@ -27,8 +27,10 @@ from hb_drake.systems.policy_io import LATENT_DIM, RobotTerms, load_for_runtime
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 LOW_LEVEL_GROUPS = ("z", "last_action", *ROBOT_STATE_GROUPS)
-_A, _Q, _Z = slice(0, NUM_JOINTS), slice(NUM_JOINTS, 2 * NUM_JOINTS), slice(2 * NUM_JOINTS,
-                                                                            2 * NUM_JOINTS + LATENT_DIM)
+# Discrete state layout: last raw action, joint targets q_d, the z used.
+_A = slice(0, NUM_JOINTS)
+_Q = slice(NUM_JOINTS, 2 * NUM_JOINTS)
+_Z = slice(2 * NUM_JOINTS, 2 * NUM_JOINTS + LATENT_DIM)
 
 
 class LowLevelPolicy(LeafSystem):

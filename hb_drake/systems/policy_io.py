@@ -20,7 +20,8 @@ LATENT_DIM = 8
 
 
 def load_for_runtime(checkpoint: PolicyCheckpoint | str, *, kind: str, sim_cfg,
-                     allowed_groups: Iterable[str], output_dim: int) -> PolicyCheckpoint:  # fmt: skip
+                     allowed_groups: Iterable[str],
+                     output_dim: int) -> PolicyCheckpoint:  # fmt: skip
     """Load (or take) a checkpoint and refuse it unless it fits this runtime.
 
     Checked: kind, format version, joint order (JOINT_NAMES), policy and physics rates (the

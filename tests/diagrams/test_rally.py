@@ -105,7 +105,8 @@ def _checkpoint_dir(path, rate=50.0, with_planner=True):
         return {"arch": {"input_dim": n_in, "output_dim": n_out, "hidden_dims": [16],
                          "activation": "elu", "output_activation": "identity"},
                 "state_dict": {"0.weight": rng.normal(size=(16, n_in)) * 0.1,
-                               "0.bias": np.zeros(16), "2.weight": rng.normal(size=(n_out, 16)) * 0.1,
+                               "0.bias": np.zeros(16),
+                               "2.weight": rng.normal(size=(n_out, 16)) * 0.1,
                                "2.bias": np.zeros(n_out)}}  # fmt: skip
 
     common = dict(joint_names=JOINT_NAMES, policy_rate_hz=rate, physics_rate_hz=1000.0,
@@ -123,7 +124,8 @@ def _checkpoint_dir(path, rate=50.0, with_planner=True):
 
 def test_learned_policy_stack_runs_and_logs_z(tmp_path):
     ck = _checkpoint_dir(tmp_path / "ck")
-    cfg = load_config(overrides={"serve": {"interval_range_s": [0.3, 0.3]}, "rally": {"tail_s": 0.2}})
+    cfg = load_config(overrides={"serve": {"interval_range_s": [0.3, 0.3]},
+                                 "rally": {"tail_s": 0.2}})  # fmt: skip
     res = run_rally(cfg, serves=1, policy=str(ck), out_dir=tmp_path / "run", progress=False,
                     render=False)  # fmt: skip
     log = load_rally_log(res.log_path)
@@ -138,7 +140,8 @@ def test_learned_policy_stack_runs_and_logs_z(tmp_path):
 
 def test_bad_checkpoint_is_refused_clearly(tmp_path, capsys):
     ck = _checkpoint_dir(tmp_path / "ck", rate=100.0, with_planner=False)
-    with pytest.raises(CheckpointMismatch, match=r"policy_rate_hz: checkpoint 100.0 Hz, runtime 50.0 Hz"):
+    with pytest.raises(CheckpointMismatch,
+                       match=r"policy_rate_hz: checkpoint 100.0 Hz, runtime 50.0 Hz"):
         build_rally_diagram(load_config(), policy=str(ck))
     assert main(["--policy", str(ck), "--serves", "1", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err

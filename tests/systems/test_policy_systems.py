@@ -106,10 +106,12 @@ def test_planner_output_z(drake_plant, tmp_path):
 def test_mismatched_checkpoints_are_refused(drake_plant, tmp_path):
     plant, _, handles, _ = drake_plant
     _ckpt(tmp_path / "fast.npz", "low_level", ("z", "joint_pos"), 29, rate=100.0)
-    with pytest.raises(CheckpointMismatch, match=r"policy_rate_hz: checkpoint 100.0 Hz, runtime 50.0"):
+    with pytest.raises(CheckpointMismatch,
+                       match=r"policy_rate_hz: checkpoint 100.0 Hz, runtime 50.0"):
         LowLevelPolicy(plant, handles, tmp_path / "fast.npz", CFG.sim)
     _ckpt(tmp_path / "pl.npz", "planner", ("planner_obs",), 8)
-    with pytest.raises(CheckpointMismatch, match="kind: checkpoint is 'planner', runtime needs 'low_level'"):
+    with pytest.raises(CheckpointMismatch,
+                       match="kind: checkpoint is 'planner', runtime needs 'low_level'"):
         LowLevelPolicy(plant, handles, tmp_path / "pl.npz", CFG.sim)
     _ckpt(tmp_path / "pl2.npz", "planner", ("planner_obs", "last_action"), 8)
     with pytest.raises(CheckpointMismatch, match="can read only groups"):
