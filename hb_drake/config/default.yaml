@@ -57,14 +57,14 @@ striker:
   arm_kd_scale: 5.0
   planning_rate_hz: 50.0
   swing_duration_s: 0.60
-  follow_through_s: 0.60
-  recover_s: 1.00
+  follow_through_s: 0.80
+  recover_s: 1.50
   prepare_min_s: 0.30
   timing_lead_s: 0.0
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.3
   net_clearance_m: 0.2
-  max_racket_speed_mps: 4.0
+  max_racket_speed_mps: 3.5
   ik_position_tol_m: 0.01
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
@@ -75,7 +75,7 @@ striker:
   replan_min_interval_s: 0.1
   hit_height_range_m: [0.7, 1.9]
   max_ik_error_m: 0.06
-  max_prep_speed_radps: 8.0
+  max_prep_speed_radps: 6.0
   max_normal_error_deg: 35.0
   backhand_y_offset_m: 0.10
   balance_rate_hz: 200.0
