@@ -16,9 +16,11 @@ From the estimator's predicted crossing it plans a stroke and streams PD joint t
      ``max_ik_error_m`` or the wanted normal by more than ``max_normal_error_deg``, or when the
      crossing is outside ``hit_height_range_m`` (the jump branch's 2.0-2.3 m balls);
   4. hit joint velocity q̇_h = weighted pseudo-inverse of the racket-centre Jacobian (waist and
-     right arm) times the racket velocity; a wind-up posture q_h - q̇_h T/2 so that the swing
-     (C1 cubic Hermite, constant acceleration from rest) arrives at the hit time with q̇_h;
-     a follow-through and a return to the home posture.
+     right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
+     at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
+     by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
+     posture (``recover_s``); no swing if the approach needs joint speeds above
+     ``max_prep_speed_radps``.
 
 Timing: the plan (abstract state) is updated by a periodic unrestricted update at
 ``striker.planning_rate_hz`` (50 Hz); IK runs only when the plan changes (a new serve, or the
