@@ -30,7 +30,6 @@ import dataclasses
 import io
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ import numpy as np
 import torch
 import yaml
 
+from hb_drake.atomic_file import atomic_write
 from hb_drake.config import ConfigError
 from hb_drake.models import JOINT_NAMES
 from rsl_rl.runners import OnPolicyRunner
@@ -118,17 +118,8 @@ class Stage1Runner(OnPolicyRunner):
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = {"layout": self.layout, "config": self.config_dict, **(infos or {})}
         path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                torch.save(saved, f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_write(path) as f:
+            torch.save(saved, f)
         for old in checkpoints(path.parent)[:-KEEP_CHECKPOINTS]:
             old.unlink()
 

@@ -43,13 +43,13 @@ serve and on every exit path.
 from __future__ import annotations
 
 import ast
-import os
-import tempfile
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+
+from hb_drake.atomic_file import atomic_write
 
 SERIES_KEYS = ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p", "estimate_v",
                "pred_cross_t", "pred_cross_p", "pred_valid", "racket_p", "racket_R",
@@ -75,18 +75,8 @@ class RallyLogError(ValueError):
 
 
 def _atomic_savez(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path) as f:
+        np.savez(f, **arrays)
 
 
 class RallyLogWriter:

@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from hb_drake.atomic_file import atomic_write
 from hb_drake.models.court import CourtGeometry
 from hb_drake.models.robot_table import JOINT_NAMES, RobotTable
 
@@ -151,10 +152,8 @@ def write_cached(text: str, stem: str) -> Path:
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     path = cache_dir() / f"{stem}-{digest}.xml"
     if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        with atomic_write(path, "w") as f:
+            f.write(text)
     return path
 
 

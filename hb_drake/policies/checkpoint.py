@@ -30,7 +30,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -38,6 +37,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hb_drake.atomic_file import atomic_write
 
 FORMAT_NAME = "hb_drake.policy_checkpoint"
 FORMAT_VERSION = 1
@@ -360,18 +361,8 @@ def save_policy_checkpoint(path: str | Path, *, kind: str, network, obs_names: S
               **{n: ck[n] for n in ("obs_mean", "obs_std", "action_scale", "action_offset")},
               **{f"param/{k}": v for k, v in params.items()}}  # fmt: skip
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path) as f:
+        np.savez(f, **arrays)
     return path
 
 

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hb_drake.atomic_file import atomic_write
+
 MODES = ("standing", "jump")
 FACE_CODES = {"none": 0, "forehand": 1, "backhand": 2}
 # Bump when the meaning of a cached map changes (solver strategy, constraints).
@@ -98,17 +100,14 @@ class ReachabilityMap:
 
     def save_npz(self, path: Path) -> None:
         """Write the raw grid (atomically)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = dict(x_m=self.x_m, y_m=self.y_m, z_m=self.z_m, key=np.array(self.key),
                       meta_json=np.array(json.dumps(self.meta)))  # fmt: skip
         for m in self.reachable:
             arrays[f"reachable_{m}"] = self.reachable[m]
             arrays[f"face_{m}"] = self.face[m]
             arrays[f"solve_time_s_{m}"] = self.solve_time_s[m]
-        tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
-        np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, path)
+        with atomic_write(path) as f:
+            np.savez_compressed(f, **arrays)
 
     @classmethod
     def load_npz(cls, path: Path) -> ReachabilityMap:

@@ -9,11 +9,11 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
+from hb_drake.atomic_file import atomic_write
 from hb_drake.verification.reachability import cache_root
 
 _FIELDS = ("t_s", "p0_C_m", "v0_C_mps", "k_per_m", "target_p_C_m", "flight_time_s", "needs_jump",
@@ -79,8 +79,6 @@ def cached_serves(config, num_serves: int, *, use_cache: bool = True, pool=None)
         proto = next((v for v in vals if v is not None), 0.0)
         fill = np.zeros_like(np.asarray(proto, dtype=float))
         arrays[f] = np.array([np.asarray(v, float) if v is not None else fill for v in vals])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    with atomic_write(path) as f:
+        np.savez(f, **arrays)
     return recs, False
