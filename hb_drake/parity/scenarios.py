@@ -44,6 +44,22 @@ def _sync(dk, mj, smap) -> None:
                             dk.plant.num_positions())  # fmt: skip
 
 
+def _step_until_hit(dk, mj, sim, step_indices, dt_s: float):
+    """Step both engines over ``step_indices``; return each engine's shuttle velocity (m/s,
+    world) right after its first racket hit, None for an engine that saw none."""
+    v_dk = v_mj = None
+    for i in step_indices:
+        sim.AdvanceTo(i * dt_s)
+        n_mj = len(mj.hits)
+        mj.step()
+        if v_dk is None and dk.hit().count >= 1:
+            v_dk = dk.plant.EvalBodySpatialVelocityInWorld(
+                dk.plant_context, dk.handles.shuttle).translational().copy()
+        if v_mj is None and len(mj.hits) > n_mj:
+            v_mj = mj.shuttle_p_v()[1]
+    return v_dk, v_mj
+
+
 def _angle_deg(a, b) -> float:
     c = float(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)))
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
@@ -123,16 +139,7 @@ def impact(config, closing_speed_mps: float, incidence_deg: float, side: float =
     set_drake_shuttle(dk, p0, v_W)
     _sync(dk, mj, smap)
     sim = drake_simulator(dk)
-    v_dk = v_mj = None
-    for i in range(1, steps + 1):
-        sim.AdvanceTo(i * config.sim.time_step_s)
-        n_mj = len(mj.hits)
-        mj.step()
-        if v_dk is None and dk.hit().count >= 1:
-            v_dk = dk.plant.EvalBodySpatialVelocityInWorld(
-                dk.plant_context, dk.handles.shuttle).translational().copy()
-        if v_mj is None and len(mj.hits) > n_mj:
-            v_mj = mj.shuttle_p_v()[1]
+    v_dk, v_mj = _step_until_hit(dk, mj, sim, range(1, steps + 1), config.sim.time_step_s)
     if v_dk is None or v_mj is None:
         raise RuntimeError(f"no hit at {closing_speed_mps} m/s, {incidence_deg} deg "
                            f"(drake {v_dk is not None}, mujoco {v_mj is not None})")  # fmt: skip
@@ -362,16 +369,8 @@ def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
     mj.data.qvel[d:d + 6] = np.concatenate([v_S, np.zeros(3)])
     mujoco.mj_forward(mj.model, mj.data)  # kinematics of the current state for the figure
     speed_mj = float(np.linalg.norm(mj.racket_pose_vel()[3]))
-    v_dk = v_mj = None
-    for i in range(n_launch + 1, n_launch + 2 * lead_steps + 3):
-        sim.AdvanceTo(i * dt)
-        n_mj = len(mj.hits)
-        mj.step()
-        if v_dk is None and dk.hit().count >= 1:
-            v_dk = dk.plant.EvalBodySpatialVelocityInWorld(
-                dk.plant_context, dk.handles.shuttle).translational().copy()
-        if v_mj is None and len(mj.hits) > n_mj:
-            v_mj = mj.shuttle_p_v()[1]
+    v_dk, v_mj = _step_until_hit(dk, mj, sim,
+                                 range(n_launch + 1, n_launch + 2 * lead_steps + 3), dt)
     if v_dk is None or v_mj is None:
         raise RuntimeError(f"swing impact missed (drake {v_dk is not None}, "
                            f"mujoco {v_mj is not None})")  # fmt: skip
