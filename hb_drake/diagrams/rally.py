@@ -240,8 +240,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
 
 def _connect_aerodynamics(builder, plant, robot, serve_machine, aero) -> None:
     # k follows the current serve's shuttle (the machine's output), per A's ShuttleAerodynamics.
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    # v_WS from the instance state vector: the same numbers as the all-body velocity list,
+    # ~10x cheaper to read from Python.
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    aero.GetInputPort("instance_state"))  # fmt: skip
     builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"), aero.GetInputPort("drag_k_per_m"))
 
 
@@ -250,9 +252,9 @@ def _connect_estimator(builder, plant, robot, estimator) -> None:
 
 
 def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee) -> None:
-    builder.Connect(plant.get_body_poses_output_port(), referee.GetInputPort("body_poses"))
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    referee.GetInputPort("body_spatial_velocities"))  # fmt: skip
+    # Shuttle p / v and pelvis height from the instance state (same numbers as the body ports).
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    referee.GetInputPort("instance_state"))  # fmt: skip
     builder.Connect(plant.get_contact_results_output_port(),
                     referee.GetInputPort("contact_results"))  # fmt: skip
     builder.Connect(serve_machine.GetOutputPort("serve_record"),

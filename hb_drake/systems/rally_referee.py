@@ -30,6 +30,7 @@ Metrics (``metrics`` port, ``compute_metrics``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -43,6 +44,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.drag import rk4_step
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
+from hb_drake.systems.robot_state_layout import RobotStateLayout
 from hb_drake.systems.serve_machine import SERVE_RECORD_SIZE, ServeRecordView
 
 STREAK_CAP = 10
@@ -167,6 +169,12 @@ class RallyReferee(LeafSystem):
         serve_record (14): ServeMachine's ``serve_record`` (a new serve_index starts a serve).
         racket_hit (19): RacketImpact's ``hit`` (latched; a new ``count`` is a new hit;
             ``side`` +1 forehand face).
+        instance_state (optional, [q_i, v_i] of the robot's model instance):
+            ``plant.get_state_output_port(handles.model_instance)``. When connected, the shuttle
+            position / velocity and the pelvis height are read from it (the same numbers as the
+            body ports give, see ``RobotStateLayout``) and ``body_poses`` /
+            ``body_spatial_velocities`` may stay unconnected: reading the all-body lists from
+            Python costs ~30-46 us per Eval, this vector ~5 us.
 
     Output ports:
         outcomes (abstract list[ServeOutcome]): every judged serve, in order.
@@ -219,6 +227,11 @@ class RallyReferee(LeafSystem):
                                                        AbstractValue.Make(ContactResults()))
         self._serve = self.DeclareVectorInputPort("serve_record", SERVE_RECORD_SIZE)
         self._hit = self.DeclareVectorInputPort("racket_hit", len(RACKET_HIT_FIELDS))
+        layout = RobotStateLayout.from_plant(plant, handles)
+        self._x_shuttle_p = [int(i) for i in layout.shuttle_p_W]
+        self._x_shuttle_v = [int(i) for i in layout.shuttle_v_W]
+        self._x_pelvis_z = int(layout.p_WB[2])
+        self._instance_state = self.DeclareVectorInputPort("instance_state", layout.state_size)
         x0 = _TrackView(np.zeros(len(_TrackView.get_fields())))
         x0.serve_index = -1
         self._track = self.DeclareDiscreteState(x0[:])
@@ -284,10 +297,16 @@ class RallyReferee(LeafSystem):
         # (no copy of the whole table per update).
         table = discrete_state.get_mutable_value(self._table).reshape(self._cap, _NO)
         t = context.get_time()
-        poses = self._poses.Eval(context)
-        p = np.asarray(poses[self._shuttle].translation())
-        v = np.asarray(self._velocities.Eval(context)[self._shuttle].translational())
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
+        if self._instance_state.HasValue(context):
+            x = self._instance_state.Eval(context)
+            p, v = x[self._x_shuttle_p], x[self._x_shuttle_v]
+            pelvis_z = float(x[self._x_pelvis_z])
+        else:
+            poses = self._poses.Eval(context)
+            p = np.asarray(poses[self._shuttle].translation())
+            v = np.asarray(self._velocities.Eval(context)[self._shuttle].translational())
+            pelvis_z = float(poses[self._pelvis].translation()[2])
+        if not all(math.isfinite(c) for c in (*p, *v)):
             raise ValueError(f"RallyReferee: non-finite shuttle state at t={t:.4f} s: p={p}, v={v}")
         serve = ServeRecordView(self._serve.Eval(context))
         hit = RacketHit(self._hit.Eval(context))
@@ -306,7 +325,7 @@ class RallyReferee(LeafSystem):
 
         feet, other = floor_contacts(self._contacts.Eval(context), self._geometry_body,
                                      self._world, self._feet, self._robot, self._floor_h)
-        fallen = poses[self._pelvis].translation()[2] < self._pelvis_min or other
+        fallen = pelvis_z < self._pelvis_min or other
         if fallen and s.fallen < 0.5:
             s.falls += 1
             s.fell = 1.0 if s.phase != _IDLE else s.fell

@@ -24,6 +24,17 @@ def _local(plant: MultibodyPlant, instance, full_index: np.ndarray, positions: b
     return np.array([where[int(j)] for j in np.atleast_1d(full_index)], dtype=np.intp)
 
 
+def free_body_state_indices(plant: MultibodyPlant, body) -> tuple[np.ndarray, np.ndarray]:
+    """Where a quaternion free body's position p_WB (3) and linear velocity v_WB_W (3) sit in
+    its model instance's state vector ``[q_i, v_i]`` (its joint's q = [quat (4), p (3)],
+    v = [w (3), v (3)], both in W)."""
+    inst = body.model_instance()
+    q0, v0 = body.floating_positions_start(), body.floating_velocities_start_in_v()
+    q_local = _local(plant, inst, np.arange(q0, q0 + 7), True)
+    v_local = _local(plant, inst, np.arange(v0, v0 + 6), False)
+    return q_local[4:7], plant.num_positions(inst) + v_local[3:6]
+
+
 @dataclass(frozen=True)
 class RobotStateLayout:
     """Index arrays into an instance state vector ``x = [q_i, v_i]``.
@@ -35,6 +46,9 @@ class RobotStateLayout:
         joint_q, joint_v: the 29 joints (JOINT_NAMES order) in x.
         robot_q, robot_v: every robot (non-shuttle) position / velocity, in q_i order, in x.
         robot_q_names: names of ``robot_q`` (for logs).
+        shuttle_p_W, shuttle_v_W: the shuttle free body's position / linear velocity (in W)
+            in x: exactly its ``body_poses`` translation / ``body_spatial_velocities``
+            translational part (the floating joint's frames are W and the body frame).
     """
 
     quat_wxyz: np.ndarray
@@ -47,6 +61,8 @@ class RobotStateLayout:
     robot_v: np.ndarray
     robot_q_names: tuple[str, ...]
     state_size: int
+    shuttle_p_W: np.ndarray
+    shuttle_v_W: np.ndarray
 
     @staticmethod
     def from_plant(plant: MultibodyPlant, handles: G1PlantHandles) -> RobotStateLayout:
@@ -62,6 +78,7 @@ class RobotStateLayout:
         sv = handles.shuttle.floating_velocities_start_in_v()
         shuttle_q = set(_local(plant, inst, np.arange(sq, sq + 7), True).tolist())
         shuttle_v = set(_local(plant, inst, np.arange(sv, sv + 6), False).tolist())
+        shuttle_p_W, shuttle_v_W = free_body_state_indices(plant, handles.shuttle)
         robot_q = np.array([i for i in range(nq) if i not in shuttle_q], dtype=np.intp)
         robot_v = np.array([i for i in range(plant.num_velocities(inst)) if i not in shuttle_v],
                            dtype=np.intp)  # fmt: skip
@@ -70,4 +87,5 @@ class RobotStateLayout:
             quat_wxyz=q_base[:4], p_WB=q_base[4:7], w_WB_W=nq + v_base[:3],
             v_WB_W=nq + v_base[3:6], joint_q=jq, joint_v=nq + jv, robot_q=robot_q,
             robot_v=nq + robot_v, robot_q_names=tuple(names[i] for i in robot_q),
-            state_size=nq + plant.num_velocities(inst))  # fmt: skip
+            state_size=nq + plant.num_velocities(inst), shuttle_p_W=shuttle_p_W,
+            shuttle_v_W=shuttle_v_W)  # fmt: skip

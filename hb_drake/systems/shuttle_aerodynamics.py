@@ -20,6 +20,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.drag import drag_force_N
+from hb_drake.systems.robot_state_layout import free_body_state_indices
 
 
 class ShuttleAerodynamics(LeafSystem):
@@ -29,6 +30,10 @@ class ShuttleAerodynamics(LeafSystem):
         body_spatial_velocities (abstract, list[SpatialVelocity]):
             ``plant.get_body_spatial_velocities_output_port()`` (V_WB of every body, in W).
         drag_k_per_m (1, optional): k (1/m); when connected it replaces the parameter.
+        instance_state (optional, present when built ``from_plant``): the plant's state output
+            of the shuttle's model instance ``[q_i, v_i]``; when connected v_WS is read from it
+            (the same numbers, ~5 us per Eval instead of ~46 us for the all-body list) and
+            ``body_spatial_velocities`` may stay unconnected.
 
     Output ports:
         spatial_forces (abstract, list[ExternallyAppliedSpatialForce]): one force on the shuttle
@@ -40,12 +45,15 @@ class ShuttleAerodynamics(LeafSystem):
     or non-finite k.
     """
 
-    def __init__(self, shuttle_body_index, mass_kg: float, k_per_m: float = 0.225):
+    def __init__(self, shuttle_body_index, mass_kg: float, k_per_m: float = 0.225, *,
+                 instance_state_size: int | None = None, state_v_indices=None):
         """Args:
             shuttle_body_index: the shuttle's BodyIndex in the plant.
             mass_kg: the shuttle's mass (kg): use the plant's, so the force gives exactly
                 a = -k|v|v (see ``from_plant``).
             k_per_m: default of the ``drag_k_per_m`` parameter (1/m).
+            instance_state_size, state_v_indices: declare the ``instance_state`` input port of
+                this size, v_WS at these 3 indices (``from_plant`` fills them in).
         """
         super().__init__()
         _check_k(k_per_m, "k_per_m")
@@ -57,6 +65,10 @@ class ShuttleAerodynamics(LeafSystem):
         self._velocities = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
         self._k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
+        self._state = None
+        if instance_state_size is not None:
+            self._state_v = [int(i) for i in state_v_indices]
+            self._state = self.DeclareVectorInputPort("instance_state", int(instance_state_size))
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
             self._calc_forces)
@@ -64,7 +76,11 @@ class ShuttleAerodynamics(LeafSystem):
     @classmethod
     def from_plant(cls, plant, shuttle_body, k_per_m: float = 0.225) -> ShuttleAerodynamics:
         """Build for ``shuttle_body`` of ``plant`` with the body's default mass."""
-        return cls(shuttle_body.index(), shuttle_body.default_mass(), k_per_m)
+        inst = shuttle_body.model_instance()
+        _, v_indices = free_body_state_indices(plant, shuttle_body)
+        return cls(shuttle_body.index(), shuttle_body.default_mass(), k_per_m,
+                   instance_state_size=plant.num_multibody_states(inst),
+                   state_v_indices=v_indices)  # fmt: skip
 
     def set_drag_k(self, context, k_per_m: float) -> None:
         """Set the ``drag_k_per_m`` parameter (1/m) in ``context``."""
@@ -82,8 +98,10 @@ class ShuttleAerodynamics(LeafSystem):
         return k
 
     def _calc_forces(self, context, output) -> None:
-        V_WS = self._velocities.Eval(context)[int(self._body_index)]
-        v = np.asarray(V_WS.translational())
+        if self._state is not None and self._state.HasValue(context):
+            v = self._state.Eval(context)[self._state_v]
+        else:
+            v = np.asarray(self._velocities.Eval(context)[int(self._body_index)].translational())
         if not np.all(np.isfinite(v)):
             raise ValueError(f"ShuttleAerodynamics: non-finite shuttle velocity {v} at "
                              f"t={context.get_time():.4f} s")  # fmt: skip
