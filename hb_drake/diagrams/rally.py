@@ -172,6 +172,8 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     # Shuttle forces: drag + string-bed impulse -> the plant.
     _connect_aerodynamics(builder, plant, robot, serve_machine, aero)
     builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
+    # The broad phase on the state vector: the body lists are only read near the robot.
+    builder.Connect(state_port, impact.GetInputPort("instance_state"))
     builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"),
                     impact.GetInputPort("drag_k_per_m"))  # fmt: skip
     builder.Connect(plant.get_body_spatial_velocities_output_port(),

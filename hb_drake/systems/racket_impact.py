@@ -42,6 +42,8 @@ All zero before the first hit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
@@ -53,6 +55,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from hb_drake.physics.impact import (
     StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
 )  # fmt: skip
+from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 RACKET_HIT_FIELDS = (
     "count", "active", "t_s", "side",
@@ -94,6 +97,19 @@ class RacketImpact(LeafSystem):
             "body_poses", AbstractValue.Make([RigidTransform()]))
         self._body_velocities = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        # Optional broad phase on the instance state vector (cheap to read from Python, unlike
+        # the all-body lists): the racket origin is within ``_reach_from_pelvis_m`` of the
+        # pelvis origin for any joint angles, so a shuttle farther than that plus one step of
+        # the bounded relative motion cannot be hit, and the body lists are not read at all.
+        layout = RobotStateLayout.from_plant(plant, handles)
+        self._x_p_WS = [int(i) for i in layout.shuttle_p_W]
+        self._x_v_WS = [int(i) for i in layout.shuttle_v_W]
+        self._x_p_WB = [int(i) for i in layout.p_WB]
+        self._x_v_WB = [int(i) for i in layout.v_WB_W]
+        self._x_w_WB = [int(i) for i in layout.w_WB_W]
+        self._x_qdot = layout.joint_v
+        self._reach_from_pelvis_m = chain_length_bound_m(plant, handles.pelvis, handles.racket)
+        self._instance_state = self.DeclareVectorInputPort("instance_state", layout.state_size)
         self._drag_k_index = self.DeclareNumericParameter(BasicVector([0.0]))
         self._drag_k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
         # The prediction is computed once per step (cached on the inputs) and shared by the
@@ -123,7 +139,34 @@ class RacketImpact(LeafSystem):
         """Set the drag k (1/m) the aerodynamics applies, so the impulse cancels its step."""
         context.get_mutable_numeric_parameter(self._drag_k_index).SetAtIndex(0, float(k_per_m))
 
+    def _far_from_robot(self, context) -> bool:
+        """True when the shuttle provably cannot reach the string bed this step (the instance
+        state broad phase; False when ``instance_state`` is unconnected). It is implied by the
+        narrow check below being false: |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the
+        racket's travel is at least the one used there, so results are unchanged."""
+        if not self._instance_state.HasValue(context):
+            return False
+        x = self._instance_state.Eval(context)
+        p_S, v_S = x[self._x_p_WS], x[self._x_v_WS]
+        p_B, v_B, w_B = x[self._x_p_WB], x[self._x_v_WB], x[self._x_w_WB]
+        d_SB = math.sqrt((p_S[0] - p_B[0]) ** 2 + (p_S[1] - p_B[1]) ** 2
+                         + (p_S[2] - p_B[2]) ** 2)  # fmt: skip
+        L = self._reach_from_pelvis_m
+        reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
+            self._params.shuttle_radius_m
+        # |w_WR| <= |w_WB| + sum |qdot|; |v_WR| <= |v_WB| + (|w_WB| + sum |qdot|) L.
+        w_bound = math.sqrt(w_B[0] ** 2 + w_B[1] ** 2 + w_B[2] ** 2) + \
+            float(np.abs(x[self._x_qdot]).sum())
+        v_bound = math.sqrt(v_B[0] ** 2 + v_B[1] ** 2 + v_B[2] ** 2) + w_bound * L
+        travel = self._dt_s * (math.sqrt(v_S[0] ** 2 + v_S[1] ** 2 + v_S[2] ** 2) + v_bound
+                               + w_bound * reach)  # fmt: skip
+        # 1e-6 m over the narrow check's 1e-3 m margin absorbs rounding differences.
+        return d_SB - L > reach + travel + 1e-3 + 1e-6
+
     def _calc_step_hit(self, context, value) -> None:
+        if self._far_from_robot(context):
+            value.set_value(_NoHit())
+            return
         poses = self._body_poses.Eval(context)
         vels = self._body_velocities.Eval(context)
         X_WR = poses[int(self._racket_index)]
@@ -187,3 +230,27 @@ class _NoHit:
     """The cached prediction when the string bed is not hit this step."""
 
     hit = False
+
+
+def chain_length_bound_m(plant: MultibodyPlant, base_body, tip_body) -> float:
+    """An upper bound (m) on |p_BT| (tip body origin from the base body origin) over all joint
+    angles: the sum of the fixed offsets along the kinematic chain (joint frames on the parent
+    and child bodies, weld offsets). Only revolute and weld joints may lie on the chain (their
+    mobilizers do not move the joint origin)."""
+    inboard = {int(plant.get_joint(j).child_body().index()): plant.get_joint(j)
+               for j in plant.GetJointIndices()}  # fmt: skip
+    total, body = 0.0, tip_body
+    while int(body.index()) != int(base_body.index()):
+        joint = inboard.get(int(body.index()))
+        if joint is None:
+            raise ValueError(f"{tip_body.name()} is not outboard of {base_body.name()}")
+        kind = joint.type_name()
+        if kind not in ("revolute", "weld"):
+            raise ValueError(f"chain_length_bound_m: joint {joint.name()} is {kind}; only "
+                             "revolute and weld joints keep the bound valid")  # fmt: skip
+        total += np.linalg.norm(joint.frame_on_parent().GetFixedPoseInBodyFrame().translation())
+        total += np.linalg.norm(joint.frame_on_child().GetFixedPoseInBodyFrame().translation())
+        if kind == "weld":
+            total += np.linalg.norm(joint.X_FM().translation())
+        body = joint.parent_body()
+    return float(total)
