@@ -90,6 +90,9 @@ striker:
 rally:
   log_rate_hz: 50.0
   tail_s: 2.0
+  # 5 ms: the hit is latched with its own time and net crossings are interpolated, so outcomes
+  # match judging every 1 ms step (same seed, same outcomes) at a fraction of the cost.
+  referee_period_s: 0.005
   render_replay: true
   replay_fps: 10.0
   replay_max_frames: 240

@@ -15,7 +15,8 @@
 - ``shuttle_aerodynamics`` (drag) and ``racket_impact`` (string-bed impulse) force lists ->
   ``force_mux`` (ExternallyAppliedSpatialForceMultiplexer) -> the plant's applied-force input.
 - ``mocap_estimator`` (MocapEstimator): planner observation, shuttle estimate, predicted crossing.
-- ``rally_referee`` (RallyReferee): per-serve outcomes and metrics.
+- ``rally_referee`` (RallyReferee): per-serve outcomes and metrics, judged every
+  ``rally.referee_period_s`` (5 ms).
 - policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
@@ -112,6 +113,10 @@ def _check_rates(config) -> None:
     if abs(ratio - round(ratio)) > 1e-9:
         raise ConfigError(f"rally.log_rate_hz ({config.rally.log_rate_hz}) must divide "
                           f"sim.physics_rate_hz ({config.sim.physics_rate_hz})")  # fmt: skip
+    steps = config.rally.referee_period_s / config.sim.time_step_s
+    if abs(steps - round(steps)) > 1e-9:
+        raise ConfigError(f"rally.referee_period_s ({config.rally.referee_period_s}) must be a "
+                          f"multiple of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
 
 
 def build_rally_diagram(config, policy: str = MODEL_BASED):
@@ -166,7 +171,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
                     "mocap_estimator")
     referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
-                               period_s=config.sim.time_step_s), "rally_referee")
+                               period_s=config.rally.referee_period_s), "rally_referee")
     mux = add(ExternallyAppliedSpatialForceMultiplexer(2), "force_mux")
 
     # Shuttle forces: drag + string-bed impulse -> the plant.

@@ -182,7 +182,11 @@ class RallyReferee(LeafSystem):
 
     State (discrete, in the Context): the current serve's tracking and a table of up to
     ``max_serves`` outcomes. A periodic discrete update at ``period_s`` (the physics step by
-    default, so contacts and crossings are seen at the step they happen).
+    default, so contacts and crossings are seen at the step they happen). A coarser period
+    (the rally uses 5 ms: a 1 kHz discrete update costs more than the judging) keeps the contact
+    time (latched with the hit) and the net crossing (interpolated); the stroke's foot check, a
+    fall onset and the landing point are then taken at the first tick at or after the event
+    (landing xy within |v| * period of the 1 ms one; two hits within one period: the later).
     """
 
     def __init__(self, plant, handles, court, shuttle_radius_m: float, *,
