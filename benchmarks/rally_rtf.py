@@ -87,20 +87,16 @@ def _python_system_classes():
 
 def bare_plant_rate(config, duration_s: float) -> float:
     """Simulated seconds per wall second of the plant alone (no Python systems)."""
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
     from hb_drake.control.stance_gains import apply_stance_gains
-    from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+    from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
     from hb_drake.models.robot_table import robot_table
 
     builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s,
-                                                       discrete_contact_approximation="sap"),
-                                  builder)  # fmt: skip
-    robot = add_g1_racket(plant, sg, config)
+    plant, sg, robot = add_runtime_plant(builder, config)
     apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()
     home = robot_table().home_q_rad()

@@ -24,14 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.stance_gains import apply_stance_gains
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
 from hb_drake.physics.drag import propagate
 from hb_drake.physics.impact import impact_velocity, swept_hit
 from hb_drake.systems.model_based_striker import ModelBasedStriker, default_string_bed_params
@@ -117,10 +116,7 @@ class StrikerBench:
 def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) -> StrikerBench:
     """Build the bench diagram and put the robot in its home stance (see the module docstring)."""
     builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s,
-                                                       discrete_contact_approximation="sap"),
-                                  builder)  # fmt: skip
-    handles = add_g1_racket(plant, sg, config)
+    plant, sg, handles = add_runtime_plant(builder, config)
     apply_stance_gains(plant, handles, config.striker)
     plant.Finalize()
     striker = builder.AddNamedSystem("striker", ModelBasedStriker(plant, handles, config))

@@ -45,15 +45,13 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
-from pydrake.multibody.plant import (
-    AddMultibodyPlant, ExternallyAppliedSpatialForceMultiplexer, MultibodyPlantConfig,
-)  # fmt: skip
+from pydrake.multibody.plant import ExternallyAppliedSpatialForceMultiplexer
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from hb_drake.diagrams.rally_log import RallyLogWriter
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
@@ -142,12 +140,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     _check_rates(config)
     planner_path, low_path = resolve_policy(policy)
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=config.sim.time_step_s,
-                             discrete_contact_approximation="sap"), builder)  # fmt: skip
-    plant.set_name("plant")
-    scene_graph.set_name("scene_graph")
-    robot = add_g1_racket(plant, scene_graph, config)
+    plant, scene_graph, robot = add_runtime_plant(builder, config)
     if low_path is None:
         apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()

@@ -214,3 +214,21 @@ def set_home_state(plant: MultibodyPlant, plant_context, handles: G1PlantHandles
     plant.SetFreeBodyPose(plant_context, handles.pelvis,
                           RigidTransform(X.rotation(), [base_xy_m[0], base_xy_m[1], z]))
     return z
+
+
+def add_runtime_plant(builder, config):
+    """The runtime's plant: discrete at ``config.sim.time_step_s`` with SAP contact, named
+    "plant"/"scene_graph", the G1 + racket + shuttle + court parsed into it (not finalized, so
+    callers can still change actuator gains).
+
+    Returns:
+        (plant, scene_graph, G1PlantHandles).
+    """
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=config.sim.time_step_s,
+                             discrete_contact_approximation="sap"), builder)  # fmt: skip
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    return plant, scene_graph, add_g1_racket(plant, scene_graph, config)
