@@ -89,7 +89,9 @@ striker:
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).
 rally:
   log_rate_hz: 50.0
-  tail_s: 2.0
+  # After the last launch: incoming flight (<= 1.3 s by serve.flight_time_range_s) + the
+  # striker's 1.3 s return arc, so the last serve is judged rather than left pending.
+  tail_s: 3.0
   # 5 ms: the hit is latched with its own time and net crossings are interpolated, so outcomes
   # match judging every 1 ms step (same seed, same outcomes) at a fraction of the cost.
   referee_period_s: 0.005
