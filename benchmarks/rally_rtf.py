@@ -114,18 +114,12 @@ def bare_plant_rate(config, duration_s: float) -> float:
 
 def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[float, float]:
     """(sim s per wall s, wall s) of the full rally diagram with the runner's serve loop."""
-    from pydrake.systems.analysis import Simulator
 
-    from hb_drake.diagrams.rally import build_rally_diagram
-    from hb_drake.models.drake_plant import set_home_state
+    from hb_drake.diagrams.rally import start_rally
     from hb_drake.systems.serve_machine import launch_shuttle
 
-    diagram, h = build_rally_diagram(config, policy)
-    sim = Simulator(diagram)
-    root = sim.get_mutable_context()
-    plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
-    set_home_state(h.plant, plant_ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
-    machine_ctx = h.serve_machine.GetMyMutableContextFromRoot(root)
+    rs = start_rally(config, policy)
+    h, sim, plant_ctx, machine_ctx = rs.handles, rs.simulator, rs.plant_context, rs.machine_context
     sim.Initialize()
     wall = 0.0
     while True:

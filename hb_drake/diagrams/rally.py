@@ -374,6 +374,30 @@ def _merge_outcomes(serves: list[dict], outcomes: list) -> None:
             serves[j]["stroke"] = "none" if rec.stroke.name == "NONE" else rec.stroke.name
 
 
+@dataclasses.dataclass
+class RallySimulation:
+    """A built rally with its simulator, the robot standing home and no serve launched yet."""
+
+    diagram: object
+    handles: RallyHandles
+    simulator: Simulator
+    root: object          # the simulator's root context
+    plant_context: object
+    machine_context: object  # the ServeMachine's context (serve timing, launches)
+
+
+def start_rally(config, policy: str = MODEL_BASED) -> RallySimulation:
+    """Build the rally diagram and a Simulator, and stand the robot in its home posture at
+    ``config.robot``'s placement (what ``run_rally`` and the RTF benchmark both start from)."""
+    diagram, h = build_rally_diagram(config, policy)
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
+    set_home_state(h.plant, plant_ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    return RallySimulation(diagram, h, simulator, root, plant_ctx,
+                           h.serve_machine.GetMyMutableContextFromRoot(root))  # fmt: skip
+
+
 def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
               out_dir: str | Path | None = None, progress: bool = True,
               render: bool | None = None,
@@ -404,12 +428,9 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     out = Path(out_dir) if out_dir is not None else default_run_dir()
     out.mkdir(parents=True, exist_ok=True)
     build_t0 = time.perf_counter()
-    diagram, h = build_rally_diagram(config, policy)
-    simulator = Simulator(diagram)
-    root = simulator.get_mutable_context()
-    plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
-    set_home_state(h.plant, plant_ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
-    machine_ctx = h.serve_machine.GetMyMutableContextFromRoot(root)
+    rs = start_rally(config, policy)
+    diagram, h, simulator, root = rs.diagram, rs.handles, rs.simulator, rs.root
+    plant_ctx, machine_ctx = rs.plant_context, rs.machine_context
     chunker = _Chunker(diagram, h)
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
                             with_z=h.low_level is not None)  # fmt: skip
