@@ -426,9 +426,9 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     if serves < 1:
         raise ValueError(f"serves must be >= 1, got {serves}")
     out = Path(out_dir) if out_dir is not None else default_run_dir()
-    out.mkdir(parents=True, exist_ok=True)
     build_t0 = time.perf_counter()
-    rs = start_rally(config, policy)
+    rs = start_rally(config, policy)  # refuses a bad checkpoint before any directory is made
+    out.mkdir(parents=True, exist_ok=True)
     diagram, h, simulator, root = rs.diagram, rs.handles, rs.simulator, rs.root
     plant_ctx, machine_ctx = rs.plant_context, rs.machine_context
     chunker = _Chunker(diagram, h)
