@@ -1,7 +1,8 @@
 """When and where a shuttle in drag flight crosses a plane x = const (court frame C).
 
 Used by the MocapEstimator's prediction and by anything that asks "where will it reach me".
-The flight is the shared model (``hb_drake.physics.drag.rk4_step``).
+The flight is the shared model (``hb_drake.physics.drag.rk4_step_xyz``, the float form of
+``rk4_step``).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.drag import rk4_step_xyz
 
 # Coarse RK4 step of the search: 30 ms keeps the crossing error near 0.1 mm for a 1 s flight at
 # k = 0.3 1/m and 18 m/s (tests/physics/test_plane_crossing.py checks it against solve_ivp),
@@ -57,28 +58,35 @@ def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
         raise ValueError(f"non-finite shuttle state p={p}, v={v}, k={k_per_m}")
     if k_per_m < 0.0:
         raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")
-    side = np.sign(direction)
+    side = float(np.sign(direction))
+    x_plane_m, step_s, k = float(x_plane_m), float(step_s), float(k_per_m)
 
     def ahead(x):  # > 0 while the plane is still ahead of the shuttle along `direction`
         return side * (x_plane_m - x)
 
+    def found(ok, dt_s, p, v):
+        return PlaneCrossing(ok, dt_s, np.array(p, dtype=float), np.array(v, dtype=float))
+
+    # Plain-float steps (``rk4_step_xyz``, bit-identical to ``rk4_step``): up to ~80 steps per
+    # call on one 3-vector, where NumPy's per-operation overhead was the whole cost.
+    p, v = tuple(p.tolist()), tuple(v.tolist())
     t = 0.0
     if ahead(p[0]) < 0.0:
-        return PlaneCrossing(False, 0.0, p, v)
+        return found(False, 0.0, p, v)
     while t < horizon_s:
-        p1, v1 = rk4_step(p, v, k_per_m, step_s)
+        p1, v1 = rk4_step_xyz(p, v, k, step_s)
         if ahead(p1[0]) <= 0.0:
             tau = step_s * ahead(p[0]) / max(ahead(p[0]) - ahead(p1[0]), 1e-12)
             for _ in range(4):
-                pt, vt = rk4_step(p, v, k_per_m, tau)
+                pt, vt = rk4_step_xyz(p, v, k, tau)
                 if abs(vt[0]) < 1e-9:
                     break
-                tau = float(np.clip(tau + (x_plane_m - pt[0]) / vt[0], 0.0, step_s))
-            pt, vt = rk4_step(p, v, k_per_m, tau)
+                tau = min(max(tau + (x_plane_m - pt[0]) / vt[0], 0.0), step_s)
+            pt, vt = rk4_step_xyz(p, v, k, tau)
             if pt[2] < z_floor_m or t + tau > horizon_s:
-                return PlaneCrossing(False, 0.0, pt, vt)
-            return PlaneCrossing(True, t + tau, pt, vt)
+                return found(False, 0.0, pt, vt)
+            return found(True, t + tau, pt, vt)
         if p1[2] < z_floor_m:
-            return PlaneCrossing(False, 0.0, p1, v1)
+            return found(False, 0.0, p1, v1)
         p, v, t = p1, v1, t + step_s
-    return PlaneCrossing(False, 0.0, p, v)
+    return found(False, 0.0, p, v)

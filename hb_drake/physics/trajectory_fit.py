@@ -17,9 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.drag import rk4_step, rk4_step_rows, rk4_step_xyz
 
 # Longest single RK4 step between two samples (a gap from dropped frames is split).
 _MAX_STEP_S = 0.025
@@ -52,30 +54,45 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray):
     RK4 nodes at most 25 ms apart on the sample times; the samples between two nodes come from
     the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 * |d4p/dt4| ~ 10 um for
     the fastest serves: 100x below the 1 mm noise), a third of the RK4 steps of one per frame.
+    The interpolation of all in-between samples is one vectorized evaluation after the stepping
+    (per segment it was ~15 NumPy calls, as many as the RK4 steps themselves).
     """
-    p, v, k = theta_batch[:, 0:3], theta_batch[:, 3:6], theta_batch[:, 6]
-    n_s = len(t_s)
-    out = np.empty((theta_batch.shape[0], n_s, 3))
-    out[:, 0] = p
+    p, v = theta_batch[:, 0:3], theta_batch[:, 3:6]
+    k_col = theta_batch[:, 6:7]
+    t = t_s.tolist()  # Python floats: the node search below is a scalar loop
+    n_s = len(t)
+    nodes_p, nodes_v, node_at = [p], [v], [0]
+    left, seg_dt = [], []  # per in-between sample: its segment's left node, the segment length
     i = 0
     while i < n_s - 1:
         j = i + 1
-        while j + 1 < n_s and t_s[j + 1] - t_s[i] <= _MAX_STEP_S + 1e-12:
+        while j + 1 < n_s and t[j + 1] - t[i] <= _MAX_STEP_S + 1e-12:
             j += 1
-        dt = t_s[j] - t_s[i]
-        n = max(1, int(np.ceil(dt / _MAX_STEP_S - 1e-9)))
-        p1, v1 = p, v
+        dt = t[j] - t[i]
+        n = max(1, math.ceil(dt / _MAX_STEP_S - 1e-9))
         for _ in range(n):
-            p1, v1 = rk4_step(p1, v1, k, dt / n)
+            p, v = rk4_step_rows(p, v, k_col, dt / n)
         if j > i + 1:
-            s = ((t_s[i + 1:j] - t_s[i]) / dt)[None, :, None]
-            s2, s3 = s * s, s * s * s
-            out[:, i + 1:j] = ((2 * s3 - 3 * s2 + 1) * p[:, None]
-                               + (s3 - 2 * s2 + s) * dt * v[:, None]
-                               + (3 * s2 - 2 * s3) * p1[:, None]
-                               + (s3 - s2) * dt * v1[:, None])  # fmt: skip
-        out[:, j] = p1
-        p, v, i = p1, v1, j
+            left += [len(node_at) - 1] * (j - i - 1)
+            seg_dt += [dt] * (j - i - 1)
+        nodes_p.append(p)
+        nodes_v.append(v)
+        node_at.append(j)
+        i = j
+    P, V = np.stack(nodes_p, axis=1), np.stack(nodes_v, axis=1)  # (B, nodes, 3)
+    out = np.empty((theta_batch.shape[0], n_s, 3))
+    out[:, node_at] = P
+    if left:
+        a = np.array(left)
+        inner = np.setdiff1d(np.arange(n_s), node_at, assume_unique=True)
+        dt = np.array(seg_dt)[None, :, None]
+        ts = np.asarray(t_s, dtype=float)
+        s = ((ts[inner] - ts[np.asarray(node_at)[a]])[None, :, None]) / dt
+        s2, s3 = s * s, s * s * s
+        out[:, inner] = ((2 * s3 - 3 * s2 + 1) * P[:, a]
+                         + (s3 - 2 * s2 + s) * dt * V[:, a]
+                         + (3 * s2 - 2 * s3) * P[:, a + 1]
+                         + (s3 - s2) * dt * V[:, a + 1])  # fmt: skip
     return out, v
 
 
@@ -141,8 +158,8 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
 
 def propagate_theta(theta: np.ndarray, dt_s: float) -> np.ndarray:
     """theta moved forward (or back, dt < 0) by ``dt_s`` along its own flight."""
-    p, v, k = theta[0:3], theta[3:6], float(theta[6])
-    n = max(1, int(np.ceil(abs(dt_s) / _MAX_STEP_S - 1e-9)))
+    p, v, k = theta[0:3].tolist(), theta[3:6].tolist(), float(theta[6])
+    n = max(1, math.ceil(abs(dt_s) / _MAX_STEP_S - 1e-9))
     for _ in range(n):
-        p, v = rk4_step(p, v, k, dt_s / n)
-    return np.concatenate([p, v, [k]])
+        p, v = rk4_step_xyz(p, v, k, dt_s / n)
+    return np.array([*p, *v, k])

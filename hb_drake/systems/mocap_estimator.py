@@ -22,7 +22,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.drag import rk4_step_xyz
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
 
@@ -325,7 +325,7 @@ class MocapEstimator(LeafSystem):
             return np.zeros(3), np.zeros(3), 0.0
         dt = context.get_time() - s.est_t_s  # < 0 by up to a plant step for stamped frames
         if dt != 0.0:
-            p, v = rk4_step(p, v, float(s.anchor_k), dt)
+            p, v = rk4_step_xyz(p, v, float(s.anchor_k), dt)
         return p, v, 1.0
 
     def _calc_estimate(self, context, output) -> None:
