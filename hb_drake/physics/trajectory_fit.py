@@ -61,8 +61,10 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray):
     k_col = theta_batch[:, 6:7]
     t = t_s.tolist()  # Python floats: the node search below is a scalar loop
     n_s = len(t)
-    nodes_p, nodes_v, node_at = [p], [v], [0]
-    left, seg_dt = [], []  # per in-between sample: its segment's left node, the segment length
+    out = np.empty((theta_batch.shape[0], n_s, 3))
+    v_at = np.empty_like(out)  # velocities, filled at the nodes only
+    out[:, 0], v_at[:, 0] = p, v
+    inner, lo, hi, seg_dt = [], [], [], []  # per in-between sample: its segment's nodes, length
     i = 0
     while i < n_s - 1:
         j = i + 1
@@ -73,26 +75,20 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray):
         for _ in range(n):
             p, v = rk4_step_rows(p, v, k_col, dt / n)
         if j > i + 1:
-            left += [len(node_at) - 1] * (j - i - 1)
+            inner += range(i + 1, j)
+            lo += [i] * (j - i - 1)
+            hi += [j] * (j - i - 1)
             seg_dt += [dt] * (j - i - 1)
-        nodes_p.append(p)
-        nodes_v.append(v)
-        node_at.append(j)
+        out[:, j], v_at[:, j] = p, v
         i = j
-    P, V = np.stack(nodes_p, axis=1), np.stack(nodes_v, axis=1)  # (B, nodes, 3)
-    out = np.empty((theta_batch.shape[0], n_s, 3))
-    out[:, node_at] = P
-    if left:
-        a = np.array(left)
-        inner = np.setdiff1d(np.arange(n_s), node_at, assume_unique=True)
+    if inner:
         dt = np.array(seg_dt)[None, :, None]
-        ts = np.asarray(t_s, dtype=float)
-        s = ((ts[inner] - ts[np.asarray(node_at)[a]])[None, :, None]) / dt
+        s = ((t_s[inner] - t_s[lo]) / dt[0, :, 0])[None, :, None]
         s2, s3 = s * s, s * s * s
-        out[:, inner] = ((2 * s3 - 3 * s2 + 1) * P[:, a]
-                         + (s3 - 2 * s2 + s) * dt * V[:, a]
-                         + (3 * s2 - 2 * s3) * P[:, a + 1]
-                         + (s3 - s2) * dt * V[:, a + 1])  # fmt: skip
+        out[:, inner] = ((2 * s3 - 3 * s2 + 1) * out[:, lo]
+                         + (s3 - 2 * s2 + s) * dt * v_at[:, lo]
+                         + (3 * s2 - 2 * s3) * out[:, hi]
+                         + (s3 - s2) * dt * v_at[:, hi])  # fmt: skip
     return out, v
 
 
@@ -123,33 +119,60 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
         raise ValueError(f"need at least 2 samples to fit a flight, got {len(t)}")
     sigma = max(float(noise_std_m), 1e-4)
     theta = np.asarray(theta0, dtype=float).copy()
+    n_s = len(t)
     # Drag depends on v only, so the positions are p_a + f(v_a, k, t): d p_i / d p_a = I exactly
     # and only v_a and k need finite differences (a batch of 5 flights, not 8).
-    eye = np.zeros((4, 7))
-    eye[np.arange(4), np.arange(3, 7)] = _FD_STEPS[3:]
-    n_s = len(t)
-    J = np.zeros((3 * n_s + 1, 7))
-    J[:-1, 0:3] = np.tile(np.eye(3), (n_s, 1)) / sigma
-    J[-1, 6] = 1.0 / k_prior_std_per_m
+    fd = _FD_STEPS[3:]
+    batch = np.empty((5, 7))
+    # The Gauss-Newton step solves the normal equations of J = [[I/sigma (tiled over the
+    # samples), D], [0, e_k / prior_std]] (D: the 3N x 4 finite-difference block) assembled
+    # from D alone: J^T J is 7 x 7 and its identity blocks are sums, where lstsq's SVD of the
+    # (3N+1) x 7 J took ~70 us a call. J is well conditioned here (cond ~1e3: the samples span
+    # >= 2 frames, the prior pins k), so the normal equations lose nothing against the noise;
+    # a singular system falls back to lstsq.
+    N = np.zeros((7, 7))
+    N[0:3, 0:3] = np.eye(3) * (n_s / sigma**2)
+    inv_k_std2 = 1.0 / k_prior_std_per_m**2
     it = 0
     for it in range(1, max_iterations + 1):
-        batch = np.vstack([theta[None, :], theta[None, :] + eye])
+        batch[:] = theta
+        batch[1:, 3:7] += np.diag(fd)
         pos, v_end = _flights(batch, t)
-        r = np.concatenate([((pos[0] - y) / sigma).ravel(),
-                            [(theta[6] - k_prior_per_m) / k_prior_std_per_m]])  # fmt: skip
-        J[:-1, 3:7] = (((pos[1:] - pos[0][None]) / sigma).reshape(4, -1) / _FD_STEPS[3:, None]).T
-        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        r_pos = (pos[0] - y) / sigma  # (N, 3)
+        r_k = (theta[6] - k_prior_per_m) / k_prior_std_per_m
+        # d r_pos / d (v_a, k): (4, N, 3)
+        D = ((pos[1:] - pos[0][None]) / sigma) / fd[:, None, None]
+        Df = D.reshape(4, -1)
+        N[0:3, 3:7] = D.sum(axis=1).T / sigma
+        N[3:7, 0:3] = N[0:3, 3:7].T
+        N[3:7, 3:7] = Df @ Df.T
+        N[6, 6] += inv_k_std2
+        g = np.empty(7)
+        g[0:3] = r_pos.sum(axis=0) / sigma
+        g[3:7] = Df @ r_pos.ravel()
+        g[6] += r_k / k_prior_std_per_m
+        try:
+            step = np.linalg.solve(N, -g)
+        except np.linalg.LinAlgError:
+            step = None
+        if step is None or not np.all(np.isfinite(step)):
+            J = np.zeros((3 * n_s + 1, 7))
+            J[:-1, 0:3] = np.tile(np.eye(3), (n_s, 1)) / sigma
+            J[:-1, 3:7] = Df.T
+            J[-1, 6] = 1.0 / k_prior_std_per_m
+            step, *_ = np.linalg.lstsq(J, -np.append(r_pos.ravel(), r_k), rcond=None)
         theta = theta + step
         # The fitted end state and residuals to first order in the step (the step is the last
         # Gauss-Newton correction, so the neglected term is second order: far below the noise);
         # this saves one more flight per call.
-        dp_end = step[0:3] + ((pos[1:, -1] - pos[0, -1]) / _FD_STEPS[3:, None]).T @ step[3:7]
-        dv_end = ((v_end[1:] - v_end[0]) / _FD_STEPS[3:, None]).T @ step[3:7]
+        moved = step[0:3] / sigma + np.tensordot(step[3:7], D, axes=1)  # J step, (N, 3)
+        dp_end = step[0:3] + ((pos[1:, -1] - pos[0, -1]) / fd[:, None]).T @ step[3:7]
+        dv_end = ((v_end[1:] - v_end[0]) / fd[:, None]).T @ step[3:7]
         p_last, v_last = pos[0, -1] + dp_end, v_end[0] + dv_end
-        res = (r[:-1] + J[:-1] @ step).reshape(-1, 3) * sigma
+        res = (r_pos + moved) * sigma
         theta[6] = max(theta[6], 0.0)  # k is physical only >= 0; the next iteration adapts
         # Size of the update in position space: how much the fitted samples move.
-        if np.abs(J[:-1] @ step).max() * sigma < tol_m:
+        if np.abs(moved).max() * sigma < tol_m:
             break
     rms = float(np.sqrt(np.mean(np.sum(res**2, axis=1))))
     return DragFit(theta=theta, p_last_C_m=p_last, v_last_C_mps=v_last, rms_m=rms,
