@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step, rk4_step_rows, rk4_step_xyz
+from hb_drake.physics.drag import rk4_step_rows, rk4_step_xyz
 
 # Longest single RK4 step between two samples (a gap from dropped frames is split).
 _MAX_STEP_S = 0.025
@@ -47,40 +47,55 @@ class DragFit:
     iterations: int
 
 
-def _flights(theta_batch: np.ndarray, t_s: np.ndarray):
-    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times ``t_s`` (N,)
-    (theta is the state at t_s[0]), and the velocities at the last sample (B, 3).
+def _node_plan(t_s: np.ndarray, max_step_s: float):
+    """Where ``_flights`` puts its RK4 nodes on the sample times t_s (N,): nodes at most
+    ``max_step_s`` apart (a gap of dropped frames longer than that is split into equal steps).
 
-    RK4 nodes at most 25 ms apart on the sample times; the samples between two nodes come from
-    the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 * |d4p/dt4| ~ 10 um for
-    the fastest serves: 100x below the 1 mm noise), a third of the RK4 steps of one per frame.
-    The interpolation of all in-between samples is one vectorized evaluation after the stepping
-    (per segment it was ~15 NumPy calls, as many as the RK4 steps themselves).
+    Returns:
+        (steps: [(j, n, dt_s)] per node after the first: its sample index, RK4 steps, span;
+        inner, lo, hi: sample indices between nodes and their segment's node sample indices;
+        seg_dt: the segment lengths (s) per inner sample).
     """
-    p, v = theta_batch[:, 0:3], theta_batch[:, 3:6]
-    k_col = theta_batch[:, 6:7]
-    t = t_s.tolist()  # Python floats: the node search below is a scalar loop
+    t = t_s.tolist()  # Python floats: a scalar loop
     n_s = len(t)
-    out = np.empty((theta_batch.shape[0], n_s, 3))
-    v_at = np.empty_like(out)  # velocities, filled at the nodes only
-    out[:, 0], v_at[:, 0] = p, v
-    inner, lo, hi, seg_dt = [], [], [], []  # per in-between sample: its segment's nodes, length
+    steps, inner, lo, hi, seg_dt = [], [], [], [], []
     i = 0
     while i < n_s - 1:
         j = i + 1
-        while j + 1 < n_s and t[j + 1] - t[i] <= _MAX_STEP_S + 1e-12:
+        while j + 1 < n_s and t[j + 1] - t[i] <= max_step_s + 1e-12:
             j += 1
         dt = t[j] - t[i]
-        n = max(1, math.ceil(dt / _MAX_STEP_S - 1e-9))
-        for _ in range(n):
-            p, v = rk4_step_rows(p, v, k_col, dt / n)
+        steps.append((j, max(1, math.ceil(dt / max_step_s - 1e-9)), dt))
         if j > i + 1:
             inner += range(i + 1, j)
             lo += [i] * (j - i - 1)
             hi += [j] * (j - i - 1)
             seg_dt += [dt] * (j - i - 1)
-        out[:, j], v_at[:, j] = p, v
         i = j
+    return steps, inner, lo, hi, seg_dt
+
+
+def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float = _MAX_STEP_S):
+    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times ``t_s`` (N,)
+    (theta is the state at t_s[0]), and the velocities at the last sample (B, 3).
+
+    RK4 nodes at most ``max_step_s`` (25 ms) apart on the sample times; the samples between two
+    nodes come from the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 *
+    |d4p/dt4| ~ 10 um for the fastest serves: 100x below the 1 mm noise), a third of the RK4
+    steps of one per frame. The interpolation of all in-between samples is one vectorized
+    evaluation after the stepping (per segment it was ~15 NumPy calls).
+    """
+    steps, inner, lo, hi, seg_dt = _node_plan(t_s, max_step_s)
+    n_b, n_s = theta_batch.shape[0], len(t_s)
+    out = np.empty((n_b, n_s, 3))
+    v_at = np.empty_like(out)  # velocities, filled at the nodes only
+    p, v = theta_batch[:, 0:3], theta_batch[:, 3:6]
+    k_col = theta_batch[:, 6:7]
+    out[:, 0], v_at[:, 0] = p, v
+    for j, n, dt in steps:
+        for _ in range(n):
+            p, v = rk4_step_rows(p, v, k_col, dt / n)
+        out[:, j], v_at[:, j] = p, v
     if inner:
         dt = np.array(seg_dt)[None, :, None]
         s = ((t_s[inner] - t_s[lo]) / dt[0, :, 0])[None, :, None]
@@ -165,7 +180,7 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
         # The fitted end state and residuals to first order in the step (the step is the last
         # Gauss-Newton correction, so the neglected term is second order: far below the noise);
         # this saves one more flight per call.
-        moved = step[0:3] / sigma + np.tensordot(step[3:7], D, axes=1)  # J step, (N, 3)
+        moved = step[0:3] / sigma + (step[3:7] @ Df).reshape(-1, 3)  # J step, (N, 3)
         dp_end = step[0:3] + ((pos[1:, -1] - pos[0, -1]) / fd[:, None]).T @ step[3:7]
         dv_end = ((v_end[1:] - v_end[0]) / fd[:, None]).T @ step[3:7]
         p_last, v_last = pos[0, -1] + dp_end, v_end[0] + dv_end

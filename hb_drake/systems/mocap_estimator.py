@@ -16,6 +16,8 @@ x along the base heading, z up (p_Y = Rz(-yaw) (p_C - p_base)).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
@@ -54,7 +56,20 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "est_vy", "est_vz", "est_valid", "coasting", "missing", "segment_samples", "fit_rms_m",
     "breaks", "base_x", "base_y", "base_z", "base_yaw", "history_filled",
 ])  # fmt: skip
+_SCALAR_FIELDS = tuple(_ScalarView.get_fields())
 
+
+class _Scalars:
+    """The ``_ScalarView`` fields as plain Python floats for the update: a namedview attribute
+    is a property over a NumPy element (~0.5 us a read, ~2 us a write; the update does ~150),
+    a plain attribute ~30 ns. ``array()`` packs them back in the ``_ScalarView`` layout."""
+
+    def __init__(self, values):
+        self.__dict__.update(zip(_SCALAR_FIELDS, np.asarray(values, dtype=float).tolist()))
+
+    def array(self) -> np.ndarray:
+        d = self.__dict__
+        return np.array([d[f] for f in _SCALAR_FIELDS], dtype=float)
 
 
 def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
@@ -176,21 +191,23 @@ class MocapEstimator(LeafSystem):
     # ---- update -----------------------------------------------------------------------------
 
     def _update(self, context, discrete_state) -> None:
-        s = _ScalarView(context.get_discrete_state(self._scalars).get_value().copy())
+        s = _Scalars(context.get_discrete_state(self._scalars).get_value())
         buf = context.get_discrete_state(self._buffer).get_value().copy()
         hist = context.get_discrete_state(self._history).get_value().copy().reshape(-1, 3)
         W = self._window
         buf_t, buf_p, buf_f = buf[:W], buf[W:4 * W].reshape(W, 3), buf[4 * W:]
         t = context.get_time()
         if self._plant_h is not None:  # the time of the plant state this frame sees
-            t = np.ceil(t / self._plant_h - 1e-9) * self._plant_h
+            t = float(np.ceil(t / self._plant_h - 1e-9)) * self._plant_h
 
-        # Fixed draws per frame from a per-frame seeded stream: same seed -> same frames.
+        # Fixed draws per frame from a per-frame seeded stream: same seed -> same frames. One
+        # standard_normal(7) is the same stream as the draws of 3 + 3 + 1 it replaces.
         rng = np.random.default_rng([self._seed, _MOCAP_STREAM, int(s.tick)])
         u_drop = rng.random()
-        n_shuttle = rng.normal(0.0, 1.0, 3) * self._sigma_m
-        n_base = rng.normal(0.0, 1.0, 3) * self._sigma_m
-        n_yaw = rng.normal() * self._sigma_yaw
+        z = rng.standard_normal(7)
+        n_shuttle = z[0:3] * self._sigma_m
+        n_base = z[3:6] * self._sigma_m
+        n_yaw = z[6] * self._sigma_yaw
 
         poses = self._poses.Eval(context)
         X_WS, X_WB = poses[self._shuttle_index], poses[self._base_index]
@@ -198,25 +215,27 @@ class MocapEstimator(LeafSystem):
         R_WB = X_WB.rotation().matrix()
         if not (np.all(np.isfinite(p_B)) and np.all(np.isfinite(R_WB))):
             raise ValueError(f"MocapEstimator: non-finite base pose at t={t:.4f} s: {p_B}")
-        s.base_x, s.base_y, s.base_z = p_B + n_base
-        s.base_yaw = np.arctan2(R_WB[1, 0], R_WB[0, 0]) + n_yaw
+        s.base_x, s.base_y, s.base_z = (p_B + n_base).tolist()
+        s.base_yaw = math.atan2(R_WB[1, 0], R_WB[0, 0]) + n_yaw
         p_true = X_WS.translation()
         occluded = self._occluded.HasValue(context) and self._occluded.Eval(context)[0] > 0.5
-        dropped = occluded or u_drop < self._p_drop or not np.all(np.isfinite(p_true))
+        dropped = bool(occluded or u_drop < self._p_drop or not np.all(np.isfinite(p_true)))
         meas = p_true + n_shuttle
 
-        # Slide the window.
-        buf_t[:] = np.roll(buf_t, -1)
-        buf_p[:] = np.roll(buf_p, -1, axis=0)
-        buf_f[:] = np.roll(buf_f, -1)
+        # Slide the window (one slice copy per array; np.roll allocated and indexed).
+        buf_t[:-1] = buf_t[1:]
+        buf_p[:-1] = buf_p[1:]
+        buf_f[:-1] = buf_f[1:]
         buf_t[-1], buf_p[-1], buf_f[-1] = t, (0.0 if dropped else meas), (0.0 if dropped else 1.0)
 
         est = np.array([s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz, s.anchor_k])
         if s.has_fit > 0.5 and t > s.est_t_s:
             est = propagate_theta(est, t - s.est_t_s)  # the model's prediction for this frame
-        if not dropped and s.has_fit > 0.5 and np.linalg.norm(meas - est[:3]) > self._gate_m:
-            buf_f[:-1] = 0.0  # a launch or a hit: the older frames are another flight
-            s.has_fit, s.breaks = 0.0, s.breaks + 1
+        if not dropped and s.has_fit > 0.5:
+            d = meas - est[:3]
+            if math.sqrt(d.dot(d)) > self._gate_m:  # np.linalg.norm's own formula for 1-D
+                buf_f[:-1] = 0.0  # a launch or a hit: the older frames are another flight
+                s.has_fit, s.breaks = 0.0, s.breaks + 1
 
         if dropped:
             s.missing += 1
@@ -231,7 +250,7 @@ class MocapEstimator(LeafSystem):
             s.has_fit, s.breaks = 0.0, s.breaks + 1
             buf_f[:-1] = 0.0
         s.est_t_s = t
-        s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz = est[:6]
+        s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz = est[:6].tolist()
         s.segment_samples = float(np.count_nonzero(buf_f))
         s.est_valid = float(s.has_fit > 0.5 and s.segment_samples >= MIN_VALID_SAMPLES
                             and s.missing < W)  # fmt: skip
@@ -243,12 +262,12 @@ class MocapEstimator(LeafSystem):
                 hist[:] = meas  # first frame ever: no fake zeros in the history
                 s.history_filled = 1.0
         else:
-            hist[:] = np.roll(hist, -1, axis=0)
+            hist[:-1] = hist[1:]
             hist[-1] = entry
         s.tick += 1
 
-        discrete_state.set_value(self._scalars, s[:])
-        discrete_state.set_value(self._buffer, np.concatenate([buf_t, buf_p.ravel(), buf_f]))
+        discrete_state.set_value(self._scalars, s.array())
+        discrete_state.set_value(self._buffer, buf)
         discrete_state.set_value(self._history, hist.ravel())
 
     def _fit(self, t, p, theta0, iterations):
@@ -304,14 +323,14 @@ class MocapEstimator(LeafSystem):
 
     # ---- outputs ----------------------------------------------------------------------------
 
-    def _scalars_view(self, context) -> _ScalarView:
-        return _ScalarView(context.get_discrete_state(self._scalars).get_value())
+    def _scalars_view(self, context) -> _Scalars:
+        return _Scalars(context.get_discrete_state(self._scalars).get_value())
 
     def _calc_observation(self, context, output) -> None:
         s = self._scalars_view(context)
         hist = context.get_discrete_state(self._history).get_value().reshape(-1, 3)
         base = np.array([s.base_x, s.base_y, s.base_z])
-        obs = planner_observation(hist, base, float(s.base_yaw))
+        obs = planner_observation(hist, base, s.base_yaw)
         if s.history_filled < 0.5:  # no shuttle frame yet: no fake relative positions
             obs[15:30] = 0.0
         output.SetFromVector(obs)
@@ -319,14 +338,14 @@ class MocapEstimator(LeafSystem):
     def _estimate_now(self, context):
         """(p, v, k, valid) flown from the last frame to the context time."""
         s = self._scalars_view(context)
-        p = np.array([s.est_px, s.est_py, s.est_pz])
-        v = np.array([s.est_vx, s.est_vy, s.est_vz])
         if s.est_valid < 0.5:
             return np.zeros(3), np.zeros(3), 0.0
+        p = (s.est_px, s.est_py, s.est_pz)
+        v = (s.est_vx, s.est_vy, s.est_vz)
         dt = context.get_time() - s.est_t_s  # < 0 by up to a plant step for stamped frames
         if dt != 0.0:
-            p, v = rk4_step_xyz(p, v, float(s.anchor_k), dt)
-        return p, v, 1.0
+            p, v = rk4_step_xyz(p, v, s.anchor_k, dt)
+        return np.array(p), np.array(v), 1.0
 
     def _calc_estimate(self, context, output) -> None:
         p, v, valid = self._estimate_now(context)
@@ -334,26 +353,20 @@ class MocapEstimator(LeafSystem):
 
     def _calc_crossing(self, context, output) -> None:
         s = self._scalars_view(context)
-        out = PredictedCrossingView(np.zeros(5))
+        out = np.zeros(5)  # PredictedCrossingView layout: t_s, p_x_m, p_y_m, p_z_m, valid
         if s.est_valid > 0.5:
             c = predict_plane_crossing([s.est_px, s.est_py, s.est_pz],
-                                       [s.est_vx, s.est_vy, s.est_vz], float(s.anchor_k),
-                                       float(s.base_x) + self._plane_offset_m,
+                                       [s.est_vx, s.est_vy, s.est_vz], s.anchor_k,
+                                       s.base_x + self._plane_offset_m,
                                        horizon_s=self._horizon_s, direction=-1.0)  # fmt: skip
             if c.found:
-                out.t_s = s.est_t_s + c.dt_s
-                out.p_x_m, out.p_y_m, out.p_z_m = c.p_C_m
-                out.valid = 1.0
-        output.SetFromVector(out[:])
+                out[0] = s.est_t_s + c.dt_s
+                out[1:4] = c.p_C_m
+                out[4] = 1.0
+        output.SetFromVector(out)
 
     def _calc_status(self, context, output) -> None:
         s = self._scalars_view(context)
-        out = EstimatorStatusView(np.zeros(len(EstimatorStatusView.get_fields())))
-        out.coasting = s.coasting
-        out.missing_frames = s.missing
-        out.segment_samples = s.segment_samples
-        out.fit_rms_m = s.fit_rms_m
-        out.k_per_m = s.anchor_k
-        out.estimate_t_s = s.est_t_s
-        out.segment_breaks = s.breaks
-        output.SetFromVector(out[:])
+        # EstimatorStatusView layout.
+        output.SetFromVector(np.array([s.coasting, s.missing, s.segment_samples, s.fit_rms_m,
+                                       s.anchor_k, s.est_t_s, s.breaks]))  # fmt: skip
