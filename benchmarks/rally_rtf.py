@@ -77,9 +77,9 @@ def _python_system_classes():
     from hb_drake.systems.racket_impact import RacketImpact
     from hb_drake.systems.rally_referee import RallyReferee
     from hb_drake.systems.serve_machine import ServeMachine
-    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
 
-    return {"shuttle_aerodynamics": ShuttleAerodynamics, "racket_impact": RacketImpact,
+    # ShuttleAerodynamics is C++ (SymbolicVectorSystem): its cost is in the plant's line.
+    return {"racket_impact": RacketImpact,
             "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
             "model_based_striker": ModelBasedStriker, "serve_machine": ServeMachine,
             "planner_policy": PlannerPolicy, "low_level_policy": LowLevelPolicy}  # fmt: skip

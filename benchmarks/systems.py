@@ -22,7 +22,6 @@ import time
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialVelocity
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 from tqdm import tqdm
@@ -32,7 +31,7 @@ from hb_drake.config import load_config
 from hb_drake.physics.drag import GRAVITY_C_MPS2, drag_acceleration
 from hb_drake.systems.mocap_estimator import MocapEstimator
 from hb_drake.systems.serve_machine import ServeMachine, sample_serve, serve_rng
-from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
+from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
 BASE_C_M = np.array([-2.5, 0.0, 0.78])
 
@@ -101,14 +100,29 @@ def _us_per_call(fn, n: int) -> float:
 def _costs(cfg):
     """(name, us per call, calls per simulated second) for each system's calc."""
     out = []
-    # ShuttleAerodynamics: the force list, once per plant step.
-    aero = ShuttleAerodynamics(1, 0.005, 0.2)
+    # ShuttleAerodynamics (C++ leaves): the generalized force, once per plant step; a new
+    # input value each call so that the Eval is computed, not read from the cache.
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import SpatialInertia
+
+    plant = MultibodyPlant(cfg.sim.time_step_s)
+    body = plant.AddRigidBody("shuttle", SpatialInertia.SolidSphereWithMass(0.005, 0.014))
+    plant.Finalize()
+    aero = make_shuttle_aerodynamics(plant, body)
     ac = aero.CreateDefaultContext()
-    aero.GetInputPort("body_spatial_velocities").FixValue(
-        ac, AbstractValue.Make([SpatialVelocity(), SpatialVelocity(np.zeros(3), [-12.0, 0, 5])]))
-    forces = aero.GetOutputPort("spatial_forces").Allocate()
-    out.append(("ShuttleAerodynamics spatial_forces", _us_per_call(
-        lambda: aero._calc_forces(ac, forces), 2000), cfg.sim.physics_rate_hz))
+    aero.GetInputPort("drag_k_per_m").FixValue(ac, [0.2])
+    x_port, force_port = aero.GetInputPort("instance_state"), aero.GetOutputPort(
+        "generalized_force")  # fmt: skip
+    xs = [np.r_[1.0, 0, 0, 0, 0, 0, 1.0, 0, 0, 0, -12.0, 0, 5.0 + 1e-3 * i] for i in range(2)]
+    flip = [0]
+
+    def aero_call():
+        flip[0] ^= 1
+        x_port.FixValue(ac, xs[flip[0]])
+        force_port.Eval(ac)
+
+    out.append(("ShuttleAerodynamics generalized_force (C++)", _us_per_call(aero_call, 2000),
+                cfg.sim.physics_rate_hz))  # fmt: skip
 
     # ServeMachine: one serve (draw + drag launch solve), once per 1.5-2.0 s.
     machine = ServeMachine(cfg)

@@ -78,7 +78,7 @@ striker:
   max_prep_speed_radps: 6.0
   max_normal_error_deg: 35.0
   backhand_y_offset_m: 0.10
-  balance_rate_hz: 200.0
+  command_rate_hz: 200.0         # joint targets + ankle balance; held between updates
   balance_gain: 0.2
   balance_max_rad: 0.2
   ready_racket_offset_m: [0.30, -0.30, 1.10]

@@ -145,7 +145,8 @@ class StrikerConfig:
                                         doc="no swing if the face misses the wanted normal by more")
     backhand_y_offset_m: float = param(-1.0, 1.0, unit="m",
                                        doc="crossings with y - y_base above this: backhand")
-    balance_rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="ankle-strategy loop rate")
+    command_rate_hz: float = param(10.0, 1000.0, unit="Hz",
+                                   doc="desired-state update (and ankle-strategy loop) rate")
     balance_gain: float = param(0.0, 1.0, doc="share of the capture-point error fixed per tick")
     balance_max_rad: float = param(0.0, 0.5, unit="rad", doc="ankle pitch offset limit")
     ready_racket_offset_m: tuple[float, float, float] = param(

@@ -8,7 +8,7 @@ and the rigid robot then tips about its toes (measured on the bench: CoM driftin
 over 1 s and a fall). Leaning back by the right ankle angle keeps the capture point
 xi = c + c_dot / omega (omega = sqrt(g / z_c), the linear inverted pendulum) inside the foot.
 
-The law is a leaky integral on the ankle pitch offset, run at ``striker.balance_rate_hz``:
+The law is a leaky integral on the ankle pitch offset, run at ``striker.command_rate_hz``:
     delta <- clip(delta + gain * (xi_x - s_x) / z_c, +-max)      (s = centre of the sole points)
 because leaning the whole body by delta about the ankles moves the CoM by about -z_c delta
 (positive G1 ankle pitch leans the body back), one tick corrects the fraction ``gain`` of the

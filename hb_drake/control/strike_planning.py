@@ -68,20 +68,33 @@ def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
 _PLAN_DT_S = 0.025  # coarse RK4 step of the return solve: < 1 mm end error over 1.5 s at k 0.3
 
 
-def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float) -> np.ndarray:
-    """v0 with fly(p0, v0, k, T) = target, by least squares from the drag-free answer.
+def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
+                    tol_m: float = 1e-4, max_iterations: int = 10) -> np.ndarray:
+    """v0 with fly(p0, v0, k, T) = target (to ``tol_m``), by Newton's method from the drag-free
+    answer.
 
     The serve solver (``hb_drake.physics.serve_solver.solve_launch_velocity``) solves the same
     problem to 1e-8 m with 5 ms steps (~0.1 s here); a return only needs centimetres and this
-    runs inside the 50 Hz planner, so a 25 ms RK4 step (~10x cheaper) is used instead.
+    runs inside the 50 Hz planner, so a 25 ms RK4 step is used, and the Jacobian's three
+    forward-difference flights are flown in one batch with the nominal one (one batched RK4
+    roll-out per iteration, ~3 iterations; scipy's least_squares flew them one by one and took
+    ~5x longer here).
     """
     p0 = np.asarray(p0_C_m, float)
     target = np.asarray(target_C_m, float)
     g = np.array([0.0, 0.0, -9.81])
-    v_guess = (target - p0 - 0.5 * g * flight_time_s**2) / flight_time_s
-    sol = least_squares(lambda v: fly(p0, v, k_per_m, flight_time_s, _PLAN_DT_S)[0] - target,
-                        v_guess, xtol=1e-5, ftol=1e-6, max_nfev=40)  # fmt: skip
-    return sol.x
+    v = (target - p0 - 0.5 * g * flight_time_s**2) / flight_time_s
+    eps = 1e-5  # m/s: forward-difference step (the landing moves ~T eps: far above rounding)
+    offsets = np.vstack([np.zeros(3), eps * np.eye(3)])
+    p0s = np.broadcast_to(p0, (4, 3))
+    for _ in range(max_iterations):
+        P = fly(p0s, v[None, :] + offsets, k_per_m, flight_time_s, _PLAN_DT_S)[0]
+        r = P[0] - target
+        if np.linalg.norm(r) < tol_m:
+            break
+        J = (P[1:] - P[0]).T / eps  # J[i, j] = d p_i / d v0_j
+        v = v - np.linalg.solve(J, r)
+    return v
 
 
 @dataclass(frozen=True)

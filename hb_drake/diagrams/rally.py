@@ -12,8 +12,9 @@
   striker's stance gains (``apply_stance_gains``) for the model-based default.
 - ``serve_machine`` (ServeMachine): seeded serve schedule; the runner launches each serve
   between ``Simulator.AdvanceTo`` calls (``launch_shuttle``, the pattern of its docstring).
-- ``shuttle_aerodynamics`` (drag) and ``racket_impact`` (string-bed impulse) force lists ->
-  ``force_mux`` (ExternallyAppliedSpatialForceMultiplexer) -> the plant's applied-force input.
+- ``shuttle_aerodynamics`` (drag, C++ symbolic) and ``racket_impact`` (string-bed impulse)
+  generalized forces -> ``shuttle_forces`` (Adder) -> the plant's applied generalized force
+  (:func:`hb_drake.diagrams.shuttle_physics.add_shuttle_physics`).
 - ``mocap_estimator`` (MocapEstimator): planner observation, shuttle estimate, predicted crossing.
 - ``rally_referee`` (RallyReferee): per-serve outcomes and metrics, judged every
   ``rally.referee_period_s`` (5 ms).
@@ -41,11 +42,10 @@ import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
-from pydrake.multibody.plant import ExternallyAppliedSpatialForceMultiplexer
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
@@ -101,7 +101,7 @@ def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
 
 def default_run_dir() -> Path:
     """``runs/rally-<UTC timestamp>/`` (relative to the working directory)."""
-    return Path("runs") / ("rally-" + datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S"))
+    return Path("runs") / ("rally-" + datetime.now(UTC).strftime("%Y%m%d-%H%M%S"))
 
 
 def _check_rates(config) -> None:
@@ -131,11 +131,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         CheckpointError / CheckpointMismatch: a checkpoint that is unreadable or does not fit.
     """
     from hb_drake.control.stance_gains import apply_stance_gains
+    from hb_drake.diagrams.shuttle_physics import add_shuttle_physics
     from hb_drake.systems.mocap_estimator import MocapEstimator
-    from hb_drake.systems.racket_impact import RacketImpact
     from hb_drake.systems.rally_referee import RallyReferee
     from hb_drake.systems.serve_machine import ServeMachine
-    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
 
     _check_rates(config)
     planner_path, low_path = resolve_policy(policy)
@@ -159,26 +158,14 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         return builder.AddSystem(system)
 
     serve_machine = add(ServeMachine(config), "serve_machine")
-    aero = add(ShuttleAerodynamics.from_plant(plant, robot.shuttle), "shuttle_aerodynamics")
-    impact = add(RacketImpact(plant, robot, config=config), "racket_impact")
+    # Shuttle forces: drag + string-bed impulse -> the plant, k from the current serve.
+    shuttle = add_shuttle_physics(builder, plant, robot, serve_machine.GetOutputPort(
+        "drag_k_per_m"), config=config)  # fmt: skip
+    aero, impact = shuttle.aerodynamics, shuttle.impact
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
                     "mocap_estimator")
     referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
                                period_s=config.rally.referee_period_s), "rally_referee")
-    mux = add(ExternallyAppliedSpatialForceMultiplexer(2), "force_mux")
-
-    # Shuttle forces: drag + string-bed impulse -> the plant.
-    _connect_aerodynamics(builder, plant, robot, serve_machine, aero)
-    builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
-    # The broad phase on the state vector: the body lists are only read near the robot.
-    builder.Connect(state_port, impact.GetInputPort("instance_state"))
-    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"),
-                    impact.GetInputPort("drag_k_per_m"))  # fmt: skip
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    impact.GetInputPort("body_spatial_velocities"))  # fmt: skip
-    builder.Connect(aero.GetOutputPort("spatial_forces"), mux.get_input_port(0))
-    builder.Connect(impact.GetOutputPort("spatial_forces"), mux.get_input_port(1))
-    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
     _connect_estimator(builder, plant, robot, estimator)
     _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee)
 
@@ -236,15 +223,6 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     diagram = builder.Build()
     diagram.set_name("rally")
     return diagram, handles
-
-
-def _connect_aerodynamics(builder, plant, robot, serve_machine, aero) -> None:
-    # k follows the current serve's shuttle (the machine's output), per A's ShuttleAerodynamics.
-    # v_WS from the instance state vector: the same numbers as the all-body velocity list,
-    # ~10x cheaper to read from Python.
-    builder.Connect(plant.get_state_output_port(robot.model_instance),
-                    aero.GetInputPort("instance_state"))  # fmt: skip
-    builder.Connect(serve_machine.GetOutputPort("drag_k_per_m"), aero.GetInputPort("drag_k_per_m"))
 
 
 def _connect_estimator(builder, plant, robot, estimator) -> None:

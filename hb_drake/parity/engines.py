@@ -1,10 +1,10 @@
 """The two engines set up identically for the parity suite: one model file, one parameter set.
 
 Drake: the discrete MultibodyPlant (``add_g1_racket``, contact from the table), the shuttle's drag
-(``ShuttleAerodynamics``), the string-bed impact (``RacketImpact``) and an optional list of extra
-applied forces (the foot push), combined by ``ExternallyAppliedSpatialForceMultiplexer``; the
-joint targets from a trajectory (or fixed) into the PD controllers' desired-state port with zero
-desired velocity (MuJoCo's <position> actuator has no velocity target).
+and string-bed impact wired as the rally wires them (``add_shuttle_physics``), an optional list of
+extra applied spatial forces (the foot push); the joint targets from a trajectory (or fixed) into
+the PD controllers' desired-state port with zero desired velocity (MuJoCo's <position> actuator
+has no velocity target).
 
 MuJoCo: the same MJCF, stepped in Python with ``mj_step1`` / ``mj_step2`` so that forces computed
 from the step-start state (drag, the impact force, the push) are applied on that step, exactly
@@ -25,13 +25,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import (
-    AddMultibodyPlant, ExternallyAppliedSpatialForce, ExternallyAppliedSpatialForceMultiplexer,
-    MultibodyPlantConfig,
+    AddMultibodyPlant, ExternallyAppliedSpatialForce, MultibodyPlantConfig,
 )  # fmt: skip
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
 
+from hb_drake.diagrams.shuttle_physics import add_shuttle_physics
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, g1_racket_mjcf, robot_table
 from hb_drake.models.drake_plant import add_g1_racket, foot_contact_points_F, set_home_state
 from hb_drake.models.mjcf_writer import SHUTTLE_BODY_NAME, SHUTTLE_JOINT_NAME
@@ -42,7 +43,6 @@ from hb_drake.physics.impact import (
     StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
 )  # fmt: skip
 from hb_drake.systems.racket_impact import RacketHit, RacketImpact
-from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
 
 DRAKE_CONTACT_APPROXIMATION = "sap"
 
@@ -98,7 +98,7 @@ class DrakeRig:
     plant: object
     handles: object
     impact: RacketImpact
-    aero: ShuttleAerodynamics
+    aero: object  # the ShuttleAerodynamics diagram
     context: object
     plant_context: object
     time_step_s: float
@@ -125,19 +125,13 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
         for i, act in enumerate(handles.actuators):
             act.set_controller_gains(PdControllerGains(p=float(kp[i]), d=float(kd[i])))
     plant.Finalize()
-    impact = builder.AddSystem(RacketImpact(plant, handles, params, config))
-    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, handles.shuttle, drag_k_per_m))
-    sources = [impact, aero]
+    k_src = builder.AddNamedSystem("drag_k", ConstantVectorSource([float(drag_k_per_m)]))
+    shuttle = add_shuttle_physics(builder, plant, handles, k_src.get_output_port(),
+                                  params=params, config=config)  # fmt: skip
+    impact, aero = shuttle.impact, shuttle.aerodynamics
     if push is not None:
-        sources.append(builder.AddSystem(_PushForces(plant, handles.model_instance, push)))
-    mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(len(sources)))
-    builder.Connect(plant.get_body_poses_output_port(), impact.GetInputPort("body_poses"))
-    for s in (impact, aero):
-        builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                        s.GetInputPort("body_spatial_velocities"))  # fmt: skip
-    for i, s in enumerate(sources):
-        builder.Connect(s.GetOutputPort("spatial_forces"), mux.get_input_port(i))
-    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+        pusher = builder.AddSystem(_PushForces(plant, handles.model_instance, push))
+        builder.Connect(pusher.get_output_port(), plant.get_applied_spatial_force_input_port())
     q_home = table.home_q_rad()
     tgt = builder.AddSystem(_JointTargets(targets if targets is not None else (lambda t: q_home)))
     builder.Connect(tgt.get_output_port(),
@@ -146,7 +140,6 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     context = diagram.CreateDefaultContext()
     pc = plant.GetMyMutableContextFromRoot(context)
     plant.get_actuation_input_port(handles.model_instance).FixValue(pc, np.zeros(29))
-    impact.set_drag_k(impact.GetMyMutableContextFromRoot(context), drag_k_per_m)
     return DrakeRig(diagram, plant, handles, impact, aero, context, pc, config.sim.time_step_s)
 
 

@@ -25,16 +25,20 @@ From the estimator's predicted crossing it plans a stroke and streams PD joint t
 Timing: the plan (abstract state) is updated by a periodic unrestricted update at
 ``striker.planning_rate_hz`` (50 Hz); IK runs only when the plan changes (a new serve, or the
 predicted crossing moved by more than ``replan_position_m`` / ``replan_time_s``; none in the last
-``commit_before_hit_s`` before the hit). The output ``desired_state`` is the plan's trajectory
-evaluated at the context time, i.e. a smooth target at whatever rate the plant samples it
-(1 kHz in the rally diagram). Each re-plan starts from the commanded state at that instant, so
-the targets stay C1 across re-plans.
+``commit_before_hit_s`` before the hit). Each re-plan starts from the commanded state at that
+instant, so the targets stay C1 across re-plans. The output ``desired_state`` is a state output
+port: a periodic discrete update at ``striker.command_rate_hz`` (200 Hz) samples the plan's
+trajectory and holds it. Why not the trajectory evaluated at every 1 kHz plant step: that is a
+Python call per step (~100 us with a cold cache inside the simulation, measured by
+``benchmarks.rally_rtf``), the largest single cost of the rally diagram; held at 200 Hz it is a
+copy in C++. The sample is taken at the mean start time of the plant steps it is held for, so
+the held target neither leads nor lags the trajectory on average.
 
 Balance: the legs hold a stiff stance (``hb_drake.control.stance_gains.apply_stance_gains``,
 called by the diagram builder before ``plant.Finalize()``) at the home leg posture, the IK never
 moves the legs, waist roll/pitch or the left arm, and an ankle-strategy loop
-(``hb_drake.control.balance``, ``balance_rate_hz``, discrete state) leans the body with the
-ankle pitch joints to keep the capture point over the feet.
+(``hb_drake.control.balance``, ``command_rate_hz``, discrete state) leans the body with the
+ankle pitch joints to keep the capture point over the feet (in the same update as the command).
 
 Ports:
   inputs  "predicted_crossing" (5: t_s [absolute sim time, s], p_C_m (3), valid (>0.5)),
@@ -53,7 +57,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from hb_drake.control import balance
@@ -172,6 +176,7 @@ class ModelBasedStriker(LeafSystem):
         # member because creating a plant context per 5 ms tick costs more than the kinematics
         # (the pattern of Drake's own MultibodyPositionToGeometryPose).
         self._scratch = plant.CreateDefaultContext()
+        self._plan_scratch = plant.CreateDefaultContext()  # the same, for the planner's IK
         # Per-joint posture weights of the IK (JOINT_NAMES order): the waist is what twists the
         # 20 kg upper body, whose reaction torque tips the stance, so it moves only where the arm
         # cannot reach.
@@ -189,14 +194,17 @@ class ModelBasedStriker(LeafSystem):
                                                     self._update_plan)  # fmt: skip
         # Balance: the ankle pitch offset (rad) of the ankle strategy (hb_drake.control.balance).
         self._ankle_index = self.DeclareDiscreteState(1)
-        if self._cfg.balance_gain > 0.0:  # off by default (see hb_drake.control.balance)
-            self.DeclarePeriodicDiscreteUpdateEvent(1.0 / self._cfg.balance_rate_hz, 0.0,
-                                                    self._update_balance)  # fmt: skip
-        self._desired = self.DeclareVectorOutputPort(
-            "desired_state", BasicVector(2 * NUM_JOINTS), self._calc_desired_state,
-            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index),
-                                   self.discrete_state_ticket(self._ankle_index),
-                                   self.time_ticket()})  # fmt: skip
+        # The held command [q_d, v_d], from the home posture at rest.
+        self._command_index = self.DeclareDiscreteState(
+            np.concatenate([np.clip(self._q_home, self._q_lo, self._q_hi), np.zeros(NUM_JOINTS)]))
+        period_s = 1.0 / self._cfg.command_rate_hz
+        # The plant steps in an unrestricted update, before this discrete one at the same time
+        # t: the command written at t is read by the steps starting at t + h, ..., t + period;
+        # the sample is at the mean of those times, so the held target has no mean lag.
+        h = float(plant.time_step()) if plant.time_step() > 0.0 else 0.0
+        self._command_lead_s = 0.5 * (period_s + h) if h > 0.0 else 0.5 * period_s
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update_command)
+        self._desired = self.DeclareStateOutputPort("desired_state", self._command_index)
 
     def _solve_ready_posture(self) -> np.ndarray:
         """Ready posture (29,): racket up in front (``ready_racket_offset_m``), forehand face
@@ -221,6 +229,8 @@ class ModelBasedStriker(LeafSystem):
         traj, dtraj = _move(self._q_home, self._q_ready, t, t + self._cfg.ready_transition_s)
         context.SetAbstractState(self._plan_index, StrikePlan(traj, dtraj))
         context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
+        context.get_mutable_discrete_state(self._command_index).SetFromVector(
+            self.command_at(context, t, 0.0))
 
     # ---- outputs -------------------------------------------------------------------------
     def plan(self, context) -> StrikePlan:
@@ -234,24 +244,32 @@ class ModelBasedStriker(LeafSystem):
         t = max(t, plan.traj.start_time())
         return plan.traj.value(t)[:, 0], plan.dtraj.value(t)[:, 0]
 
-    def _calc_desired_state(self, context, output) -> None:
-        q, v = self._command_at(self.plan(context), context.get_time())
+    def command_at(self, context, t_s: float, ankle_offset_rad: float | None = None) -> np.ndarray:
+        """The command [q_d (29), v_d (29)] of the plan in ``context`` at time ``t_s``: the
+        trajectory, the ankle offset added (the context's when None), clipped to the limits."""
+        q, v = self._command_at(self.plan(context), t_s)
         if self._cfg.balance_gain > 0.0:
+            if ankle_offset_rad is None:
+                ankle_offset_rad = context.get_discrete_state(self._ankle_index)[0]
             q = q.copy()
-            q[self._ankle_pitch_cols] += context.get_discrete_state(self._ankle_index)[0]
+            q[self._ankle_pitch_cols] += ankle_offset_rad
         q_c = np.minimum(np.maximum(q, self._q_lo), self._q_hi)
         v = v * (q_c == q)  # a clipped target does not keep moving into the limit
-        output.SetFromVector(np.concatenate([q_c, v]))
+        return np.concatenate([q_c, v])
 
-    # ---- balance -------------------------------------------------------------------------
-    def _update_balance(self, context, discrete_state) -> None:
-        c = self._cfg
-        self._plant.SetPositionsAndVelocities(self._scratch, self._handles.model_instance,
-                                              self._robot_state.Eval(context))  # fmt: skip
-        err, z_c = balance.capture_point_error_W(self._plant, self._scratch, self._handles)
-        delta = context.get_discrete_state(self._ankle_index).GetAtIndex(0)
-        new = balance.ankle_pitch_update(delta, err[0], z_c, c.balance_gain, c.balance_max_rad)
-        discrete_state.get_mutable_vector(self._ankle_index).SetAtIndex(0, new)
+    # ---- command and balance -------------------------------------------------------------
+    def _update_command(self, context, discrete_state) -> None:
+        delta = None
+        if self._cfg.balance_gain > 0.0:
+            c = self._cfg
+            self._plant.SetPositionsAndVelocities(self._scratch, self._handles.model_instance,
+                                                  self._robot_state.Eval(context))  # fmt: skip
+            err, z_c = balance.capture_point_error_W(self._plant, self._scratch, self._handles)
+            delta = balance.ankle_pitch_update(context.get_discrete_state(self._ankle_index)[0],
+                                               err[0], z_c, c.balance_gain, c.balance_max_rad)
+            discrete_state.get_mutable_vector(self._ankle_index).SetAtIndex(0, delta)
+        command = self.command_at(context, context.get_time() + self._command_lead_s, delta)
+        discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
 
     # ---- planning ------------------------------------------------------------------------
     def _update_plan(self, context, state) -> None:
@@ -297,7 +315,7 @@ class ModelBasedStriker(LeafSystem):
         wall0 = time.perf_counter()
         c = self._cfg
         plant, h = self._plant, self._handles
-        ctx = plant.CreateDefaultContext()
+        ctx = self._plan_scratch  # fully overwritten here; no state carried between plans
         plant.SetPositionsAndVelocities(ctx, h.model_instance, x)
         q_full = plant.GetPositions(ctx)
 
@@ -431,5 +449,10 @@ def _other(face: str) -> str:
     return "backhand" if face == "forehand" else "forehand"
 
 
-__all__ = ["CROSSING_SIZE", "ModelBasedStriker", "SHUTTLE_ESTIMATE_SIZE", "StrikePlan",
-           "default_string_bed_params"]  # fmt: skip
+__all__ = [
+    "CROSSING_SIZE",
+    "SHUTTLE_ESTIMATE_SIZE",
+    "ModelBasedStriker",
+    "StrikePlan",
+    "default_string_bed_params",
+]  # fmt: skip

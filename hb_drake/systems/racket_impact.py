@@ -2,9 +2,9 @@
 
 The engines' contact does not resolve racket-shuttle pairs (the MJCF's collision bits exclude
 them); this system applies the shared string-bed model of ``hb_drake.physics.impact`` instead.
-At every physics step it reads the racket's and the shuttle's pose and spatial velocity from the
-plant, predicts the swept hit over the NEXT step (``predict_step_hit``) and, when there is one,
-outputs a force on the shuttle for that step,
+After every physics step it reads the racket's and the shuttle's pose and spatial velocity from
+the plant, predicts the swept hit over the NEXT step (``predict_step_hit``) and, when there is
+one, arms a force on the shuttle for that step,
 
     F = m ((v_out - v)/dt - g + k |v| v)              (``impact_force_N``)
 
@@ -15,22 +15,28 @@ parameter (default 0, ``set_drag_k``), overridden while the optional input port
 ShuttleAerodynamics). With k left at 0 the step ends at v_out + dt a_drag(v): at most
 0.2 1/m * (30 m/s)^2 * 1 ms = 0.18 m/s, i.e. < 1 % of the exit speed; ``tests`` measure both.
 
+Timing (why one discrete update and state output ports): the plant must have sampled output
+ports (``MultibodyPlantConfig.use_sampled_output_ports``, the default). It then steps in an
+unrestricted update, and the Simulator handles unrestricted updates before discrete ones at the
+same event time, so this system's periodic discrete update at t sees the plant's state
+x(t + dt) just computed, and arms the force for the step [t + dt, t + 2 dt], which the plant
+reads from this system's discrete state at t + dt; the next update (which sees the result of
+that step) publishes the hit on the "hit" output. Both outputs are state output ports (copied
+in C++), so each physics step costs one Python call, not three (force list, cache, record).
+Changing the plant's state between ``AdvanceTo`` calls (a serve launch) leaves a force armed
+from the old state for one step: harmless unless a hit was predicted at that very step.
+
 Wiring (plant discrete at time step dt):
 
-    plant.get_body_poses_output_port()                 -> "body_poses"
-    plant.get_body_spatial_velocities_output_port()    -> "body_spatial_velocities"
-    "spatial_forces" + ShuttleAerodynamics' forces -> ExternallyAppliedSpatialForceMultiplexer(2)
-        -> plant.get_applied_spatial_force_input_port()
+    plant.get_state_output_port(robot instance)        -> "instance_state"
+    ServeMachine "drag_k_per_m"                        -> "drag_k_per_m" (optional)
+    "generalized_force" + ShuttleAerodynamics' -> Adder -> plant's applied generalized force
 
-"spatial_forces" is direct feedthrough from the plant's pose/velocity outputs (which depend on
-the plant's state only), so there is no algebraic loop. The plant samples it at the start of
-each step, which is when the prediction is made.
-
-The "hit" output (``RACKET_HIT_FIELDS``, a namedview ``RacketHit``) latches the most recent hit:
+The "hit" output (``RACKET_HIT_FIELDS``, a namedview ``RacketHit``) latches the most recent hit
+whose step the plant has taken:
     count            hits applied so far (consumers detect a new hit by a change of count)
-    active           1 if the latest periodic update (at time t_update) found a hit for the step
-                     [t_update, t_update + dt] (the step the force acts on), else 0
-    t_s              contact time (s): t_update + s dt
+    active           1 if the plant's latest step applied a hit, else 0
+    t_s              contact time (s) within that step
     side             +1 forehand face (+z_R), -1 backhand face
     p_WS_{x,y,z}     shuttle centre at contact (m, world)
     n_W_{x,y,z}      face normal toward the shuttle's side (world)
@@ -46,11 +52,8 @@ import math
 
 import numpy as np
 from pydrake.common.containers import namedview
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce, SpatialVelocity
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.impact import (
     StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
@@ -86,21 +89,29 @@ class RacketImpact(LeafSystem):
         if plant.time_step() <= 0.0:
             raise ValueError("RacketImpact: the plant must be discrete (the impulse is sized "
                              "for one time step)")  # fmt: skip
+        if not plant.has_sampled_output_ports():
+            raise ValueError("RacketImpact: the plant must have sampled output ports "
+                             "(MultibodyPlantConfig.use_sampled_output_ports = True, the "
+                             "default): the update reads the state each step produced")  # fmt: skip
         self._params = params if params is not None else default_string_bed_params(config)
         self._dt_s = float(plant.time_step())
-        self._racket_index = handles.racket.index()
-        self._shuttle_index = handles.shuttle.index()
         self._shuttle_mass_kg = float(handles.shuttle.default_mass())
         self._gravity_W = np.array(plant.gravity_field().gravity_vector(), dtype=float)
+        # The shuttle's linear-velocity entries in the plant's v: where its generalized force
+        # is the world-frame force at its centre (quaternion floating joint, see
+        # ShuttleAerodynamics).
+        self._force_v = int(handles.shuttle.floating_velocities_start_in_v()) + 3 + np.arange(3)
 
-        self._body_poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        self._body_velocities = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
-        # Optional broad phase on the instance state vector (cheap to read from Python, unlike
-        # the all-body lists): the racket origin is within ``_reach_from_pelvis_m`` of the
-        # pelvis origin for any joint angles, so a shuttle farther than that plus one step of
-        # the bounded relative motion cannot be hit, and the body lists are not read at all.
+        # Everything is read from the instance state vector (the robot and the shuttle share
+        # the instance): the broad phase below needs only the pelvis, the shuttle and the joint
+        # speeds, and the near steps get the racket's pose and velocity by forward kinematics
+        # on a scratch plant context (the pattern of Drake's MultibodyPositionToGeometryPose;
+        # it holds no state between updates). Reading the all-body pose/velocity list ports
+        # instead costs ~100 us a step from Python, 5x the kinematics.
+        self._plant = plant
+        self._instance = handles.model_instance
+        self._racket = handles.racket
+        self._scratch = plant.CreateDefaultContext()
         layout = RobotStateLayout.from_plant(plant, handles)
         self._x_p_WS = [int(i) for i in layout.shuttle_p_W]
         self._x_v_WS = [int(i) for i in layout.shuttle_v_W]
@@ -108,28 +119,20 @@ class RacketImpact(LeafSystem):
         self._x_v_WB = [int(i) for i in layout.v_WB_W]
         self._x_w_WB = [int(i) for i in layout.w_WB_W]
         self._x_qdot = layout.joint_v
+        # The racket origin is within this of the pelvis origin for any joint angles.
         self._reach_from_pelvis_m = chain_length_bound_m(plant, handles.pelvis, handles.racket)
         self._instance_state = self.DeclareVectorInputPort("instance_state", layout.state_size)
         self._drag_k_index = self.DeclareNumericParameter(BasicVector([0.0]))
         self._drag_k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
-        # The prediction is computed once per step (cached on the inputs) and shared by the
-        # force output and the hit record.
-        self._step_hit = self.DeclareCacheEntry(
-            "predicted step hit", ValueProducer(allocate=lambda: AbstractValue.Make(_NoHit()),
-                                                calc=self._calc_step_hit),
-            {self.all_input_ports_ticket()})  # fmt: skip
+        # The hit armed for the coming step, and the one published once that step has run.
+        self._armed_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
         self._hit_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
-        # An unrestricted (not discrete) update on purpose: with use_sampled_output_ports (the
-        # MultibodyPlantConfig default) the plant steps in an unrestricted update, and Drake runs
-        # unrestricted updates before discrete ones; as an unrestricted update this record reads
-        # the same pre-step state as the plant's step in both plant modes (tests check both).
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt_s, 0.0, self._update_hit)
-        # The same update on demand (unit tests: CalcForcedUnrestrictedUpdate).
-        self.DeclareForcedUnrestrictedUpdateEvent(self._update_hit)
-        self._forces = self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc_forces)  # fmt: skip
+        self._force_state = self.DeclareDiscreteState(plant.num_velocities())
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt_s, 0.0, self._update)
+        # The same update on demand (unit tests: CalcForcedDiscreteVariableUpdate).
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
         self._hit = self.DeclareStateOutputPort("hit", self._hit_state)
+        self._force = self.DeclareStateOutputPort("generalized_force", self._force_state)
 
     @property
     def params(self) -> StringBedParams:
@@ -139,14 +142,11 @@ class RacketImpact(LeafSystem):
         """Set the drag k (1/m) the aerodynamics applies, so the impulse cancels its step."""
         context.get_mutable_numeric_parameter(self._drag_k_index).SetAtIndex(0, float(k_per_m))
 
-    def _far_from_robot(self, context) -> bool:
-        """True when the shuttle provably cannot reach the string bed this step (the instance
-        state broad phase; False when ``instance_state`` is unconnected). It is implied by the
-        narrow check below being false: |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the
-        racket's travel is at least the one used there, so results are unchanged."""
-        if not self._instance_state.HasValue(context):
-            return False
-        x = self._instance_state.Eval(context)
+    def _far_from_robot(self, x) -> bool:
+        """True when the shuttle provably cannot reach the string bed this step, from the
+        instance state ``x`` alone. It is implied by the narrow check below being false:
+        |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the racket's travel is at least the
+        one used there, so results are unchanged."""
         p_S, v_S = x[self._x_p_WS], x[self._x_v_WS]
         p_B, v_B, w_B = x[self._x_p_WB], x[self._x_v_WB], x[self._x_w_WB]
         d_SB = math.sqrt((p_S[0] - p_B[0]) ** 2 + (p_S[1] - p_B[1]) ** 2
@@ -163,73 +163,76 @@ class RacketImpact(LeafSystem):
         # 1e-6 m over the narrow check's 1e-3 m margin absorbs rounding differences.
         return d_SB - L > reach + travel + 1e-3 + 1e-6
 
-    def _calc_step_hit(self, context, value) -> None:
-        if self._far_from_robot(context):
-            value.set_value(_NoHit())
-            return
-        poses = self._body_poses.Eval(context)
-        vels = self._body_velocities.Eval(context)
-        X_WR = poses[int(self._racket_index)]
-        V_WR = vels[int(self._racket_index)]
-        p_WS = poses[int(self._shuttle_index)].translation()
-        v_WS = vels[int(self._shuttle_index)].translational()
+    def next_step_hit(self, context):
+        """The swept hit over the step that starts from the input state (the shuttle and the
+        racket at constant velocity over it, ``predict_step_hit``), or an object with
+        ``hit = False``."""
+        x = self._instance_state.Eval(context)
+        if self._far_from_robot(x):
+            return _NO_HIT
+        plant, scratch = self._plant, self._scratch
+        plant.SetPositionsAndVelocities(scratch, self._instance, x)
+        X_WR = plant.EvalBodyPoseInWorld(scratch, self._racket)
+        V_WR = plant.EvalBodySpatialVelocityInWorld(scratch, self._racket)
+        p_WS, v_WS = x[self._x_p_WS], x[self._x_v_WS]
         p_WR = X_WR.translation()
         w, v_R = V_WR.rotational(), V_WR.translational()
-        # Cheap rejection first (nearly every step): the shuttle centre cannot reach the
-        # string-bed slab within one step from this far away.
+        # Cheap rejection first: the shuttle centre cannot reach the string-bed slab within one
+        # step from this far away.
         reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
             self._params.shuttle_radius_m
         travel = self._dt_s * (np.linalg.norm(v_WS) + np.linalg.norm(v_R)
                                + np.linalg.norm(w) * reach)  # fmt: skip
         if np.linalg.norm(p_WS - p_WR) > reach + travel + 1e-3:
-            value.set_value(_NoHit())
-            return
+            return _NO_HIT
         hit = predict_step_hit(X_WR.rotation().matrix(), p_WR, w, v_R, p_WS, v_WS,
                                self._dt_s, self._params)  # fmt: skip
-        value.set_value(hit if bool(hit.hit) else _NoHit())
+        return hit if bool(hit.hit) else _NO_HIT
 
-    def _predict(self, context):
-        return self._step_hit.Eval(context)
-
-    def _calc_forces(self, context, output) -> None:
-        hit = self._predict(context)
-        if not bool(hit.hit):
-            output.set_value([])
-            return
+    def _drag_k(self, context) -> float:
         if self._drag_k_input.HasValue(context):
-            k = float(self._drag_k_input.Eval(context)[0])
-        else:
-            k = context.get_numeric_parameter(self._drag_k_index).GetAtIndex(0)
-        f_W = impact_force_N(hit.v_in_W_mps, hit.v_out_W_mps, self._shuttle_mass_kg,
-                             self._dt_s, k, self._gravity_W)  # fmt: skip
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = self._shuttle_index
-        force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(tau=np.zeros(3), f=f_W)
-        output.set_value([force])
+            return float(self._drag_k_input.Eval(context)[0])
+        return float(context.get_numeric_parameter(self._drag_k_index).GetAtIndex(0))
 
-    def _update_hit(self, context, state) -> None:
-        hit = self._predict(context)
-        record = RacketHit(
-            state.get_mutable_discrete_state(self._hit_state).get_mutable_value())
+    def _update(self, context, discrete_state) -> None:
+        armed_vec = discrete_state.get_mutable_vector(self._armed_state)
+        armed = RacketHit(armed_vec.get_mutable_value())
+        published = discrete_state.get_mutable_vector(self._hit_state)
+        # The step the last update armed has just run: publish its record. (Both latch the
+        # same last hit, so only the active flags can differ.)
+        if armed.active != 0.0 or published.GetAtIndex(1) != 0.0:
+            published.SetFromVector(armed_vec.get_value())
+        hit = self.next_step_hit(context)
+        force = discrete_state.get_mutable_vector(self._force_state)
         if not bool(hit.hit):
-            record.active = 0.0
+            if armed.active != 0.0:
+                armed.active = 0.0
+                force.SetZero()
             return
-        record.count = record.count + 1.0
-        record.active = 1.0
-        record.t_s = context.get_time() + float(hit.s) * self._dt_s
-        record.side = float(hit.side)
-        record.p_WS_x, record.p_WS_y, record.p_WS_z = hit.p_WS_m
-        record.n_W_x, record.n_W_y, record.n_W_z = hit.n_W
-        record.v_C_W_x, record.v_C_W_y, record.v_C_W_z = hit.v_C_W_mps
-        record.v_in_W_x, record.v_in_W_y, record.v_in_W_z = hit.v_in_W_mps
-        record.v_out_W_x, record.v_out_W_y, record.v_out_W_z = hit.v_out_W_mps
+        f_W = impact_force_N(hit.v_in_W_mps, hit.v_out_W_mps, self._shuttle_mass_kg,
+                             self._dt_s, self._drag_k(context), self._gravity_W)  # fmt: skip
+        f = np.zeros(force.size())
+        f[self._force_v] = f_W
+        force.SetFromVector(f)
+        armed.count = armed.count + 1.0
+        armed.active = 1.0
+        # The inputs hold x(t + dt) (module docstring): the armed step is [t + dt, t + 2 dt].
+        armed.t_s = context.get_time() + (1.0 + float(hit.s)) * self._dt_s
+        armed.side = float(hit.side)
+        armed.p_WS_x, armed.p_WS_y, armed.p_WS_z = hit.p_WS_m
+        armed.n_W_x, armed.n_W_y, armed.n_W_z = hit.n_W
+        armed.v_C_W_x, armed.v_C_W_y, armed.v_C_W_z = hit.v_C_W_mps
+        armed.v_in_W_x, armed.v_in_W_y, armed.v_in_W_z = hit.v_in_W_mps
+        armed.v_out_W_x, armed.v_out_W_y, armed.v_out_W_z = hit.v_out_W_mps
 
 
 class _NoHit:
-    """The cached prediction when the string bed is not hit this step."""
+    """The prediction when the string bed is not hit this step."""
 
     hit = False
+
+
+_NO_HIT = _NoHit()
 
 
 def chain_length_bound_m(plant: MultibodyPlant, base_body, tip_body) -> float:

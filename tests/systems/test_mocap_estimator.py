@@ -183,20 +183,23 @@ def test_estimator_in_a_diagram_with_the_plant(cfg):
     from pydrake.multibody.tree import SpatialInertia
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
 
-    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
+    from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(1e-3))
     body = plant.AddRigidBody("shuttle", SpatialInertia.SolidSphereWithMass(0.005, 0.014))
     plant.Finalize()
-    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, body, k_per_m=0.2))
+    aero = builder.AddSystem(make_shuttle_aerodynamics(plant, body))
+    k = builder.AddSystem(ConstantVectorSource([0.2]))
     est = builder.AddSystem(MocapEstimator(cfg, body.index(), plant.world_body().index(),
                                            plant_time_step_s=plant.time_step()))
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    aero.GetInputPort("body_spatial_velocities"))  # fmt: skip
-    builder.Connect(aero.GetOutputPort("spatial_forces"),
-                    plant.get_applied_spatial_force_input_port())  # fmt: skip
+    builder.Connect(plant.get_state_output_port(body.model_instance()),
+                    aero.GetInputPort("instance_state"))  # fmt: skip
+    builder.Connect(k.get_output_port(), aero.GetInputPort("drag_k_per_m"))
+    builder.Connect(aero.GetOutputPort("generalized_force"),
+                    plant.get_applied_generalized_force_input_port())  # fmt: skip
     builder.Connect(plant.get_body_poses_output_port(), est.GetInputPort("body_poses"))
     diagram = builder.Build()
     sim = Simulator(diagram)

@@ -73,14 +73,20 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     assert plan.t_hit_s == pytest.approx(2.2 - cfg.striker.timing_lead_s)
     assert plan.ik_info["position_error_m"] <= cfg.striker.max_ik_error_m
     for t in np.linspace(1.0, 4.5, 70):
-        ctx.SetTime(t)
-        out = striker.GetOutputPort("desired_state").Eval(ctx)
+        out = striker.command_at(ctx, t)
         assert np.all(np.isfinite(out))
         assert np.all(out[:NUM_JOINTS] >= lo - 1e-9) and np.all(out[:NUM_JOINTS] <= hi + 1e-9)
     # At the hit time the command is the IK posture, moving.
-    ctx.SetTime(plan.t_hit_s)
-    out = striker.GetOutputPort("desired_state").Eval(ctx)
-    assert np.linalg.norm(out[NUM_JOINTS:]) > 1.0
+    assert np.linalg.norm(striker.command_at(ctx, plan.t_hit_s)[NUM_JOINTS:]) > 1.0
+    # The output holds the command sampled by the last 200 Hz update, at the mean time of the
+    # plant steps it is held for (t + (period + dt) / 2 for the 1 kHz plant).
+    sim.AdvanceTo(plan.t_hit_s + 1e-4)  # the last update was at t_hit (a multiple of 5 ms)
+    period = 1.0 / cfg.striker.command_rate_hz
+    t_last = np.floor(ctx.get_time() / period + 1e-9) * period
+    held = striker.GetOutputPort("desired_state").Eval(ctx)
+    np.testing.assert_allclose(held, striker.command_at(ctx, t_last + 0.5 * (period + 1e-3)),
+                               atol=1e-12)  # fmt: skip
+    assert np.linalg.norm(held[NUM_JOINTS:]) > 1.0
 
 
 def test_stance_stands(cfg):

@@ -4,74 +4,60 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce, SpatialVelocity
-from pydrake.multibody.plant import (
-    AddMultibodyPlant, ExternallyAppliedSpatialForce, ExternallyAppliedSpatialForceMultiplexer,
-    MultibodyPlantConfig,
-)  # fmt: skip
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from hb_drake.models import robot_table
 from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.physics.drag import drag_force_N
 from hb_drake.physics.impact import default_string_bed_params, impact_velocity
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit, RacketImpact
+from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
 K_DRAG = 0.2
 
 
-class _Drag(LeafSystem):
-    """Quadratic drag on the shuttle (the shape of ShuttleAerodynamics, kept local so this test
-    checks RacketImpact alone)."""
-
-    def __init__(self, shuttle_index, mass_kg):
-        super().__init__()
-        self._i, self._m = shuttle_index, mass_kg
-        self._v = self.DeclareAbstractInputPort("body_spatial_velocities",
-                                                AbstractValue.Make([SpatialVelocity()]))
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc)  # fmt: skip
-
-    def _calc(self, context, output):
-        v = self._v.Eval(context)[int(self._i)].translational()
-        f = ExternallyAppliedSpatialForce()
-        f.body_index = self._i
-        f.p_BoBq_B = np.zeros(3)
-        f.F_Bq_W = SpatialForce(np.zeros(3), drag_force_N(v, K_DRAG, self._m))
-        output.set_value([f])
-
-
-@pytest.fixture(scope="module", params=[(True, "lagged"), (False, "lagged"), (True, "sap")],
-                ids=["sampled-lagged", "unsampled-lagged", "sampled-sap"])
-def rig(request):
-    """The diagram, with the plant's output ports sampled (the default) and not, and with the
-    default (lagged) and the SAP contact approximation: the hit record must read the same
-    pre-step state as the plant's step, and the step must end at v_out, in each."""
-    builder = DiagramBuilder()
-    sampled, approximation = request.param
+def _plant(builder, approximation="sap", sampled=True):
     config = MultibodyPlantConfig(time_step=1e-3, use_sampled_output_ports=sampled,
                                   discrete_contact_approximation=approximation)  # fmt: skip
     plant, sg = AddMultibodyPlant(config, builder)
     handles = add_g1_racket(plant, sg)
     plant.Finalize()
+    return plant, handles
+
+
+@pytest.fixture(scope="module", params=["lagged", "sap"])
+def rig(request):
+    """The diagram with the default (lagged) and the SAP contact approximation: the step after
+    the hit must end at v_out in each. The impact's k is its parameter (0 unless
+    ``set_drag_k``), so a test can leave the drag uncompensated."""
+    builder = DiagramBuilder()
+    plant, handles = _plant(builder, request.param)
     impact = builder.AddSystem(RacketImpact(plant, handles))
-    drag = builder.AddSystem(_Drag(handles.shuttle.index(), handles.shuttle.default_mass()))
-    mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
-    for sys in (impact,):
-        builder.Connect(plant.get_body_poses_output_port(), sys.GetInputPort("body_poses"))
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    impact.GetInputPort("body_spatial_velocities"))
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    drag.GetInputPort("body_spatial_velocities"))
-    builder.Connect(impact.GetOutputPort("spatial_forces"), mux.get_input_port(0))
-    builder.Connect(drag.GetOutputPort("spatial_forces"), mux.get_input_port(1))
-    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+    aero = builder.AddSystem(make_shuttle_aerodynamics(plant, handles.shuttle))
+    k = builder.AddSystem(ConstantVectorSource([K_DRAG]))
+    forces = builder.AddSystem(Adder(2, plant.num_velocities()))
+    state = plant.get_state_output_port(handles.model_instance)
+    builder.Connect(state, impact.GetInputPort("instance_state"))
+    builder.Connect(state, aero.GetInputPort("instance_state"))
+    builder.Connect(k.get_output_port(), aero.GetInputPort("drag_k_per_m"))
+    builder.Connect(impact.GetOutputPort("generalized_force"), forces.get_input_port(0))
+    builder.Connect(aero.GetOutputPort("generalized_force"), forces.get_input_port(1))
+    builder.Connect(forces.get_output_port(), plant.get_applied_generalized_force_input_port())
     diagram = builder.Build()
     return plant, handles, impact, diagram
+
+
+def test_unsampled_plant_is_refused():
+    """The update reads the state the plant's step just produced, which only a plant with
+    sampled output ports (it steps in an unrestricted update) offers."""
+    plant, handles = _plant(DiagramBuilder(), sampled=False)
+    with pytest.raises(ValueError, match="sampled output ports"):
+        RacketImpact(plant, handles)
 
 
 def _place_shuttle(plant, pc, handles, offset_R, v_R, v_extra_W=np.zeros(3)):
@@ -98,57 +84,71 @@ def _start(rig):
 
 
 def _update(system, context):
-    """Run the system's 1 kHz (unrestricted) update once on its own context (the same handler
-    is declared as a forced event)."""
-    scratch = context.Clone()
-    system.CalcForcedUnrestrictedUpdate(context, scratch.get_mutable_state())
-    context.SetDiscreteState(scratch.get_discrete_state())
+    """Run the system's 1 kHz discrete update once on its own context (the same handler is
+    declared as a forced event)."""
+    xd = context.get_discrete_state().Clone()
+    system.CalcForcedDiscreteVariableUpdate(context, xd)
+    context.SetDiscreteState(xd)
+
+
+def _shuttle_force(plant, handles, impact, context):
+    """The force (N, W) the impact armed: its generalized force on the shuttle's v entries."""
+    f = impact.GetOutputPort("generalized_force").Eval(context)
+    i = handles.shuttle.floating_velocities_start_in_v()
+    others = np.delete(f, np.arange(i + 3, i + 6))
+    assert np.all(others == 0.0)  # nothing on the robot, no torque on the shuttle
+    return f[i + 3:i + 6]
 
 
 def test_ports_and_layout(rig):
-    _, _, impact, _ = rig
+    plant, _, impact, _ = rig
     assert impact.GetOutputPort("hit").size() == len(RACKET_HIT_FIELDS) == 19
-    assert impact.GetInputPort("body_poses") is not None
+    assert impact.GetOutputPort("generalized_force").size() == plant.num_velocities()
+    assert [impact.get_input_port(i).get_name() for i in range(impact.num_input_ports())] == [
+        "instance_state", "drag_k_per_m"]
     assert impact.params == default_string_bed_params()
 
 
 def test_fixed_inputs_force_and_hit_record(rig):
-    """FixValue the two inputs on the system's own context; Eval the force; one update."""
+    """FixValue the state input on the system's own context; run updates; Eval the outputs.
+    The input is the state at the start of the next step (t + dt, see the module docstring):
+    an update at t = 0 arms the force for [dt, 2 dt]; the next update publishes the record."""
     plant, handles, impact, diagram = rig
     ctx, pc = _start(rig)
     R = _place_shuttle(plant, pc, handles, [0.0, 0.0, 0.025], [0.0, 0.0, -10.0])
-    poses = plant.get_body_poses_output_port().Eval(pc)
-    vels = plant.get_body_spatial_velocities_output_port().Eval(pc)
     sc = impact.CreateDefaultContext()
-    impact.GetInputPort("body_poses").FixValue(sc, poses)
-    impact.GetInputPort("body_spatial_velocities").FixValue(sc, vels)
-    forces = impact.GetOutputPort("spatial_forces").Eval(sc)
-    assert len(forces) == 1 and forces[0].body_index == handles.shuttle.index()
+    port = impact.GetInputPort("instance_state")
+    port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
+    assert np.all(impact.GetOutputPort("generalized_force").Eval(sc) == 0.0)  # nothing armed yet
+    _update(impact, sc)
     m = handles.shuttle.default_mass()
     v_in = R @ np.array([0.0, 0.0, -10.0])
-    v_racket = vels[int(handles.racket.index())].translational()
+    v_racket = plant.EvalBodySpatialVelocityInWorld(pc, handles.racket).translational()
     assert np.linalg.norm(v_racket) < 1e-9  # robot at rest
     v_out = R @ np.array([0.0, 0.0, 5.0])  # e = 0.5 on a static face, hand-computed
     f_expected = m * ((v_out - v_in) / 1e-3 - np.array([0.0, 0.0, -9.81]))
-    np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_expected, atol=1e-9)
+    np.testing.assert_allclose(_shuttle_force(plant, handles, impact, sc), f_expected, atol=1e-9)
+    assert RacketHit(impact.GetOutputPort("hit").Eval(sc)).count == 0  # the step has not run
     # The drag k from the optional input port: the force also cancels the step's drag.
     impact.GetInputPort("drag_k_per_m").FixValue(sc, [K_DRAG])
-    f_drag = impact.GetOutputPort("spatial_forces").Eval(sc)[0].F_Bq_W.translational()
+    _update(impact, sc)  # publishes the first hit, arms a second (the inputs did not move)
+    f_drag = _shuttle_force(plant, handles, impact, sc)
     np.testing.assert_allclose(f_drag - f_expected, -drag_force_N(v_in, K_DRAG, m), atol=1e-9)
-    _update(impact, sc)
     hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
     assert hit.count == 1 and hit.active == 1 and hit.side == 1
     np.testing.assert_allclose([hit.v_out_W_x, hit.v_out_W_y, hit.v_out_W_z], v_out, atol=1e-12)
     slab = 0.0075 + 0.014
-    assert hit.t_s == pytest.approx((0.025 - slab) / 10.0, rel=1e-9)
-    # A receding shuttle: no force, the record keeps the count and clears "active".
+    assert hit.t_s == pytest.approx(1e-3 + (0.025 - slab) / 10.0, rel=1e-9)
+    # A receding shuttle: no force; the second hit is published, then "active" clears.
     plant.SetFreeBodySpatialVelocity(pc, handles.shuttle, SpatialVelocity(np.zeros(3), -v_in))
-    impact.GetInputPort("body_spatial_velocities").FixValue(
-        sc, plant.get_body_spatial_velocities_output_port().Eval(pc))
-    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 0
+    port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
+    _update(impact, sc)
+    assert np.all(_shuttle_force(plant, handles, impact, sc) == 0.0)
+    hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
+    assert hit.count == 2 and hit.active == 1
     _update(impact, sc)
     hit = RacketHit(impact.GetOutputPort("hit").Eval(sc))
-    assert hit.count == 1 and hit.active == 0
+    assert hit.count == 2 and hit.active == 0
 
 
 @pytest.mark.parametrize("compensate_drag", [True, False])
@@ -168,7 +168,7 @@ def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compe
         hit = RacketHit(impact.GetOutputPort("hit").Eval(impact.GetMyContextFromRoot(ctx)))
         if hit.count == 1 and v_prev is None:
             v_prev = v_before
-            # The hit is recorded for the step the force acted on, [t_k-1, t_k].
+            # The hit is published for the step the force acted on, [t_k-1, t_k].
             assert (step - 1) * 1e-3 <= hit.t_s <= step * 1e-3
             v_after = plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()
             v_out = np.array([hit.v_out_W_x, hit.v_out_W_y, hit.v_out_W_z])
@@ -195,16 +195,15 @@ def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compe
 
 
 def test_fast_shuttle_from_afar_is_not_rejected_early(rig):
-    """The distance early-out must not drop a hit: 250 m/s, 0.2 m in front of the face, is
+    """The distance early-outs must not drop a hit: 250 m/s, 0.2 m in front of the face, is
     hit within the 1 ms step (the swept test cannot tunnel)."""
     plant, handles, impact, _ = rig
     ctx, pc = _start(rig)
-    _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.2], [0.0, 0.0, -250.0])
     sc = impact.CreateDefaultContext()
-    impact.GetInputPort("body_poses").FixValue(sc, plant.get_body_poses_output_port().Eval(pc))
-    impact.GetInputPort("body_spatial_velocities").FixValue(
-        sc, plant.get_body_spatial_velocities_output_port().Eval(pc))
-    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 1
+    port = impact.GetInputPort("instance_state")
+    _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.2], [0.0, 0.0, -250.0])
+    port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
+    assert impact.next_step_hit(sc).hit
     _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.3], [0.0, 0.0, -250.0])  # 2 steps away
-    impact.GetInputPort("body_poses").FixValue(sc, plant.get_body_poses_output_port().Eval(pc))
-    assert len(impact.GetOutputPort("spatial_forces").Eval(sc)) == 0
+    port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
+    assert not impact.next_step_hit(sc).hit

@@ -37,8 +37,9 @@ def test_broad_phase_rejects_far_keeps_near():
     pc, ic = plant.GetMyContextFromRoot(root), impact.GetMyContextFromRoot(root)
     shuttle = plant.GetBodyByName("shuttle")
     p_WR = plant.EvalBodyPoseInWorld(pc, plant.GetBodyByName("racket")).translation()
+    state = impact.GetInputPort("instance_state")
     for offset, far in (([0.0, 0.0, 0.0], False), ([5.0, 0.0, 0.0], True)):
         X = plant.EvalBodyPoseInWorld(pc, shuttle)
         X.set_translation(p_WR + offset)
         plant.SetFreeBodyPose(pc, shuttle, X)
-        assert impact._far_from_robot(ic) is far
+        assert impact._far_from_robot(state.Eval(ic)) is far

@@ -11,18 +11,15 @@ from hb_drake.config import load_config
 
 
 def test_wired_diagram_serves_flies_and_tracks():
-    from pydrake.multibody.plant import (
-        AddMultibodyPlant, ExternallyAppliedSpatialForceMultiplexer, MultibodyPlantConfig,
-    )  # fmt: skip
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
+    from hb_drake.diagrams.shuttle_physics import add_shuttle_physics
     from hb_drake.models.drake_plant import add_g1_racket, set_home_state
     from hb_drake.systems.mocap_estimator import MocapEstimator
-    from hb_drake.systems.racket_impact import RacketImpact
     from hb_drake.systems.rally_referee import RallyReferee
     from hb_drake.systems.serve_machine import ServeMachine, launch_shuttle
-    from hb_drake.systems.shuttle_aerodynamics import ShuttleAerodynamics
 
     cfg = load_config(overrides={"serve": {"interval_range_s": [0.2, 0.2]}})
     builder = DiagramBuilder()
@@ -30,24 +27,17 @@ def test_wired_diagram_serves_flies_and_tracks():
     handles = add_g1_racket(plant, sg)
     plant.Finalize()
     machine = builder.AddSystem(ServeMachine(cfg))
-    aero = builder.AddSystem(ShuttleAerodynamics.from_plant(plant, handles.shuttle))
-    impact = builder.AddSystem(RacketImpact(plant, handles, config=cfg))
+    # Drag (with the serve's k) and impact -> the plant's generalized force.
+    impact = add_shuttle_physics(builder, plant, handles, machine.GetOutputPort("drag_k_per_m"),
+                                 config=cfg).impact  # fmt: skip
     # Default plant_time_step_s: the config's physics step, which is this plant's.
     est = builder.AddSystem(MocapEstimator(cfg, handles.shuttle.index(), handles.pelvis.index()))
     ref = builder.AddSystem(RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m))
-    mux = builder.AddSystem(ExternallyAppliedSpatialForceMultiplexer(2))
     poses = plant.get_body_poses_output_port()
-    vels = plant.get_body_spatial_velocities_output_port()
-    for sys in (impact, ref):
-        builder.Connect(poses, sys.GetInputPort("body_poses"))
-    for sys in (aero, impact, ref):
-        builder.Connect(vels, sys.GetInputPort("body_spatial_velocities"))
+    builder.Connect(poses, ref.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    ref.GetInputPort("body_spatial_velocities"))  # fmt: skip
     builder.Connect(poses, est.GetInputPort("body_poses"))
-    builder.Connect(machine.GetOutputPort("drag_k_per_m"), aero.GetInputPort("drag_k_per_m"))
-    builder.Connect(machine.GetOutputPort("drag_k_per_m"), impact.GetInputPort("drag_k_per_m"))
-    builder.Connect(aero.GetOutputPort("spatial_forces"), mux.get_input_port(0))
-    builder.Connect(impact.GetOutputPort("spatial_forces"), mux.get_input_port(1))
-    builder.Connect(mux.get_output_port(), plant.get_applied_spatial_force_input_port())
     builder.Connect(plant.get_contact_results_output_port(), ref.GetInputPort("contact_results"))
     builder.Connect(machine.GetOutputPort("serve_record"), ref.GetInputPort("serve_record"))
     builder.Connect(impact.GetOutputPort("hit"), ref.GetInputPort("racket_hit"))
