@@ -15,9 +15,8 @@ more; ``tests/physics/test_trajectory_fit.py`` checks it against least_squares o
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -42,8 +42,8 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.drag import rk4_step
-from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
+from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 from hb_drake.systems.serve_machine import SERVE_RECORD_SIZE, ServeRecordView
 
@@ -90,6 +90,7 @@ _TrackView = namedview("RefereeTrack", [
     "prev_valid", "prev_t_s", "prev_px", "prev_py", "prev_pz", "prev_vx", "prev_vy", "prev_vz",
     "k_per_m", "n_outcomes",
 ])  # fmt: skip
+_TRACK_FIELDS = tuple(_TrackView.get_fields())
 # Phases of the current serve.
 _IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
 _OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
@@ -143,11 +144,20 @@ def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_i
         (feet_on_floor (2,) bool in ``foot_indices`` order, other_body_on_floor bool).
     """
     touching = set()
+    info_at = contact_results.point_pair_contact_info
     for i in range(contact_results.num_point_pair_contacts()):
-        info = contact_results.point_pair_contact_info(i)
+        info = info_at(i)
         a, b = int(info.bodyA_index()), int(info.bodyB_index())
-        if world_index in (a, b) and info.contact_point()[2] <= max_height_m:
-            touching.add(b if a == world_index else a)
+        if a == world_index:
+            other = b
+        elif b == world_index:
+            other = a
+        else:
+            continue
+        # A body already found touching needs no second height check (a standing robot has
+        # several point contacts per foot; each contact_point() is a pybind call and an array).
+        if other not in touching and info.contact_point()[2] <= max_height_m:
+            touching.add(other)
     for i in range(contact_results.num_hydroelastic_contacts()):
         surface = contact_results.hydroelastic_contact_info(i).contact_surface()
         a, b = geometry_body.get(surface.id_M()), geometry_body.get(surface.id_N())
@@ -156,6 +166,18 @@ def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_i
     feet = np.array([f in touching for f in foot_indices])
     other = any(t in robot_indices and t not in foot_indices for t in touching)
     return feet, other
+
+
+class _Track:
+    """The ``_TrackView`` fields as plain Python floats for the update (a namedview attribute
+    is a property over a NumPy element: ~0.5 us a read, ~2 us a write, ~50 per update)."""
+
+    def __init__(self, values):
+        self.__dict__.update(zip(_TRACK_FIELDS, np.asarray(values, dtype=float).tolist()))
+
+    def array(self) -> np.ndarray:
+        d = self.__dict__
+        return np.array([d[f] for f in _TRACK_FIELDS], dtype=float)
 
 
 class RallyReferee(LeafSystem):
@@ -231,6 +253,11 @@ class RallyReferee(LeafSystem):
                                                        AbstractValue.Make(ContactResults()))
         self._serve = self.DeclareVectorInputPort("serve_record", SERVE_RECORD_SIZE)
         self._hit = self.DeclareVectorInputPort("racket_hit", len(RACKET_HIT_FIELDS))
+        # Offsets into the serve_record and racket_hit vectors: the update reads 3 + 3 fields,
+        # a namedview wrapper per port and tick cost more than the reads.
+        serve_fields = list(ServeRecordView.get_fields())
+        self._i_serve = tuple(serve_fields.index(f) for f in ("serve_index", "t_s", "k_per_m"))
+        self._i_hit = tuple(RACKET_HIT_FIELDS.index(f) for f in ("count", "t_s", "side"))
         layout = RobotStateLayout.from_plant(plant, handles)
         self._x_shuttle_p = [int(i) for i in layout.shuttle_p_W]
         self._x_shuttle_v = [int(i) for i in layout.shuttle_v_W]
@@ -280,11 +307,12 @@ class RallyReferee(LeafSystem):
 
     def _finish_by_model(self, s, table) -> None:
         """A return still flying at the next launch: fly the last seen state to the floor."""
-        p = np.array([s.prev_px, s.prev_py, s.prev_pz])
-        v = np.array([s.prev_vx, s.prev_vy, s.prev_vz])
+        p = (s.prev_px, s.prev_py, s.prev_pz)
+        v = (s.prev_vx, s.prev_vy, s.prev_vz)
         k = max(float(s.k_per_m), 0.0)
+        # Plain-float steps (bit-identical to rk4_step, ~5x faster on one 3-vector).
         for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms RK4 steps
-            p1, v1 = rk4_step(p, v, k, 0.005)
+            p1, v1 = rk4_step_xyz(p, v, k, 0.005)
             self._check_net(s, p, p1)
             if p1[2] <= self._land_z:
                 a = (p[2] - self._land_z) / max(p[2] - p1[2], 1e-12)
@@ -296,35 +324,38 @@ class RallyReferee(LeafSystem):
                      predicted=True)  # fmt: skip
 
     def _update(self, context, discrete_state) -> None:
-        s = _TrackView(context.get_discrete_state(self._track).get_value().copy())
+        s = _Track(context.get_discrete_state(self._track).get_value())
         # ``discrete_state`` arrives holding the current values: write outcome rows in place
         # (no copy of the whole table per update).
         table = discrete_state.get_mutable_value(self._table).reshape(self._cap, _NO)
         t = context.get_time()
         if self._instance_state.HasValue(context):
             x = self._instance_state.Eval(context)
-            p, v = x[self._x_shuttle_p], x[self._x_shuttle_v]
+            p, v = x[self._x_shuttle_p].tolist(), x[self._x_shuttle_v].tolist()
             pelvis_z = float(x[self._x_pelvis_z])
         else:
             poses = self._poses.Eval(context)
-            p = np.asarray(poses[self._shuttle].translation())
-            v = np.asarray(self._velocities.Eval(context)[self._shuttle].translational())
+            p = poses[self._shuttle].translation().tolist()
+            v = self._velocities.Eval(context)[self._shuttle].translational().tolist()
             pelvis_z = float(poses[self._pelvis].translation()[2])
-        if not all(math.isfinite(c) for c in (*p, *v)):
+        # Plain floats from here: the judging is scalar arithmetic.
+        if not all(map(math.isfinite, p + v)):
             raise ValueError(f"RallyReferee: non-finite shuttle state at t={t:.4f} s: p={p}, v={v}")
-        serve = ServeRecordView(self._serve.Eval(context))
-        hit = RacketHit(self._hit.Eval(context))
+        serve_vec = self._serve.Eval(context)
+        serve_index, serve_t_s, serve_k = (float(serve_vec[i]) for i in self._i_serve)
+        hit_vec = self._hit.Eval(context)
+        hit_count, hit_t_s, hit_side = (float(hit_vec[i]) for i in self._i_hit)
 
         # A new serve: finish the previous one, then track this one.
-        if serve.serve_index > s.serve_index + 0.5:
+        if serve_index > s.serve_index + 0.5:
             if s.phase == _RETURNED and s.prev_valid > 0.5:
                 self._finish_by_model(s, table)
             elif s.phase == _INCOMING:
                 self._record(s, table, Outcome.MISS)
-            s.serve_index, s.serve_t_s = serve.serve_index, serve.t_s
+            s.serve_index, s.serve_t_s = serve_index, serve_t_s
             s.phase, s.contact_t_s, s.stroke = _INCOMING, -1.0, float(Stroke.NONE)
             s.net_cleared = s.net_checked = s.fell = 0.0
-            s.k_per_m = serve.k_per_m
+            s.k_per_m = serve_k
             s.prev_valid = 0.0  # the shuttle was just teleported to the launch point
 
         feet, other = floor_contacts(self._contacts.Eval(context), self._geometry_body,
@@ -338,17 +369,17 @@ class RallyReferee(LeafSystem):
         s.fallen = float(fallen)
 
         first_contact = False
-        if hit.count > s.hit_count_seen + 0.5:
-            s.hit_count_seen = hit.count
+        if hit_count > s.hit_count_seen + 0.5:
+            s.hit_count_seen = hit_count
             if s.phase == _INCOMING:
                 first_contact = True
-                s.phase, s.contact_t_s = _RETURNED, hit.t_s
+                s.phase, s.contact_t_s = _RETURNED, hit_t_s
                 if not feet.any():
                     s.stroke = float(Stroke.J)
                 else:
-                    s.stroke = float(Stroke.F if hit.side > 0.0 else Stroke.B)
+                    s.stroke = float(Stroke.F if hit_side > 0.0 else Stroke.B)
         if s.phase == _RETURNED and s.prev_valid > 0.5 and not first_contact:
-            self._check_net(s, np.array([s.prev_px, s.prev_py, s.prev_pz]), p)
+            self._check_net(s, (s.prev_px, s.prev_py, s.prev_pz), p)
 
         if s.phase != _IDLE and p[2] <= self._land_z:
             self._judge_landing(s, table, p[0], p[1])
@@ -356,7 +387,7 @@ class RallyReferee(LeafSystem):
         s.prev_valid, s.prev_t_s = 1.0, t
         s.prev_px, s.prev_py, s.prev_pz = p
         s.prev_vx, s.prev_vy, s.prev_vz = v
-        discrete_state.set_value(self._track, s[:])
+        discrete_state.set_value(self._track, s.array())
 
     # ---- outputs ----------------------------------------------------------------------------
 
