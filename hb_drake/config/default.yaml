@@ -95,6 +95,7 @@ rally:
   # 5 ms: the hit is latched with its own time and net crossings are interpolated, so outcomes
   # match judging every 1 ms step (same seed, same outcomes) at a fraction of the cost.
   referee_period_s: 0.005
+  impact_check_period_s: 0.005   # RacketImpact predicts 5 steps at a time (racket at constant twist)
   render_replay: true
   replay_fps: 10.0
   replay_max_frames: 240

@@ -170,6 +170,9 @@ class RallyConfig:
     tail_s: float = param(0.0, 10.0, unit="s", doc="simulated after the last serve (its return)")
     referee_period_s: float = param(0.001, 0.01, unit="s",
                                     doc="RallyReferee judging period (multiple of the time step)")
+    impact_check_period_s: float = param(0.001, 0.01, unit="s",
+                                         doc="RacketImpact prediction window (multiple of the "
+                                             "time step; one step = the exact per-step check)")
     render_replay: bool = param(doc="render the replay into the run directory at the end")
     replay_fps: float = param(1.0, 60.0, unit="Hz", doc="animation frames per simulated second")
     replay_max_frames: int = param(10, 5000, doc="cap on animation frames (longer logs stride)")

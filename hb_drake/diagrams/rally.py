@@ -111,10 +111,11 @@ def _check_rates(config) -> None:
     if abs(ratio - round(ratio)) > 1e-9:
         raise ConfigError(f"rally.log_rate_hz ({config.rally.log_rate_hz}) must divide "
                           f"sim.physics_rate_hz ({config.sim.physics_rate_hz})")  # fmt: skip
-    steps = config.rally.referee_period_s / config.sim.time_step_s
-    if abs(steps - round(steps)) > 1e-9:
-        raise ConfigError(f"rally.referee_period_s ({config.rally.referee_period_s}) must be a "
-                          f"multiple of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
+    for key in ("referee_period_s", "impact_check_period_s"):
+        steps = getattr(config.rally, key) / config.sim.time_step_s
+        if abs(steps - round(steps)) > 1e-9:
+            raise ConfigError(f"rally.{key} ({getattr(config.rally, key)}) must be a multiple "
+                              f"of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
 
 
 def build_rally_diagram(config, policy: str = MODEL_BASED):
@@ -160,7 +161,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     serve_machine = add(ServeMachine(config), "serve_machine")
     # Shuttle forces: drag + string-bed impulse -> the plant, k from the current serve.
     shuttle = add_shuttle_physics(builder, plant, robot, serve_machine.GetOutputPort(
-        "drag_k_per_m"), config=config)  # fmt: skip
+        "drag_k_per_m"), config=config, check_period_s=config.rally.impact_check_period_s)
     aero, impact = shuttle.aerodynamics, shuttle.impact
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
                     "mocap_estimator")

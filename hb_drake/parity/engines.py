@@ -126,8 +126,10 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
             act.set_controller_gains(PdControllerGains(p=float(kp[i]), d=float(kd[i])))
     plant.Finalize()
     k_src = builder.AddNamedSystem("drag_k", ConstantVectorSource([float(drag_k_per_m)]))
+    # The rally's prediction window, so the parity suite checks what the runtime runs.
     shuttle = add_shuttle_physics(builder, plant, handles, k_src.get_output_port(),
-                                  params=params, config=config)  # fmt: skip
+                                  params=params, config=config,
+                                  check_period_s=config.rally.impact_check_period_s)
     impact, aero = shuttle.impact, shuttle.aerodynamics
     if push is not None:
         pusher = builder.AddSystem(_PushForces(plant, handles.model_instance, push))

@@ -46,15 +46,19 @@ def _sync(dk, mj, smap) -> None:
 
 def _step_until_hit(dk, mj, sim, step_indices, dt_s: float):
     """Step both engines over ``step_indices``; return each engine's shuttle velocity (m/s,
-    world) right after its first racket hit, None for an engine that saw none."""
+    world) right after its first racket hit, None for an engine that saw none. Drake's
+    RacketImpact publishes a hit up to one prediction window after its step, so its velocity is
+    taken from the per-step history at the end of the step holding the hit time ``t_s``."""
     v_dk = v_mj = None
+    history = {}
     for i in step_indices:
         sim.AdvanceTo(i * dt_s)
+        history[i] = dk.plant.EvalBodySpatialVelocityInWorld(
+            dk.plant_context, dk.handles.shuttle).translational().copy()
         n_mj = len(mj.hits)
         mj.step()
         if v_dk is None and dk.hit().count >= 1:
-            v_dk = dk.plant.EvalBodySpatialVelocityInWorld(
-                dk.plant_context, dk.handles.shuttle).translational().copy()
+            v_dk = history.get(int(np.ceil(dk.hit().t_s / dt_s - 1e-9)))
         if v_mj is None and len(mj.hits) > n_mj:
             v_mj = mj.shuttle_p_v()[1]
     return v_dk, v_mj
@@ -349,6 +353,11 @@ def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
     sim = drake_simulator(dk)
     dt = config.sim.time_step_s
     n_launch = int(round((stance_s + t_after_stance_s) / dt)) - lead_steps
+    # Drake's RacketImpact predicts a window of W steps per update: put the shuttle in at a
+    # window start, so that the first update after the launch sees it (a shuttle teleported
+    # mid-window next to the racket could pass before the next update; a served one is far).
+    window = int(round(config.rally.impact_check_period_s / dt))
+    n_launch -= n_launch % window
     for i in range(1, n_launch + 1):
         sim.AdvanceTo(i * dt)
         mj.step()
@@ -370,7 +379,7 @@ def swing_impact(config, stance_s: float = 0.5, t_after_stance_s: float = 0.70,
     mujoco.mj_forward(mj.model, mj.data)  # kinematics of the current state for the figure
     speed_mj = float(np.linalg.norm(mj.racket_pose_vel()[3]))
     v_dk, v_mj = _step_until_hit(dk, mj, sim,
-                                 range(n_launch + 1, n_launch + 2 * lead_steps + 3), dt)
+                                 range(n_launch + 1, n_launch + 2 * lead_steps + 3 + window), dt)
     if v_dk is None or v_mj is None:
         raise RuntimeError(f"swing impact missed (drake {v_dk is not None}, "
                            f"mujoco {v_mj is not None})")  # fmt: skip

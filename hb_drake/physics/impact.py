@@ -183,7 +183,7 @@ class StepHit:
     v_out_W_mps: np.ndarray
 
 
-def _rotation_step(w_W: np.ndarray, angle_dt_s) -> np.ndarray:
+def rotation_step(w_W: np.ndarray, angle_dt_s) -> np.ndarray:
     """exp([w] t) (..., 3, 3) by Rodrigues' formula (batched; scipy's Rotation is per-call
     object-heavy and this runs per physics step per world)."""
     rotvec = w_W * np.asarray(angle_dt_s, dtype=float)[..., None]
@@ -219,14 +219,14 @@ def predict_step_hit(R_WR: np.ndarray, p_WR_m: np.ndarray, w_WR_W: np.ndarray,
     v_R = np.asarray(v_WR_W_mps, dtype=float)
     p_S0 = np.asarray(p_WS_m, dtype=float)
     v_S = np.asarray(v_WS_mps, dtype=float)
-    R1 = _rotation_step(w, dt_s) @ R0
+    R1 = rotation_step(w, dt_s) @ R0
     p_R1 = p_R0 + dt_s * v_R
     p_S1 = p_S0 + dt_s * v_S
     rel0 = np.einsum("...ji,...j->...i", R0, p_S0 - p_R0)  # R0^T (p_S - p_R)
     rel1 = np.einsum("...ji,...j->...i", R1, p_S1 - p_R1)
     hit, s, side = swept_hit(rel0, rel1, params)
     # State at the contact instant.
-    R_s = _rotation_step(w, s * dt_s) @ R0
+    R_s = rotation_step(w, s * dt_s) @ R0
     p_Rs = p_R0 + (s * dt_s)[..., None] * v_R
     p_Ss = p_S0 + (s * dt_s)[..., None] * v_S
     n_W = side[..., None] * R_s[..., :, 2]

@@ -14,23 +14,32 @@ parameter (default 0, ``set_drag_k``), overridden while the optional input port
 ``drag_k_per_m`` is connected (wire ServeMachine's ``drag_k_per_m`` output to both this and
 ShuttleAerodynamics). With k left at 0 the step ends at v_out + dt a_drag(v): at most
 0.2 1/m * (30 m/s)^2 * 1 ms = 0.18 m/s, i.e. < 1 % of the exit speed; ``tests`` measure both.
+A window of W > 1 steps (below) also flies the shuttle with this k, so there it must be the
+drag's k.
 
-Timing (why one discrete update and state output ports): the plant must have sampled output
-ports (``MultibodyPlantConfig.use_sampled_output_ports``, the default). It then steps in an
-unrestricted update, and the Simulator handles unrestricted updates before discrete ones at the
-same event time, so this system's periodic discrete update at t sees the plant's state
-x(t + dt) just computed, and arms the force for the step [t + dt, t + 2 dt], which the plant
-reads from this system's discrete state at t + dt; the next update (which sees the result of
-that step) publishes the hit on the "hit" output. Both outputs are state output ports (copied
-in C++), so each physics step costs one Python call, not three (force list, cache, record).
+Timing: the plant must have sampled output ports (``MultibodyPlantConfig.
+use_sampled_output_ports``, the default). It then steps in an unrestricted update, and the
+Simulator handles unrestricted updates before discrete ones at the same event time, so this
+system's periodic discrete update at t sees the plant's state x(t + dt) just computed. Every
+``check_period_s`` = W dt it predicts the W coming steps [t + dt, t + (W + 1) dt]: the shuttle
+by the plant's own step law (v' = v + dt (g - k|v|v), p' = p + dt v': exact), the racket at its
+current spatial velocity (its acceleration neglected: ~a (W dt)^2 / 2, 0.8 mm at 100 m/s^2 over
+4 ms for W = 5); the first hit's force and step start time go to the ``armed_force`` output,
+which ``make_impact_gate`` (C++) applies on exactly that step. The next update (which sees the
+result) publishes the hit on the "hit" output. W = 1 (the default) is the exact per-step test.
+
+Why not a Python update at every 1 kHz step: a Python call inside the simulation costs 20-60 us
+(cold caches after the plant's C++ step, measured by ``benchmarks.rally_rtf``), and the impact
+was the only 1 kHz Python system left; the rally runs it at W = 5 (``rally.impact_check_period_s``).
 Changing the plant's state between ``AdvanceTo`` calls (a serve launch) leaves a force armed
-from the old state for one step: harmless unless a hit was predicted at that very step.
+from the old state: harmless unless a hit was predicted in that very window.
 
-Wiring (plant discrete at time step dt):
+Wiring (plant discrete at time step dt; ``hb_drake.diagrams.shuttle_physics`` does all of it):
 
     plant.get_state_output_port(robot instance)        -> "instance_state"
     ServeMachine "drag_k_per_m"                        -> "drag_k_per_m" (optional)
-    "generalized_force" + ShuttleAerodynamics' -> Adder -> plant's applied generalized force
+    "armed_force" -> make_impact_gate -> (+ ShuttleAerodynamics') -> Adder
+        -> plant.get_applied_generalized_force_input_port()
 
 The "hit" output (``RACKET_HIT_FIELDS``, a namedview ``RacketHit``) latches the most recent hit
 whose step the plant has taken:
@@ -56,7 +65,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.impact import (
-    StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
+    StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit, rotation_step,
 )  # fmt: skip
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
@@ -79,10 +88,12 @@ class RacketImpact(LeafSystem):
         handles: ``G1PlantHandles`` from ``add_g1_racket`` (``.racket``, ``.shuttle``).
         params: the string-bed parameters; ``default_string_bed_params(config)`` when None.
         config: ``HbConfig`` used for the default parameters (default config when None).
+        check_period_s: prediction period W dt (a whole number of plant steps); one step
+            (the exact per-step check) when None.
     """
 
     def __init__(self, plant: MultibodyPlant, handles, params: StringBedParams | None = None,
-                 config=None) -> None:  # fmt: skip
+                 config=None, check_period_s: float | None = None) -> None:  # fmt: skip
         super().__init__()
         if not plant.is_finalized():
             raise RuntimeError("RacketImpact: finalize the plant first")
@@ -95,12 +106,15 @@ class RacketImpact(LeafSystem):
                              "default): the update reads the state each step produced")  # fmt: skip
         self._params = params if params is not None else default_string_bed_params(config)
         self._dt_s = float(plant.time_step())
+        period = self._dt_s if check_period_s is None else float(check_period_s)
+        steps = period / self._dt_s
+        if not (steps >= 1.0 - 1e-9 and abs(steps - round(steps)) < 1e-9):
+            raise ValueError(f"RacketImpact: check_period_s ({period}) must be a whole number "
+                             f"(>= 1) of plant steps ({self._dt_s} s)")  # fmt: skip
+        self._window = int(round(steps))
+        self._substeps = np.arange(self._window, dtype=float)
         self._shuttle_mass_kg = float(handles.shuttle.default_mass())
         self._gravity_W = np.array(plant.gravity_field().gravity_vector(), dtype=float)
-        # The shuttle's linear-velocity entries in the plant's v: where its generalized force
-        # is the world-frame force at its centre (quaternion floating joint, see
-        # ShuttleAerodynamics).
-        self._force_v = int(handles.shuttle.floating_velocities_start_in_v()) + 3 + np.arange(3)
 
         # Everything is read from the instance state vector (the robot and the shuttle share
         # the instance): the broad phase below needs only the pelvis, the shuttle and the joint
@@ -127,12 +141,13 @@ class RacketImpact(LeafSystem):
         # The hit armed for the coming step, and the one published once that step has run.
         self._armed_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
         self._hit_state = self.DeclareDiscreteState(len(RACKET_HIT_FIELDS))
-        self._force_state = self.DeclareDiscreteState(plant.num_velocities())
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt_s, 0.0, self._update)
+        # [t_on_s, F_W (3)]: the step start time the force acts on (-1: none), the force (N, W).
+        self._force_state = self.DeclareDiscreteState(np.array([-1.0, 0.0, 0.0, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._window * self._dt_s, 0.0, self._update)
         # The same update on demand (unit tests: CalcForcedDiscreteVariableUpdate).
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         self._hit = self.DeclareStateOutputPort("hit", self._hit_state)
-        self._force = self.DeclareStateOutputPort("generalized_force", self._force_state)
+        self._force = self.DeclareStateOutputPort("armed_force", self._force_state)
 
     @property
     def params(self) -> StringBedParams:
@@ -142,11 +157,11 @@ class RacketImpact(LeafSystem):
         """Set the drag k (1/m) the aerodynamics applies, so the impulse cancels its step."""
         context.get_mutable_numeric_parameter(self._drag_k_index).SetAtIndex(0, float(k_per_m))
 
-    def _far_from_robot(self, x) -> bool:
-        """True when the shuttle provably cannot reach the string bed this step, from the
-        instance state ``x`` alone. It is implied by the narrow check below being false:
-        |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the racket's travel is at least the
-        one used there, so results are unchanged."""
+    def _far_from_robot(self, x, k_per_m: float = 0.0) -> bool:
+        """True when the shuttle provably cannot reach the string bed in the coming window,
+        from the instance state ``x`` alone. It is implied by the narrow check below being
+        false: |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the racket's travel is at
+        least the one used there, so results are unchanged."""
         p_S, v_S = x[self._x_p_WS], x[self._x_v_WS]
         p_B, v_B, w_B = x[self._x_p_WB], x[self._x_v_WB], x[self._x_w_WB]
         d_SB = math.sqrt((p_S[0] - p_B[0]) ** 2 + (p_S[1] - p_B[1]) ** 2
@@ -158,36 +173,56 @@ class RacketImpact(LeafSystem):
         w_bound = math.sqrt(w_B[0] ** 2 + w_B[1] ** 2 + w_B[2] ** 2) + \
             float(np.abs(x[self._x_qdot]).sum())
         v_bound = math.sqrt(v_B[0] ** 2 + v_B[1] ** 2 + v_B[2] ** 2) + w_bound * L
-        travel = self._dt_s * (math.sqrt(v_S[0] ** 2 + v_S[1] ** 2 + v_S[2] ** 2) + v_bound
-                               + w_bound * reach)  # fmt: skip
+        T = self._window * self._dt_s
+        speed = math.sqrt(v_S[0] ** 2 + v_S[1] ** 2 + v_S[2] ** 2)
+        # The shuttle's own speed change over the window (gravity + drag) on top.
+        travel = T * (speed + v_bound + w_bound * reach) + T * T * (9.81 + k_per_m * speed ** 2)
         # 1e-6 m over the narrow check's 1e-3 m margin absorbs rounding differences.
         return d_SB - L > reach + travel + 1e-3 + 1e-6
 
     def next_step_hit(self, context):
-        """The swept hit over the step that starts from the input state (the shuttle and the
-        racket at constant velocity over it, ``predict_step_hit``), or an object with
-        ``hit = False``."""
+        """The first swept hit over the coming window of W steps from the input state, as
+        (step index j in 0..W-1, ``StepHit`` of that step), or (None, an object with
+        ``hit = False``). The shuttle follows the plant's step law, the racket its current
+        spatial velocity (the module docstring)."""
         x = self._instance_state.Eval(context)
-        if self._far_from_robot(x):
-            return _NO_HIT
-        plant, scratch = self._plant, self._scratch
+        k = self._drag_k(context)
+        if self._far_from_robot(x, k):
+            return None, _NO_HIT
+        plant, scratch, h = self._plant, self._scratch, self._dt_s
         plant.SetPositionsAndVelocities(scratch, self._instance, x)
         X_WR = plant.EvalBodyPoseInWorld(scratch, self._racket)
         V_WR = plant.EvalBodySpatialVelocityInWorld(scratch, self._racket)
-        p_WS, v_WS = x[self._x_p_WS], x[self._x_v_WS]
-        p_WR = X_WR.translation()
+        p_WS, v_WS = np.array(x[self._x_p_WS]), np.array(x[self._x_v_WS])
+        p_WR, R_WR = X_WR.translation(), X_WR.rotation().matrix()
         w, v_R = V_WR.rotational(), V_WR.translational()
-        # Cheap rejection first: the shuttle centre cannot reach the string-bed slab within one
-        # step from this far away.
+        W = self._window
+        if W == 1:
+            p_S, v_S = p_WS[None], v_WS[None]
+        else:
+            p_S, v_S = np.empty((W, 3)), np.empty((W, 3))
+            p_S[0], v_S[0] = p_WS, v_WS
+            for j in range(1, W):  # the plant's step law for a free body under drag
+                v = v_S[j - 1]
+                v_S[j] = v + h * (self._gravity_W - k * math.sqrt(v @ v) * v)
+                p_S[j] = p_S[j - 1] + h * v_S[j]
+        tau = h * self._substeps
+        p_R = p_WR + tau[:, None] * v_R
+        # Cheap rejection first: no sub-step's shuttle centre can reach the string-bed slab.
         reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
             self._params.shuttle_radius_m
-        travel = self._dt_s * (np.linalg.norm(v_WS) + np.linalg.norm(v_R)
-                               + np.linalg.norm(w) * reach)  # fmt: skip
-        if np.linalg.norm(p_WS - p_WR) > reach + travel + 1e-3:
-            return _NO_HIT
-        hit = predict_step_hit(X_WR.rotation().matrix(), p_WR, w, v_R, p_WS, v_WS,
-                               self._dt_s, self._params)  # fmt: skip
-        return hit if bool(hit.hit) else _NO_HIT
+        travel = h * (np.linalg.norm(v_S, axis=1) + np.linalg.norm(v_R)
+                      + np.linalg.norm(w) * reach)  # fmt: skip
+        near = np.linalg.norm(p_S - p_R, axis=1) <= reach + travel + 1e-3
+        if not near.any():
+            return None, _NO_HIT
+        R = rotation_step(np.broadcast_to(w, (W, 3)), tau) @ R_WR if W > 1 else R_WR[None]
+        hits = predict_step_hit(R, p_R, w, v_R, p_S, v_S, h, self._params)
+        first = np.flatnonzero(np.asarray(hits.hit) & near)
+        if len(first) == 0:
+            return None, _NO_HIT
+        j = int(first[0])
+        return j, _Hit(hits, j)
 
     def _drag_k(self, context) -> float:
         if self._drag_k_input.HasValue(context):
@@ -198,32 +233,42 @@ class RacketImpact(LeafSystem):
         armed_vec = discrete_state.get_mutable_vector(self._armed_state)
         armed = RacketHit(armed_vec.get_mutable_value())
         published = discrete_state.get_mutable_vector(self._hit_state)
-        # The step the last update armed has just run: publish its record. (Both latch the
+        # The step the last update armed has run by now: publish its record. (Both latch the
         # same last hit, so only the active flags can differ.)
         if armed.active != 0.0 or published.GetAtIndex(1) != 0.0:
             published.SetFromVector(armed_vec.get_value())
-        hit = self.next_step_hit(context)
+        j, hit = self.next_step_hit(context)
         force = discrete_state.get_mutable_vector(self._force_state)
         if not bool(hit.hit):
             if armed.active != 0.0:
                 armed.active = 0.0
-                force.SetZero()
+                force.SetFromVector([-1.0, 0.0, 0.0, 0.0])
             return
         f_W = impact_force_N(hit.v_in_W_mps, hit.v_out_W_mps, self._shuttle_mass_kg,
                              self._dt_s, self._drag_k(context), self._gravity_W)  # fmt: skip
-        f = np.zeros(force.size())
-        f[self._force_v] = f_W
-        force.SetFromVector(f)
+        # The inputs hold x(t + dt) (module docstring): sub-step j starts at t + (1 + j) dt.
+        t_on = context.get_time() + (1 + j) * self._dt_s
+        force.SetFromVector([t_on, *f_W])
         armed.count = armed.count + 1.0
         armed.active = 1.0
-        # The inputs hold x(t + dt) (module docstring): the armed step is [t + dt, t + 2 dt].
-        armed.t_s = context.get_time() + (1.0 + float(hit.s)) * self._dt_s
+        armed.t_s = t_on + float(hit.s) * self._dt_s
         armed.side = float(hit.side)
         armed.p_WS_x, armed.p_WS_y, armed.p_WS_z = hit.p_WS_m
         armed.n_W_x, armed.n_W_y, armed.n_W_z = hit.n_W
         armed.v_C_W_x, armed.v_C_W_y, armed.v_C_W_z = hit.v_C_W_mps
         armed.v_in_W_x, armed.v_in_W_y, armed.v_in_W_z = hit.v_in_W_mps
         armed.v_out_W_x, armed.v_out_W_y, armed.v_out_W_z = hit.v_out_W_mps
+
+
+class _Hit:
+    """Sub-step ``j`` of a batched ``StepHit`` (the fields the update reads)."""
+
+    hit = True
+
+    def __init__(self, hits, j: int):
+        self.s, self.side = hits.s[j], hits.side[j]
+        self.p_WS_m, self.n_W, self.v_C_W_mps = hits.p_WS_m[j], hits.n_W[j], hits.v_C_W_mps[j]
+        self.v_in_W_mps, self.v_out_W_mps = hits.v_in_W_mps[j], hits.v_out_W_mps[j]
 
 
 class _NoHit:
@@ -257,3 +302,28 @@ def chain_length_bound_m(plant: MultibodyPlant, base_body, tip_body) -> float:
             total += np.linalg.norm(joint.X_FM().translation())
         body = joint.parent_body()
     return float(total)
+
+
+def make_impact_gate(plant, shuttle_body, *, name: str = "impact_gate"):
+    """C++ system (``SymbolicVectorSystem``) turning RacketImpact's ``armed_force``
+    [t_on_s, F_W (3)] into the plant's generalized force: F_W on the shuttle's linear-velocity
+    entries during the plant step that starts at t_on, zero at every other step (so a force
+    armed for one step of a W-step window acts on that step only, evaluated in C++ each step).
+
+    Why the generalized-force port: see ``ShuttleAerodynamics`` (a quaternion floating joint's
+    generalized forces on its linear entries are the world-frame force at the body origin).
+    """
+    from pydrake.symbolic import Expression, Variable, if_then_else, logical_and
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    h = float(plant.time_step())
+    t = Variable("t_s")
+    u = [Variable(n) for n in ("t_on_s", "fx_N", "fy_N", "fz_N")]
+    on = logical_and(t > u[0] - 0.5 * h, t < u[0] + 0.5 * h)
+    out = [Expression(0.0)] * plant.num_velocities()
+    start = int(shuttle_body.floating_velocities_start_in_v()) + 3
+    for i in range(3):
+        out[start + i] = if_then_else(on, u[1 + i], 0.0)
+    gate = SymbolicVectorSystem(time=t, input=u, output=out)
+    gate.set_name(name)
+    return gate

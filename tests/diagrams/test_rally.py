@@ -154,7 +154,8 @@ def test_every_subsystem_is_named():
     diagram, h = build_rally_diagram(load_config())
     names = {s.get_name() for s in diagram.GetSystems()}
     assert names == {"plant", "scene_graph", "serve_machine", "shuttle_aerodynamics",
-                     "racket_impact", "mocap_estimator", "rally_referee", "shuttle_forces",
+                     "racket_impact", "impact_gate", "mocap_estimator", "rally_referee",
+                     "shuttle_forces",
                      "model_based_striker", "log_state", "log_estimate", "log_crossing",
                      "log_desired", "log_tau"}  # fmt: skip
     assert h.plant.time_step() == pytest.approx(1e-3)

@@ -15,7 +15,9 @@ from hb_drake.models import robot_table
 from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.physics.drag import drag_force_N
 from hb_drake.physics.impact import default_string_bed_params, impact_velocity
-from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit, RacketImpact
+from hb_drake.systems.racket_impact import (
+    RACKET_HIT_FIELDS, RacketHit, RacketImpact, make_impact_gate,
+)  # fmt: skip
 from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
 K_DRAG = 0.2
@@ -30,14 +32,19 @@ def _plant(builder, approximation="sap", sampled=True):
     return plant, handles
 
 
-@pytest.fixture(scope="module", params=["lagged", "sap"])
+@pytest.fixture(scope="module", params=[("lagged", 1), ("sap", 1), ("sap", 5)],
+                ids=["lagged-1-step", "sap-1-step", "sap-5-step-window"])
 def rig(request):
-    """The diagram with the default (lagged) and the SAP contact approximation: the step after
-    the hit must end at v_out in each. The impact's k is its parameter (0 unless
-    ``set_drag_k``), so a test can leave the drag uncompensated."""
+    """The diagram with the default (lagged) and the SAP contact approximation, predicting one
+    step or a 5-step window at a time: the step after the hit must end at v_out in each (the
+    window's shuttle follows the plant's own step law, and a static racket is extrapolated
+    exactly). The impact's k is its parameter (0 unless ``set_drag_k``), so a test can leave the
+    drag uncompensated."""
     builder = DiagramBuilder()
-    plant, handles = _plant(builder, request.param)
-    impact = builder.AddSystem(RacketImpact(plant, handles))
+    approximation, window = request.param
+    plant, handles = _plant(builder, approximation)
+    impact = builder.AddSystem(RacketImpact(plant, handles, check_period_s=window * 1e-3))
+    gate = builder.AddSystem(make_impact_gate(plant, handles.shuttle))
     aero = builder.AddSystem(make_shuttle_aerodynamics(plant, handles.shuttle))
     k = builder.AddSystem(ConstantVectorSource([K_DRAG]))
     forces = builder.AddSystem(Adder(2, plant.num_velocities()))
@@ -45,19 +52,25 @@ def rig(request):
     builder.Connect(state, impact.GetInputPort("instance_state"))
     builder.Connect(state, aero.GetInputPort("instance_state"))
     builder.Connect(k.get_output_port(), aero.GetInputPort("drag_k_per_m"))
-    builder.Connect(impact.GetOutputPort("generalized_force"), forces.get_input_port(0))
+    builder.Connect(impact.GetOutputPort("armed_force"), gate.get_input_port())
+    builder.Connect(gate.get_output_port(), forces.get_input_port(0))
     builder.Connect(aero.GetOutputPort("generalized_force"), forces.get_input_port(1))
     builder.Connect(forces.get_output_port(), plant.get_applied_generalized_force_input_port())
     diagram = builder.Build()
     return plant, handles, impact, diagram
 
 
-def test_unsampled_plant_is_refused():
+def test_unsampled_plant_and_bad_window_are_refused():
     """The update reads the state the plant's step just produced, which only a plant with
-    sampled output ports (it steps in an unrestricted update) offers."""
+    sampled output ports (it steps in an unrestricted update) offers; the window is whole
+    steps."""
     plant, handles = _plant(DiagramBuilder(), sampled=False)
     with pytest.raises(ValueError, match="sampled output ports"):
         RacketImpact(plant, handles)
+    plant, handles = _plant(DiagramBuilder())
+    for bad in (0.0025, 5e-4):
+        with pytest.raises(ValueError, match="whole number"):
+            RacketImpact(plant, handles, check_period_s=bad)
 
 
 def _place_shuttle(plant, pc, handles, offset_R, v_R, v_extra_W=np.zeros(3)):
@@ -91,19 +104,33 @@ def _update(system, context):
     context.SetDiscreteState(xd)
 
 
-def _shuttle_force(plant, handles, impact, context):
-    """The force (N, W) the impact armed: its generalized force on the shuttle's v entries."""
-    f = impact.GetOutputPort("generalized_force").Eval(context)
+def _shuttle_force(plant, handles, impact, context, t_on=None):
+    """The force (N, W) the impact armed (and the step start it is armed for, checked)."""
+    armed = impact.GetOutputPort("armed_force").Eval(context)
+    if t_on is not None:
+        assert armed[0] == pytest.approx(t_on, abs=1e-12)
+    return armed[1:4]
+
+
+def test_gate_applies_the_armed_force_on_its_step_only():
+    plant, handles = _plant(DiagramBuilder())
+    gate = make_impact_gate(plant, handles.shuttle)
+    ctx = gate.CreateDefaultContext()
+    gate.get_input_port().FixValue(ctx, [0.012, 1.0, -2.0, 3.0])
     i = handles.shuttle.floating_velocities_start_in_v()
-    others = np.delete(f, np.arange(i + 3, i + 6))
-    assert np.all(others == 0.0)  # nothing on the robot, no torque on the shuttle
-    return f[i + 3:i + 6]
+    for t, on in ((0.011, False), (0.0115, False), (0.012, True), (0.0124, True),
+                  (0.013, False)):  # fmt: skip
+        ctx.SetTime(t)
+        f = gate.get_output_port().Eval(ctx)
+        assert f.shape == (plant.num_velocities(),)
+        np.testing.assert_array_equal(f[i + 3:i + 6], [1.0, -2.0, 3.0] if on else [0.0] * 3)
+        assert np.all(np.delete(f, np.arange(i + 3, i + 6)) == 0.0)
 
 
 def test_ports_and_layout(rig):
     plant, _, impact, _ = rig
     assert impact.GetOutputPort("hit").size() == len(RACKET_HIT_FIELDS) == 19
-    assert impact.GetOutputPort("generalized_force").size() == plant.num_velocities()
+    assert impact.GetOutputPort("armed_force").size() == 4
     assert [impact.get_input_port(i).get_name() for i in range(impact.num_input_ports())] == [
         "instance_state", "drag_k_per_m"]
     assert impact.params == default_string_bed_params()
@@ -119,7 +146,7 @@ def test_fixed_inputs_force_and_hit_record(rig):
     sc = impact.CreateDefaultContext()
     port = impact.GetInputPort("instance_state")
     port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
-    assert np.all(impact.GetOutputPort("generalized_force").Eval(sc) == 0.0)  # nothing armed yet
+    np.testing.assert_array_equal(impact.GetOutputPort("armed_force").Eval(sc), [-1, 0, 0, 0])
     _update(impact, sc)
     m = handles.shuttle.default_mass()
     v_in = R @ np.array([0.0, 0.0, -10.0])
@@ -127,7 +154,8 @@ def test_fixed_inputs_force_and_hit_record(rig):
     assert np.linalg.norm(v_racket) < 1e-9  # robot at rest
     v_out = R @ np.array([0.0, 0.0, 5.0])  # e = 0.5 on a static face, hand-computed
     f_expected = m * ((v_out - v_in) / 1e-3 - np.array([0.0, 0.0, -9.81]))
-    np.testing.assert_allclose(_shuttle_force(plant, handles, impact, sc), f_expected, atol=1e-9)
+    np.testing.assert_allclose(_shuttle_force(plant, handles, impact, sc, t_on=1e-3), f_expected,
+                               atol=1e-9)  # fmt: skip
     assert RacketHit(impact.GetOutputPort("hit").Eval(sc)).count == 0  # the step has not run
     # The drag k from the optional input port: the force also cancels the step's drag.
     impact.GetInputPort("drag_k_per_m").FixValue(sc, [K_DRAG])
@@ -154,6 +182,8 @@ def test_fixed_inputs_force_and_hit_record(rig):
 @pytest.mark.parametrize("compensate_drag", [True, False])
 def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compensate_drag):
     plant, handles, impact, diagram = rig
+    if impact._window > 1 and not compensate_drag:
+        pytest.skip("a window also flies the shuttle with the impact's k: it must be the drag's")
     ctx, pc = _start(rig)
     # 60 mm in front of the forehand face, 3 cm off centre, 14 m/s in at 35 deg incidence.
     v_R = 14.0 * np.array([np.sin(np.radians(35)), 0.0, -np.cos(np.radians(35))])
@@ -162,15 +192,17 @@ def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compe
         impact.set_drag_k(impact.GetMyMutableContextFromRoot(ctx), K_DRAG)
     sim = Simulator(diagram, ctx)
     v_prev = None
-    for step in range(1, 11):
-        v_before = plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()
+    velocities = [plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()]
+    for step in range(1, 16):
         sim.AdvanceTo(step * 1e-3)
+        velocities.append(plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational())
         hit = RacketHit(impact.GetOutputPort("hit").Eval(impact.GetMyContextFromRoot(ctx)))
         if hit.count == 1 and v_prev is None:
+            # The hit's step [t_m-1, t_m] has run, and it is published within one window.
+            m = int(np.ceil(hit.t_s / 1e-3 - 1e-9))
+            assert m <= step < m + impact._window
+            v_before, v_after = velocities[m - 1], velocities[m]
             v_prev = v_before
-            # The hit is published for the step the force acted on, [t_k-1, t_k].
-            assert (step - 1) * 1e-3 <= hit.t_s <= step * 1e-3
-            v_after = plant.EvalBodySpatialVelocityInWorld(pc, handles.shuttle).translational()
             v_out = np.array([hit.v_out_W_x, hit.v_out_W_y, hit.v_out_W_z])
             # The model's answer from the pre-step state: the face is nearly static (the robot
             # settles on its soles), its normal within 1 deg of the initial one.
@@ -203,7 +235,9 @@ def test_fast_shuttle_from_afar_is_not_rejected_early(rig):
     port = impact.GetInputPort("instance_state")
     _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.2], [0.0, 0.0, -250.0])
     port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
-    assert impact.next_step_hit(sc).hit
+    assert impact.next_step_hit(sc)[1].hit
     _place_shuttle(plant, pc, handles, [0.0, 0.03, 0.3], [0.0, 0.0, -250.0])  # 2 steps away
     port.FixValue(sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
-    assert not impact.next_step_hit(sc).hit
+    hit = impact.next_step_hit(sc)[1]
+    # 0.3 m is two steps away: beyond a one-step check, inside a 5-step window.
+    assert hit.hit == (impact._window >= 2)
