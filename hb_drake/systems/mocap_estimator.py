@@ -55,6 +55,7 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "anchor_vy", "anchor_vz", "anchor_k", "est_t_s", "est_px", "est_py", "est_pz", "est_vx",
     "est_vy", "est_vz", "est_valid", "coasting", "missing", "segment_samples", "fit_rms_m",
     "breaks", "base_x", "base_y", "base_z", "base_yaw", "history_filled",
+    "floor_frames",  # consecutive measured frames at floor height (see FLOOR_FRAMES)
 ])  # fmt: skip
 _SCALAR_FIELDS = tuple(_ScalarView.get_fields())
 
@@ -91,6 +92,16 @@ def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
 
 # Frames in a segment before the estimate is called valid (50 ms at 120 Hz).
 MIN_VALID_SAMPLES = 6
+# A shuttle measured at floor height (z <= contact radius + FLOOR_BAND_SIGMAS sigma + 1 mm: 2 cm
+# at the default 14 mm radius and 1 mm noise) in this many consecutive frames (17 ms from first to
+# last) is on the floor, not in flight: a flight that low is within 6 mm of touching down, and to
+# stay there for 17 ms it must be descending at < ~0.4 m/s, which only a shuttle at rest or
+# sliding on the floor does (landings come in at metres per second). On the floor the drag-flight
+# fit has nothing to describe (it fails its RMS gate frame after frame and restarts), so it is
+# skipped: no flight estimate (valid = 0), no crossing, the window's frames leave the segment (a
+# launch or a hit starts a clean one). ~40% of a rally's frames, between serves.
+FLOOR_FRAMES = 3
+FLOOR_BAND_SIGMAS = 5.0
 # Mocap random stream id (keeps it apart from the serve machine's [seed, j, 0|1] streams).
 _MOCAP_STREAM = 1_000_003
 
@@ -119,7 +130,11 @@ class MocapEstimator(LeafSystem):
 
     Never NaN: before the first fit every output is zeros with valid = 0. Dropped frames coast
     on the model (status.coasting = 1); once the whole window (``mocap.fit_window_samples``)
-    has been dropped the estimate and the prediction are flagged invalid.
+    has been dropped the estimate and the prediction are flagged invalid. A shuttle on the floor
+    (``FLOOR_FRAMES`` frames at floor height: at rest or sliding, between serves) is not in
+    flight and is not fitted: shuttle_estimate and predicted_crossing have valid = 0 and
+    status.segment_samples = 0 until it leaves the floor (its launch counts one segment break);
+    planner_observation takes its frames as usual.
     """
 
     def __init__(self, config, shuttle_body_index, base_body_index, seed: int | None = None,
@@ -163,6 +178,8 @@ class MocapEstimator(LeafSystem):
         self._gate_m = 0.02 + 6.0 * self._sigma_m
         # A fit whose RMS residual (3-D) exceeds this is not the drag flight of one shuttle.
         self._rms_gate_m = 3.0 * np.sqrt(3.0) * max(self._sigma_m, 1e-4) + 1e-3
+        self._floor_z_m = (float(config.shuttle.contact_radius_m)
+                           + FLOOR_BAND_SIGMAS * self._sigma_m + 1e-3)  # fmt: skip
 
         self._poses = self.DeclareAbstractInputPort("body_poses",
                                                     AbstractValue.Make([RigidTransform()]))
@@ -228,6 +245,15 @@ class MocapEstimator(LeafSystem):
         buf_f[:-1] = buf_f[1:]
         buf_t[-1], buf_p[-1], buf_f[-1] = t, (0.0 if dropped else meas), (0.0 if dropped else 1.0)
 
+        if not dropped:
+            was_on_floor = s.floor_frames >= FLOOR_FRAMES
+            s.floor_frames = s.floor_frames + 1.0 if meas[2] <= self._floor_z_m else 0.0
+            if s.floor_frames >= FLOOR_FRAMES:
+                self._on_floor(s, buf_f, hist, meas, t, discrete_state, buf)
+                return
+            if was_on_floor:  # left the floor: a launch or a hit, a new segment
+                s.breaks += 1
+
         est = np.array([s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz, s.anchor_k])
         if s.has_fit > 0.5 and t > s.est_t_s:
             est = propagate_theta(est, t - s.est_t_s)  # the model's prediction for this frame
@@ -266,6 +292,26 @@ class MocapEstimator(LeafSystem):
             hist[-1] = entry
         s.tick += 1
 
+        discrete_state.set_value(self._scalars, s.array())
+        discrete_state.set_value(self._buffer, buf)
+        discrete_state.set_value(self._history, hist.ravel())
+
+    def _on_floor(self, s, buf_f, hist, meas, t, discrete_state, buf) -> None:
+        """A measured frame of a shuttle on the floor (see ``FLOOR_FRAMES``): no fit, no flight
+        estimate; the planner history takes the frame as usual."""
+        buf_f[:] = 0.0  # not flight samples: a launch must not be fitted together with them
+        s.has_fit, s.missing, s.coasting = 0.0, 0.0, 0.0
+        s.est_t_s = t
+        s.est_px, s.est_py, s.est_pz = meas.tolist()
+        s.est_vx = s.est_vy = s.est_vz = 0.0
+        s.segment_samples, s.est_valid = 0.0, 0.0
+        if s.history_filled < 0.5:
+            hist[:] = meas
+            s.history_filled = 1.0
+        else:
+            hist[:-1] = hist[1:]
+            hist[-1] = meas
+        s.tick += 1
         discrete_state.set_value(self._scalars, s.array())
         discrete_state.set_value(self._buffer, buf)
         discrete_state.set_value(self._history, hist.ravel())
