@@ -243,3 +243,78 @@ def test_planner_observation_pure_function_batched():
     np.testing.assert_allclose(obs[0, 15:18], [0.0, -2.0, 0.72], atol=1e-12)
     np.testing.assert_allclose(obs[1, 15:18], [1.0, 0.0, 1.2], atol=1e-12)
     np.testing.assert_allclose(obs[:, 33:], [[0.0, 1.0], [1.0, 0.0]], atol=1e-12)
+
+
+class _SlidingThenServe(Truth):
+    """The previous shuttle sliding along the floor at 1.4 m/s (as after a landing in a rally),
+    then the serve launched at T_LAUNCH_S."""
+
+    def state(self, t):
+        if t < T_LAUNCH_S:
+            v = np.array([-1.4, 0.0, 0.0])
+            return REST_C_M + v * t, v
+        return super().state(t)
+
+
+def test_shuttle_on_the_floor_is_not_fitted_and_the_serve_after_it_is(cfg, monkeypatch):
+    """Frames of a shuttle on the floor (resting or sliding): after FLOOR_FRAMES of them no fit
+    runs and there is no flight estimate or crossing (valid = 0, segment empty); the serve
+    launched from there is estimated as usual, the launch counted as one segment break."""
+    import hb_drake.systems.mocap_estimator as me
+
+    fits = []
+
+    def counting_fit(*args, **kwargs):
+        fits.append(est_ctx_time[0])
+        return real_fit(*args, **kwargs)
+
+    real_fit = me.fit_drag_trajectory
+    monkeypatch.setattr(me, "fit_drag_trajectory", counting_fit)
+    est_ctx_time = [0.0]
+    record = sample_serve(serve_rng(11, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    for truth in (Truth(record), _SlidingThenServe(record)):
+        est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=3)
+        ctx = est.CreateDefaultContext()
+        base = RigidTransform(BASE_C_M)
+        rows = []
+        fits.clear()
+        for n in range(int((T_LAUNCH_S + 0.4) / est.period_s) + 1):
+            t = n * est.period_s
+            ctx.SetTime(t)
+            est_ctx_time[0] = t
+            est.GetInputPort("body_poses").FixValue(
+                ctx, AbstractValue.Make([RigidTransform(truth.state(t)[0]), base]))
+            ctx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ctx))
+            rows.append((t, est.GetOutputPort("shuttle_estimate").Eval(ctx).copy(),
+                         est.GetOutputPort("predicted_crossing").Eval(ctx).copy(),
+                         est.GetOutputPort("estimator_status").Eval(ctx).copy(),
+                         est.GetOutputPort("planner_observation").Eval(ctx).copy()))
+        floor = [r for r in rows[me.FLOOR_FRAMES - 1:] if r[0] < T_LAUNCH_S]
+        assert floor and not [t for t in fits if t < T_LAUNCH_S and t >= floor[0][0]]
+        for t, e, c, status, obs in floor:
+            assert e[6] == 0.0 and c[4] == 0.0 and status[2] == 0.0
+            # the planner still sees the frames (within the noise of the true position)
+            assert np.linalg.norm(obs[12:15] - truth.state(t)[0]) < 0.006
+        breaks_on_floor = floor[-1][3][6]
+        flight = [r for r in rows if r[0] >= T_LAUNCH_S + 0.05]
+        assert all(r[1][6] == 1.0 for r in flight)
+        assert max(np.linalg.norm(r[1][:3] - truth.state(r[0])[0]) for r in flight) < 0.005
+        assert flight[-1][3][6] == breaks_on_floor + 1  # the launch: one new segment
+        assert [t for t in fits if t > T_LAUNCH_S]
+
+
+def test_low_flight_above_the_floor_band_is_still_fitted(cfg):
+    """A flight whose apex is 6 cm above the floor (2 cm below it would be the floor band's
+    edge) is fitted as a flight, not taken for a shuttle on the floor."""
+    est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=4)
+    ctx = est.CreateDefaultContext()
+    for n in range(12):
+        t = n * est.period_s
+        ctx.SetTime(t)
+        p = np.array([2.0 - 5.0 * t, 0.0, 0.06 - 0.5 * 9.81 * (t - 0.045) ** 2])
+        est.GetInputPort("body_poses").FixValue(
+            ctx, AbstractValue.Make([RigidTransform(p), RigidTransform(BASE_C_M)]))
+        ctx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ctx))
+    status = est.GetOutputPort("estimator_status").Eval(ctx)
+    assert status[2] >= 6  # the frames form one fit segment
+    assert est.GetOutputPort("shuttle_estimate").Eval(ctx)[6] == 1.0
