@@ -25,6 +25,8 @@ striker also keeps the swing decelerations small. It runs only when ``balance_ga
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -33,14 +35,26 @@ from hb_drake.models.drake_plant import G1PlantHandles, foot_contact_points_F
 GRAVITY_MPS2 = 9.81
 
 
+@functools.cache
+def _sole_centroids_F() -> tuple[dict[str, np.ndarray], int]:
+    """Each foot's mean sole-sphere centre (m, foot frame F) and the spheres per foot."""
+    points = foot_contact_points_F()
+    counts = {len(p) for p in points.values()}
+    if len(counts) != 1:
+        raise ValueError(f"feet with different sphere counts {counts}: the sole centre below "
+                         "weights each foot's centroid equally")  # fmt: skip
+    return {name: p.mean(axis=0) for name, p in points.items()}, counts.pop()
+
+
 def sole_centre_W(plant: MultibodyPlant, plant_context, handles: G1PlantHandles) -> np.ndarray:
-    """Mean (m, W) of both feet's sole contact-sphere centres."""
-    pts = []
+    """Mean (m, W) of both feet's sole contact-sphere centres: the mean of each foot's centroid
+    placed by its pose (the mean is affine and every foot has the same number of spheres), two
+    transforms instead of one per sphere (this runs in the 200 Hz command update)."""
+    centroids, _ = _sole_centroids_F()
+    total = np.zeros(3)
     for body in handles.feet:
-        X_WF = plant.EvalBodyPoseInWorld(plant_context, body)
-        p_F = foot_contact_points_F()[body.name()]
-        pts.append((X_WF.rotation().matrix() @ p_F.T).T + X_WF.translation())
-    return np.vstack(pts).mean(axis=0)
+        total += plant.EvalBodyPoseInWorld(plant_context, body) @ centroids[body.name()]
+    return total / len(handles.feet)
 
 
 def capture_point_error_W(plant: MultibodyPlant, plant_context,

@@ -55,6 +55,8 @@ def add_shuttle_physics(builder, plant, handles, k_port, *, params=None, config=
     builder.Connect(k_port, aero.GetInputPort("drag_k_per_m"))
     builder.Connect(state, impact.GetInputPort("instance_state"))
     builder.Connect(k_port, impact.GetInputPort("drag_k_per_m"))
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    impact.GetInputPort("body_spatial_accelerations"))  # fmt: skip
     builder.Connect(aero.GetOutputPort("generalized_force"), forces.get_input_port(0))
     builder.Connect(impact.GetOutputPort("armed_force"), gate.get_input_port())
     builder.Connect(gate.get_output_port(), forces.get_input_port(1))

@@ -22,9 +22,11 @@ use_sampled_output_ports``, the default). It then steps in an unrestricted updat
 Simulator handles unrestricted updates before discrete ones at the same event time, so this
 system's periodic discrete update at t sees the plant's state x(t + dt) just computed. Every
 ``check_period_s`` = W dt it predicts the W coming steps [t + dt, t + (W + 1) dt]: the shuttle
-by the plant's own step law (v' = v + dt (g - k|v|v), p' = p + dt v': exact), the racket at its
-current spatial velocity (its acceleration neglected: ~a (W dt)^2 / 2, 0.8 mm at 100 m/s^2 over
-4 ms for W = 5); the first hit's force and step start time go to the ``armed_force`` output,
+by the plant's own step law (v' = v + dt (g - k|v|v), p' = p + dt v': exact), the racket from
+its current spatial velocity and, when ``body_spatial_accelerations`` is connected, its
+acceleration over the last step (without it a swing's ~100 m/s^2 would make the racket up to
+0.4 m/s slow at the end of a 4 ms extrapolation, ~10 % of a stroke's speed; with it what is left
+is the jerk term, ~0.02 m/s); the first hit's force and step start time go to the ``armed_force`` output,
 which ``make_impact_gate`` (C++) applies on exactly that step. The next update (which sees the
 result) publishes the hit on the "hit" output. W = 1 (the default) is the exact per-step test.
 
@@ -61,6 +63,8 @@ import math
 
 import numpy as np
 from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -78,6 +82,10 @@ RACKET_HIT_FIELDS = (
     "v_out_W_x", "v_out_W_y", "v_out_W_z",
 )  # fmt: skip
 RacketHit = namedview("RacketHit", RACKET_HIT_FIELDS)
+
+# Bound (m/s^2) on the racket origin's acceleration used by the window's broad phase: ten times
+# a hard swing's (~100 m/s^2 measured at the racket in the rally); costs 12 mm of margin at 5 ms.
+_RACKET_ACCEL_BOUND_MPS2 = 1000.0
 
 
 class RacketImpact(LeafSystem):
@@ -136,6 +144,9 @@ class RacketImpact(LeafSystem):
         # The racket origin is within this of the pelvis origin for any joint angles.
         self._reach_from_pelvis_m = chain_length_bound_m(plant, handles.pelvis, handles.racket)
         self._instance_state = self.DeclareVectorInputPort("instance_state", layout.state_size)
+        self._racket_index = int(handles.racket.index())
+        self._accelerations = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()]))
         self._drag_k_index = self.DeclareNumericParameter(BasicVector([0.0]))
         self._drag_k_input = self.DeclareVectorInputPort("drag_k_per_m", 1)
         # The hit armed for the coming step, and the one published once that step has run.
@@ -175,8 +186,10 @@ class RacketImpact(LeafSystem):
         v_bound = math.sqrt(v_B[0] ** 2 + v_B[1] ** 2 + v_B[2] ** 2) + w_bound * L
         T = self._window * self._dt_s
         speed = math.sqrt(v_S[0] ** 2 + v_S[1] ** 2 + v_S[2] ** 2)
-        # The shuttle's own speed change over the window (gravity + drag) on top.
-        travel = T * (speed + v_bound + w_bound * reach) + T * T * (9.81 + k_per_m * speed ** 2)
+        # The shuttle's own speed change over the window (gravity + drag) and the racket's
+        # (an acceleration bound far above a swing's ~100 m/s^2) on top.
+        travel = T * (speed + v_bound + w_bound * reach) + T * T * (
+            9.81 + k_per_m * speed ** 2 + _RACKET_ACCEL_BOUND_MPS2)
         # 1e-6 m over the narrow check's 1e-3 m margin absorbs rounding differences.
         return d_SB - L > reach + travel + 1e-3 + 1e-6
 
@@ -184,7 +197,7 @@ class RacketImpact(LeafSystem):
         """The first swept hit over the coming window of W steps from the input state, as
         (step index j in 0..W-1, ``StepHit`` of that step), or (None, an object with
         ``hit = False``). The shuttle follows the plant's step law, the racket its current
-        spatial velocity (the module docstring)."""
+        spatial velocity and acceleration (the module docstring)."""
         x = self._instance_state.Eval(context)
         k = self._drag_k(context)
         if self._far_from_robot(x, k):
@@ -207,16 +220,26 @@ class RacketImpact(LeafSystem):
                 v_S[j] = v + h * (self._gravity_W - k * math.sqrt(v @ v) * v)
                 p_S[j] = p_S[j - 1] + h * v_S[j]
         tau = h * self._substeps
-        p_R = p_WR + tau[:, None] * v_R
+        if W > 1 and self._accelerations.HasValue(context):
+            A_WR = self._accelerations.Eval(context)[self._racket_index]
+            alpha, a_R = A_WR.rotational(), A_WR.translational()
+        else:
+            alpha, a_R = np.zeros(3), np.zeros(3)
+        t_col = tau[:, None]
+        p_R = p_WR + t_col * v_R + 0.5 * t_col**2 * a_R
+        v_R = v_R + t_col * a_R  # (W, 3): each sub-step's racket velocity
+        w = w + t_col * alpha
         # Cheap rejection first: no sub-step's shuttle centre can reach the string-bed slab.
         reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
             self._params.shuttle_radius_m
-        travel = h * (np.linalg.norm(v_S, axis=1) + np.linalg.norm(v_R)
-                      + np.linalg.norm(w) * reach)  # fmt: skip
+        travel = h * (np.linalg.norm(v_S, axis=1) + np.linalg.norm(v_R, axis=1)
+                      + np.linalg.norm(w, axis=1) * reach)  # fmt: skip
         near = np.linalg.norm(p_S - p_R, axis=1) <= reach + travel + 1e-3
         if not near.any():
             return None, _NO_HIT
-        R = rotation_step(np.broadcast_to(w, (W, 3)), tau) @ R_WR if W > 1 else R_WR[None]
+        # Orientation after tau at constant angular acceleration: the rotation vector
+        # w0 tau + alpha tau^2 / 2 (its non-commuting part is third order in tau).
+        R = rotation_step(w - 0.5 * t_col * alpha, tau) @ R_WR if W > 1 else R_WR[None]
         hits = predict_step_hit(R, p_R, w, v_R, p_S, v_S, h, self._params)
         first = np.flatnonzero(np.asarray(hits.hit) & near)
         if len(first) == 0:

@@ -50,6 +50,8 @@ def rig(request):
     forces = builder.AddSystem(Adder(2, plant.num_velocities()))
     state = plant.get_state_output_port(handles.model_instance)
     builder.Connect(state, impact.GetInputPort("instance_state"))
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    impact.GetInputPort("body_spatial_accelerations"))  # fmt: skip
     builder.Connect(state, aero.GetInputPort("instance_state"))
     builder.Connect(k.get_output_port(), aero.GetInputPort("drag_k_per_m"))
     builder.Connect(impact.GetOutputPort("armed_force"), gate.get_input_port())
@@ -132,7 +134,7 @@ def test_ports_and_layout(rig):
     assert impact.GetOutputPort("hit").size() == len(RACKET_HIT_FIELDS) == 19
     assert impact.GetOutputPort("armed_force").size() == 4
     assert [impact.get_input_port(i).get_name() for i in range(impact.num_input_ports())] == [
-        "instance_state", "drag_k_per_m"]
+        "instance_state", "body_spatial_accelerations", "drag_k_per_m"]
     assert impact.params == default_string_bed_params()
 
 
@@ -241,3 +243,28 @@ def test_fast_shuttle_from_afar_is_not_rejected_early(rig):
     hit = impact.next_step_hit(sc)[1]
     # 0.3 m is two steps away: beyond a one-step check, inside a 5-step window.
     assert hit.hit == (impact._window >= 2)
+
+
+def test_window_extrapolates_the_racket_with_its_acceleration():
+    """A 5-step window on fixed inputs: a static racket accelerating at 1000 m/s^2 along its
+    forehand normal toward a shuttle at rest 6 mm past the slab reaches it in sub-step 3
+    (the face travels a tau^2 / 2: 4.5 mm at 3 ms, 8 mm at 4 ms) with the string bed moving at
+    a * 3 ms = 3 m/s; without the acceleration input the racket stays put and nothing is hit."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.math import SpatialAcceleration
+
+    plant, handles = _plant(DiagramBuilder())
+    impact = RacketImpact(plant, handles, check_period_s=5e-3)
+    pc = plant.CreateDefaultContext()
+    slab = impact.params.net_half_thickness_m + impact.params.shuttle_radius_m
+    R = _place_shuttle(plant, pc, handles, [0.01, 0.0, slab + 0.006], [0.0, 0.0, 0.0])
+    sc = impact.CreateDefaultContext()
+    impact.GetInputPort("instance_state").FixValue(
+        sc, plant.GetPositionsAndVelocities(pc, handles.model_instance))
+    assert impact.next_step_hit(sc)[0] is None
+    acc = [SpatialAcceleration() for _ in range(plant.num_bodies())]
+    acc[int(handles.racket.index())] = SpatialAcceleration(np.zeros(3), 1000.0 * R[:, 2])
+    impact.GetInputPort("body_spatial_accelerations").FixValue(sc, AbstractValue.Make(acc))
+    j, hit = impact.next_step_hit(sc)
+    assert j == 3 and hit.side == 1
+    np.testing.assert_allclose(hit.v_C_W_mps, 3.0 * R[:, 2], atol=1e-9)
