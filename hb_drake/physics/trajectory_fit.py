@@ -22,8 +22,13 @@ import numpy as np
 
 from hb_drake.physics.drag import rk4_step_rows, rk4_step_xyz
 
-# Longest single RK4 step between two samples (a gap from dropped frames is split).
+# Longest single RK4 step of ``propagate_theta``, and ``_flights``' node spacing for fast flights
+# (its fixed spacing before it became per-window; a gap from dropped frames is split).
 _MAX_STEP_S = 0.025
+# ``_flights``' longest node spacing, for slow flights (see ``_window_node_spacing_s``).
+_MAX_NODE_S = 0.06
+# Target of the flight model's position error over a 0.5 s window (m): 100x below the noise.
+_NODE_TOL_M = 1e-5
 # Forward-difference steps for p (m), v (m/s), k (1/m).
 _FD_STEPS = np.array([1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-6])
 
@@ -74,16 +79,41 @@ def _node_plan(t_s: np.ndarray, max_step_s: float):
     return steps, inner, lo, hi, seg_dt
 
 
-def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float = _MAX_STEP_S):
+def _window_node_spacing_s(theta: np.ndarray) -> float:
+    """RK4 node spacing (s) for a window whose flight starts at theta (p, v, k): the longest in
+    [``_MAX_STEP_S``, ``_MAX_NODE_S``] whose position error over 0.5 s stays near
+    ``_NODE_TOL_M``.
+
+    Measured against solve_ivp (a grid of speeds 3-19 m/s and k 0.1-0.35 1/m, random
+    directions), the error of 50 ms nodes over a 0.5 s window is <= 2.4x
+    exp(-16.58) s^4.45 k^3.39 (m) with s = max(|v|, sqrt(g/k)): the speed only falls above the
+    terminal speed sqrt(g/k) and stays below it otherwise, so s bounds the whole window. With 3x
+    that as the bound and the error ~ h^4: fast serves keep 25 ms, a shuttle slowed to ~6 m/s
+    gets ~50 ms, half the RK4 steps. The model error is then <= ~10 um (<= ~25 um in the first
+    0.2 s of the fastest serves, as with the fixed 25 ms), 40-100x below the 1 mm mocap noise.
+    """
+    k = float(theta[6])
+    if k <= 0.0:  # a parabola: RK4 and the cubic interpolant are exact
+        return _MAX_NODE_S
+    vx, vy, vz = theta[3:6].tolist()
+    s = max(math.sqrt(vx * vx + vy * vy + vz * vz), math.sqrt(9.81 / k))
+    err_50ms_m = 3.0 * math.exp(-16.58) * s**4.45 * k**3.39
+    h = 0.05 * (_NODE_TOL_M / err_50ms_m) ** 0.25
+    return min(max(h, _MAX_STEP_S), _MAX_NODE_S)
+
+
+def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None = None):
     """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times ``t_s`` (N,)
     (theta is the state at t_s[0]), and the velocities at the last sample (B, 3).
 
-    RK4 nodes at most ``max_step_s`` (25 ms) apart on the sample times; the samples between two
-    nodes come from the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 *
-    |d4p/dt4| ~ 10 um for the fastest serves: 100x below the 1 mm noise), a third of the RK4
-    steps of one per frame. The interpolation of all in-between samples is one vectorized
+    RK4 nodes at most ``max_step_s`` apart on the sample times (default: from the first
+    flight's state, ``_window_node_spacing_s``: 25-60 ms); the samples between two nodes come
+    from the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 * |d4p/dt4|, below
+    the RK4 error), a third to a seventh of the RK4 steps of one per frame. The interpolation of all in-between samples is one vectorized
     evaluation after the stepping (per segment it was ~15 NumPy calls).
     """
+    if max_step_s is None:  # one spacing for the batch: its finite differences see one grid
+        max_step_s = _window_node_spacing_s(theta_batch[0])
     steps, inner, lo, hi, seg_dt = _node_plan(t_s, max_step_s)
     n_b, n_s = theta_batch.shape[0], len(t_s)
     out = np.empty((n_b, n_s, 3))
