@@ -54,7 +54,7 @@ def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
     """
     p = np.asarray(p_C_m, dtype=float).copy()
     v = np.asarray(v_C_mps, dtype=float).copy()
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v)) and np.isfinite(k_per_m)):
+    if not (np.isfinite(p).all() and np.isfinite(v).all() and np.isfinite(k_per_m)):
         raise ValueError(f"non-finite shuttle state p={p}, v={v}, k={k_per_m}")
     if k_per_m < 0.0:
         raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")

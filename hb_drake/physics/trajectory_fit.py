@@ -5,8 +5,9 @@ Unknowns: the state at the window's first sample (p_a (3), v_a (3)) and the shut
 is estimated rather than assumed; a Gaussian prior on k (the configured range's middle, std a
 quarter of the range) keeps it defined on short windows. Residuals: (model - measurement) / sigma
 for every sample, plus the prior term. Solved by Gauss-Newton with a forward-difference Jacobian
-whose 7 perturbed flights are propagated as one batch through the shared RK4 model, warm-started
-from the previous window's solution (usually one iteration per new sample).
+whose perturbed flights (v_a and k; p_a enters linearly) are propagated with the nominal one as one
+batch of 5 through the shared RK4 model, warm-started from the previous window's solution (usually
+one iteration per new sample).
 
 Hand-written Gauss-Newton rather than scipy.optimize.least_squares: the estimator calls it at the
 mocap rate (120 Hz) and scipy's per-call overhead and unbatched finite differences cost ~10x
@@ -31,6 +32,9 @@ _MAX_NODE_S = 0.06
 _NODE_TOL_M = 1e-5
 # Forward-difference steps for p (m), v (m/s), k (1/m).
 _FD_STEPS = np.array([1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-6])
+# The fit's batch as offsets from theta: the nominal flight, then v_a (3) and k perturbed.
+_FD_BATCH_OFFSETS = np.zeros((5, 7))
+_FD_BATCH_OFFSETS[np.arange(1, 5), np.arange(3, 7)] = _FD_STEPS[3:]
 
 
 @dataclass(frozen=True)
@@ -179,8 +183,7 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
     inv_k_std2 = 1.0 / k_prior_std_per_m**2
     it = 0
     for it in range(1, max_iterations + 1):
-        batch[:] = theta
-        batch[1:, 3:7] += np.diag(fd)
+        np.add(theta, _FD_BATCH_OFFSETS, out=batch)
         pos, v_end = _flights(batch, t)
         r_pos = (pos[0] - y) / sigma  # (N, 3)
         r_k = (theta[6] - k_prior_per_m) / k_prior_std_per_m
@@ -199,7 +202,7 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
             step = np.linalg.solve(N, -g)
         except np.linalg.LinAlgError:
             step = None
-        if step is None or not np.all(np.isfinite(step)):
+        if step is None or not np.isfinite(step).all():
             J = np.zeros((3 * n_s + 1, 7))
             J[:-1, 0:3] = np.tile(np.eye(3), (n_s, 1)) / sigma
             J[:-1, 3:7] = Df.T

@@ -230,13 +230,13 @@ class MocapEstimator(LeafSystem):
         X_WS, X_WB = poses[self._shuttle_index], poses[self._base_index]
         p_B = X_WB.translation()
         R_WB = X_WB.rotation().matrix()
-        if not (np.all(np.isfinite(p_B)) and np.all(np.isfinite(R_WB))):
+        if not (np.isfinite(p_B).all() and np.isfinite(R_WB).all()):
             raise ValueError(f"MocapEstimator: non-finite base pose at t={t:.4f} s: {p_B}")
         s.base_x, s.base_y, s.base_z = (p_B + n_base).tolist()
         s.base_yaw = math.atan2(R_WB[1, 0], R_WB[0, 0]) + n_yaw
         p_true = X_WS.translation()
         occluded = self._occluded.HasValue(context) and self._occluded.Eval(context)[0] > 0.5
-        dropped = bool(occluded or u_drop < self._p_drop or not np.all(np.isfinite(p_true)))
+        dropped = bool(occluded or u_drop < self._p_drop or not np.isfinite(p_true).all())
         meas = p_true + n_shuttle
 
         # Slide the window (one slice copy per array; np.roll allocated and indexed).
@@ -271,7 +271,7 @@ class MocapEstimator(LeafSystem):
         else:
             s.missing, s.coasting = 0.0, 0.0
             est = self._refit(s, buf_t, buf_p, buf_f, est)
-        if not np.all(np.isfinite(est)):  # a diverged fit: drop it rather than emit NaN
+        if not np.isfinite(est).all():  # a diverged fit: drop it rather than emit NaN
             est = np.concatenate([np.zeros(6), [self._k_prior]])
             s.has_fit, s.breaks = 0.0, s.breaks + 1
             buf_f[:-1] = 0.0
@@ -346,8 +346,8 @@ class MocapEstimator(LeafSystem):
             s.breaks += 1
             t, p = buf_t[idx[-3:]], buf_p[idx[-3:]]
             fit = self._fit(t, p, initial_guess(t, p, self._k_prior), 4)
-        finite = (np.all(np.isfinite(fit.theta)) and np.all(np.isfinite(fit.p_last_C_m))
-                  and np.all(np.isfinite(fit.v_last_C_mps)) and np.isfinite(fit.rms_m))
+        finite = (np.isfinite(fit.theta).all() and np.isfinite(fit.p_last_C_m).all()
+                  and np.isfinite(fit.v_last_C_mps).all() and np.isfinite(fit.rms_m))
         if not finite:  # never store (or emit) a diverged fit
             s.has_fit = 0.0
             return np.concatenate([buf_p[-1], np.zeros(3), [self._k_prior]])
