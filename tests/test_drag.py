@@ -45,5 +45,5 @@ def test_fast_rk4_forms_are_bit_identical_to_rk4_step():
         Q1, W1 = rk4_step_rows(P, V, K[:, None], dt)
         assert np.array_equal(P1, Q1) and np.array_equal(V1, W1)
     # no drag: RK4 is exact for the free-fall parabola
-    (x, y, z), (vx, vy, vz) = rk4_step_xyz((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.1)
+    (x, y, z), (vx, vy, _vz) = rk4_step_xyz((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.0, 0.1)
     assert (x, y, vx, vy) == (0.0, 0.0, 0.0, 0.0) and np.isclose(z, 1.0 - 0.5 * 9.81 * 0.01)
