@@ -76,12 +76,13 @@ def _python_system_classes():
     from hb_drake.systems.planner_policy import PlannerPolicy
     from hb_drake.systems.racket_impact import RacketImpact
     from hb_drake.systems.rally_referee import RallyReferee
-    from hb_drake.systems.serve_machine import ServeMachine
 
-    # ShuttleAerodynamics is C++ (SymbolicVectorSystem): its cost is in the plant's line.
+    # ShuttleAerodynamics and the impact gate are C++ (SymbolicVectorSystem): their cost is in
+    # the plant's line. ServeMachine.serve() runs between AdvanceTo calls, outside the timed
+    # wall (as in run_rally), so it is not in the split either.
     return {"racket_impact": RacketImpact,
             "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
-            "model_based_striker": ModelBasedStriker, "serve_machine": ServeMachine,
+            "model_based_striker": ModelBasedStriker,
             "planner_policy": PlannerPolicy, "low_level_policy": LowLevelPolicy}  # fmt: skip
 
 

@@ -66,6 +66,7 @@ striker:
   net_clearance_m: 0.2
   max_racket_speed_mps: 3.5
   ik_position_tol_m: 0.01
+  ik_max_iterations: 200
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
   ik_waist_weight_scale: 20.0

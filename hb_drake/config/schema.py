@@ -129,6 +129,7 @@ class StrikerConfig:
     net_clearance_m: float = param(0.0, 2.0, unit="m", doc="over the net top")
     max_racket_speed_mps: float = param(0.0, 30.0, unit="m/s")
     ik_position_tol_m: float = param(0.0, 0.1, unit="m")
+    ik_max_iterations: int = param(10, 10000, doc="SNOPT major iterations per IK attempt")
     ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
     ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
     ik_waist_weight_scale: float = param(0.0, 1000.0, doc="x posture weight on the waist")

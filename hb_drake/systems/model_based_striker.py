@@ -50,6 +50,7 @@ Ports:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -77,6 +78,24 @@ _SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
                  "right_shoulder_roll_joint": 1.0, "right_shoulder_yaw_joint": 1.0,
                  "right_elbow_joint": 1.0, "right_wrist_roll_joint": 2.0,
                  "right_wrist_pitch_joint": 8.0, "right_wrist_yaw_joint": 8.0}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _CommandTable:
+    """A plan's command sampled at t0_s + k period_s (k = 0 .. N-1): q (N, 29), v (N, 29)."""
+
+    t0_s: float = 0.0
+    period_s: float = 1.0
+    q: np.ndarray = field(default_factory=lambda: np.zeros((0, NUM_JOINTS)))
+    v: np.ndarray = field(default_factory=lambda: np.zeros((0, NUM_JOINTS)))
+
+    def lookup(self, t_s: float):
+        """(q, v) at a tick time ``t_s`` (within 1 ns), else (None, None)."""
+        k = (t_s - self.t0_s) / self.period_s
+        i = int(round(k))
+        if 0 <= i < len(self.q) and abs(k - i) * self.period_s < 1e-9:
+            return self.q[i], self.v[i]
+        return None, None
 
 
 def default_string_bed_params() -> StringBedParams:
@@ -126,6 +145,12 @@ class StrikePlan:
     v_out_C_mps: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     ik_info: dict = field(default_factory=dict)
     t_planned_s: float = float("-inf")
+    table: _CommandTable | None = None  # the command ticks (ModelBasedStriker._with_table)
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract state at every unrestricted update (50 Hz here);
+        # sharing the value is safe and skips copying the trajectories and the table.
+        return self
     swing: bool = False
 
 
@@ -188,8 +213,17 @@ class ModelBasedStriker(LeafSystem):
         self._robot_state = self.DeclareVectorInputPort("robot_state", self._n_state)
         self._shuttle_estimate = self.DeclareVectorInputPort("shuttle_estimate",
                                                              SHUTTLE_ESTIMATE_SIZE)  # fmt: skip
+        period_s = 1.0 / self._cfg.command_rate_hz
+        # The plant steps in an unrestricted update, before the command's discrete one at the
+        # same time t: the command written at t is read by the steps starting at t + h, ...,
+        # t + period; the sample is at the mean of those times, so the held target has no mean
+        # lag.
+        h = float(plant.time_step()) if plant.time_step() > 0.0 else 0.0
+        self._command_lead_s = 0.5 * (period_s + h) if h > 0.0 else 0.5 * period_s
+        self._command_period_s = period_s
         traj, dtraj = _move(self._q_home, self._q_ready, 0.0, self._cfg.ready_transition_s)
-        self._plan_index = self.DeclareAbstractState(AbstractValue.Make(StrikePlan(traj, dtraj)))
+        self._plan_index = self.DeclareAbstractState(AbstractValue.Make(
+            self._with_table(StrikePlan(traj, dtraj))))  # fmt: skip
         self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / self._cfg.planning_rate_hz, 0.0,
                                                     self._update_plan)  # fmt: skip
         # Balance: the ankle pitch offset (rad) of the ankle strategy (hb_drake.control.balance).
@@ -197,12 +231,6 @@ class ModelBasedStriker(LeafSystem):
         # The held command [q_d, v_d], from the home posture at rest.
         self._command_index = self.DeclareDiscreteState(
             np.concatenate([np.clip(self._q_home, self._q_lo, self._q_hi), np.zeros(NUM_JOINTS)]))
-        period_s = 1.0 / self._cfg.command_rate_hz
-        # The plant steps in an unrestricted update, before this discrete one at the same time
-        # t: the command written at t is read by the steps starting at t + h, ..., t + period;
-        # the sample is at the mean of those times, so the held target has no mean lag.
-        h = float(plant.time_step()) if plant.time_step() > 0.0 else 0.0
-        self._command_lead_s = 0.5 * (period_s + h) if h > 0.0 else 0.5 * period_s
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update_command)
         self._desired = self.DeclareStateOutputPort("desired_state", self._command_index)
 
@@ -227,7 +255,7 @@ class ModelBasedStriker(LeafSystem):
         robot up again between serves; the rally diagram never does)."""
         t = context.get_time()
         traj, dtraj = _move(self._q_home, self._q_ready, t, t + self._cfg.ready_transition_s)
-        context.SetAbstractState(self._plan_index, StrikePlan(traj, dtraj))
+        context.SetAbstractState(self._plan_index, self._with_table(StrikePlan(traj, dtraj)))
         context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
         context.get_mutable_discrete_state(self._command_index).SetFromVector(
             self.command_at(context, t, 0.0))
@@ -237,7 +265,26 @@ class ModelBasedStriker(LeafSystem):
         """The current plan in ``context`` (for tests and logging)."""
         return context.get_abstract_state(self._plan_index).get_value()
 
-    def _command_at(self, plan: StrikePlan, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def _with_table(self, plan: StrikePlan) -> StrikePlan:
+        """``plan`` with its trajectory sampled on the command ticks (one C++ call per plan
+        instead of two trajectory evaluations per 200 Hz tick): from the plan's start (plans are
+        made on planning ticks, which are command ticks) to just past the trajectory's end, each
+        at its sampling lead."""
+        period = self._command_period_s
+        t0 = np.floor(plan.traj.start_time() / period + 1e-9) * period + self._command_lead_s
+        n = int(np.ceil((plan.traj.end_time() - t0) / period)) + 2
+        ts = t0 + period * np.arange(max(n, 1))
+        q, v = self._command_at(plan, ts)
+        return dataclasses.replace(plan, table=_CommandTable(t0, period, q, v))
+
+    def _command_at(self, plan: StrikePlan, t):
+        """(q (29,), v (29,)) of ``plan`` at time ``t``, or (q (N, 29), v (N, 29)) at times
+        ``t`` (N,)."""
+        if np.ndim(t) == 1:
+            tt = np.clip(t, plan.traj.start_time(), plan.traj.end_time())
+            q, v = plan.traj.vector_values(tt).T, plan.dtraj.vector_values(tt).T
+            v[np.asarray(t) >= plan.traj.end_time()] = 0.0
+            return q, v
         t_end = plan.traj.end_time()
         if t >= t_end:
             return plan.traj.value(t_end)[:, 0], np.zeros(NUM_JOINTS)
@@ -247,7 +294,10 @@ class ModelBasedStriker(LeafSystem):
     def command_at(self, context, t_s: float, ankle_offset_rad: float | None = None) -> np.ndarray:
         """The command [q_d (29), v_d (29)] of the plan in ``context`` at time ``t_s``: the
         trajectory, the ankle offset added (the context's when None), clipped to the limits."""
-        q, v = self._command_at(self.plan(context), t_s)
+        plan = self.plan(context)
+        q, v = plan.table.lookup(t_s) if plan.table is not None else (None, None)
+        if q is None:  # off the command ticks (tests, other callers): evaluate the trajectory
+            q, v = self._command_at(plan, t_s)
         if self._cfg.balance_gain > 0.0:
             if ankle_offset_rad is None:
                 ankle_offset_rad = context.get_discrete_state(self._ankle_index)[0]
@@ -301,7 +351,7 @@ class ModelBasedStriker(LeafSystem):
         x = self._robot_state.Eval(context)
         v_in = self._incoming_velocity(context, t, t_s)
         new = self._make_plan(plan, t, t_s, p_C, x, v_in, q_seed_prev=same_serve)
-        state.get_mutable_abstract_state(self._plan_index).set_value(new)
+        state.get_mutable_abstract_state(self._plan_index).set_value(self._with_table(new))
 
     def _incoming_velocity(self, context, t: float, t_s: float) -> np.ndarray:
         if self._shuttle_estimate.HasValue(context):
@@ -346,7 +396,8 @@ class ModelBasedStriker(LeafSystem):
                                      (first, 3 * c.ik_normal_tol_deg, loose_m),
                                      (first, 60.0, loose_m)):
             r = solve_arm_pose(plant, ctx, h, p_C, strike.n_W, face, normal_tol_deg=tol_deg,
-                               position_tol_m=tol_m, **kw)  # fmt: skip
+                               position_tol_m=tol_m, max_iterations=c.ik_max_iterations,
+                               **kw)  # fmt: skip
             if best is None or r.info["position_error_m"] < best.info["position_error_m"]:
                 best = r
             if r.success:

@@ -87,6 +87,17 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     np.testing.assert_allclose(held, striker.command_at(ctx, t_last + 0.5 * (period + 1e-3)),
                                atol=1e-12)  # fmt: skip
     assert np.linalg.norm(held[NUM_JOINTS:]) > 1.0
+    # The per-plan table of tick commands is the trajectory itself at those ticks (and off the
+    # ticks the trajectory is evaluated directly).
+    table = striker.plan(ctx).table
+    ticks = t_last + 0.5 * (period + 1e-3) + period * np.arange(-40, 200)
+    for t in ticks:
+        q_tab, v_tab = table.lookup(t)
+        assert q_tab is not None
+        q_dir, v_dir = striker._command_at(striker.plan(ctx), t)
+        np.testing.assert_allclose(q_tab, q_dir, atol=1e-12)
+        np.testing.assert_allclose(v_tab, v_dir, atol=1e-12)
+    assert table.lookup(ticks[0] + 1e-4) == (None, None)
 
 
 def test_stance_stands(cfg):
