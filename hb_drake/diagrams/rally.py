@@ -163,8 +163,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     shuttle = add_shuttle_physics(builder, plant, robot, serve_machine.GetOutputPort(
         "drag_k_per_m"), config=config, check_period_s=config.rally.impact_check_period_s)
     aero, impact = shuttle.aerodynamics, shuttle.impact
-    estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index()),
-                    "mocap_estimator")
+    estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index(),
+                                   instance_state_layout=(layout.state_size, layout.shuttle_p_W,
+                                                          layout.quat_wxyz, layout.p_WB)),
+                    "mocap_estimator")  # fmt: skip
     referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
                                period_s=config.rally.referee_period_s), "rally_referee")
     _connect_estimator(builder, plant, robot, estimator)
@@ -227,7 +229,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
 
 
 def _connect_estimator(builder, plant, robot, estimator) -> None:
-    builder.Connect(plant.get_body_poses_output_port(), estimator.GetInputPort("body_poses"))
+    # The frames from the instance state (the same poses as the all-body list, cheaper).
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    estimator.GetInputPort("instance_state"))  # fmt: skip
 
 
 def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee) -> None:

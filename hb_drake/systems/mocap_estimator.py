@@ -111,6 +111,9 @@ class MocapEstimator(LeafSystem):
     at ``mocap.rate_hz``; all state in the Context).
 
     Input ports:
+        instance_state (optional, declared with ``instance_state_layout``): the plant's state
+            output of the instance holding the shuttle and the base; read instead of
+            ``body_poses`` when connected.
         body_poses (abstract, list[RigidTransform]): ``plant.get_body_poses_output_port()``;
             the shuttle and base entries are picked by the body indices given to the
             constructor. A non-finite shuttle pose is a lost frame (what a mocap system reports
@@ -139,7 +142,8 @@ class MocapEstimator(LeafSystem):
 
     def __init__(self, config, shuttle_body_index, base_body_index, seed: int | None = None,
                  base_marker_baseline_m: float = 0.2,
-                 plant_time_step_s: float | None = None):  # fmt: skip
+                 plant_time_step_s: float | None = None,
+                 instance_state_layout=None):  # fmt: skip
         """Args:
             config: ``HbConfig`` (mocap, shuttle, seed used).
             shuttle_body_index, base_body_index: indices into ``body_poses`` (e.g.
@@ -153,6 +157,13 @@ class MocapEstimator(LeafSystem):
                 read at t is the state at t_n+1: frames are taken off the step grid (phase
                 0.36 h) and stamped with t_n+1. Pass 0 for a continuous plant or fixed inputs:
                 frames are then taken on t = n / rate and stamped with the context time.
+            instance_state_layout: optional (state size, shuttle p_W indices (3), base
+                quaternion wxyz indices (4), base p_W indices (3)) of a model instance's state
+                vector holding both bodies (``RobotStateLayout``'s ``state_size``,
+                ``shuttle_p_W``, ``quat_wxyz``, ``p_WB``): declares the ``instance_state``
+                input; when it is connected the frames are read from it instead of
+                ``body_poses`` (the same poses; ~3 us per frame instead of ~40 us for the
+                all-body list).
         """
         super().__init__()
         m = config.mocap
@@ -184,6 +195,13 @@ class MocapEstimator(LeafSystem):
         self._poses = self.DeclareAbstractInputPort("body_poses",
                                                     AbstractValue.Make([RigidTransform()]))
         self._occluded = self.DeclareVectorInputPort("occluded", 1)
+        self._state = None
+        if instance_state_layout is not None:
+            size, shuttle_p, quat, base_p = instance_state_layout
+            self._x_shuttle = [int(i) for i in shuttle_p]
+            self._x_quat = [int(i) for i in quat]
+            self._x_base = [int(i) for i in base_p]
+            self._state = self.DeclareVectorInputPort("instance_state", int(size))
         self._scalars = self.DeclareDiscreteState(len(_ScalarView.get_fields()))
         # Window buffer: times (W), positions (3W), flags (W: 1 = a frame of the current segment).
         self._buffer = self.DeclareDiscreteState(5 * self._window)
@@ -226,15 +244,11 @@ class MocapEstimator(LeafSystem):
         n_base = z[3:6] * self._sigma_m
         n_yaw = z[6] * self._sigma_yaw
 
-        poses = self._poses.Eval(context)
-        X_WS, X_WB = poses[self._shuttle_index], poses[self._base_index]
-        p_B = X_WB.translation()
-        R_WB = X_WB.rotation().matrix()
-        if not (np.isfinite(p_B).all() and np.isfinite(R_WB).all()):
+        p_true, p_B, yaw = self._read_frame(context)
+        if not (np.isfinite(p_B).all() and math.isfinite(yaw)):
             raise ValueError(f"MocapEstimator: non-finite base pose at t={t:.4f} s: {p_B}")
         s.base_x, s.base_y, s.base_z = (p_B + n_base).tolist()
-        s.base_yaw = math.atan2(R_WB[1, 0], R_WB[0, 0]) + n_yaw
-        p_true = X_WS.translation()
+        s.base_yaw = yaw + n_yaw
         occluded = self._occluded.HasValue(context) and self._occluded.Eval(context)[0] > 0.5
         dropped = bool(occluded or u_drop < self._p_drop or not np.isfinite(p_true).all())
         meas = p_true + n_shuttle
@@ -295,6 +309,24 @@ class MocapEstimator(LeafSystem):
         discrete_state.set_value(self._scalars, s.array())
         discrete_state.set_value(self._buffer, buf)
         discrete_state.set_value(self._history, hist.ravel())
+
+    def _read_frame(self, context):
+        """(true shuttle p_W, base p_W, base yaw rad) from ``instance_state`` when connected,
+        else from ``body_poses``."""
+        if self._state is not None and self._state.HasValue(context):
+            x = self._state.Eval(context)
+            w, qx, qy, qz = x[self._x_quat]
+            # The yaw of R(q / |q|) (R10 = 2(xy + wz) / |q|^2, R00 = 1 - 2(y^2 + z^2) / |q|^2):
+            # the state's quaternion drifts off unit length between the plant's
+            # normalizations, which its pose (body_poses) divides out.
+            n2 = w * w + qx * qx + qy * qy + qz * qz
+            yaw = math.atan2(2.0 * (qx * qy + w * qz) / n2, 1.0 - 2.0 * (qy * qy + qz * qz) / n2)
+            return x[self._x_shuttle], x[self._x_base], yaw
+        poses = self._poses.Eval(context)
+        X_WS, X_WB = poses[self._shuttle_index], poses[self._base_index]
+        R_WB = X_WB.rotation().matrix()
+        yaw = math.atan2(R_WB[1, 0], R_WB[0, 0]) if np.isfinite(R_WB).all() else math.nan
+        return X_WS.translation(), X_WB.translation(), yaw
 
     def _on_floor(self, s, buf_f, hist, meas, t, discrete_state, buf) -> None:
         """A measured frame of a shuttle on the floor (see ``FLOOR_FRAMES``): no fit, no flight

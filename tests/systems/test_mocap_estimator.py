@@ -318,3 +318,47 @@ def test_low_flight_above_the_floor_band_is_still_fitted(cfg):
     status = est.GetOutputPort("estimator_status").Eval(ctx)
     assert status[2] >= 6  # the frames form one fit segment
     assert est.GetOutputPort("shuttle_estimate").Eval(ctx)[6] == 1.0
+
+
+def test_instance_state_input_gives_the_same_frames_as_body_poses(cfg):
+    """Two estimators with one seed on the G1 plant (robot and shuttle in one instance): one
+    reads ``instance_state`` (the rally's wiring), one the all-body ``body_poses``; their
+    outputs agree to rounding while the shuttle flies and the (unactuated) robot moves."""
+    from pydrake.math import RigidTransform as RT
+    from pydrake.multibody.math import SpatialVelocity
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+    from hb_drake.systems.robot_state_layout import RobotStateLayout
+
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    handles = add_g1_racket(plant, sg)
+    plant.Finalize()
+    L = RobotStateLayout.from_plant(plant, handles)
+    idx = (handles.shuttle.index(), handles.pelvis.index())
+    by_state = builder.AddSystem(MocapEstimator(
+        cfg, *idx, instance_state_layout=(L.state_size, L.shuttle_p_W, L.quat_wxyz, L.p_WB)))
+    by_poses = builder.AddSystem(MocapEstimator(cfg, *idx))
+    builder.Connect(plant.get_state_output_port(handles.model_instance),
+                    by_state.GetInputPort("instance_state"))  # fmt: skip
+    builder.Connect(plant.get_body_poses_output_port(), by_poses.GetInputPort("body_poses"))
+    sim = Simulator(builder.Build())
+    root = sim.get_mutable_context()
+    pc = plant.GetMyMutableContextFromRoot(root)
+    set_home_state(plant, pc, handles, (-2.5, 0.2), 0.3)
+    plant.get_actuation_input_port(handles.model_instance).FixValue(pc, np.zeros(29))
+    plant.SetFreeBodyPose(pc, handles.shuttle, RT([3.0, 0.0, 1.5]))
+    plant.SetFreeBodySpatialVelocity(pc, handles.shuttle,
+                                     SpatialVelocity(np.zeros(3), [-12.0, 0.3, 5.0]))
+    for t in (0.1, 0.2, 0.3):
+        sim.AdvanceTo(t)
+        for port in ("shuttle_estimate", "predicted_crossing", "planner_observation",
+                     "estimator_status"):  # fmt: skip
+            a = by_state.GetOutputPort(port).Eval(by_state.GetMyContextFromRoot(root))
+            b = by_poses.GetOutputPort(port).Eval(by_poses.GetMyContextFromRoot(root))
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9, err_msg=port)
+    assert by_state.GetOutputPort("shuttle_estimate").Eval(
+        by_state.GetMyContextFromRoot(root))[6] == 1.0  # a real estimate was compared
