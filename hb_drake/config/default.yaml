@@ -82,7 +82,7 @@ striker:
   command_rate_hz: 200.0         # joint targets + ankle balance; held between updates
   balance_gain: 0.2
   balance_max_rad: 0.2
-  ready_racket_offset_m: [0.30, -0.30, 1.10]
+  ready_racket_offset_m: [0.35, -0.35, 1.15]  # ready waist yaw 1.14 rad ([0.30,-0.30,1.10]: 1.78)
   ready_transition_s: 1.0
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
 
@@ -96,7 +96,7 @@ rally:
   # 5 ms: the hit is latched with its own time and net crossings are interpolated, so outcomes
   # match judging every 1 ms step (same seed, same outcomes) at a fraction of the cost.
   referee_period_s: 0.005
-  impact_check_period_s: 0.005   # RacketImpact predicts 5 steps at a time (racket at constant twist)
+  impact_check_period_s: 0.005   # RacketImpact predicts 5 steps per update
   render_replay: true
   replay_fps: 10.0
   replay_max_frames: 240
