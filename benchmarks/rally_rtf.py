@@ -11,7 +11,12 @@ In one run (so machine speed and load cancel in the ratios):
    a call's time minus the wrapped calls it makes into other systems), giving the cost split
    between the plant step (everything not in a Python system: Drake's C++ step, contact, the
    framework) and each Python system, in ms per simulated second and as a share of the wall time.
-4. the learned policies' per-tick cost in isolation (``LowLevelPolicy`` with the rsl-rl-sized
+4. the same rally with every Python system's update handler replaced by a no-op (the robot
+   stands, the shuttles fly and are not hit): the framework floor, what the diagram costs with
+   its Python systems doing no work at all (their event dispatch, the C++ drag and gate, the
+   loggers remain). The gap between it and the full run is the Python systems' work together
+   with what it costs the C++ step around it (caches).
+5. the learned policies' per-tick cost in isolation (``LowLevelPolicy`` with the rsl-rl-sized
    [512, 256, 128] MLP, ``PlannerPolicy`` [256, 128]): NumPy inference, one tick = one discrete
    update / output calc with fresh inputs.
 """
@@ -134,6 +139,29 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
     return duration_s / wall, wall
 
 
+def noop_rally_rate(config, duration_s: float) -> float:
+    """Sim s per wall s of the rally with every Python update handler a no-op (see module doc)."""
+    from hb_drake.systems.mocap_estimator import MocapEstimator
+    from hb_drake.systems.model_based_striker import ModelBasedStriker
+    from hb_drake.systems.racket_impact import RacketImpact
+    from hb_drake.systems.rally_referee import RallyReferee
+
+    def noop(self, context, state):
+        return None
+
+    handlers = [(RacketImpact, "_update"), (MocapEstimator, "_update"), (RallyReferee, "_update"),
+                (ModelBasedStriker, "_update_command"), (ModelBasedStriker, "_update_plan")]
+    saved = [(cls, name, getattr(cls, name)) for cls, name in handlers]
+    try:
+        for cls, name in handlers:  # before the systems are built: they bind these methods
+            setattr(cls, name, noop)
+        rate, _ = rally_rate(config, duration_s)
+    finally:
+        for cls, name, fn in saved:
+            setattr(cls, name, fn)
+    return rate
+
+
 def policy_tick_us(config, n: int = 300) -> dict[str, float]:
     """Per-tick wall time (us) of LowLevelPolicy and PlannerPolicy with production-size MLPs."""
     import tempfile
@@ -209,6 +237,7 @@ def run(duration_s: float = 6.0) -> list[Figure]:
     config = load_config()
     bare = bare_plant_rate(config, duration_s)
     full, _ = rally_rate(config, duration_s)
+    floor = noop_rally_rate(config, duration_s)
     timers = _Timers()
     for label, cls in _python_system_classes().items():
         timers.wrap(cls, label)
@@ -222,6 +251,9 @@ def run(duration_s: float = 6.0) -> list[Figure]:
         Figure("full rally diagram, sim s / wall s", full, "x real time",
                f"model-based, {duration_s:.0f} s with serves"),
         Figure("full rally / bare plant", full / bare, "ratio", "goal >= 0.7; >= 1.0x real time"),
+        Figure("same diagram, Python handlers no-ops (framework floor) / bare plant", floor / bare,
+               "ratio", f"{1e3 / floor:.0f} ms per sim s vs bare {1e3 / bare:.0f}, full "
+                        f"{1e3 / full:.0f}"),
     ]
     python_s = sum(timers.total_s.values())
     rest_ms = 1e3 * (wall - python_s) / duration_s
