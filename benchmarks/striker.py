@@ -2,8 +2,9 @@
 
 1. stance: the G1 standing 10 s (1 kHz SAP) with the striker's stance gains, and with the
    table's 10 Hz PD gains (the control case): pelvis height at the end.
-2. cost: the striker's ``desired_state`` output (evaluated by the plant every 1 ms step) and one
-   re-plan (return solve + impact inversion + arm IK), wall time per call.
+2. cost: the striker's command update (the held ``desired_state`` and the ankle loop, at
+   ``striker.command_rate_hz``) and one re-plan (return solve + impact inversion + arm IK), wall
+   time per call.
 3. SR: 100 serves of the default distribution (``ServeMachine``'s sampler and schedule, seed 0)
    on ``hb_drake.control.striker_harness`` (oracle crossing: a perfect estimator, 0.1 s after
    launch; hits scored with the shared string-bed model); SR / SR-F / SR-B / SR-J, falls, and
@@ -44,7 +45,8 @@ def run() -> list[Figure]:
     figs.append(Figure("stance: pelvis z after 10 s, table 10 Hz PD gains",
                        _stance_height(soft, 10.0), "m", "control case"))  # fmt: skip
 
-    # Per-call cost of the output (fixed inputs, a plan in progress).
+    # Per-call cost of the command update (fixed inputs, the start-up plan in progress; a new
+    # time each call, on the command ticks).
     bench = build_bench(cfg, [])
     st = bench.striker
     ctx = st.CreateDefaultContext()
@@ -52,14 +54,16 @@ def run() -> list[Figure]:
     x = bench.plant.GetPositionsAndVelocities(pc, bench.handles.model_instance)
     st.GetInputPort("robot_state").FixValue(ctx, x)
     st.GetInputPort("predicted_crossing").FixValue(ctx, [np.nan] * 4 + [0.0])
-    out = st.AllocateOutput()
-    n = 3000
+    xd = ctx.get_discrete_state().Clone()
+    n = 2000
+    period = 1.0 / cfg.striker.command_rate_hz
     t0 = time.perf_counter()
     for i in range(n):
-        ctx.SetTime(0.2 + i * 1e-4)
-        st.CalcOutput(ctx, out)
+        ctx.SetTime((i % 150) * period)
+        st._update_command(ctx, xd)
     us = (time.perf_counter() - t0) / n * 1e6
-    figs.append(Figure("desired_state output calc", us, "us/call", "1 call per 1 ms plant step"))
+    figs.append(Figure("command update (desired state + ankle loop)", us, "us/call",
+                       f"1 call per {1e3 * period:.0f} ms (striker.command_rate_hz)"))
 
     serves = make_serves(cfg, N_SERVES, seed=0)
     res = run_bench(build_bench(cfg, serves), cfg, progress=True)

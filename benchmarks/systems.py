@@ -194,7 +194,7 @@ def _referee_cost(cfg):
     ref.GetInputPort("racket_hit").FixValue(rc, np.zeros(len(RACKET_HIT_FIELDS)))
     xd = rc.get_discrete_state().Clone()
     return ("RallyReferee update", _us_per_call(lambda: ref._update(rc, xd), 500),
-            cfg.sim.physics_rate_hz)
+            1.0 / cfg.rally.referee_period_s)
 
 
 @benchmark("systems")

@@ -181,11 +181,23 @@ def test_fixed_inputs_force_and_hit_record(rig):
     assert hit.count == 2 and hit.active == 0
 
 
-@pytest.mark.parametrize("compensate_drag", [True, False])
-def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig, compensate_drag):
+def test_diagram_shuttle_leaves_static_racket_with_predicted_velocity(rig):
+    _static_racket_hit(rig, compensate_drag=True)
+
+
+def test_uncompensated_step_keeps_the_drag_of_the_hit_step(rig):
+    """With the impact's k left at 0 the hit step also gets the drag k |v| v dt (one-step
+    checks only: a window also flies the shuttle with the impact's k, so there it must be the
+    drag's)."""
+    if rig[2]._window == 1:
+        _static_racket_hit(rig, compensate_drag=False)
+    else:
+        with pytest.raises(AssertionError):  # a window with the wrong k mis-predicts the hit
+            _static_racket_hit(rig, compensate_drag=False)
+
+
+def _static_racket_hit(rig, compensate_drag: bool):
     plant, handles, impact, diagram = rig
-    if impact._window > 1 and not compensate_drag:
-        pytest.skip("a window also flies the shuttle with the impact's k: it must be the drag's")
     ctx, pc = _start(rig)
     # 60 mm in front of the forehand face, 3 cm off centre, 14 m/s in at 35 deg incidence.
     v_R = 14.0 * np.array([np.sin(np.radians(35)), 0.0, -np.cos(np.radians(35))])
