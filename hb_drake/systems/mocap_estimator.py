@@ -297,15 +297,18 @@ class MocapEstimator(LeafSystem):
 
         # Planner history: the frame, or the coasted model position when it was dropped.
         entry = (meas if not dropped else (est[:3] if s.has_fit > 0.5 else hist[-1]))
+        self._finish_frame(s, hist, entry, not dropped, discrete_state, buf)
+
+    def _finish_frame(self, s, hist, entry, measured: bool, discrete_state, buf) -> None:
+        """Push the frame's planner-history entry, count the frame, write the state back."""
         if s.history_filled < 0.5:
-            if not dropped:
-                hist[:] = meas  # first frame ever: no fake zeros in the history
+            if measured:
+                hist[:] = entry  # first frame ever: no fake zeros in the history
                 s.history_filled = 1.0
         else:
             hist[:-1] = hist[1:]
             hist[-1] = entry
         s.tick += 1
-
         discrete_state.set_value(self._scalars, s.array())
         discrete_state.set_value(self._buffer, buf)
         discrete_state.set_value(self._history, hist.ravel())
@@ -337,16 +340,7 @@ class MocapEstimator(LeafSystem):
         s.est_px, s.est_py, s.est_pz = meas.tolist()
         s.est_vx = s.est_vy = s.est_vz = 0.0
         s.segment_samples, s.est_valid = 0.0, 0.0
-        if s.history_filled < 0.5:
-            hist[:] = meas
-            s.history_filled = 1.0
-        else:
-            hist[:-1] = hist[1:]
-            hist[-1] = meas
-        s.tick += 1
-        discrete_state.set_value(self._scalars, s.array())
-        discrete_state.set_value(self._buffer, buf)
-        discrete_state.set_value(self._history, hist.ravel())
+        self._finish_frame(s, hist, meas, True, discrete_state, buf)
 
     def _fit(self, t, p, theta0, iterations):
         return fit_drag_trajectory(t, p, theta0, noise_std_m=self._sigma_m,
