@@ -38,6 +38,7 @@ mocap:
   dropout_probability: 0.0
   history_length: 5
   fit_window_samples: 60          # 0.5 s at 120 Hz: drag-model fit of (p, v, k)
+  fit_every_frames: 2             # refit at 60 Hz, flown in between (crossing error unchanged)
   crossing_plane_offset_m: 0.35   # predicted crossing of the plane x = x_base + offset (= serve.target_plane_offset_m: where the model-based striker hits)
   prediction_horizon_s: 2.5
 

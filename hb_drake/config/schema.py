@@ -86,6 +86,7 @@ class MocapConfig:
     dropout_probability: float = param(0.0, 0.9, doc="per-sample chance a frame is lost")
     history_length: int = param(5, 5, doc="shuttle positions in the planner observation")
     fit_window_samples: int = param(6, 240, doc="samples in the estimator's sliding-window fit")
+    fit_every_frames: int = param(1, 12, doc="refit every N measured frames (flown in between)")
     crossing_plane_offset_m: float = param(-2.0, 2.0, unit="m",
                                            doc="predicted crossing plane x = x_base + offset")
     prediction_horizon_s: float = param(0.1, 5.0, unit="s",

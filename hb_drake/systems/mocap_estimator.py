@@ -56,6 +56,7 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "est_vy", "est_vz", "est_valid", "coasting", "missing", "segment_samples", "fit_rms_m",
     "breaks", "base_x", "base_y", "base_z", "base_yaw", "history_filled",
     "floor_frames",  # consecutive measured frames at floor height (see FLOOR_FRAMES)
+    "frames_since_fit",  # measured frames since the last fit (mocap.fit_every_frames)
 ])  # fmt: skip
 _SCALAR_FIELDS = tuple(_ScalarView.get_fields())
 
@@ -176,6 +177,7 @@ class MocapEstimator(LeafSystem):
         self._sigma_yaw = self._sigma_m / base_marker_baseline_m
         self._p_drop = float(m.dropout_probability)
         self._window = int(m.fit_window_samples)
+        self._fit_every = int(m.fit_every_frames)
         self._plane_offset_m = float(m.crossing_plane_offset_m)
         self._horizon_s = float(m.prediction_horizon_s)
         lo, hi = config.shuttle.drag_k_range_per_m
@@ -284,7 +286,13 @@ class MocapEstimator(LeafSystem):
                 s.has_fit = 0.0
         else:
             s.missing, s.coasting = 0.0, 0.0
-            est = self._refit(s, buf_t, buf_p, buf_f, est)
+            s.frames_since_fit += 1.0
+            # Refit every fit_every_frames measured frames (and whenever there is no fit, e.g.
+            # after a launch or a hit); in between the frame is buffered and the estimate is the
+            # model's flight from the last fit (``est`` above), which the gate just checked.
+            if s.has_fit < 0.5 or s.frames_since_fit >= self._fit_every:
+                est = self._refit(s, buf_t, buf_p, buf_f, est)
+                s.frames_since_fit = 0.0
         if not np.isfinite(est).all():  # a diverged fit: drop it rather than emit NaN
             est = np.concatenate([np.zeros(6), [self._k_prior]])
             s.has_fit, s.breaks = 0.0, s.breaks + 1

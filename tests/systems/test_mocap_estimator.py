@@ -3,6 +3,8 @@ coasting, bad input, determinism, the observation layout, and a run inside a Dra
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
@@ -362,3 +364,33 @@ def test_instance_state_input_gives_the_same_frames_as_body_poses(cfg):
             np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9, err_msg=port)
     assert by_state.GetOutputPort("shuttle_estimate").Eval(
         by_state.GetMyContextFromRoot(root))[6] == 1.0  # a real estimate was compared
+
+
+def test_fit_every_n_frames_refits_on_every_nth_measured_frame_only(cfg):
+    """``mocap.fit_every_frames`` = N: once a segment has a fit, the fit runs on every N-th
+    measured frame and the estimate in between is the model's flight from the last fit; the
+    crossing predicted 0.2 s ahead agrees with the every-frame estimator to a few mm and both
+    are within 1 cm of the truth."""
+    record = sample_serve(serve_rng(11, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
+    truth = Truth(record)
+    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    t_cross, p_cross = truth.crossing(x_plane)
+    results = {}
+    for n in (1, 3):
+        c = dataclasses.replace(cfg, mocap=dataclasses.replace(cfg.mocap, fit_every_frames=n))
+        est = MocapEstimator(c, 0, 1, plant_time_step_s=0.0, seed=5)
+        fits = []
+        refit = est._refit
+        est._refit = lambda *a, _f=refit, _n=fits: (_n.append(1), _f(*a))[1]
+        rows = _run(est, truth, t_cross - 0.2)
+        results[n] = (len(fits), rows[-1]["cross"])
+        flight_frames = sum(r["t"] >= T_LAUNCH_S for r in rows)
+        if n == 1:
+            assert len(fits) >= flight_frames - 1  # every measured flight frame
+        else:  # every third, plus the first frames of the segment (no fit yet)
+            assert len(fits) < 0.5 * flight_frames
+    (n1, c1), (n3, c3) = results[1], results[3]
+    assert c1[4] == 1.0 and c3[4] == 1.0
+    assert np.linalg.norm(c3[1:4] - c1[1:4]) < 5e-3
+    for c in (c1, c3):
+        assert np.linalg.norm(c[1:4] - p_cross) < 1e-2
