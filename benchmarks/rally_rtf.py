@@ -121,11 +121,10 @@ def bare_plant_rate(config, duration_s: float) -> float:
 def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[float, float]:
     """(sim s per wall s, wall s) of the full rally diagram with the runner's serve loop."""
 
-    from hb_drake.diagrams.rally import start_rally
-    from hb_drake.systems.serve_machine import launch_shuttle
+    from hb_drake.diagrams.rally import launch_serve, start_rally
 
     rs = start_rally(config, policy)
-    h, sim, plant_ctx, machine_ctx = rs.handles, rs.simulator, rs.plant_context, rs.machine_context
+    h, sim, machine_ctx = rs.handles, rs.simulator, rs.machine_context
     sim.Initialize()
     wall = 0.0
     while True:
@@ -135,7 +134,7 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
         wall += time.perf_counter() - t0
         if t_next >= duration_s:
             break
-        launch_shuttle(h.plant, plant_ctx, h.robot.shuttle, h.serve_machine.serve(machine_ctx))
+        launch_serve(rs)
     return duration_s / wall, wall
 
 

@@ -369,6 +369,19 @@ class RallySimulation:
     machine_context: object  # the ServeMachine's context (serve timing, launches)
 
 
+def launch_serve(rs: RallySimulation):
+    """Draw the next serve at the context's time, put the shuttle at its launch state and
+    disarm RacketImpact (a force armed from the old shuttle must not act on the new one).
+    Returns the ServeRecord. Call it when the simulation reaches the machine's next serve time."""
+    from hb_drake.systems.serve_machine import launch_shuttle
+
+    h = rs.handles
+    record = h.serve_machine.serve(rs.machine_context)
+    launch_shuttle(h.plant, rs.plant_context, h.robot.shuttle, record)
+    h.impact.disarm(h.impact.GetMyMutableContextFromRoot(rs.root))
+    return record
+
+
 def start_rally(config, policy: str = MODEL_BASED) -> RallySimulation:
     """Build the rally diagram and a Simulator, and stand the robot in its home posture at
     ``config.robot``'s placement (what ``run_rally`` and the RTF benchmark both start from)."""
@@ -404,7 +417,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     """
     from tqdm import tqdm
 
-    from hb_drake.systems.serve_machine import launch_shuttle, serve_wait_s
+    from hb_drake.systems.serve_machine import serve_wait_s
 
     if serves < 1:
         raise ValueError(f"serves must be >= 1, got {serves}")
@@ -413,7 +426,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     rs = start_rally(config, policy)  # refuses a bad checkpoint before any directory is made
     out.mkdir(parents=True, exist_ok=True)
     diagram, h, simulator, root = rs.diagram, rs.handles, rs.simulator, rs.root
-    plant_ctx, machine_ctx = rs.plant_context, rs.machine_context
+    machine_ctx = rs.machine_context
     chunker = _Chunker(diagram, h)
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
                             with_z=h.low_level is not None)  # fmt: skip
@@ -477,8 +490,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             flush(force=False)
             if on_serve is not None:
                 on_serve(j)
-            record = h.serve_machine.serve(machine_ctx)
-            launch_shuttle(h.plant, plant_ctx, h.robot.shuttle, record)
+            record = launch_serve(rs)
             writer.serves.append(record.as_log_dict())
         advance(float(root.get_time()) + config.rally.tail_s, f"{serves}/{serves}")
         state["complete"], state["stopped_by"] = True, "finished"

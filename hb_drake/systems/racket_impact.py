@@ -33,8 +33,8 @@ result) publishes the hit on the "hit" output. W = 1 (the default) is the exact 
 Why not a Python update at every 1 kHz step: a Python call inside the simulation costs 20-60 us
 (cold caches after the plant's C++ step, measured by ``benchmarks.rally_rtf``), and the impact
 was the only 1 kHz Python system left; the rally runs it at W = 5 (``rally.impact_check_period_s``).
-Changing the plant's state between ``AdvanceTo`` calls (a serve launch) leaves a force armed
-from the old state: harmless unless a hit was predicted in that very window.
+Whoever changes the plant's state between ``AdvanceTo`` calls (a serve launch) calls
+``disarm(context)``: a force armed from the old state must not act on the new one.
 
 Wiring (plant discrete at time step dt; ``hb_drake.diagrams.shuttle_physics`` does all of it):
 
@@ -163,6 +163,16 @@ class RacketImpact(LeafSystem):
     @property
     def params(self) -> StringBedParams:
         return self._params
+
+    def disarm(self, context) -> None:
+        """Drop a force armed from the plant's previous state (call it after changing the
+        plant's state between ``AdvanceTo`` calls, e.g. a serve launch); the published hit
+        record is kept."""
+        context.get_mutable_discrete_state(self._force_state).SetFromVector([-1.0, 0.0, 0.0, 0.0])
+        # The armed record back to the published one: the dropped hit is not counted.
+        published = context.get_discrete_state(self._hit_state).get_value().copy()
+        published[RACKET_HIT_FIELDS.index("active")] = 0.0
+        context.get_mutable_discrete_state(self._armed_state).SetFromVector(published)
 
     def set_drag_k(self, context, k_per_m: float) -> None:
         """Set the drag k (1/m) the aerodynamics applies, so the impulse cancels its step."""
