@@ -2,6 +2,8 @@
 
 In one run (so machine speed and load cancel in the ratios):
 
+Runs 1, 2 and 4 are repeated twice, interleaved, and the best of each is reported.
+
 1. bare plant: the same MultibodyPlant (G1 + racket + shuttle + court, 1 kHz, SAP, the striker's
    stance gains) with its desired-state input fed by a C++ ConstantVectorSource (home posture):
    no Python system at all; standing from the home state.
@@ -230,13 +232,17 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
 
 
 @benchmark("rally_rtf")
-def run(duration_s: float = 6.0) -> list[Figure]:
+def run(duration_s: float = 6.0, repeats: int = 2) -> list[Figure]:
     from hb_drake.config import load_config
 
     config = load_config()
-    bare = bare_plant_rate(config, duration_s)
-    full, _ = rally_rate(config, duration_s)
-    floor = noop_rally_rate(config, duration_s)
+    # Interleaved repeats, the best of each: a load spike on a shared machine slows one run,
+    # and the ratios compare runs made moments apart.
+    bare = full = floor = 0.0
+    for _ in range(repeats):
+        bare = max(bare, bare_plant_rate(config, duration_s))
+        full = max(full, rally_rate(config, duration_s)[0])
+        floor = max(floor, noop_rally_rate(config, duration_s))
     timers = _Timers()
     for label, cls in _python_system_classes().items():
         timers.wrap(cls, label)
