@@ -11,7 +11,8 @@
   torque inside the plant). Gains: the table's (what training uses) for learned policies, the
   striker's stance gains (``apply_stance_gains``) for the model-based default.
 - ``serve_machine`` (ServeMachine): seeded serve schedule; the runner launches each serve
-  between ``Simulator.AdvanceTo`` calls (``launch_shuttle``, the pattern of its docstring).
+  between ``Simulator.AdvanceTo`` calls (:func:`launch_serve`: ``launch_shuttle`` and
+  ``RacketImpact.disarm``).
 - ``shuttle_aerodynamics`` (drag, C++ symbolic) and ``racket_impact`` (string-bed impulse)
   generalized forces -> ``shuttle_forces`` (Adder) -> the plant's applied generalized force
   (:func:`hb_drake.diagrams.shuttle_physics.add_shuttle_physics`).
