@@ -227,7 +227,6 @@ def predict_step_hit(R_WR: np.ndarray, p_WR_m: np.ndarray, w_WR_W: np.ndarray,
     hit, s, side = swept_hit(rel0, rel1, params)
     # State at the contact instant.
     R_s = rotation_step(w, s * dt_s) @ R0
-    p_Rs = p_R0 + (s * dt_s)[..., None] * v_R
     p_Ss = p_S0 + (s * dt_s)[..., None] * v_S
     n_W = side[..., None] * R_s[..., :, 2]
     rel_s = rel0 + s[..., None] * (rel1 - rel0)

@@ -114,6 +114,9 @@ class RacketImpact(LeafSystem):
                              "default): the update reads the state each step produced")  # fmt: skip
         self._params = params if params is not None else default_string_bed_params(config)
         self._dt_s = float(plant.time_step())
+        # How close (m) the shuttle centre must come to the racket origin to touch the bed.
+        p = self._params
+        self._reach_m = p.net_radius_m + p.net_half_thickness_m + p.shuttle_radius_m
         period = self._dt_s if check_period_s is None else float(check_period_s)
         steps = period / self._dt_s
         if not (steps >= 1.0 - 1e-9 and abs(steps - round(steps)) < 1e-9):
@@ -188,8 +191,7 @@ class RacketImpact(LeafSystem):
         d_SB = math.sqrt((p_S[0] - p_B[0]) ** 2 + (p_S[1] - p_B[1]) ** 2
                          + (p_S[2] - p_B[2]) ** 2)  # fmt: skip
         L = self._reach_from_pelvis_m
-        reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
-            self._params.shuttle_radius_m
+        reach = self._reach_m
         # |w_WR| <= |w_WB| + sum |qdot|; |v_WR| <= |v_WB| + (|w_WB| + sum |qdot|) L.
         w_bound = math.sqrt(w_B[0] ** 2 + w_B[1] ** 2 + w_B[2] ** 2) + \
             float(np.abs(x[self._x_qdot]).sum())
@@ -240,8 +242,7 @@ class RacketImpact(LeafSystem):
         v_R = v_R + t_col * a_R  # (W, 3): each sub-step's racket velocity
         w = w + t_col * alpha
         # Cheap rejection first: no sub-step's shuttle centre can reach the string-bed slab.
-        reach = self._params.net_radius_m + self._params.net_half_thickness_m + \
-            self._params.shuttle_radius_m
+        reach = self._reach_m
         travel = h * (np.linalg.norm(v_S, axis=1) + np.linalg.norm(v_R, axis=1)
                       + np.linalg.norm(w, axis=1) * reach)  # fmt: skip
         near = np.linalg.norm(p_S - p_R, axis=1) <= reach + travel + 1e-3

@@ -383,13 +383,13 @@ def test_fit_every_n_frames_refits_on_every_nth_measured_frame_only(cfg):
         refit = est._refit
         est._refit = lambda *a, _f=refit, _n=fits: (_n.append(1), _f(*a))[1]
         rows = _run(est, truth, t_cross - 0.2)
-        results[n] = (len(fits), rows[-1]["cross"])
+        results[n] = rows[-1]["cross"]
         flight_frames = sum(r["t"] >= T_LAUNCH_S for r in rows)
         if n == 1:
             assert len(fits) >= flight_frames - 1  # every measured flight frame
         else:  # every third, plus the first frames of the segment (no fit yet)
             assert len(fits) < 0.5 * flight_frames
-    (n1, c1), (n3, c3) = results[1], results[3]
+    c1, c3 = results[1], results[3]
     assert c1[4] == 1.0 and c3[4] == 1.0
     assert np.linalg.norm(c3[1:4] - c1[1:4]) < 5e-3
     for c in (c1, c3):
