@@ -52,7 +52,7 @@ BUILT_STAGES = (1,)
 
 
 def rsl_rl_train_cfg(cfg: Stage1Config) -> dict:
-    """The rsl-rl-lib 5.5.1 runner configuration from our typed config (converted here only)."""
+    """The rsl-rl-lib runner configuration (keys of ``training.RSL_RL_VERSION``) from our typed config."""
     net, ppo = cfg.networks, cfg.ppo
     return {
         "num_steps_per_env": ppo.num_steps_per_env,
@@ -93,7 +93,7 @@ def checkpoints(out: Path) -> list[Path]:
 class Stage1Runner(OnPolicyRunner):
     """rsl-rl's OnPolicyRunner with atomic checkpoints, a CSV log and a progress bar.
 
-    Custom because rsl-rl 5.5.1's ``save`` calls ``torch.save`` on the final path (a kill
+    Custom because rsl-rl's ``save`` calls ``torch.save`` on the final path (a kill
     mid-write leaves a truncated newest checkpoint, and ``--resume`` would pick it) and its
     logger writes TensorBoard only. Everything else is rsl-rl's.
     """
@@ -123,14 +123,17 @@ class Stage1Runner(OnPolicyRunner):
         for old in checkpoints(path.parent)[:-KEEP_CHECKPOINTS]:
             old.unlink()
 
+    @property
+    def next_iteration(self) -> int:
+        """The iteration ``learn`` runs next (rsl-rl's counter is the last *completed* one)."""
+        it = self.current_learning_iteration
+        return 0 if it is None else it + 1
+
     def resume_from(self, path: Path) -> int:
         """Load a checkpoint; the next iteration is the one after it. Returns that iteration."""
         self.load(str(path), map_location=self.device)
-        # rsl-rl's load() sets the counter to the *completed* iteration, and learn() starts at
-        # the counter, which would redo it: continue after it instead.
-        self.current_learning_iteration += 1
-        self._truncate_csv(self.current_learning_iteration)
-        return self.current_learning_iteration
+        self._truncate_csv(self.next_iteration)
+        return self.next_iteration
 
     def _truncate_csv(self, next_iteration: int) -> None:
         """Drop CSV rows of iterations a killed run logged after its newest checkpoint (they
@@ -150,23 +153,28 @@ class Stage1Runner(OnPolicyRunner):
 
     # -- logging ----------------------------------------------------------------------------
     def _log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float,
-             loss_dict: dict, **kw) -> None:  # fmt: skip
+             loss_dict: dict, stats_dict: dict, **kw) -> None:  # fmt: skip
         row = {"iteration": it, "collect_time_s": collect_time, "learn_time_s": learn_time}
+        # Episode extras are read before rsl-rl's log clears them.
         for key in dict.fromkeys(k for ep in self.logger.ep_extras for k in ep):
             vals = [float(torch.as_tensor(ep[key]).float().mean()) for ep in self.logger.ep_extras
                     if key in ep]  # fmt: skip
             row[key] = float(np.mean(vals))
-        if self.logger.rewbuffer:
-            row["mean_episode_reward"] = float(np.mean(self.logger.rewbuffer))
-            row["mean_episode_length"] = float(np.mean(self.logger.lenbuffer))
         row.update({f"loss/{k}": float(v) for k, v in loss_dict.items()})
-        row["action_std"] = float(kw["action_std"].detach().mean())
+        row["action_std"] = float(stats_dict.get("Model/mean_policy_std", float("nan")))
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):  # rsl-rl prints a block per iteration
             self._raw_log(it=it, start_it=start_it, total_it=total_it, collect_time=collect_time,
-                          learn_time=learn_time, loss_dict=loss_dict, **kw)  # fmt: skip
+                          learn_time=learn_time, loss_dict=loss_dict, stats_dict=stats_dict,
+                          **kw)  # fmt: skip
         if self.logger.writer is None:
             return
+        # rsl-rl's log has moved the finished episodes' sums into its 100-episode buffers.
+        rewards = self.logger.step_buffers.get("Training/mean_reward")
+        if rewards:
+            row["mean_episode_reward"] = float(np.mean(rewards))
+        if self.logger.length_buffer:
+            row["mean_episode_length"] = float(np.mean(self.logger.length_buffer))
         with open(Path(self.logger.log_dir) / "rsl_rl.log", "a") as f:
             f.write(buf.getvalue())
         self._append_csv(row)
@@ -200,13 +208,13 @@ class Stage1Runner(OnPolicyRunner):
 
     def learn_to(self, total_iterations: int, progress: bool = True) -> None:
         """Run until ``total_iterations`` iterations are done (from the current counter)."""
-        remaining = total_iterations - self.current_learning_iteration
+        remaining = total_iterations - self.next_iteration
         if remaining <= 0:
             return
         if progress and self.logger.log_dir and not self.logger.disable_logs:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total_iterations, initial=self.current_learning_iteration,
+            self._bar = tqdm(total=total_iterations, initial=self.next_iteration,
                              desc="stage 1 PPO", unit="it", dynamic_ncols=True)  # fmt: skip
         try:
             self.learn(remaining)

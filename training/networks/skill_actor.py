@@ -10,7 +10,7 @@ the network only through z. This bottleneck is what makes the low-level policy r
 Stage 2 a planner outputs z and the Drake ``LowLevelPolicy`` consumes z + robot state + last
 action.
 
-Why a custom piece: rsl-rl-lib 5.x's ``MLPModel`` maps the concatenated observation groups
+Why a custom piece: rsl-rl-lib's ``MLPModel`` maps the concatenated observation groups
 through one MLP; it has no way to route some groups only through a bounded latent. The subclass
 below changes just that (``get_latent``/``_get_latent_dim``, the hooks ``MLPModel`` exposes)
 and keeps everything else of rsl-rl: normalization, the Gaussian distribution, PPO, storage,
@@ -59,13 +59,16 @@ class SkillActorModel(MLPModel):
                 ctx.extend(range(off, off + n))
             off += n
         self._context_dim = len(ctx)
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation,
-                         obs_normalization, distribution_cfg)  # fmt: skip
+        super().__init__(obs=obs, obs_groups=obs_groups, obs_set=obs_set, output_dim=output_dim,
+                         hidden_dims=hidden_dims, activation=activation,
+                         obs_normalization=obs_normalization,
+                         distribution_cfg=distribution_cfg)  # fmt: skip
         self.encoder_groups = tuple(encoder_groups)
         self.context_groups = tuple(g for g in groups if g not in encoder_groups)
         self.register_buffer("context_index", torch.tensor(ctx, dtype=torch.long))
-        self.encoder = MLP(self.obs_dim, self._latent_dim_z, list(encoder_hidden_dims),
-                           activation, last_activation="tanh")  # fmt: skip
+        self.encoder = MLP(input_dim=self.obs_dim, output_dim=self._latent_dim_z,
+                           hidden_dims=list(encoder_hidden_dims), activation=activation,
+                           last_activation="tanh")  # fmt: skip
         self.encoder_hidden_dims = tuple(int(h) for h in encoder_hidden_dims)
         self.hidden_dims = tuple(int(h) for h in hidden_dims)
         self.activation = activation
