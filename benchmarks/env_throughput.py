@@ -87,7 +87,7 @@ def _python_loop_rate(n_worlds: int, substeps: int, calls: int) -> float:
 
 
 def _serve_cost_s(count: int = 5) -> float:
-    from hb_drake.systems.serve_machine import sample_serve
+    from hb_drake.physics.serves import sample_serve
 
     cfg = load_config()
     rng = np.random.default_rng(0)

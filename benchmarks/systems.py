@@ -30,7 +30,8 @@ from benchmarks.registry import Figure, benchmark
 from hb_drake.config import load_config
 from hb_drake.physics.drag import GRAVITY_C_MPS2, drag_acceleration
 from hb_drake.systems.mocap_estimator import MocapEstimator
-from hb_drake.systems.serve_machine import ServeMachine, sample_serve, serve_rng
+from hb_drake.physics.serves import sample_serve, serve_rng
+from hb_drake.systems.serve_machine import ServeMachine
 from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
 BASE_C_M = np.array([-2.5, 0.0, 0.78])

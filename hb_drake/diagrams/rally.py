@@ -418,7 +418,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     """
     from tqdm import tqdm
 
-    from hb_drake.systems.serve_machine import serve_wait_s
+    from hb_drake.physics.serves import serve_wait_s
 
     if serves < 1:
         raise ValueError(f"serves must be >= 1, got {serves}")

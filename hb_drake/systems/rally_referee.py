@@ -45,7 +45,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from hb_drake.physics.drag import rk4_step_xyz
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
-from hb_drake.systems.serve_machine import SERVE_RECORD_SIZE, ServeRecordView
+from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
 
 STREAK_CAP = 10
 

@@ -2,7 +2,7 @@
 to act on it at 50 Hz?
 
 For each serve of the configured distribution (drawn exactly as the runtime's ServeMachine does:
-``hb_drake.systems.serve_machine.sample_serve`` with ``serve_rng(seed, i)``, launch velocity from
+``hb_drake.physics.serves.sample_serve`` with ``serve_rng(seed, i)``, launch velocity from
 ``hb_drake.physics.serve_solver``), the drag flight (``hb_drake.physics.drag.rk4_step``) is sampled
 every ``flight_dt_s`` in the robot frame B and tested against the reachability map's interpolated
 indicator (``ReachabilityMap.indicator``, reachable where >= 0.5). Entry/exit times are the
@@ -184,7 +184,7 @@ def draw_serves_range(config, lo: int, hi: int):
     ``config.robot.base_xy_m``. Serves whose launch cannot be solved are returned as None
     (counted as infeasible)."""
     from hb_drake.physics.serve_solver import ServeSolveError
-    from hb_drake.systems.serve_machine import sample_serve, serve_rng
+    from hb_drake.physics.serves import sample_serve, serve_rng
 
     out = []
     for i in range(lo, hi):

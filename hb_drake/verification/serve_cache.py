@@ -47,7 +47,7 @@ def cached_serves(config, num_serves: int, *, use_cache: bool = True, pool=None)
     Returns:
         (records, cache_hit).
     """
-    from hb_drake.systems.serve_machine import ServeRecord
+    from hb_drake.physics.serves import ServeRecord
     from hb_drake.verification.contact_windows import draw_serves_range
 
     path = cache_root() / f"serves-{serve_key(config, num_serves)}.npz"

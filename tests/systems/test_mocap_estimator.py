@@ -17,7 +17,7 @@ from hb_drake.physics.drag import drag_acceleration
 from hb_drake.systems.mocap_estimator import (
     PLANNER_OBSERVATION_SIZE, MocapEstimator, PlannerObservationView,
 )  # fmt: skip
-from hb_drake.systems.serve_machine import sample_serve, serve_rng
+from hb_drake.physics.serves import sample_serve, serve_rng
 
 BASE_C_M = np.array([-2.5, 0.0, 0.78])
 REST_C_M = np.array([-1.0, 0.8, 0.014])  # the previous shuttle, at rest on the floor
@@ -236,7 +236,7 @@ def test_random_dropouts_from_config_keep_the_estimate(cfg):
 
 
 def test_planner_observation_pure_function_batched():
-    from hb_drake.systems.mocap_estimator import planner_observation
+    from hb_drake.policies.observation_terms import planner_observation
 
     hist = np.array([[[0.0, 1.0, 1.5]] * 5, [[1.0, 0.0, 2.0]] * 5])
     base = np.array([[-2.0, 1.0, 0.78], [0.0, 0.0, 0.8]])

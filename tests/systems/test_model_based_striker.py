@@ -15,7 +15,7 @@ from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.physics.serve_solver import solve_launch_velocity
 from hb_drake.systems.model_based_striker import ModelBasedStriker
-from hb_drake.systems.serve_machine import ServeRecord
+from hb_drake.physics.serves import ServeRecord
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
 from hb_drake.systems.rally_referee import (
     Outcome, RallyReferee, Stroke, average_consecutive_hits, compute_metrics, MetricsView,
 )  # fmt: skip
-from hb_drake.systems.serve_machine import ServeRecord
+from hb_drake.physics.serves import ServeRecord
 
 G = np.array([0.0, 0.0, -9.81])
 PERIOD_S = 0.005

@@ -1,4 +1,5 @@
-"""ServeMachine: seeded schedule, serve distribution, records, the launch pattern on the plant."""
+"""Serves (hb_drake.physics.serves) and the ServeMachine: seeded schedule, serve distribution,
+records, the launch pattern on the plant."""
 
 from __future__ import annotations
 
@@ -8,9 +9,8 @@ from scipy.integrate import solve_ivp
 
 from hb_drake.config import load_config
 from hb_drake.physics.drag import drag_acceleration
-from hb_drake.systems.serve_machine import (
-    SERVE_RECORD_SIZE, ServeMachine, ServeRecord, launch_shuttle, sample_serve, serve_rng,
-)  # fmt: skip
+from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecord, sample_serve, serve_rng
+from hb_drake.systems.serve_machine import ServeMachine, launch_shuttle
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_launch_shuttle_sets_plant_state(drake_plant, cfg):
 
 
 def test_batched_sample_serves_match_sample_serve(cfg):
-    from hb_drake.systems.serve_machine import sample_serves
+    from hb_drake.physics.serves import sample_serves
 
     base = np.array([[-2.5, 0.0], [-2.0, 0.4], [-3.0, -0.3]])
     batch = sample_serves([serve_rng(4, j) for j in range(3)], cfg.serve, cfg.shuttle, base,

@@ -4,7 +4,7 @@ episode_length_s: 10.0            # issue 6.1: 10 s episodes
 serves_enabled: true              # serves every serve.interval_range_s (1.5-2.0 s by default)
 first_serve_delay_range_s: [1.5, 2.0]   # reset -> first serve (robot settles first)
 # Every serve_draw_period_s all serves due before the next draw are drawn in one batched launch
-# solve (hb_drake.systems.serve_machine.sample_serves), aimed at the pelvis position at the draw:
+# solve (hb_drake.physics.serves.sample_serves), aimed at the pelvis position at the draw:
 # the aim is at most this stale. 0 = draw each serve in the policy step of its launch.
 serve_draw_period_s: 0.25
 # Bodies whose pose/velocity are sensed every physics step (policy-rate accessors + racket).

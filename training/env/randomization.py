@@ -2,7 +2,7 @@
 
 Drawn at every reset of a world from that world's own generator, so a world's draws do not
 depend on how many worlds run or when the others reset. Shuttle drag k and the serve are drawn
-by the serve sampler (hb_drake.systems.serve_machine.sample_serve) from the same generator.
+by the serve sampler (hb_drake.physics.serves.sample_serve) from the same generator.
 """
 
 from __future__ import annotations

@@ -249,20 +249,14 @@ class BatchedWorlds:
         ids = np.flatnonzero(~self._pending & (launch_step < self.physics_steps + ahead))
         if ids.size == 0:
             return
-        from hb_drake.systems import serve_machine
+        from hb_drake.physics.serves import sample_serves
 
         cfg = self.cfg
         steps = np.maximum(launch_step[ids], self.physics_steps[ids]).astype(np.int64)
         t_s = steps * self.dt_s
         base_xy = self.root_pos_m[ids, :2]
         rngs = [self.rngs[i] for i in ids]
-        batched = getattr(serve_machine, "sample_serves", None)
-        if batched is not None:
-            records = batched(rngs, cfg.serve, cfg.shuttle, base_xy, t_s, self.serve_count[ids])
-        else:
-            records = [serve_machine.sample_serve(rng, cfg.serve, cfg.shuttle, base_xy[row],
-                                                  float(t_s[row]), int(self.serve_count[i]))
-                       for row, (rng, i) in enumerate(zip(rngs, ids))]  # fmt: skip
+        records = sample_serves(rngs, cfg.serve, cfg.shuttle, base_xy, t_s, self.serve_count[ids])
         lo, hi = cfg.serve.interval_range_s
         for rng, i, rec, step in zip(rngs, ids, records, steps):
             self._pending_records[i] = rec
