@@ -33,7 +33,9 @@ import numpy as np
 
 from hb_drake.models.robot_table import JOINT_NAMES
 
-PLANNER_OBS_DIM = 35
+PLANNER_HISTORY_LENGTH = 5  # shuttle positions in the planner observation (the reference design)
+# [history in C (3 H), history in the yaw frame (3 H), base position (3), cos yaw, sin yaw]
+PLANNER_OBS_DIM = 6 * PLANNER_HISTORY_LENGTH + 5
 _XYZ = ("x", "y", "z")
 
 
@@ -58,6 +60,24 @@ ROBOT_STATE_GROUPS = ("base_pos_C", "base_heading_C", "base_lin_vel_B", "base_an
 def obs_names(groups: Sequence[str], latent_dim: int = 8) -> list[str]:
     """The flat list of names for ``groups`` in order, e.g. ``["z/0", ..., "joint_vel/..."]``."""
     return [f"{g}/{e}" for g in groups for e in group_elements(g, latent_dim)]
+
+
+def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
+    """The planner's observation (35, or (..., 35) batched) from the last
+    ``PLANNER_HISTORY_LENGTH`` (5) shuttle positions ``history_C_m`` (..., 5, 3) (oldest first, m, C), the base position (..., 3) and yaw (...,)
+    (rad): [history in C (15), history in the yaw frame Y (15), base (3), cos yaw, sin yaw] with
+    p_Y = Rz(-yaw) (p_C - p_base). One implementation for the Drake estimator (its
+    ``planner_observation`` output) and training."""
+    hist = np.asarray(history_C_m, dtype=float)
+    base = np.asarray(base_C_m, dtype=float)
+    yaw = np.asarray(base_yaw_rad, dtype=float)
+    c, sn = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+    d = hist - base[..., None, :]
+    hist_Y = np.stack([c * d[..., 0] + sn * d[..., 1], -sn * d[..., 0] + c * d[..., 1], d[..., 2]],
+                      axis=-1)  # fmt: skip
+    lead = hist.shape[:-2]
+    return np.concatenate([hist.reshape(lead + (-1,)), hist_Y.reshape(lead + (-1,)), base,
+                           np.cos(yaw)[..., None], np.sin(yaw)[..., None]], axis=-1)  # fmt: skip
 
 
 def quat_wxyz_to_R(q: np.ndarray) -> np.ndarray:

@@ -27,12 +27,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from hb_drake.physics.drag import rk4_step_xyz
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
+from hb_drake.policies.observation_terms import PLANNER_HISTORY_LENGTH, planner_observation
 
-HISTORY_LENGTH = 5
 _XYZ = ("x", "y", "z")
 PlannerObservationView = namedview("PlannerObservationView",
-    [f"shuttle_C_{i}_{a}_m" for i in range(HISTORY_LENGTH) for a in _XYZ]
-    + [f"shuttle_Y_{i}_{a}_m" for i in range(HISTORY_LENGTH) for a in _XYZ]
+    [f"shuttle_C_{i}_{a}_m" for i in range(PLANNER_HISTORY_LENGTH) for a in _XYZ]
+    + [f"shuttle_Y_{i}_{a}_m" for i in range(PLANNER_HISTORY_LENGTH) for a in _XYZ]
     + [f"base_{a}_m" for a in _XYZ] + ["heading_cos", "heading_sin"])  # fmt: skip
 PLANNER_OBSERVATION_SIZE = len(PlannerObservationView.get_fields())  # 35
 ShuttleEstimateView = namedview("ShuttleEstimateView",
@@ -72,23 +72,6 @@ class _Scalars:
     def array(self) -> np.ndarray:
         d = self.__dict__
         return np.array([d[f] for f in _SCALAR_FIELDS], dtype=float)
-
-
-def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
-    """The planner's observation (35, or (..., 35) batched) from the last 5 shuttle positions
-    ``history_C_m`` (..., 5, 3) (oldest first, m, C), the base position (..., 3) and yaw (...,)
-    (rad): [history in C (15), history in the yaw frame Y (15), base (3), cos yaw, sin yaw] with
-    p_Y = Rz(-yaw) (p_C - p_base). One implementation for the Drake estimator and training."""
-    hist = np.asarray(history_C_m, dtype=float)
-    base = np.asarray(base_C_m, dtype=float)
-    yaw = np.asarray(base_yaw_rad, dtype=float)
-    c, sn = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
-    d = hist - base[..., None, :]
-    hist_Y = np.stack([c * d[..., 0] + sn * d[..., 1], -sn * d[..., 0] + c * d[..., 1], d[..., 2]],
-                      axis=-1)  # fmt: skip
-    lead = hist.shape[:-2]
-    return np.concatenate([hist.reshape(lead + (-1,)), hist_Y.reshape(lead + (-1,)), base,
-                           np.cos(yaw)[..., None], np.sin(yaw)[..., None]], axis=-1)  # fmt: skip
 
 
 # Frames in a segment before the estimate is called valid (50 ms at 120 Hz).
@@ -207,7 +190,7 @@ class MocapEstimator(LeafSystem):
         self._scalars = self.DeclareDiscreteState(len(_ScalarView.get_fields()))
         # Window buffer: times (W), positions (3W), flags (W: 1 = a frame of the current segment).
         self._buffer = self.DeclareDiscreteState(5 * self._window)
-        self._history = self.DeclareDiscreteState(3 * HISTORY_LENGTH)
+        self._history = self.DeclareDiscreteState(3 * PLANNER_HISTORY_LENGTH)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, offset_s, self._update)
 
         xd = {self.xd_ticket()}
