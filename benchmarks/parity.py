@@ -1,5 +1,5 @@
 """Sim-to-sim parity figures (issue 7.3): the same initial state and joint targets in Drake and
-MuJoCo; each figure is measured in this run (``hb_drake.parity.scenarios``)."""
+MuJoCo; each figure is measured in this run (``rigs.parity.scenarios``)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from tqdm import tqdm
 
 from benchmarks.registry import Figure, benchmark
 from hb_drake.config import load_config
-from hb_drake.parity import scenarios
+from rigs.parity import scenarios
 
 
 @benchmark("parity")

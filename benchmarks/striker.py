@@ -6,7 +6,7 @@
    ``striker.command_rate_hz``) and one re-plan (return solve + impact inversion + arm IK), wall
    time per call.
 3. SR: 100 serves of the default distribution (``ServeMachine``'s sampler and schedule, seed 0)
-   on ``hb_drake.control.striker_harness`` (oracle crossing: a perfect estimator, 0.1 s after
+   on ``rigs.striker_harness`` (oracle crossing: a perfect estimator, 0.1 s after
    launch; hits scored with the shared string-bed model); SR / SR-F / SR-B / SR-J, falls, and
    the bench's real-time factor.
 """
@@ -23,7 +23,7 @@ N_SERVES = 100
 
 
 def _stance_height(config, seconds: float) -> float:
-    from hb_drake.control.striker_harness import build_bench
+    from rigs.striker_harness import build_bench
 
     bench = build_bench(config, [])
     bench.simulator.AdvanceTo(seconds)
@@ -34,7 +34,7 @@ def _stance_height(config, seconds: float) -> float:
 @benchmark("striker")
 def run() -> list[Figure]:
     from hb_drake.config import load_config
-    from hb_drake.control.striker_harness import build_bench, make_serves, run_bench
+    from rigs.striker_harness import build_bench, make_serves, run_bench
 
     cfg = load_config()
     figs = []

@@ -15,7 +15,7 @@ because leaning the whole body by delta about the ankles moves the CoM by about 
 error (0 < gain < 1: a stable first-order loop against the stiff, quasi-static stance).
 Only the sagittal (x) axis is corrected: laterally the two feet give a 0.29 m wide base.
 
-Measured on the striker bench (``hb_drake.control.striker_harness``, 2026-12-14, an earlier
+Measured on the striker bench (``rigs.striker_harness``, 2026-12-14, an earlier
 striker version with a 0.3 s follow-through): with the loop off (gain 0) a 15-serve run of
 seed 1 fell twice, with gain 0.2 it did not, and seeds 2 and 3 (20 serves each) had no fall
 either; a weaker loop (gain 0.05, 0.1 rad) fell more often than either. The loop cannot save a

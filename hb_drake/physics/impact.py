@@ -7,7 +7,7 @@ bed returns the shuttle faster than the racket head. So the engines do not resol
 (the MJCF's collision bits exclude shuttle-racket pairs); both call these functions instead, and
 both therefore produce the same post-impact velocity for the same pre-impact state. Drake applies
 the impulse with ``hb_drake.systems.racket_impact.RacketImpact``; MuJoCo (and the training env)
-apply the same force for one step (``impact_force_N``), see ``hb_drake/parity/``.
+apply the same force for one step (``impact_force_N``), see ``rigs/parity/``.
 
 Model (frame R = racket frame: origin at the string-bed centre, z_R the forehand face normal):
   - detection: the shuttle centre's motion relative to R over one physics step, as a segment

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from hb_drake.config import load_config
-from hb_drake.parity.scenarios import free_flight
+from rigs.parity.scenarios import free_flight
 
 ISSUE_BOUND_M = 0.005  # issue 7.3: trajectories within 5 mm of each other
 # Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.

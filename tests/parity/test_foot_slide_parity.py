@@ -4,7 +4,7 @@ slide, Drake vs MuJoCo (and vs Coulomb's mu M g / 2)."""
 from __future__ import annotations
 
 from hb_drake.config import load_config
-from hb_drake.parity.scenarios import foot_slide
+from rigs.parity.scenarios import foot_slide
 
 GAP_REL = 0.10  # issue 7.3: within 10 %
 # Onset = feet faster than 5 cm/s while the push ramps at 100 N/s: the detection lags the true

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hb_drake.config import load_config
-from hb_drake.parity.scenarios import impact
+from rigs.parity.scenarios import impact
 
 SPEED_REL = 0.05  # issue 7.3: exit speed within 5 %
 DIRECTION_DEG = 3.0  # and direction within 3 deg
@@ -33,7 +33,7 @@ def test_impact_on_the_swinging_racket_agrees():
     """End to end: the forehand swings the racket (~6 m/s) in both engines; a shuttle put on
     its path leaves with the same velocity within the issue's bounds (the engines' racket
     states differ by their joint-trajectory gap only)."""
-    from hb_drake.parity.scenarios import swing_impact
+    from rigs.parity.scenarios import swing_impact
 
     r = swing_impact(load_config())
     assert r.racket_speed_drake_mps > 3.0

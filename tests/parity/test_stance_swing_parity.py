@@ -4,7 +4,7 @@ scripted forehand (2 s): joint trajectories and base position, Drake vs MuJoCo."
 from __future__ import annotations
 
 from hb_drake.config import load_config
-from hb_drake.parity.scenarios import stance_swing
+from rigs.parity.scenarios import stance_swing
 
 JOINT_RMS_RAD = 0.05  # issue 7.3
 BASE_GAP_M = 0.02
@@ -25,7 +25,7 @@ def test_table_gains_fall_alike_in_both_engines():
     """Reported difference: with the table's own 10 Hz gains the PD-only stance falls in both
     engines (measured 1.25 / 1.24 s); until the fall they agree (2 mrad over the first second),
     through it they drift apart (base 1.8 cm apart at 2.5 s with SAP, 4.3 cm with lagged)."""
-    from hb_drake.parity.scenarios import table_gain_stance
+    from rigs.parity.scenarios import table_gain_stance
 
     r = table_gain_stance(load_config())
     assert r.fall_time_drake_s < 2.0 and r.fall_time_mujoco_s < 2.0  # both fall

@@ -10,12 +10,12 @@ from pydrake.systems.framework import DiagramBuilder
 
 from hb_drake.config import load_config
 from hb_drake.control.stance_gains import apply_stance_gains, stance_gains
-from hb_drake.control.striker_harness import build_bench, run_bench
 from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.physics.serve_solver import solve_launch_velocity
-from hb_drake.systems.model_based_striker import ModelBasedStriker
 from hb_drake.physics.serves import ServeRecord
+from hb_drake.systems.model_based_striker import ModelBasedStriker
+from rigs.striker_harness import build_bench, run_bench
 
 
 @pytest.fixture(scope="module")

@@ -19,11 +19,11 @@ from pydrake.trajectories import PiecewisePolynomial
 from hb_drake.control.stance_gains import stance_gains
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, robot_table
 from hb_drake.models.state_mapping import StateMap
-from hb_drake.parity.engines import (
-    MujocoRig, build_drake, drake_home_state, drake_simulator, set_drake_shuttle, sole_centre_F,
-)  # fmt: skip
 from hb_drake.physics.drag import propagate
 from hb_drake.physics.impact import impact_velocity
+from rigs.parity.engines import (
+    MujocoRig, build_drake, drake_home_state, drake_simulator, set_drake_shuttle, sole_centre_F,
+)  # fmt: skip
 
 BASE_XY_M = (-2.5, 0.0)
 

@@ -33,8 +33,8 @@ from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
 from hb_drake.physics.drag import propagate
 from hb_drake.physics.impact import impact_velocity, swept_hit
-from hb_drake.systems.model_based_striker import ModelBasedStriker, default_string_bed_params
 from hb_drake.physics.serves import ServeRecord, sample_serve, serve_rng, serve_wait_s
+from hb_drake.systems.model_based_striker import ModelBasedStriker, default_string_bed_params
 
 _PARK_SHUTTLE_C_M = (0.0, 6.0, 0.014)  # off court, beside the net post, resting on the floor
 _FALL_PELVIS_Z_M = 0.45  # pelvis below this (standing: 0.78 m) = a fall
