@@ -1,12 +1,12 @@
-"""The env's analytic shuttle: free flight vs solve_ivp, swept racket contact without tunnelling,
-net and floor events (synthetic racket samples, no MuJoCo)."""
+"""The env's analytic shuttle: free flight is the step law (hb_drake.physics.flight), swept racket
+contact without tunnelling, net and floor events (synthetic racket samples, no MuJoCo)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from hb_drake.physics.flight import law_flight
 from hb_drake.physics.impact import StringBedParams
 from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
@@ -31,29 +31,21 @@ def _fly(batch: ShuttleBatch, racket: RacketSamples, steps: int) -> None:
         batch.physics_step(racket, i, np.full(batch.p_m.shape[0], i * DT), DT)
 
 
-def _reference(p0, v0, k, t_end, events=()):
-    def f(_, y):
-        v = y[3:]
-        return np.concatenate([v, [0.0, 0.0, -9.81] - k * np.linalg.norm(v) * v])
-
-    return solve_ivp(f, (0.0, t_end), np.concatenate([p0, v0]), method="DOP853", rtol=1e-11,
-                     atol=1e-12, events=events, dense_output=True)  # fmt: skip
-
-
-def test_free_flight_within_1mm_of_solve_ivp_over_1p5s():
+def test_free_flight_is_the_step_law_over_1p5s():
     p0 = np.array([[4.0, 0.0, 1.5], [4.5, 0.5, 1.2], [3.0, -0.8, 1.8]])
     v0 = np.array([[-14.0, 0.3, 12.0], [-25.0, -1.0, 15.0], [-8.0, 1.0, 10.0]])
     k = np.array([0.15, 0.22, 0.30])
     batch = ShuttleBatch(3, PARAMS, NO_NET, (8.0, 0.0, 1.0))
     batch.launch(np.arange(3), p0, v0, k)
+    p_law, v_law = law_flight(p0, v0, k, 1500, DT)
     # Fly in 75 policy steps of 20 physics steps (the env's chunking), racket far away.
-    for _ in range(75):
+    worst = 0.0
+    for j in range(75):
         _fly(batch, _far_racket(3, 20), 20)
-    for j in range(3):
-        ref = _reference(p0[j], v0[j], k[j], 1.5).sol(1.5)
-        assert batch.in_flight[j]
-        assert np.linalg.norm(batch.p_m[j] - ref[:3]) < 1e-3
-        assert np.linalg.norm(batch.v_mps[j] - ref[3:]) < 1e-3
+        worst = max(worst, float(np.abs(batch.p_m - p_law[20 * (j + 1)]).max()))
+    assert batch.in_flight.all()
+    assert worst < 1e-12
+    assert np.abs(batch.v_mps - v_law[-1]).max() < 1e-12
 
 
 def _static_racket(n, steps, p_start, v, normal_axis_quat=(1.0, 0.0, 0.0, 0.0)):
@@ -119,7 +111,7 @@ def test_moving_racket_hits_resting_shuttle_at_40mps():
 
 def test_net_hit_net_crossing_and_landing_point():
     """Three shuttles toward our side: into the net, over it, and one that lands; the landing
-    point matches a solve_ivp ground event within 1 mm."""
+    point is where the law's path (straight within a step) meets z = r."""
     p0 = np.array([[3.0, 0.0, 1.6], [3.0, 0.0, 2.5], [-1.0, 0.2, 1.0]])
     v0 = np.array([[-10.0, 0.0, 0.0], [-10.0, 0.0, 2.0], [-3.0, 0.0, 2.0]])
     k = np.array([0.2, 0.2, 0.2])
@@ -143,12 +135,12 @@ def test_net_hit_net_crossing_and_landing_point():
     assert batch.p_m[0, 0] > 0.0 and batch.p_m[0, 2] >= NET.bottom_m
     assert not batch.in_flight.any()
 
-    def ground(_, y):
-        return y[2] - PARAMS.shuttle_radius_m
-
-    ground.terminal, ground.direction = True, -1
-    ref = _reference(p0[2], v0[2], 0.2, 3.0, events=(ground,))
-    assert np.linalg.norm(landing_p[2] - ref.y_events[0][0][:3]) < 1e-3
+    r = PARAMS.shuttle_radius_m
+    p_law, _ = law_flight(p0[2], v0[2], 0.2, 3000, DT)
+    n = int(np.flatnonzero(p_law[:, 2] <= r)[0])
+    f = (p_law[n - 1, 2] - r) / (p_law[n - 1, 2] - p_law[n, 2])
+    expected = p_law[n - 1] + f * (p_law[n] - p_law[n - 1])
+    assert np.linalg.norm(landing_p[2] - expected) < 1e-12
 
 
 def test_swinging_racket_cannot_tunnel_through_a_shuttle():

@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hb_drake.physics.drag import propagate
+from hb_drake.physics.flight import law_flight
 from hb_drake.physics.impact import impact_velocity
 from training.env import BatchedWorlds, backend_for_device, load_env_config
 from training.env.mj_model import FULL_PHYSICS
@@ -58,8 +58,8 @@ def test_serve_launch_time_and_flight_equal_the_drag_model():
         for _ in range(9):
             w.step(np.tile(w.home_q_rad, (2, 1)))
         assert w.shuttle_in_flight.all() and not w.events.hit.any()
-        for i in range(2):  # 0.2 s of flight, far from the racket: exactly the shared model
-            _, p, v = propagate(w.serve_p0_m[i], w.serve_v0_mps[i], w.shuttle_k_per_m[i], 0.2)
+        for i in range(2):  # 0.2 s of flight, far from the racket: exactly the step law
+            p, v = law_flight(w.serve_p0_m[i], w.serve_v0_mps[i], w.shuttle_k_per_m[i], 200)
             assert np.allclose(w.shuttle_pos_m[i], p[-1], atol=1e-12)
             assert np.allclose(w.shuttle_vel_mps[i], v[-1], atol=1e-12)
         lo, hi = w.cfg.shuttle.drag_k_range_per_m

@@ -1,11 +1,13 @@
 """Shuttles of N worlds: analytic flight, swept string-bed contact, floor and net, per physics step.
 
 Why analytic flight with swept contact, not MuJoCo's fluid model:
-  - the flight model must be the Drake runtime's exactly (v' = g - k|v|v, k per shuttle). This
-    integrates that ODE with hb_drake.physics.drag.rk4_step, the function the Drake side uses,
-    so there is no second aerodynamics to keep in agreement (MuJoCo's inertia-box fluid model
-    has blunt drag with a density/viscosity/box-size parametrisation, plus terms that have to be
-    switched off, and its k follows only indirectly).
+  - the flight must be the Drake runtime's exactly (v' = g - k|v|v, k per shuttle). This steps
+    the shuttle's law, hb_drake.physics.flight.law_step (the 1 kHz semi-implicit Euler step with
+    the drag from the step-start velocity, what both engines do to a free body), so a launch
+    flies the same path here as in Drake and in MuJoCo to rounding, and there is no second
+    aerodynamics to keep in agreement (MuJoCo's inertia-box fluid model has blunt drag with a
+    density/viscosity/box-size parametrisation, plus terms that have to be switched off, and
+    its k follows only indirectly).
   - racket contact is the project's shared impact (hb_drake.physics.impact): the MJCF's
     collision bits exclude shuttle-racket pairs in both engines. A swept test of the shuttle's
     path relative to the racket over each physics step, from the racket pose and velocity read
@@ -15,7 +17,7 @@ Why analytic flight with swept contact, not MuJoCo's fluid model:
   - it is cheap: a few numpy operations on (N, 3) arrays per physics step.
 
 Per physics step (dt), for every world whose shuttle is in flight:
-  1. free flight p0, v0 -> p1, v1 by one RK4 step;
+  1. free flight p0, v0 -> p1, v1 by one step of the law;
   2. racket contact by ``hb_drake.physics.impact.predict_step_hit`` from the racket's pose and
      spatial velocity at the step's start (sensor sample i) and the shuttle's state: the same
      prediction the Drake runtime's RacketImpact makes from its plant state. On a hit the step
@@ -32,7 +34,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.flight import law_step
 from hb_drake.physics.impact import StringBedParams, predict_step_hit
 
 
@@ -145,7 +147,8 @@ class ShuttleBatch:
 
     def launch(self, ids: np.ndarray, p0_m: np.ndarray, v0_mps: np.ndarray,
                k_per_m: np.ndarray) -> None:  # fmt: skip
-        """Start a flight from p0 with v0 in the worlds ``ids`` (a serve)."""
+        """Start a flight from p0 with v0 in the worlds ``ids`` (a serve): the state at the
+        start of the next ``physics_step``, the step boundary the launch is stamped with."""
         self.p_m[ids] = p0_m
         self.v_mps[ids] = v0_mps
         self.k_per_m[ids] = k_per_m
@@ -168,7 +171,7 @@ class ShuttleBatch:
         if ids.size == 0:
             return
         p0, v0 = self.p_m[ids], self.v_mps[ids]
-        p1, v1 = rk4_step(p0, v0, self.k_per_m[ids], dt_s)
+        p1, v1 = law_step(p0, v0, self.k_per_m[ids], dt_s)
 
         # -- racket: only worlds with the shuttle near the string bed -----------------------
         pr0 = racket.p_m[ids, i]
