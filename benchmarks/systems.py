@@ -1,7 +1,8 @@
 """The runtime LeafSystems: what the drag-aware estimator buys over a drag-free fit, and what
 each system's calc costs.
 
-1. Crossing prediction: over seeded serves (``sample_serve``, true flights by solve_ivp, 1 mm
+1. Crossing prediction: over seeded serves (``sample_serve``, true flights by the engines' step
+   law ``hb_drake.physics.flight``, straight within a 1 ms step, 1 mm
    mocap noise at 120 Hz), the MocapEstimator's predicted crossing of the plane x = x_base,
    made ``lead`` seconds before the true crossing, against a drag-free ballistic fit (p0, v0
    with gravity only, linear least squares) of the *same* frames the estimator is fitting at
@@ -22,13 +23,12 @@ import time
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 from tqdm import tqdm
 
 from benchmarks.registry import Figure, benchmark
 from hb_drake.config import load_config
-from hb_drake.physics.drag import GRAVITY_C_MPS2, drag_acceleration
+from hb_drake.physics.drag import GRAVITY_C_MPS2
+from hb_drake.physics.flight import LAW_STEP_S, law_flight
 from hb_drake.systems.mocap_estimator import MocapEstimator
 from hb_drake.physics.serves import sample_serve, serve_rng
 from hb_drake.systems.serve_machine import ServeMachine
@@ -37,12 +37,28 @@ from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 BASE_C_M = np.array([-2.5, 0.0, 0.78])
 
 
-def _true_flight(record):
-    def f(_, y):
-        return np.concatenate([y[3:], drag_acceleration(y[3:], record.k_per_m)])
+class _LawFlight:
+    """The serve's true flight: the step law from the launch (what both engines fly), its path
+    straight within each 1 ms step; ``flight(t)`` is the position (m) t s after the launch."""
 
-    return solve_ivp(f, (0.0, 2.5), np.concatenate([record.p0_C_m, record.v0_C_mps]),
-                     dense_output=True, rtol=1e-10, atol=1e-12).sol  # fmt: skip
+    def __init__(self, record, duration_s: float = 2.5):
+        n = round(duration_s / LAW_STEP_S)
+        self.p, _ = law_flight(record.p0_C_m, record.v0_C_mps, record.k_per_m, n)
+
+    def __call__(self, t_s: float) -> np.ndarray:
+        tau = t_s / LAW_STEP_S
+        n = min(int(np.floor(tau)), len(self.p) - 2)
+        return self.p[n] + (tau - n) * (self.p[n + 1] - self.p[n])
+
+    def crossing(self, x_plane: float):
+        """(t_s, p) of the first pass through x = x_plane toward -x."""
+        n = int(np.flatnonzero(self.p[:, 0] <= x_plane)[0])
+        f = (self.p[n - 1, 0] - x_plane) / (self.p[n - 1, 0] - self.p[n, 0])
+        return (n - 1 + f) * LAW_STEP_S, self.p[n - 1] + f * (self.p[n] - self.p[n - 1])
+
+
+def _true_flight(record):
+    return _LawFlight(record)
 
 
 def _ballistic_crossing(t_s, p_C_m, x_plane, t_now):
@@ -65,8 +81,7 @@ def _prediction_errors(cfg, n_serves: int, leads_s):
     for j in tqdm(range(n_serves), desc="serves", leave=False):
         record = sample_serve(serve_rng(2024, j), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
         sol = _true_flight(record)
-        t_cross = brentq(lambda s, f=sol: f(s)[0] - x_plane, 0.05, 2.4)
-        p_cross = sol(t_cross)[:3]
+        t_cross, p_cross = sol.crossing(x_plane)
         est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=j)
         ctx = est.CreateDefaultContext()
         port = est.GetInputPort("body_poses")

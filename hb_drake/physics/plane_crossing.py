@@ -1,8 +1,9 @@
-"""When and where a shuttle in drag flight crosses a plane x = const (court frame C).
+"""When and where a shuttle in flight crosses a plane x = const (court frame C).
 
 Used by the MocapEstimator's prediction and by anything that asks "where will it reach me".
-The flight is the shared model (``hb_drake.physics.drag.rk4_step_xyz``, the float form of
-``rk4_step``).
+The flight is the shuttle's step law (``hb_drake.physics.flight``), searched with its fast
+model (``fast_step_xyz``): the crossing of the smooth curve through the law's step positions,
+within ~30 um of the law's own (straight within a step) path for the fastest serves.
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.physics.flight import LAW_STEP_S, fast_step_xyz
 
-# Coarse RK4 step of the search: 30 ms keeps the crossing error near 0.1 mm for a 1 s flight at
-# k = 0.3 1/m and 18 m/s (tests/physics/test_plane_crossing.py checks it against solve_ivp),
-# 200x below the estimator's 2 cm requirement, at a third of the cost of 10 ms steps.
+# Coarse fast-model step of the search: 30 ms keeps the crossing error near 0.1 mm for a 1 s
+# flight at k = 0.3 1/m and 18 m/s (tests/physics/test_plane_crossing.py checks it against the
+# law), 200x below the estimator's 2 cm requirement, at a third of the cost of 10 ms steps.
 DEFAULT_SEARCH_STEP_S = 0.03
 
 
@@ -40,12 +41,14 @@ class PlaneCrossing:
 def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
                            horizon_s: float = 2.5, direction: float = -1.0,
                            z_floor_m: float = 0.0,
-                           step_s: float = DEFAULT_SEARCH_STEP_S) -> PlaneCrossing:  # fmt: skip
+                           step_s: float = DEFAULT_SEARCH_STEP_S,
+                           law_step_s: float = LAW_STEP_S) -> PlaneCrossing:  # fmt: skip
     """First crossing of the plane x = ``x_plane_m`` moving along ``direction`` (-1: toward -x,
     i.e. toward the robot's side; +1: toward the opponent).
 
-    Propagates with RK4 steps of ``step_s`` until x passes the plane, then solves the exact
-    sub-step by Newton iterations on the RK4 step length (x(tau) - x_plane = 0, slope v_x).
+    Propagates the law flight (physics step ``law_step_s``) from the state (p, v) with
+    fast-model steps of ``step_s`` until x passes the plane, then solves the sub-step by Newton
+    iterations on the model's step length (x(tau) - x_plane = 0, slope v_x).
     A flight that reaches the floor (z < ``z_floor_m``) first, or no crossing within
     ``horizon_s``, gives ``found=False``.
 
@@ -59,7 +62,7 @@ def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
     if k_per_m < 0.0:
         raise ValueError(f"drag k must be >= 0 1/m, got {k_per_m}")
     side = float(np.sign(direction))
-    x_plane_m, step_s, k = float(x_plane_m), float(step_s), float(k_per_m)
+    x_plane_m, step_s, k, h = float(x_plane_m), float(step_s), float(k_per_m), float(law_step_s)
 
     def ahead(x):  # > 0 while the plane is still ahead of the shuttle along `direction`
         return side * (x_plane_m - x)
@@ -67,22 +70,22 @@ def predict_plane_crossing(p_C_m, v_C_mps, k_per_m: float, x_plane_m: float, *,
     def found(ok, dt_s, p, v):
         return PlaneCrossing(ok, dt_s, np.array(p, dtype=float), np.array(v, dtype=float))
 
-    # Plain-float steps (``rk4_step_xyz``, bit-identical to ``rk4_step``): up to ~80 steps per
-    # call on one 3-vector, where NumPy's per-operation overhead was the whole cost.
+    # Plain-float steps (``fast_step_xyz``): up to ~80 steps per call on one 3-vector, where
+    # NumPy's per-operation overhead was the whole cost.
     p, v = tuple(p.tolist()), tuple(v.tolist())
     t = 0.0
     if ahead(p[0]) < 0.0:
         return found(False, 0.0, p, v)
     while t < horizon_s:
-        p1, v1 = rk4_step_xyz(p, v, k, step_s)
+        p1, v1 = fast_step_xyz(p, v, k, step_s, h)
         if ahead(p1[0]) <= 0.0:
             tau = step_s * ahead(p[0]) / max(ahead(p[0]) - ahead(p1[0]), 1e-12)
             for _ in range(4):
-                pt, vt = rk4_step_xyz(p, v, k, tau)
+                pt, vt = fast_step_xyz(p, v, k, tau, h)
                 if abs(vt[0]) < 1e-9:
                     break
                 tau = min(max(tau + (x_plane_m - pt[0]) / vt[0], 0.0), step_s)
-            pt, vt = rk4_step_xyz(p, v, k, tau)
+            pt, vt = fast_step_xyz(p, v, k, tau, h)
             if pt[2] < z_floor_m or t + tau > horizon_s:
                 return found(False, 0.0, pt, vt)
             return found(True, t + tau, pt, vt)

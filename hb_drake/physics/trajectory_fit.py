@@ -1,4 +1,5 @@
-"""Sliding-window fit of the drag flight model to noisy position samples.
+"""Sliding-window fit of the shuttle's flight (the step law, ``hb_drake.physics.flight``) to
+noisy position samples.
 
 Unknowns: the state at the window's first sample (p_a (3), v_a (3)) and the shuttle's drag k
 (1/m), which varies by +-33% between shuttles and changes a 0.3 s prediction by decimetres, so it
@@ -6,8 +7,10 @@ is estimated rather than assumed; a Gaussian prior on k (the configured range's 
 quarter of the range) keeps it defined on short windows. Residuals: (model - measurement) / sigma
 for every sample, plus the prior term. Solved by Gauss-Newton with a forward-difference Jacobian
 whose perturbed flights (v_a and k; p_a enters linearly) are propagated with the nominal one as one
-batch of 5 through the shared RK4 model, warm-started from the previous window's solution (usually
-one iteration per new sample).
+batch of 5, warm-started from the previous window's solution (usually one iteration per new
+sample). The flights are the law's fast model (``fast_step_rows``: within ~10 um of the law over
+a window), so the fit describes the path the engines fly, not the continuous ODE (millimetres
+to centimetres away from it).
 
 Hand-written Gauss-Newton rather than scipy.optimize.least_squares: the estimator calls it at the
 mocap rate (120 Hz) and scipy's per-call overhead and unbatched finite differences cost ~10x
@@ -21,10 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step_rows, rk4_step_xyz
+from hb_drake.physics.drag import GRAVITY_C_MPS2
+from hb_drake.physics.flight import LAW_STEP_S, fast_step_rows, fast_step_xyz, fast_weights
 
-# Longest single RK4 step of ``propagate_theta``, and ``_flights``' node spacing for fast flights
-# (its fixed spacing before it became per-window; a gap from dropped frames is split).
+# Longest single fast-model step of ``propagate_theta``, and ``_flights``' node spacing for fast
+# flights (its fixed spacing before it became per-window; a gap from dropped frames is split).
 _MAX_STEP_S = 0.025
 # ``_flights``' longest node spacing, for slow flights (see ``_window_node_spacing_s``).
 _MAX_NODE_S = 0.06
@@ -42,7 +46,7 @@ class DragFit:
     """Result of :func:`fit_drag_trajectory`.
 
     Attributes:
-        theta: (p_a (3) m, v_a (3) m/s, k 1/m) at the first sample time.
+        theta: (p_a (3) m, v_a (3) m/s, k 1/m): the law's state at the first sample time.
         p_last_C_m, v_last_C_mps: the fitted state at the last sample time.
         rms_m: RMS position residual over the samples (m).
         iterations: Gauss-Newton iterations taken.
@@ -56,11 +60,11 @@ class DragFit:
 
 
 def _node_plan(t_s: np.ndarray, max_step_s: float):
-    """Where ``_flights`` puts its RK4 nodes on the sample times t_s (N,): nodes at most
+    """Where ``_flights`` puts its fast-model nodes on the sample times t_s (N,): nodes at most
     ``max_step_s`` apart (a gap of dropped frames longer than that is split into equal steps).
 
     Returns:
-        (steps: [(j, n, dt_s)] per node after the first: its sample index, RK4 steps, span;
+        (steps: [(j, n, dt_s)] per node after the first: its sample index, model steps, span;
         inner, lo, hi: sample indices between nodes and their segment's node sample indices;
         seg_dt: the segment lengths (s) per inner sample).
     """
@@ -84,8 +88,8 @@ def _node_plan(t_s: np.ndarray, max_step_s: float):
 
 
 def _window_node_spacing_s(theta: np.ndarray) -> float:
-    """RK4 node spacing (s) for a window whose flight starts at theta (p, v, k): the longest in
-    [``_MAX_STEP_S``, ``_MAX_NODE_S``] whose position error over 0.5 s stays near
+    """Fast-model node spacing (s) for a window whose flight starts at theta (p, v, k): the
+    longest in [``_MAX_STEP_S``, ``_MAX_NODE_S``] whose position error over 0.5 s stays near
     ``_NODE_TOL_M``.
 
     Measured against solve_ivp (a grid of speeds 3-19 m/s and k 0.1-0.35 1/m, random
@@ -93,9 +97,10 @@ def _window_node_spacing_s(theta: np.ndarray) -> float:
     exp(-16.58) s^4.45 k^3.39 (m) with s = max(|v|, sqrt(g/k)): the speed only falls above the
     terminal speed sqrt(g/k) and stays below it otherwise, so s bounds the whole window. With 3x
     that as the bound and the error ~ h^4: fast serves keep 25 ms, a shuttle slowed to ~6 m/s
-    gets ~50 ms, half the RK4 steps. The model error is then <= ~10 um (<= ~25 um in the first
+    gets ~50 ms, half the steps. The model error is then <= ~10 um (<= ~25 um in the first
     0.2 s of the fastest serves, as with the fixed 25 ms), 40-100x below the 1 mm mocap noise.
-    """
+    The law's fast model is RK4 on a small perturbation of that ODE, so the same error model
+    holds against the law (checked in ``tests/physics/test_trajectory_fit.py``)."""
     k = float(theta[6])
     if k <= 0.0:  # a parabola: RK4 and the cubic interpolant are exact
         return _MAX_NODE_S
@@ -106,15 +111,18 @@ def _window_node_spacing_s(theta: np.ndarray) -> float:
     return min(max(h, _MAX_STEP_S), _MAX_NODE_S)
 
 
-def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None = None):
-    """Positions (B, N, 3) of a batch of flights theta (B, 7) at the sample times ``t_s`` (N,)
-    (theta is the state at t_s[0]), and the velocities at the last sample (B, 3).
+def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None = None,
+             law_step_s: float = LAW_STEP_S):  # fmt: skip
+    """Positions (B, N, 3) of a batch of law flights theta (B, 7) at the sample times ``t_s``
+    (N,) (theta is the law's state at t_s[0]), and the velocities at the last sample (B, 3).
 
-    RK4 nodes at most ``max_step_s`` apart on the sample times (default: from the first
+    Fast-model nodes at most ``max_step_s`` apart on the sample times (default: from the first
     flight's state, ``_window_node_spacing_s``: 25-60 ms); the samples between two nodes come
-    from the cubic Hermite interpolant of the nodes' (p, v) (error ~ h^4/384 * |d4p/dt4|, below
-    the RK4 error), a third to a seventh of the RK4 steps of one per frame. The interpolation of all in-between samples is one vectorized
-    evaluation after the stepping (per segment it was ~15 NumPy calls).
+    from the cubic Hermite interpolant of the nodes' positions and path slopes
+    (``law_path_velocity``: v + (h/2) a; error ~ dt^4/384 * |d4p/dt4|, below the model error), a
+    third to a seventh of the model steps of one per frame. The interpolation of all in-between
+    samples is one vectorized evaluation after the stepping (per segment it was ~15 NumPy
+    calls).
     """
     if max_step_s is None:  # one spacing for the batch: its finite differences see one grid
         max_step_s = _window_node_spacing_s(theta_batch[0])
@@ -124,20 +132,28 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None 
     v_at = np.empty_like(out)  # velocities, filled at the nodes only
     p, v = theta_batch[:, 0:3], theta_batch[:, 3:6]
     k_col = theta_batch[:, 6:7]
+    weights = fast_weights(k_col, law_step_s)
     out[:, 0], v_at[:, 0] = p, v
     for j, n, dt in steps:
         for _ in range(n):
-            p, v = rk4_step_rows(p, v, k_col, dt / n)
+            p, v = fast_step_rows(p, v, k_col, dt / n, law_step_s, weights)
         out[:, j], v_at[:, j] = p, v
     if inner:
         dt = np.array(seg_dt)[None, :, None]
         s = ((t_s[inner] - t_s[lo]) / dt[0, :, 0])[None, :, None]
         s2, s3 = s * s, s * s * s
         out[:, inner] = ((2 * s3 - 3 * s2 + 1) * out[:, lo]
-                         + (s3 - 2 * s2 + s) * dt * v_at[:, lo]
+                         + (s3 - 2 * s2 + s) * dt * _path_slope(v_at[:, lo], k_col, law_step_s)
                          + (3 * s2 - 2 * s3) * out[:, hi]
-                         + (s3 - s2) * dt * v_at[:, hi])  # fmt: skip
+                         + (s3 - s2) * dt * _path_slope(v_at[:, hi], k_col,
+                                                         law_step_s))  # fmt: skip
     return out, v
+
+
+def _path_slope(v: np.ndarray, k_col: np.ndarray, h_s: float) -> np.ndarray:
+    """``law_path_velocity`` of node velocities v (B, M, 3) with k (B, 1)."""
+    speed = np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=True))
+    return v + (0.5 * h_s) * (GRAVITY_C_MPS2 - k_col[:, None, :] * speed * v)
 
 
 def initial_guess(t_s: np.ndarray, p_C_m: np.ndarray, k_per_m: float) -> np.ndarray:
@@ -152,14 +168,17 @@ def initial_guess(t_s: np.ndarray, p_C_m: np.ndarray, k_per_m: float) -> np.ndar
 
 def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m: float,
                         k_prior_std_per_m: float, max_iterations: int = 3,
-                        tol_m: float = 1e-6) -> DragFit:  # fmt: skip
-    """Weighted least-squares fit of (p_a, v_a, k) to samples p_C_m (N, 3) at times t_s (N,).
+                        tol_m: float = 1e-6,
+                        law_step_s: float = LAW_STEP_S) -> DragFit:  # fmt: skip
+    """Weighted least-squares fit of (p_a, v_a, k) to samples p_C_m (N, 3) at times t_s (N,)
+    (on the law's step grid: what a discrete plant's frames are stamped with).
 
     Args:
         theta0: starting (p_a, v_a, k) at t_s[0].
         noise_std_m: measurement noise std (m), the residual weight (floored at 0.1 mm).
         k_prior_per_m, k_prior_std_per_m: Gaussian prior on k.
         tol_m: stop when the update moves the fitted positions by less than this (m).
+        law_step_s: the law's physics step h (s).
     """
     t = np.asarray(t_s, dtype=float)
     y = np.asarray(p_C_m, dtype=float)
@@ -184,7 +203,7 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
     it = 0
     for it in range(1, max_iterations + 1):
         np.add(theta, _FD_BATCH_OFFSETS, out=batch)
-        pos, v_end = _flights(batch, t)
+        pos, v_end = _flights(batch, t, law_step_s=law_step_s)
         r_pos = (pos[0] - y) / sigma  # (N, 3)
         r_k = (theta[6] - k_prior_per_m) / k_prior_std_per_m
         # d r_pos / d (v_a, k): (4, N, 3)
@@ -226,10 +245,12 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
                    iterations=it)
 
 
-def propagate_theta(theta: np.ndarray, dt_s: float) -> np.ndarray:
-    """theta moved forward (or back, dt < 0) by ``dt_s`` along its own flight."""
+def propagate_theta(theta: np.ndarray, dt_s: float,
+                    law_step_s: float = LAW_STEP_S) -> np.ndarray:  # fmt: skip
+    """theta moved forward (or back, dt < 0) by ``dt_s`` along its own law flight (the fast
+    model)."""
     p, v, k = theta[0:3].tolist(), theta[3:6].tolist(), float(theta[6])
     n = max(1, math.ceil(abs(dt_s) / _MAX_STEP_S - 1e-9))
     for _ in range(n):
-        p, v = rk4_step_xyz(p, v, k, dt_s / n)
+        p, v = fast_step_xyz(p, v, k, dt_s / n, law_step_s)
     return np.array([*p, *v, k])

@@ -3,7 +3,7 @@ estimate, and the predicted crossing of the robot's plane.
 
 Why a sliding-window fit and not an EKF: the unknown that matters is the shuttle's drag k (it
 varies +-33% between shuttles and moves a 0.3 s prediction by decimetres), and a serve's first
-frames carry no velocity prior. A batch fit of (p, v, k) through the drag ODE over the last
+frames carry no velocity prior. A batch fit of (p, v, k) through the flight law over the last
 ``mocap.fit_window_samples`` frames (0.5 s by default) is the maximum-a-posteriori estimate of
 exactly that window (no process-noise tuning, no linearization drift), restarts cleanly at
 launches and racket hits by dropping the samples before the jump, and handles dropped frames as
@@ -24,7 +24,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
 from hb_drake.policies.observation_terms import PLANNER_HISTORY_LENGTH, planner_observation
@@ -140,7 +140,8 @@ class MocapEstimator(LeafSystem):
                 t_n < t < t_n+1 a discrete plant holds x(t_n+1) (the step's result), so a frame
                 read at t is the state at t_n+1: frames are taken off the step grid (phase
                 0.36 h) and stamped with t_n+1. Pass 0 for a continuous plant or fixed inputs:
-                frames are then taken on t = n / rate and stamped with the context time.
+                frames are then taken on t = n / rate and stamped with the context time. The
+                flight model is the step law at h (``config.sim.time_step_s`` when 0).
             instance_state_layout: optional (state size, shuttle p_W indices (3), base
                 quaternion wxyz indices (4), base p_W indices (3)) of a model instance's state
                 vector holding both bodies (``RobotStateLayout``'s ``state_size``,
@@ -155,6 +156,8 @@ class MocapEstimator(LeafSystem):
         if plant_time_step_s is None:
             plant_time_step_s = config.sim.time_step_s
         self._plant_h = None if plant_time_step_s <= 0.0 else float(plant_time_step_s)
+        # The flight model is the engines' step law at the physics step (hb_drake.physics.flight).
+        self._law_h = float(config.sim.time_step_s) if self._plant_h is None else self._plant_h
         offset_s = 0.0 if self._plant_h is None else 0.3618 * self._plant_h
         self._sigma_m = float(m.noise_std_m)
         self._sigma_yaw = self._sigma_m / base_marker_baseline_m
@@ -255,7 +258,7 @@ class MocapEstimator(LeafSystem):
 
         est = np.array([s.est_px, s.est_py, s.est_pz, s.est_vx, s.est_vy, s.est_vz, s.anchor_k])
         if s.has_fit > 0.5 and t > s.est_t_s:
-            est = propagate_theta(est, t - s.est_t_s)  # the model's prediction for this frame
+            est = propagate_theta(est, t - s.est_t_s, self._law_h)  # the model's prediction
         if not dropped and s.has_fit > 0.5:
             d = meas - est[:3]
             if math.sqrt(d.dot(d)) > self._gate_m:  # np.linalg.norm's own formula for 1-D
@@ -338,7 +341,8 @@ class MocapEstimator(LeafSystem):
                                    k_prior_per_m=self._k_prior,
                                    k_prior_std_per_m=self._k_prior_std,
                                    max_iterations=iterations,
-                                   tol_m=0.02 * max(self._sigma_m, 1e-4))  # fmt: skip
+                                   tol_m=0.02 * max(self._sigma_m, 1e-4),
+                                   law_step_s=self._law_h)  # fmt: skip
 
     def _refit(self, s, buf_t, buf_p, buf_f, est):
         """Fit the current segment's frames; restart on the newest frames if the fit is not one
@@ -353,7 +357,7 @@ class MocapEstimator(LeafSystem):
             theta0 = np.array([s.anchor_px, s.anchor_py, s.anchor_pz, s.anchor_vx, s.anchor_vy,
                                s.anchor_vz, s.anchor_k])  # fmt: skip
             if t[0] > s.anchor_t_s + 1e-9:
-                theta0 = propagate_theta(theta0, t[0] - s.anchor_t_s)
+                theta0 = propagate_theta(theta0, t[0] - s.anchor_t_s, self._law_h)
             fit = self._fit(t, p, theta0, 1)  # warm: one Gauss-Newton step per new frame
         else:
             fit = self._fit(t, p, initial_guess(t, p, self._k_prior), 4)
@@ -407,7 +411,7 @@ class MocapEstimator(LeafSystem):
         v = (s.est_vx, s.est_vy, s.est_vz)
         dt = context.get_time() - s.est_t_s  # < 0 by up to a plant step for stamped frames
         if dt != 0.0:
-            p, v = rk4_step_xyz(p, v, s.anchor_k, dt)
+            p, v = fast_step_xyz(p, v, s.anchor_k, dt, self._law_h)
         return np.array(p), np.array(v), 1.0
 
     def _calc_estimate(self, context, output) -> None:
@@ -421,7 +425,8 @@ class MocapEstimator(LeafSystem):
             c = predict_plane_crossing([s.est_px, s.est_py, s.est_pz],
                                        [s.est_vx, s.est_vy, s.est_vz], s.anchor_k,
                                        s.base_x + self._plane_offset_m,
-                                       horizon_s=self._horizon_s, direction=-1.0)  # fmt: skip
+                                       horizon_s=self._horizon_s, direction=-1.0,
+                                       law_step_s=self._law_h)  # fmt: skip
             if c.found:
                 out[0] = s.est_t_s + c.dt_s
                 out[1:4] = c.p_C_m

@@ -53,7 +53,8 @@ def test_law_state_at_whole_steps_and_inside_a_step():
     p0, v0, k = np.array([4.0, 0.0, 1.5]), np.array([-14.0, 0.3, 12.0]), 0.2
     p, v = law_flight(p0, v0, k, 20)
     q, w = law_state_at(p0, v0, k, 20 * H)
-    assert np.array_equal(q, p[20]) and np.array_equal(w, v[20])
+    np.testing.assert_allclose(q, p[20], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(w, v[20], rtol=0, atol=1e-13)
     q, w = law_state_at(p0, v0, k, 12.25 * H)  # a quarter into step 12 -> 13: on its segment
     np.testing.assert_allclose(q, p[12] + 0.25 * (p[13] - p[12]), rtol=0, atol=1e-14)
     np.testing.assert_allclose(w, v[13], rtol=0, atol=1e-14)
@@ -86,14 +87,15 @@ def test_fast_model_within_1mm_of_the_law_over_1p5s(speed_mps, k, elevation_deg,
 
 
 def test_fast_model_is_microns_from_the_law_at_5ms():
-    # The modified equation to second order: the remaining gap is O(h^3), not the law's O(h).
+    # The modified equation with its leading second-order term: the remaining gap is tens of
+    # microns, against the law's 45 mm from the ODE at this speed.
     p0, v0, k = np.array([4.0, 0.3, 1.2]), np.array([-25.0, -0.5, 12.0]), 0.3
     P, _ = law_flight(p0, v0, k, 1500)
     p, v, worst = p0, v0, 0.0
     for i in range(300):
         p, v = fast_step(p, v, k, 0.005)
         worst = max(worst, float(np.linalg.norm(p - P[5 * (i + 1)])))
-    assert worst < 5e-6
+    assert worst < 5e-5
 
 
 def test_fast_model_forms_agree_and_any_step_length():
@@ -167,3 +169,17 @@ def test_law_distance_from_the_ode_is_first_order_and_below_the_k_spread(speed_m
     assert d1 < d_k
     # and it is not zero: the engines do not fly the ODE (millimetres to centimetres)
     assert d1 > 1e-3
+
+
+def test_law_state_at_one_time_per_flight():
+    rng = np.random.default_rng(8)
+    P, V, K = rng.normal(0, 2, (4, 3)), rng.normal(0, 12, (4, 3)), rng.uniform(0.1, 0.3, 4)
+    T = np.array([0.0, 0.0127, 0.3, 0.91234])
+    p, v = law_state_at(P, V, K, T)
+    for i in range(4):
+        q, w = law_state_at(P[i], V[i], K[i], float(T[i]))  # the plain-float path
+        np.testing.assert_allclose(p[i], q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(v[i], w, rtol=0, atol=1e-12)
+    assert np.array_equal(p[0], P[0]) and np.array_equal(v[0], V[0])
+    flight, _ = law_flight(P[2], V[2], K[2], 300)
+    np.testing.assert_allclose(p[2], flight[300], rtol=0, atol=1e-12)

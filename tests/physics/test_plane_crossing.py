@@ -1,34 +1,30 @@
-"""Plane-crossing prediction against solve_ivp with an event (an independent integrator)."""
+"""Plane-crossing prediction against the step law's own crossing (its path is straight within a
+step)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
-from hb_drake.physics.drag import drag_acceleration
+from hb_drake.physics.flight import LAW_STEP_S, law_flight
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 
 
 def _reference(p0, v0, k, x_plane):
-    def f(_, y):
-        return np.concatenate([y[3:], drag_acceleration(y[3:], k)])
-
-    def event(_, y):
-        return y[0] - x_plane
-
-    event.terminal = True
-    sol = solve_ivp(f, (0, 3.0), np.concatenate([p0, v0]), events=event, rtol=1e-11, atol=1e-12)
-    return sol.t_events[0][0], sol.y_events[0][0][:3]
+    """(time, position) where the law's path first passes x_plane toward -x."""
+    p, _ = law_flight(p0, v0, k, 3000)
+    n = int(np.flatnonzero(p[:, 0] <= x_plane)[0])
+    f = (p[n - 1, 0] - x_plane) / (p[n - 1, 0] - p[n, 0])
+    return (n - 1 + f) * LAW_STEP_S, p[n - 1] + f * (p[n] - p[n - 1])
 
 
 @pytest.mark.parametrize("k", [0.15, 0.3])
-def test_crossing_matches_solve_ivp_event(k):
+def test_crossing_matches_the_law(k):
     p0, v0 = np.array([4.0, 0.5, 1.3]), np.array([-16.0, -0.4, 9.0])
     c = predict_plane_crossing(p0, v0, k, -1.5)
     t_ref, p_ref = _reference(p0, v0, k, -1.5)
     assert c.found and p_ref[2] > 0.5
-    assert abs(c.dt_s - t_ref) < 1e-4 and np.linalg.norm(c.p_C_m - p_ref) < 5e-4
+    assert abs(c.dt_s - t_ref) < 3e-5 and np.linalg.norm(c.p_C_m - p_ref) < 2e-4
     assert c.p_C_m[0] == pytest.approx(-1.5, abs=1e-9)
 
 

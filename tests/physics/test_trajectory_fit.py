@@ -1,26 +1,28 @@
-"""The sliding-window drag fit against scipy.optimize.least_squares on the same data."""
+"""The sliding-window fit against scipy.optimize.least_squares on the same data; its flights
+against the step law."""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 
-from hb_drake.physics.drag import drag_acceleration
-from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess
+from hb_drake.physics.flight import LAW_STEP_S, law_flight
+from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
+
+# Frames at 120 Hz as a 1 kHz discrete plant's frames are stamped: on the law's step grid.
+STAMPED_T_S = np.ceil((np.arange(60) / 120.0 + 0.00036) / LAW_STEP_S - 1e-9) * LAW_STEP_S
 
 
 def _flight(p0, v0, k, t):
-    def f(_, y):
-        return np.concatenate([y[3:], drag_acceleration(y[3:], k)])
-
-    return solve_ivp(f, (t[0], t[-1]), np.concatenate([p0, v0]), t_eval=t, rtol=1e-11,
-                     atol=1e-12).y.T  # fmt: skip
+    """The law's states [p, v] (N, 6) at the step-grid times t (N,), launched at t[0]."""
+    n = np.round((np.asarray(t) - t[0]) / LAW_STEP_S).astype(int)
+    p, v = law_flight(p0, v0, k, int(n[-1]))
+    return np.hstack([p[n], v[n]])
 
 
 def test_fit_equals_least_squares_optimum_and_recovers_k():
     rng = np.random.default_rng(4)
-    t = np.arange(30) / 120.0
+    t = STAMPED_T_S[:30]
     k_true, sigma = 0.27, 1e-3
     y_true = _flight(np.array([3.0, 0.2, 2.0]), np.array([-15.0, 0.3, 4.0]), k_true, t)
     meas = y_true[:, :3] + rng.normal(0, sigma, (len(t), 3))
@@ -45,12 +47,12 @@ def test_fit_equals_least_squares_optimum_and_recovers_k():
 
 def test_flight_model_node_spacing_keeps_the_error_far_below_the_noise():
     """_flights' per-window node spacing (25 ms for fast serves, up to 60 ms for a slowed
-    shuttle) against solve_ivp over random flights (0.5 s window of 120 Hz frames): within
-    10 um of the truth or no worse than 1.5x the fixed 25 ms nodes (the fastest, high-drag
+    shuttle) against the step law over random flights (0.5 s window of 120 Hz frames): within
+    10 um of the law or no worse than 1.5x the fixed 25 ms nodes (the fastest, high-drag
     serves, ~35 um), so 30x below the 1 mm noise; a slowed shuttle gets the long spacing."""
     from hb_drake.physics.trajectory_fit import _flights, _window_node_spacing_s
 
-    t = np.ceil((np.arange(60) / 120.0 + 0.00036) / 1e-3 - 1e-9) * 1e-3  # stamped frames
+    t = STAMPED_T_S
     rng = np.random.default_rng(1)
     worst_m = 0.0
     for _ in range(60):
@@ -65,3 +67,13 @@ def test_flight_model_node_spacing_keeps_the_error_far_below_the_noise():
     assert worst_m < 40e-6
     assert _window_node_spacing_s(np.array([0, 0, 3, -18.0, 0, 6.0, 0.3])) == 0.025
     assert _window_node_spacing_s(np.array([0, 0, 3, -5.0, 0, -1.0, 0.225])) > 0.045
+
+
+def test_propagate_theta_is_the_law():
+    theta = np.array([4.0, 0.3, 1.5, -18.0, 0.5, 7.0, 0.28])
+    y = _flight(theta[:3], theta[3:6], theta[6], np.arange(901) * LAW_STEP_S)
+    moved = propagate_theta(theta, 0.9)
+    assert np.linalg.norm(moved[:3] - y[-1, :3]) < 1e-4
+    assert np.linalg.norm(moved[3:6] - y[-1, 3:]) < 1e-3 and moved[6] == theta[6]
+    back = propagate_theta(moved, -0.9)
+    assert np.linalg.norm(back[:3] - theta[:3]) < 1e-5

@@ -9,11 +9,9 @@ import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from hb_drake.config import load_config
-from hb_drake.physics.drag import drag_acceleration
+from hb_drake.physics.flight import LAW_STEP_S, law_flight
 from hb_drake.systems.mocap_estimator import (
     PLANNER_OBSERVATION_SIZE, MocapEstimator, PlannerObservationView,
 )  # fmt: skip
@@ -25,27 +23,25 @@ T_LAUNCH_S = 0.3071  # not on a mocap tick
 
 
 class Truth:
-    """The shuttle at rest, then launched at T_LAUNCH_S on a serve (solve_ivp dense output: an
-    integrator independent of the estimator's RK4)."""
+    """The shuttle at rest, then launched at T_LAUNCH_S on a serve: the step law
+    (``law_flight``, 1 ms steps from the launch; straight within a step), which the estimator
+    models with its fast model."""
 
     def __init__(self, record):
-        k = record.k_per_m
-
-        def f(_, y):
-            return np.concatenate([y[3:], drag_acceleration(y[3:], k)])
-
-        self.sol = solve_ivp(f, (0.0, 2.5), np.concatenate([record.p0_C_m, record.v0_C_mps]),
-                             dense_output=True, rtol=1e-10, atol=1e-12)  # fmt: skip
+        self.p, self.v = law_flight(record.p0_C_m, record.v0_C_mps, record.k_per_m, 2500)
 
     def state(self, t):
         if t < T_LAUNCH_S:
             return REST_C_M, np.zeros(3)
-        y = self.sol.sol(t - T_LAUNCH_S)
-        return y[:3], y[3:]
+        tau = (t - T_LAUNCH_S) / LAW_STEP_S
+        n = int(np.floor(tau))
+        return self.p[n] + (tau - n) * (self.p[n + 1] - self.p[n]), self.v[n + 1]
 
     def crossing(self, x_plane):
-        tc = brentq(lambda s: self.sol.sol(s)[0] - x_plane, 0.05, 2.4)
-        return T_LAUNCH_S + tc, self.sol.sol(tc)[:3]
+        n = int(np.flatnonzero(self.p[:, 0] <= x_plane)[0])
+        f = (self.p[n - 1, 0] - x_plane) / (self.p[n - 1, 0] - self.p[n, 0])
+        return (T_LAUNCH_S + (n - 1 + f) * LAW_STEP_S,
+                self.p[n - 1] + f * (self.p[n] - self.p[n - 1]))  # fmt: skip
 
 
 def _run(est, truth, t_end, occluded=lambda t: False, nan_at=()):
