@@ -1,5 +1,10 @@
-"""Launch velocity that sends a shuttle (drag model v' = g - k|v|v) through a target point at a
-given flight time: a 3-equation shooting problem solved with scipy.
+"""Launch velocity that sends a shuttle (its step law, ``hb_drake.physics.flight``: the engines'
+1 kHz semi-implicit Euler of v' = g - k|v|v) through a target point at a given flight time: a
+3-equation shooting problem solved with scipy.
+
+The shooting flights are the law's fast model (at most 10 ms steps: ~1 um from the law); the
+answer is then checked against the law itself (``law_state_at``, the launch on a step boundary)
+and corrected by Newton steps until the law's own flight meets the target within ``tol_m``.
 
 Serves are parameterized by *where and when* they reach the robot (target crossing point and
 flight time) so difficulty is controllable; the launch velocity follows from the physics.
@@ -11,10 +16,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import root
 
-from hb_drake.physics.drag import GRAVITY_C_MPS2, rk4_step
+from hb_drake.physics.drag import GRAVITY_C_MPS2
+from hb_drake.physics.flight import LAW_STEP_S, fast_step, law_state_at
 
-# RK4 step of the shooting integration: 10 ms keeps the end-point error near 2e-7 m for 1 s
-# flights at k <= 0.3 1/m (tests/physics/test_serve_solver.py checks the launch with solve_ivp).
+# Fast-model step of the shooting integration: 10 ms keeps the end point within ~3 um of the law
+# for 1 s flights at k <= 0.3 1/m (tests/physics/test_serve_solver.py checks it with the law).
 _MAX_STEP_S = 1e-2
 # Launches faster than this are refused as unreachable (the fastest smashes are ~120 m/s).
 _MAX_LAUNCH_SPEED_MPS = 200.0
@@ -27,16 +33,17 @@ class ServeSolveError(RuntimeError):
 
 
 def flight_end_position(p0_C_m, v0_C_mps, k_per_m: float, flight_time_s: float,
-                        n_steps: int | None = None) -> np.ndarray:  # fmt: skip
-    """Position (m, C) after ``flight_time_s`` of drag flight from (p0, v0), batched over the
-    leading axes of ``v0_C_mps`` (uniform RK4 steps of at most 10 ms)."""
+                        n_steps: int | None = None,
+                        law_step_s: float = LAW_STEP_S) -> np.ndarray:  # fmt: skip
+    """Position (m, C) after ``flight_time_s`` of the law's flight from (p0, v0), batched over
+    the leading axes of ``v0_C_mps`` (uniform fast-model steps of at most 10 ms)."""
     if n_steps is None:
         n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
     dt = flight_time_s / n_steps
     v = np.array(v0_C_mps, dtype=float)
     p = np.broadcast_to(np.asarray(p0_C_m, dtype=float), v.shape).copy()
     for _ in range(n_steps):
-        p, v = rk4_step(p, v, k_per_m, dt)
+        p, v = fast_step(p, v, k_per_m, dt, law_step_s)
     return p
 
 
@@ -48,14 +55,13 @@ def ballistic_launch_velocity(p0_C_m, target_C_m, flight_time_s: float) -> np.nd
 
 
 def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
-                          tol_m: float = 1e-4) -> np.ndarray:  # fmt: skip
-    """Launch velocity v0 (m/s, C) such that the drag flight from ``p0`` passes through
-    ``target`` exactly ``flight_time_s`` after launch.
+                          tol_m: float = 1e-4, law_step_s: float = LAW_STEP_S) -> np.ndarray:
+    """Launch velocity v0 (m/s, C) such that the law's flight from ``p0`` (launched on a step
+    boundary) passes through ``target`` exactly ``flight_time_s`` after launch.
 
     Solved with ``scipy.optimize.root`` (Levenberg-Marquardt; 3 unknowns, 3 residuals: the
-    end-point miss)
-    over the shared RK4 flight model, started from the drag-free solution scaled up by the 1-D
-    drag law's speed loss.
+    end-point miss) over the law's fast model, started from the drag-free solution scaled up by
+    the 1-D drag law's speed loss, then corrected on the law itself (``_polish_on_the_law``).
 
     Raises:
         ValueError: non-finite arguments, non-positive flight time or negative k.
@@ -79,7 +85,7 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
         # The end point and its forward-difference Jacobian from one batched propagation of 4
         # flights (the Python loop over RK4 steps is the cost; batching makes it one flight).
         v_batch = np.vstack([v0[None, :], v0[None, :] + _JAC_STEP_MPS * np.eye(3)])
-        ends = flight_end_position(p0, v_batch, k_per_m, flight_time_s, n_steps)
+        ends = flight_end_position(p0, v_batch, k_per_m, flight_time_s, n_steps, law_step_s)
         return ends[0] - target, ((ends[1:] - ends[0]) / _JAC_STEP_MPS).T
 
     v_guess = ballistic_launch_velocity(p0, target, flight_time_s)
@@ -94,20 +100,43 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
                               f"with k={k_per_m:.3f} 1/m: needs over "
                               f"{_MAX_LAUNCH_SPEED_MPS:.0f} m/s")  # fmt: skip
     sol = root(miss_and_jacobian, v_guess, jac=True, method="lm", tol=1e-10)
-    err = float(np.linalg.norm(sol.fun))
+    v0, miss = sol.x, sol.fun
+    if np.isfinite(miss).all() and float(np.linalg.norm(miss)) <= tol_m:
+        _, J = miss_and_jacobian(v0)
+        v0, miss = _polish_on_the_law(p0[None], target[None], np.array([flight_time_s]),
+                                      np.array([k_per_m]), v0[None], J[None], tol_m,
+                                      law_step_s)  # fmt: skip
+        v0, miss = v0[0], miss[0]
+    err = float(np.linalg.norm(miss))
     if not np.isfinite(err) or err > tol_m:
         raise ServeSolveError(f"no launch from {p0} reaches {target} in {flight_time_s:.3f} s "
                               f"with k={k_per_m:.3f} 1/m (best miss {err:.3g} m)")  # fmt: skip
-    return sol.x
+    return v0
+
+
+def _polish_on_the_law(p0, target, T, k, v0, J, tol_m, law_step_s):
+    """Newton corrections of v0 (N, 3) with the fast model's Jacobians J (N, 3, 3) on the law's
+    own end-point miss until it is below a hundredth of ``tol_m`` (the fast model is ~1e-6 m
+    from the law, so one correction at most; three are allowed). Returns (v0, law miss)."""
+    for _ in range(3):
+        miss = law_state_at(p0, v0, k, T, law_step_s)[0] - target
+        if not np.isfinite(miss).all() or np.all(np.linalg.norm(miss, axis=1) < 0.01 * tol_m):
+            break
+        v0 = v0 - np.linalg.solve(J, miss[..., None])[..., 0]
+    else:
+        miss = law_state_at(p0, v0, k, T, law_step_s)[0] - target
+    return v0, miss
 
 
 def solve_launch_velocities(p0_C_m, target_C_m, flight_time_s, k_per_m, tol_m: float = 1e-4,
-                            max_iterations: int = 20) -> np.ndarray:  # fmt: skip
+                            max_iterations: int = 20,
+                            law_step_s: float = LAW_STEP_S) -> np.ndarray:  # fmt: skip
     """Batched :func:`solve_launch_velocity` for N serves: p0, target (N, 3), flight time and
     k (N,); returns v0 (N, 3).
 
     Damped Newton on all N shooting problems at once (each iteration one batched propagation
-    of 4 N flights, all with the same number of RK4 steps of length T_i / n). scipy has no
+    of 4 N flights, all with the same number of fast-model steps of length T_i / n), then the
+    corrections on the law itself, one batched law flight each. scipy has no
     batched root finder, and solving N serves one by one costs N Python integration loops
     (~20 ms each); ``tests/physics/test_serve_solver.py`` checks this against the scipy solve.
 
@@ -146,12 +175,15 @@ def solve_launch_velocities(p0_C_m, target_C_m, flight_time_s, k_per_m, tol_m: f
         vb = np.concatenate([v[:, None, :], v[:, None, :] + eye[None]], axis=1)  # (N, 4, 3)
         pb = np.repeat(p0[:, None, :], 4, axis=1)
         for _ in range(n_steps):
-            pb, vb = rk4_step(pb, vb, kb, dt)
+            pb, vb = fast_step(pb, vb, kb, dt, law_step_s)
         miss = pb[:, 0] - target
         if np.all(np.linalg.norm(miss, axis=1) < 0.01 * tol_m):
             break
         J = np.transpose((pb[:, 1:] - pb[:, :1]) / _JAC_STEP_MPS, (0, 2, 1))  # (N, 3, 3)
         v = v - np.linalg.solve(J, miss[..., None])[..., 0]
+    if np.isfinite(miss).all() and np.all(np.linalg.norm(miss, axis=1) <= tol_m):
+        J = np.transpose((pb[:, 1:] - pb[:, :1]) / _JAC_STEP_MPS, (0, 2, 1))
+        v, miss = _polish_on_the_law(p0, target, T, k, v, J, tol_m, law_step_s)
     err = np.linalg.norm(miss, axis=1)
     if not np.all(np.isfinite(err)) or np.any(err > tol_m):
         bad = np.flatnonzero(~(err <= tol_m))

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from hb_drake.config import load_config
-from hb_drake.physics.drag import drag_acceleration
+from hb_drake.physics.flight import law_state_at
 from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecord, sample_serve, serve_rng
 from hb_drake.systems.serve_machine import ServeMachine, launch_shuttle
 
@@ -35,13 +34,8 @@ def test_sample_serve_is_seeded_and_within_ranges(cfg):
 
 def test_serve_reaches_its_target_at_its_flight_time(cfg):
     rec = sample_serve(serve_rng(0, 0), cfg.serve, cfg.shuttle, (-2.5, 0.0), 0.0)
-
-    def f(_, y):
-        return np.concatenate([y[3:], drag_acceleration(y[3:], rec.k_per_m)])
-
-    sol = solve_ivp(f, (0, rec.flight_time_s), np.concatenate([rec.p0_C_m, rec.v0_C_mps]),
-                    rtol=1e-10, atol=1e-12)  # fmt: skip
-    assert np.linalg.norm(sol.y[:3, -1] - rec.target_p_C_m) < 1e-3
+    p, _ = law_state_at(rec.p0_C_m, rec.v0_C_mps, rec.k_per_m, rec.flight_time_s)
+    assert np.linalg.norm(p - rec.target_p_C_m) < 1e-6  # on the step law's own flight
 
 
 def test_jump_branch_draws_high_targets(cfg):
@@ -63,10 +57,12 @@ def test_machine_schedule_outputs_and_record_roundtrip(cfg):
     assert rec_port.Eval(ctx)[0] == -1.0 and m.current_record(ctx) is None
     assert k_port.Eval(ctx)[0] == pytest.approx(np.mean(cfg.shuttle.drag_k_range_per_m))
     lo, hi = cfg.serve.interval_range_s
+    h = cfg.sim.time_step_s
     times, records = [0.0], []
     for j in range(3):
         t = m.next_serve_time_s(ctx)
-        assert lo <= t - times[-1] <= hi
+        assert abs(t / h - round(t / h)) < 1e-6  # launches on a physics step boundary
+        assert lo - h <= t - times[-1] <= hi + h
         ctx.SetTime(t)
         records.append(m.serve(ctx))
         times.append(t)
@@ -107,3 +103,24 @@ def test_batched_sample_serves_match_sample_serve(cfg):
         np.testing.assert_array_equal(rec.target_p_C_m, one.target_p_C_m)
         np.testing.assert_allclose(rec.v0_C_mps, one.v0_C_mps, atol=1e-4)
     assert sample_serves([], cfg.serve, cfg.shuttle, np.zeros((0, 2)), []) == []
+
+
+def test_launch_times_are_step_boundaries_and_the_schedule_does_not_drift(cfg):
+    from hb_drake.physics.serves import serve_wait_s
+
+    m = ServeMachine(cfg, seed=11)
+    ctx = m.CreateDefaultContext()
+    h = cfg.sim.time_step_s
+    scheduled = 0.0
+    for j in range(6):
+        scheduled += serve_wait_s(11, j, cfg.serve)
+        t = m.next_serve_time_s(ctx)
+        # the first boundary at or after the scheduled time (the schedule is not re-based on
+        # the rounded launches: the env's schedule)
+        assert scheduled - 1e-9 <= t < scheduled + h
+        assert t == round(t / h) * h
+        ctx.SetTime(t)
+        assert m.serve(ctx).t_s == t
+    ctx.SetTime(m.next_serve_time_s(ctx) + 0.37 * h)
+    with pytest.raises(ValueError, match="step boundaries"):
+        m.serve(ctx)
