@@ -24,9 +24,9 @@ def run() -> list[Figure]:
         r = scenarios.free_flight(cfg, speed, k, elevation_deg=elev)
         figs.append(Figure(f"flight {speed:.0f} m/s k={k}: max |p_drake - p_mujoco|",
                            1000 * r.max_engine_gap_m, "mm", "bound 5 mm, 1.5 s"))  # fmt: skip
-        figs.append(Figure(f"flight {speed:.0f} m/s k={k}: max |p_engine - p_RK4|",
-                           1000 * max(r.max_drake_vs_rk4_m, r.max_mujoco_vs_rk4_m), "mm",
-                           "semi-implicit Euler vs the analytic RK4 model"))  # fmt: skip
+        figs.append(Figure(f"flight {speed:.0f} m/s k={k}: max |p_engine - p_law|",
+                           1000 * max(r.max_drake_vs_law_m, r.max_mujoco_vs_law_m), "mm",
+                           "both engines vs the step law hb_drake.physics.flight"))  # fmt: skip
     cases = list(itertools.product((5.0, 10.0, 15.0, 20.0, 25.0, 30.0), (0.0, 20.0, 40.0, 60.0),
                                    (1.0, -1.0)))  # fmt: skip
     res = [scenarios.impact(cfg, s, a, side) for s, a, side in tqdm(cases, desc="impacts")]

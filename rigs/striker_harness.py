@@ -3,7 +3,7 @@
 Diagram: MultibodyPlant (G1 + racket + court, 1 kHz, SAP) with the stance gains, the
 ModelBasedStriker, and an :class:`OracleCrossing` source that knows the true serves (the
 predicted crossing = the serve's target crossing, the shuttle estimate = the true flight state,
-both from ``hb_drake.physics.drag``), available ``oracle_delay_s`` after each launch.
+both from the step law ``hb_drake.physics.flight``), available ``oracle_delay_s`` after each launch.
 
 The shuttle is flown analytically, not by the plant (the plant's shuttle is parked far away):
 a 5 g shuttle does not move the robot, so the robot's motion is the same either way, and the
@@ -31,7 +31,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
-from hb_drake.physics.drag import propagate
+from hb_drake.physics.flight import law_flight
 from hb_drake.physics.impact import impact_velocity, swept_hit
 from hb_drake.physics.serves import ServeRecord, sample_serve, serve_rng, serve_wait_s
 from hb_drake.systems.model_based_striker import ModelBasedStriker, default_string_bed_params
@@ -42,8 +42,9 @@ _AFTER_CROSSING_S = 0.35  # simulate this long after each crossing before scorin
 
 
 def _flight_table(rec: ServeRecord, dt_s: float, extra_s: float):
-    t, p, v = propagate(rec.p0_C_m, rec.v0_C_mps, rec.k_per_m, rec.flight_time_s + extra_s, dt_s)
-    return rec.t_s + t, p, v
+    n = round((rec.flight_time_s + extra_s) / dt_s)
+    p, v = law_flight(rec.p0_C_m, rec.v0_C_mps, rec.k_per_m, n, dt_s)
+    return rec.t_s + np.arange(n + 1) * dt_s, p, v
 
 
 class OracleCrossing(LeafSystem):

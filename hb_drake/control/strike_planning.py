@@ -3,8 +3,8 @@
 Everything in the court frame C (= Drake's world frame W in this project), SI units.
 
   1. :func:`return_velocity` — the shuttle exit velocity that lands a return at a target point in
-     the opponent's singles region, over the net, under the project's flight model
-     (``hb_drake.physics.drag``).
+     the opponent's singles region, over the net, under the shuttle's step law (its fast model,
+     ``hb_drake.physics.flight.fast_step``: within 1 mm of the law at these steps).
   2. :func:`racket_for_exit` — inverts the string-bed model (``hb_drake.physics.impact``): the
      face normal n and racket speed s (racket point moving at s n) that turn the incoming
      shuttle velocity into that exit velocity.
@@ -18,21 +18,22 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.flight import fast_step
 from hb_drake.physics.impact import StringBedParams, impact_velocity
 
-_FLIGHT_DT_S = 0.005  # RK4 step of the planning roll-outs (error << 1 mm over 2 s at k ~ 0.2)
+_FLIGHT_DT_S = 0.005  # fast-model step of the planning roll-outs (~0.03 mm from the law over 1.5 s)
 
 
 def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIGHT_DT_S):
-    """(p, v) after ``duration_s`` of drag flight (RK4 at ``dt_s``, last step shortened)."""
+    """(p, v) after ``duration_s`` of the law's flight (fast-model steps of ``dt_s``, the last
+    one shortened)."""
     p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
     n = int(np.floor(duration_s / dt_s))
     for _ in range(n):
-        p, v = rk4_step(p, v, k_per_m, dt_s)
+        p, v = fast_step(p, v, k_per_m, dt_s)
     rest = duration_s - n * dt_s
     if rest > 1e-12:
-        p, v = rk4_step(p, v, k_per_m, rest)
+        p, v = fast_step(p, v, k_per_m, rest)
     return p, v
 
 
@@ -43,7 +44,7 @@ def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0,
     p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
     t = 0.0
     while t < t_max_s and p[2] > 0.0:
-        p1, v1 = rk4_step(p, v, k_per_m, dt_s)
+        p1, v1 = fast_step(p, v, k_per_m, dt_s)
         if p[0] < 0.0 <= p1[0]:
             s = -p[0] / (p1[0] - p[0])
             return float(p[2] + s * (p1[2] - p[2]))
@@ -57,7 +58,7 @@ def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
     p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
     t = 0.0
     while t < t_max_s:
-        p1, v1 = rk4_step(p, v, k_per_m, dt_s)
+        p1, v1 = fast_step(p, v, k_per_m, dt_s)
         if p1[2] <= 0.0:
             s = p[2] / (p[2] - p1[2])
             return p + s * (p1 - p)
@@ -65,7 +66,7 @@ def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
     return np.full(3, np.nan)
 
 
-_PLAN_DT_S = 0.025  # coarse RK4 step of the return solve: < 1 mm end error over 1.5 s at k 0.3
+_PLAN_DT_S = 0.025  # coarse fast-model step of the return solve: < 0.2 mm from the law over 1.5 s
 
 
 def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,

@@ -18,8 +18,8 @@ Definitions (each serve is judged once; ``serves`` counts judged serves):
     than the feet (and the racket); counted once per onset. A fall after contact does not change
     the serve's outcome (the record's ``fell`` flag says so).
   - a return still in flight when the next serve is launched (serves come every 1.5-2.0 s, one
-    shuttle body) is finished by the drag model from the state one referee period before the
-    launch (``hb_drake.physics.drag``); its record has ``predicted = 1``.
+    shuttle body) is finished by the step law's fast model from the state one referee period
+    before the launch (``hb_drake.physics.flight``); its record has ``predicted = 1``.
 Metrics (``metrics`` port, ``compute_metrics``):
   sr = successes / serves; sr_f, sr_b, sr_j = successes whose first contact was F, B, J
   / serves (so sr = sr_f + sr_b + sr_j); hits = serves with a racket contact; falls = fall
@@ -42,7 +42,7 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
@@ -310,9 +310,9 @@ class RallyReferee(LeafSystem):
         p = (s.prev_px, s.prev_py, s.prev_pz)
         v = (s.prev_vx, s.prev_vy, s.prev_vz)
         k = max(float(s.k_per_m), 0.0)
-        # Plain-float steps (bit-identical to rk4_step, ~5x faster on one 3-vector).
-        for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms RK4 steps
-            p1, v1 = rk4_step_xyz(p, v, k, 0.005)
+        # Plain-float steps (~5x faster than NumPy on one 3-vector).
+        for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms fast-model steps
+            p1, v1 = fast_step_xyz(p, v, k, 0.005)
             self._check_net(s, p, p1)
             if p1[2] <= self._land_z:
                 a = (p[2] - self._land_z) / max(p[2] - p1[2], 1e-12)

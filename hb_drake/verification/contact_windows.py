@@ -3,10 +3,11 @@ to act on it at 50 Hz?
 
 For each serve of the configured distribution (drawn exactly as the runtime's ServeMachine does:
 ``hb_drake.physics.serves.sample_serve`` with ``serve_rng(seed, i)``, launch velocity from
-``hb_drake.physics.serve_solver``), the drag flight (``hb_drake.physics.drag.rk4_step``) is sampled
-every ``flight_dt_s`` in the robot frame B and tested against the reachability map's interpolated
-indicator (``ReachabilityMap.indicator``, reachable where >= 0.5). Entry/exit times are the
-linear-interpolation crossings of the 0.5 level between samples.
+``hb_drake.physics.serve_solver``), the flight (the engines' step law,
+``hb_drake.physics.flight.law_step``) is sampled every ``flight_dt_s`` in the robot frame B and
+tested against the reachability map's interpolated indicator (``ReachabilityMap.indicator``,
+reachable where >= 0.5). Entry/exit times are the linear-interpolation crossings of the 0.5
+level between samples.
 
 Per serve and mode: the longest window [t_in, t_out], its duration, the number of policy ticks
 inside it (ticks at t = j / policy_rate_hz after launch, i.e. the serve launched on a tick; the
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hb_drake.physics.drag import rk4_step
+from hb_drake.physics.flight import LAW_STEP_S, law_step
 
 
 def crossing_windows(t_s: np.ndarray, value: np.ndarray, level: float = 0.5) -> list[tuple]:
@@ -113,10 +114,12 @@ def window_report(t_s, value, period_s: float, half_ticks: int, wins=None) -> Wi
                         float(t_star), fits, worst >= 2 * half_ticks + 1, len(wins))  # fmt: skip
 
 
-def flights_B(records, base_xy_m, base_yaw_rad: float, dt_s: float, t_max_s: float):
-    """Sampled drag flights of ``records`` (ServeRecords) in the robot frame B, batched.
+def flights_B(records, base_xy_m, base_yaw_rad: float, dt_s: float, t_max_s: float,
+              law_step_s: float = LAW_STEP_S):  # fmt: skip
+    """Sampled law flights of ``records`` (ServeRecords) in the robot frame B, batched.
 
-    Each flight is sampled from launch until ``t_max_s`` (samples after the shuttle reaches the
+    Each flight is stepped by the law (``law_step_s``) and sampled every ``dt_s`` (a whole
+    number of law steps) from launch until ``t_max_s`` (samples after the shuttle reaches the
     floor are set far below it, so they are never inside the reachable set).
 
     Returns:
@@ -125,12 +128,17 @@ def flights_B(records, base_xy_m, base_yaw_rad: float, dt_s: float, t_max_s: flo
     p = np.array([r.p0_C_m for r in records], float)
     v = np.array([r.v0_C_mps for r in records], float)
     k = np.array([r.k_per_m for r in records], float)
+    per = round(dt_s / law_step_s)
+    if per < 1 or abs(per * law_step_s - dt_s) > 1e-9 * dt_s:
+        raise ValueError(f"flight sampling step {dt_s} s must be a whole number of law steps "
+                         f"({law_step_s} s)")  # fmt: skip
     n = int(np.ceil(t_max_s / dt_s))
     P = np.empty((len(records), n + 1, 3))
     P[:, 0] = p
     landed = p[:, 2] < 0.0
     for i in range(n):
-        p, v = rk4_step(p, v, k, dt_s)
+        for _ in range(per):
+            p, v = law_step(p, v, k, law_step_s)
         landed |= p[:, 2] < 0.0
         P[:, i + 1] = p
         P[landed, i + 1, 2] = -10.0

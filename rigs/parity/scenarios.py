@@ -19,7 +19,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from hb_drake.control.stance_gains import stance_gains
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, robot_table
 from hb_drake.models.state_mapping import StateMap
-from hb_drake.physics.drag import propagate
+from hb_drake.physics.flight import law_flight
 from hb_drake.physics.impact import impact_velocity
 from rigs.parity.engines import (
     MujocoRig, build_drake, drake_home_state, drake_simulator, set_drake_shuttle, sole_centre_F,
@@ -75,17 +75,22 @@ class FlightResult:
     speed_mps: float
     k_per_m: float
     max_engine_gap_m: float      # max_t |p_drake - p_mujoco|
-    max_drake_vs_rk4_m: float    # max_t |p_drake - p_analytic| (RK4 reference, same dt)
-    max_mujoco_vs_rk4_m: float
+    max_drake_vs_law_m: float    # max_t |p_drake - p_law| (the step law, hb_drake.physics.flight)
+    max_mujoco_vs_law_m: float
+    v0_C_mps: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False)
+    p_drake_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    p_mujoco_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
 
 
 def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.5,
                 p0_C_m=(-4.0, 2.0, 2.5), elevation_deg: float = 50.0) -> FlightResult:  # fmt: skip
-    """The shuttle launched away from the net (toward -x) at ``speed_mps``, ``elevation_deg``."""
+    """The shuttle launched away from the net (toward -x) at ``speed_mps``, ``elevation_deg``:
+    both engines' paths (one sample per physics step, the launch first) and their distances
+    from the step law."""
     e = np.radians(elevation_deg)
     v0 = speed_mps * np.array([-np.cos(e), 0.0, np.sin(e)])
     dt = config.sim.time_step_s
-    t_ref, p_ref, _ = propagate(np.asarray(p0_C_m), v0, k_per_m, duration_s, dt)
+    p_ref, _ = law_flight(np.asarray(p0_C_m), v0, k_per_m, round(duration_s / dt), dt)
     if p_ref[:, 2].min() < 0.05:
         raise ValueError(f"flight at {speed_mps} m/s, k {k_per_m} reaches the floor in "
                          f"{duration_s} s: choose another launch")  # fmt: skip
@@ -93,7 +98,7 @@ def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.
     set_drake_shuttle(dk, p0_C_m, v0)
     _sync(dk, mj, smap)
     sim = drake_simulator(dk)
-    n = len(t_ref) - 1
+    n = len(p_ref) - 1
     p_dk, p_mj = np.empty((n + 1, 3)), np.empty((n + 1, 3))
     p_dk[0] = p_mj[0] = p0_C_m
     for i in range(1, n + 1):
@@ -104,7 +109,7 @@ def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.
     return FlightResult(
         speed_mps, k_per_m, float(np.linalg.norm(p_dk - p_mj, axis=1).max()),
         float(np.linalg.norm(p_dk - p_ref, axis=1).max()),
-        float(np.linalg.norm(p_mj - p_ref, axis=1).max()))  # fmt: skip
+        float(np.linalg.norm(p_mj - p_ref, axis=1).max()), v0, p_dk, p_mj)  # fmt: skip
 
 
 # -- impacts ---------------------------------------------------------------------------------

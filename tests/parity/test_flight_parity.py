@@ -1,26 +1,48 @@
-"""Free shuttle flight, 1.5 s, at several speeds and k: Drake (plant + ShuttleAerodynamics) vs
-MuJoCo (xfrc_applied drag per step), and both vs the analytic RK4 flight model."""
+"""Free shuttle flight, 1.5 s, at several speeds and k: the same launch in Drake (plant +
+ShuttleAerodynamics), in MuJoCo (xfrc_applied drag per step) and in the training env's analytic
+shuttle (training.env.shuttle_flight) flies the same path, the step law
+(hb_drake.physics.flight), to rounding."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from hb_drake.config import load_config
+from hb_drake.physics.impact import default_string_bed_params
 from rigs.parity.scenarios import free_flight
+from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
-ISSUE_BOUND_M = 0.005  # issue 7.3: trajectories within 5 mm of each other
-# Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.
-# Their gap is the Euler step's O(dt) error, growing with speed: measured 1.2 / 2.5 / 4.5 cm
-# after 1.5 s at 8 / 18 / 30 m/s (2026-12-14). It is what an analytic (RK4) flight, e.g. the
-# estimator's prediction or an analytic training env, differs from either engine by.
-EULER_VS_RK4_BOUND_M = 0.06
+SAME_PATH_M = 1e-9  # the engines and the env agree with the law to rounding over 1.5 s
+
+
+def _env_path(config, p0, v0, k, n_steps):
+    """The env's shuttle flown from (p0, v0), one sample per physics step, racket far away."""
+    dt = config.sim.time_step_s
+    batch = ShuttleBatch(1, default_string_bed_params(config),
+                         NetGeometry(bottom_m=0.0, top_m=0.0, half_width_m=-1.0),
+                         (8.0, 0.0, 1.0))  # fmt: skip
+    batch.launch(np.arange(1), np.asarray(p0)[None], np.asarray(v0)[None], np.array([k]))
+    far = RacketSamples(np.full((1, 2, 3), [-50.0, 0.0, 10.0]),
+                        np.tile([1.0, 0.0, 0.0, 0.0], (1, 2, 1)), np.zeros((1, 2, 3)),
+                        np.zeros((1, 2, 3)))  # fmt: skip
+    path = [batch.p_m[0].copy()]
+    for i in range(n_steps):
+        batch.physics_step(far, 0, np.array([i * dt]), dt)
+        path.append(batch.p_m[0].copy())
+    return np.array(path)
 
 
 @pytest.mark.parametrize("speed_mps,k_per_m,elevation_deg",
                          [(8.0, 0.15, 75.0), (18.0, 0.22, 50.0), (30.0, 0.30, 50.0)])
-def test_free_flight_engines_agree(speed_mps, k_per_m, elevation_deg):
-    r = free_flight(load_config(), speed_mps, k_per_m, elevation_deg=elevation_deg)
-    print(r)
-    assert r.max_engine_gap_m < ISSUE_BOUND_M
-    assert r.max_drake_vs_rk4_m < EULER_VS_RK4_BOUND_M
-    assert r.max_mujoco_vs_rk4_m < EULER_VS_RK4_BOUND_M
+def test_same_launch_same_path_in_drake_mujoco_and_the_env(speed_mps, k_per_m, elevation_deg):
+    cfg = load_config()
+    r = free_flight(cfg, speed_mps, k_per_m, elevation_deg=elevation_deg)
+    p_env = _env_path(cfg, r.p_drake_m[0], r.v0_C_mps, k_per_m, len(r.p_drake_m) - 1)
+    print(r, f"env vs drake {np.abs(p_env - r.p_drake_m).max():.3g} m")
+    assert len(r.p_drake_m) == 1501
+    assert r.max_drake_vs_law_m < SAME_PATH_M
+    assert r.max_mujoco_vs_law_m < SAME_PATH_M
+    assert r.max_engine_gap_m < SAME_PATH_M
+    assert np.linalg.norm(p_env - r.p_drake_m, axis=1).max() < SAME_PATH_M
+    assert np.linalg.norm(p_env - r.p_mujoco_m, axis=1).max() < SAME_PATH_M
