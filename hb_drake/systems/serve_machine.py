@@ -2,6 +2,12 @@
 ``hb_drake.physics.serves.sample_serve`` (target crossing point + flight time, launch velocity
 solved under drag) and launched into the plant by the runner (:func:`launch_shuttle`).
 
+Launches happen on a physics step boundary: a serve scheduled at t launches at the first step
+boundary at or after it (``hb_drake.physics.flight.launch_time_s``, what the training env does)
+and is stamped with that boundary, so the logged flight is the step law counted from the stamp
+(launched between two steps, the shuttle would fly from the next boundary while stamped
+earlier). The schedule itself (scheduled time + wait) does not accumulate the rounding.
+
 Frames: court frame C = the plant's world frame W (origin on the floor under the net centre, +x
 toward the opponent, z up). Units in names (m, s, m/s, 1/m).
 
@@ -16,6 +22,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hb_drake.physics.flight import launch_time_s
 from hb_drake.physics.serves import (
     SERVE_RECORD_SIZE, ServeRecord, ServeRecordView, sample_serve, serve_rng, serve_wait_s,
 )  # fmt: skip
@@ -44,8 +51,9 @@ class ServeMachine(LeafSystem):
         drag_k_per_m (1): the current shuttle's k (1/m); before the first serve the middle of
             ``shuttle.drag_k_range_per_m``. Connect it to ShuttleAerodynamics' ``drag_k_per_m``.
 
-    State (discrete, in the Context): the next serve time and the current record. There is no
-    event: a LeafSystem cannot write the plant's shuttle state, so the runner drives serves.
+    State (discrete, in the Context): the next serve's scheduled time and the current record.
+    There is no event: a LeafSystem cannot write the plant's shuttle state, so the runner drives
+    serves, at ``next_serve_time_s`` (a physics step boundary).
 
     Launch pattern (what the rally runner does)::
 
@@ -74,6 +82,7 @@ class ServeMachine(LeafSystem):
         self._serve_cfg = config.serve
         self._shuttle_cfg = config.shuttle
         self._seed = int(config.seed if seed is None else seed)
+        self._h = float(config.sim.time_step_s)  # launches on the plant's step boundaries
         self._base_xy_m = np.asarray(config.robot.base_xy_m if base_xy_m is None else base_xy_m,
                                      dtype=float)  # fmt: skip
         x0 = _ServeMachineStateView(np.zeros(len(_ServeMachineStateView.get_fields())))
@@ -101,8 +110,9 @@ class ServeMachine(LeafSystem):
         output.SetAtIndex(0, self._view(context).k_per_m)
 
     def next_serve_time_s(self, context) -> float:
-        """Simulation time (s) of the next serve."""
-        return float(self._view(context).next_serve_t_s)
+        """Simulation time (s) of the next launch: the first physics step boundary at or after
+        the next serve's scheduled time."""
+        return launch_time_s(float(self._view(context).next_serve_t_s), self._h)
 
     def current_record(self, context) -> ServeRecord | None:
         """The last serve drawn, or None before the first."""
@@ -113,15 +123,30 @@ class ServeMachine(LeafSystem):
         """Draw the next serve at the context's time, store it and schedule the one after.
 
         Call it when the simulation reaches ``next_serve_time_s`` (see the class docstring),
-        then put the shuttle at the record's launch state with ``launch_shuttle``.
+        then put the shuttle at the record's launch state with ``launch_shuttle``. The record is
+        stamped with the context time, which must be a physics step boundary (n h).
+
+        Raises:
+            ValueError: the context time is not on a step boundary.
         """
+        t = float(context.get_time())
+        n = round(t / self._h)
+        if abs(t - n * self._h) > 1e-9:
+            raise ValueError(f"ServeMachine.serve at t={t!r} s: launches happen on physics "
+                             f"step boundaries (h={self._h} s); advance to "
+                             "next_serve_time_s")  # fmt: skip
         view = self._view(context)
         j = round(view.serve_index) + 1
         aim = self._base_xy_m if base_xy_m is None else np.asarray(base_xy_m, dtype=float)
         record = sample_serve(serve_rng(self._seed, j), self._serve_cfg, self._shuttle_cfg, aim,
-                              context.get_time(), serve_index=j)  # fmt: skip
+                              t, serve_index=j)  # fmt: skip
+        # The schedule runs on from this serve's scheduled time when this is its launch (so the
+        # rounding to the step grid does not accumulate), else from the launch itself.
+        scheduled = float(view.next_serve_t_s)
+        on_schedule = abs(launch_time_s(scheduled, self._h) - t) < 0.5 * self._h
         x = _ServeMachineStateView(np.zeros(len(_ServeMachineStateView.get_fields())))
         x[1:] = record.to_vector()
-        x.next_serve_t_s = context.get_time() + serve_wait_s(self._seed, j + 1, self._serve_cfg)
+        x.next_serve_t_s = ((scheduled if on_schedule else t)
+                            + serve_wait_s(self._seed, j + 1, self._serve_cfg))  # fmt: skip
         context.SetDiscreteState(self._state, x[:])
         return record
