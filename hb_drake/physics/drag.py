@@ -1,12 +1,14 @@
-"""Shuttle flight under gravity and quadratic drag: v' = g - k |v| v (court frame C, SI units).
+"""The shuttle's aerodynamics: v' = g - k |v| v (court frame C, SI units).
 
-One implementation used by the Drake ShuttleAerodynamics system, the estimator's prediction, the
-serve solver, the verification tools and the MuJoCo training env.
+``drag_acceleration`` and ``drag_force_N`` are the force law (ShuttleAerodynamics applies the
+same expression in C++, the MuJoCo rig the force). The shuttle's *flight* is the engines' 1 kHz
+step law in ``hb_drake.physics.flight``: every flight in the product is that law or its fast
+model.
 
-Three entry points of the same arithmetic: ``rk4_step`` (NumPy, any batch shape),
-``rk4_step_rows`` (NumPy, (B, 3) rows, fewer temporaries: the estimator's fit) and
-``rk4_step_xyz`` (plain floats, one flight: per-step searches). They perform the same floating-
-point operations in the same order, so they agree bit for bit (``tests/test_drag.py``).
+The RK4 integrator of the continuous ODE below is the textbook flight, kept to measure the law
+against (its tests compare it with solve_ivp); no flight in the product uses it. Three entry
+points of the same arithmetic: ``rk4_step`` (NumPy, any batch shape), ``rk4_step_rows`` ((B, 3)
+rows) and ``rk4_step_xyz`` (plain floats); they agree bit for bit (``tests/test_drag.py``).
 """
 
 from __future__ import annotations

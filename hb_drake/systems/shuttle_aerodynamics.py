@@ -1,9 +1,10 @@
 """ShuttleAerodynamics: quadratic drag on the shuttle free body, evaluated in C++.
 
-The flight model is ``hb_drake.physics.drag`` (v' = g - k|v|v): the plant applies gravity, this
+The force law is ``hb_drake.physics.drag`` (v' = g - k|v|v): the plant applies gravity, this
 system adds only the aerodynamic force F = -m k |v| v at the shuttle's centre (no torque: the
 shuttle is a sphere in the model), as the plant's *generalized* force on the shuttle's floating
-joint. Frames: world W = court frame C.
+joint. Frames: world W = court frame C. The discrete plant samples it from the step-start state
+and integrates semi-implicit Euler: the step law of ``hb_drake.physics.flight``.
 
 Why a symbolic expression and not a Python LeafSystem: the plant samples this force at every
 1 kHz step, and a Python output-port callback costs ~40-60 us a call (measured:
