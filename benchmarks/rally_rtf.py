@@ -123,7 +123,7 @@ def bare_plant_rate(config, duration_s: float) -> float:
 def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[float, float]:
     """(sim s per wall s, wall s) of the full rally diagram with the runner's serve loop."""
 
-    from hb_drake.diagrams.rally import launch_serve, start_rally
+    from hb_drake.diagrams.rally_run import launch_serve, start_rally
 
     rs = start_rally(config, policy)
     h, sim, machine_ctx = rs.handles, rs.simulator, rs.machine_context

@@ -116,7 +116,7 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     table's when None; joint targets ``targets(t)``, home when None)."""
     table = robot_table()
     builder = DiagramBuilder()
-    # SAP, as the rally runtime (hb_drake/diagrams/rally.py) runs the plant.
+    # SAP, as the rally runtime (hb_drake/diagrams/rally_build.py) runs the plant.
     plant_config = MultibodyPlantConfig(time_step=config.sim.time_step_s,
                                         discrete_contact_approximation=DRAKE_CONTACT_APPROXIMATION)
     plant, sg = AddMultibodyPlant(plant_config, builder)

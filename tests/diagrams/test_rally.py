@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from hb_drake.config import load_config
-from hb_drake.diagrams.rally import build_rally_diagram, main, run_rally
+from hb_drake.diagrams.rally import main
+from hb_drake.diagrams.rally_build import build_rally_diagram
+from hb_drake.diagrams.rally_run import run_rally
 from hb_drake.diagrams.rally_log import (
     SERIES_KEYS, SERVE_KEYS, load_rally_log,
 )  # fmt: skip

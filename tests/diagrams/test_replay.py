@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hb_drake.config import load_config
-from hb_drake.diagrams.rally import run_rally
+from hb_drake.diagrams.rally_run import run_rally
 from hb_drake.diagrams.rally_log import RallyLogError, load_rally_log
 from hb_drake.diagrams.replay import main, render_replay
 

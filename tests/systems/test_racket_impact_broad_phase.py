@@ -29,7 +29,7 @@ def test_chain_bound_covers_random_postures(drake_plant):
 
 def test_broad_phase_rejects_far_keeps_near():
     from hb_drake.config import load_config
-    from hb_drake.diagrams.rally import build_rally_diagram
+    from hb_drake.diagrams.rally_build import build_rally_diagram
 
     diagram, h = build_rally_diagram(load_config())
     plant, impact = h.plant, diagram.GetSubsystemByName("racket_impact")

@@ -1,0 +1,222 @@
+"""The rally Diagram: built by :func:`build_rally_diagram`, which returns the diagram and the
+:class:`RallyHandles` a caller needs (the runner in :mod:`hb_drake.diagrams.rally_run`, tests,
+benchmarks).
+
+:func:`build_rally_diagram` wires (every subsystem named; one job each):
+
+- ``plant`` (MultibodyPlant, discrete at ``sim.time_step_s`` = 1 ms, SAP) + ``scene_graph``: the
+  G1 + racket + shuttle + court of ``add_g1_racket``; joints driven by the plant's PD-controlled
+  actuators through ``plant.get_desired_state_input_port(robot)`` (effort limits clip the PD
+  torque inside the plant). Gains: the table's (what training uses) for learned policies, the
+  striker's stance gains (``apply_stance_gains``) for the model-based default.
+- ``serve_machine`` (ServeMachine): seeded serve schedule; the runner launches each serve
+  between ``Simulator.AdvanceTo`` calls (``rally_run.launch_serve``: ``launch_shuttle`` and
+  ``RacketImpact.disarm``).
+- ``shuttle_aerodynamics`` (drag, C++ symbolic) and ``racket_impact`` (string-bed impulse)
+  generalized forces -> ``shuttle_forces`` (Adder) -> the plant's applied generalized force
+  (:func:`hb_drake.diagrams.shuttle_physics.add_shuttle_physics`).
+- ``mocap_estimator`` (MocapEstimator): planner observation, shuttle estimate, predicted crossing.
+- ``rally_referee`` (RallyReferee): per-serve outcomes and metrics, judged every
+  ``rally.referee_period_s`` (5 ms).
+- policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
+  (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
+  default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
+
+A checkpoint ``policy``: a directory holding ``low_level.npz`` (and optionally ``planner.npz``),
+as ``training.export`` writes, or a ``low_level`` checkpoint file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+from hb_drake.config import ConfigError
+from hb_drake.models.drake_plant import add_runtime_plant
+from hb_drake.models.robot_table import JOINT_NAMES
+from hb_drake.systems.robot_state_layout import RobotStateLayout
+
+MODEL_BASED = "model-based"
+
+
+@dataclass
+class RallyHandles:
+    """What a caller of :func:`build_rally_diagram` needs (systems of the built diagram)."""
+
+    config: object
+    plant: object
+    scene_graph: object
+    robot: object  # G1PlantHandles
+    layout: RobotStateLayout
+    serve_machine: object
+    aerodynamics: object
+    impact: object
+    estimator: object
+    referee: object
+    policy_name: str
+    striker: object | None = None
+    planner: object | None = None
+    low_level: object | None = None
+    loggers: dict = field(default_factory=dict)
+
+
+def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
+    """(planner path or None, low-level path) for ``--policy``; (None, None) for model-based."""
+    if policy in (None, MODEL_BASED):
+        return None, None
+    p = Path(policy)
+    if p.is_dir():
+        low = p / "low_level.npz"
+        if not low.is_file():
+            raise FileNotFoundError(f"{p}: policy directory without low_level.npz "
+                                    f"(expected training.export's output)")  # fmt: skip
+        planner = p / "planner.npz"
+        return (planner if planner.is_file() else None), low
+    if p.is_file():
+        return None, p
+    raise FileNotFoundError(f"--policy {policy}: neither '{MODEL_BASED}' nor an existing "
+                            f"checkpoint file or directory")  # fmt: skip
+
+
+def _check_rates(config) -> None:
+    ratio = config.sim.physics_rate_hz / config.rally.log_rate_hz
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ConfigError(f"rally.log_rate_hz ({config.rally.log_rate_hz}) must divide "
+                          f"sim.physics_rate_hz ({config.sim.physics_rate_hz})")  # fmt: skip
+    for key in ("referee_period_s", "impact_check_period_s"):
+        steps = getattr(config.rally, key) / config.sim.time_step_s
+        if abs(steps - round(steps)) > 1e-9:
+            raise ConfigError(f"rally.{key} ({getattr(config.rally, key)}) must be a multiple "
+                              f"of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
+
+
+def build_rally_diagram(config, policy: str = MODEL_BASED):
+    """Build the rally Diagram.
+
+    Args:
+        config: ``HbConfig``.
+        policy: ``"model-based"`` (the embedded default) or a checkpoint path (see module doc).
+
+    Returns:
+        (diagram, :class:`RallyHandles`).
+
+    Raises:
+        CheckpointError / CheckpointMismatch: a checkpoint that is unreadable or does not fit.
+    """
+    from hb_drake.control.stance_gains import apply_stance_gains
+    from hb_drake.diagrams.shuttle_physics import add_shuttle_physics
+    from hb_drake.systems.mocap_estimator import MocapEstimator
+    from hb_drake.systems.rally_referee import RallyReferee
+    from hb_drake.systems.serve_machine import ServeMachine
+
+    _check_rates(config)
+    planner_path, low_path = resolve_policy(policy)
+    builder = DiagramBuilder()
+    plant, scene_graph, robot = add_runtime_plant(builder, config)
+    if low_path is None:
+        apply_stance_gains(plant, robot, config.striker)
+    plant.Finalize()
+    inst = robot.model_instance
+    actuator_names = [plant.get_joint_actuator(i).joint().name()
+                      for i in plant.GetJointActuatorIndices(inst)]  # fmt: skip
+    if actuator_names != list(JOINT_NAMES):
+        # Every 29-vector of this project (desired state, torques) is in JOINT_NAMES order and the
+        # plant orders its per-instance actuation by actuator index; they must agree.
+        raise RuntimeError(f"plant actuator order {actuator_names[:3]}... differs from JOINT_NAMES")
+    layout = RobotStateLayout.from_plant(plant, robot)
+    state_port = plant.get_state_output_port(inst)
+
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    serve_machine = add(ServeMachine(config), "serve_machine")
+    # Shuttle forces: drag + string-bed impulse -> the plant, k from the current serve.
+    shuttle = add_shuttle_physics(builder, plant, robot, serve_machine.GetOutputPort(
+        "drag_k_per_m"), config=config, check_period_s=config.rally.impact_check_period_s)
+    aero, impact = shuttle.aerodynamics, shuttle.impact
+    estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index(),
+                                   instance_state_layout=(layout.state_size, layout.shuttle_p_W,
+                                                          layout.quat_wxyz, layout.p_WB)),
+                    "mocap_estimator")  # fmt: skip
+    referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
+                               period_s=config.rally.referee_period_s), "rally_referee")
+    _connect_estimator(builder, plant, robot, estimator)
+    _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee)
+
+    handles = RallyHandles(config=config, plant=plant, scene_graph=scene_graph, robot=robot,
+                           layout=layout, serve_machine=serve_machine, aerodynamics=aero,
+                           impact=impact, estimator=estimator, referee=referee,
+                           policy_name=MODEL_BASED if low_path is None
+                           else str(policy))  # fmt: skip
+    if low_path is None:
+        from hb_drake.systems.model_based_striker import ModelBasedStriker
+
+        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        builder.Connect(estimator.GetOutputPort("predicted_crossing"),
+                        striker.GetInputPort("predicted_crossing"))  # fmt: skip
+        builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
+                        striker.GetInputPort("shuttle_estimate"))  # fmt: skip
+        builder.Connect(state_port, striker.GetInputPort("robot_state"))
+        desired = striker.GetOutputPort("desired_state")
+        handles.striker = striker
+    else:
+        from hb_drake.systems.low_level_policy import LowLevelPolicy
+        from hb_drake.systems.planner_policy import PlannerPolicy
+
+        low = add(LowLevelPolicy(plant, robot, low_path, config.sim), "low_level_policy")
+        builder.Connect(state_port, low.GetInputPort("robot_state"))
+        if planner_path is not None:
+            planner = add(PlannerPolicy(plant, robot, planner_path, config.sim), "planner_policy")
+            builder.Connect(estimator.GetOutputPort("planner_observation"),
+                            planner.GetInputPort("planner_observation"))  # fmt: skip
+            builder.Connect(state_port, planner.GetInputPort("robot_state"))
+            builder.Connect(planner.GetOutputPort("z"), low.GetInputPort("z"))
+            handles.planner = planner
+        else:
+            zero = add(ConstantVectorSource(np.zeros(low.z_input.size())), "z_zero")
+            builder.Connect(zero.get_output_port(), low.GetInputPort("z"))
+            handles.policy_name += " (no planner.npz: z held at 0)"
+        desired = low.GetOutputPort("desired_state")
+        handles.low_level = low
+    builder.Connect(desired, plant.get_desired_state_input_port(inst))
+
+    period = 1.0 / config.rally.log_rate_hz
+    sources = {
+        "state": state_port,
+        "estimate": estimator.GetOutputPort("shuttle_estimate"),
+        "crossing": estimator.GetOutputPort("predicted_crossing"),
+        "desired": desired,
+        "tau": plant.get_net_actuation_output_port(inst),
+    }
+    if handles.low_level is not None:
+        sources["z"] = handles.low_level.GetOutputPort("latent")
+    for name, port in sources.items():
+        sink = add(VectorLogSink(port.size(), period), f"log_{name}")
+        builder.Connect(port, sink.get_input_port())
+        handles.loggers[name] = sink
+    diagram = builder.Build()
+    diagram.set_name("rally")
+    return diagram, handles
+
+
+def _connect_estimator(builder, plant, robot, estimator) -> None:
+    # The frames from the instance state (the same poses as the all-body list, cheaper).
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    estimator.GetInputPort("instance_state"))  # fmt: skip
+
+
+def _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee) -> None:
+    # Shuttle p / v and pelvis height from the instance state (same numbers as the body ports).
+    builder.Connect(plant.get_state_output_port(robot.model_instance),
+                    referee.GetInputPort("instance_state"))  # fmt: skip
+    builder.Connect(plant.get_contact_results_output_port(),
+                    referee.GetInputPort("contact_results"))  # fmt: skip
+    builder.Connect(serve_machine.GetOutputPort("serve_record"),
+                    referee.GetInputPort("serve_record"))  # fmt: skip
+    builder.Connect(impact.GetOutputPort("hit"), referee.GetInputPort("racket_hit"))
