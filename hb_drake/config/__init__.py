@@ -1,7 +1,8 @@
 """Configuration: YAML files loaded into validated frozen dataclasses.
 
-The section dataclasses live in ``hb_drake.config.schema``; this package root stays import-light
-(``hb_drake.models`` uses ``hb_drake.config.fields`` for its court dataclass).
+The section dataclasses live in ``hb_drake.config.schema`` (the court's in
+``hb_drake.config.court``). The package is the bottom layer: it imports nothing else of
+``hb_drake``, and every other layer reads its configuration from here.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hb_drake.config.fields import param
-from hb_drake.models.court import CourtGeometry
+from hb_drake.config.court import CourtGeometry
 
 
 @dataclass(frozen=True)
@@ -165,7 +165,7 @@ class StrikerConfig:
 
 @dataclass(frozen=True)
 class RallyConfig:
-    """The rally runner (hb_drake.diagrams.rally): logging, run length, replay rendering."""
+    """The rally runner (hb_drake.diagrams.rally_run): logging, run length, replay rendering."""
 
     log_rate_hz: float = param(1.0, 1000.0, unit="Hz",
                                doc="time-series log rate; must divide sim.physics_rate_hz")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hb_drake.models.court import (
+from hb_drake.config.court import (
     BWF_NET_HEIGHT_CENTRE_M, REFERENCE_SIM_NET_HEIGHT_M, CourtGeometry,
 )  # fmt: skip
 from hb_drake.models.mjcf_writer import (

@@ -14,7 +14,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from hb_drake.atomic_file import atomic_write
-from hb_drake.models.court import CourtGeometry
+from hb_drake.config.court import CourtGeometry
 from hb_drake.models.robot_table import JOINT_NAMES, RobotTable
 
 # Bumped whenever the emitted XML changes for the same inputs (part of the cache key).
