@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.drag import rk4_step
-from hb_drake.physics.impact import StringBedParams, impact_velocity
+from hb_drake.physics.impact import impact_velocity
 
 _FLIGHT_DT_S = 0.005  # RK4 step of the planning roll-outs (error << 1 mm over 2 s at k ~ 0.2)
 

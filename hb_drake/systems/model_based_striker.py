@@ -66,7 +66,7 @@ from hb_drake.control import strike_planning as sp
 from hb_drake.control.arm_ik import solve_arm_pose
 from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS, robot_table
-from hb_drake.physics.impact import StringBedParams
+from hb_drake.models.string_bed import StringBedParams
 
 CROSSING_SIZE = 5  # t_s, p_C (3), valid
 SHUTTLE_ESTIMATE_SIZE = 7  # p (3), v (3), valid
@@ -101,10 +101,10 @@ class _CommandTable:
 def default_string_bed_params() -> StringBedParams:
     """The string-bed parameters: helper B's ``default_string_bed_params`` when it exists, else
     the interim values of INTERFACES contract 2 with the racket geometry from the robot table."""
-    from hb_drake.physics import impact
+    from hb_drake.models import string_bed
 
-    if hasattr(impact, "default_string_bed_params"):
-        return impact.default_string_bed_params()
+    if hasattr(string_bed, "default_string_bed_params"):
+        return string_bed.default_string_bed_params()
     from hb_drake.config import load_config
 
     r = robot_table().racket

@@ -68,9 +68,8 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.impact import (
-    StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit, rotation_step,
-)  # fmt: skip
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
+from hb_drake.physics.impact import impact_force_N, predict_step_hit, rotation_step
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 RACKET_HIT_FIELDS = (

@@ -38,10 +38,9 @@ from hb_drake.models.drake_plant import add_g1_racket, foot_contact_points_F, se
 from hb_drake.models.mjcf_writer import SHUTTLE_BODY_NAME, SHUTTLE_JOINT_NAME
 from hb_drake.models.robot_table import RACKET_BODY_NAME
 from hb_drake.models.state_mapping import StateMap
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
 from hb_drake.physics.drag import drag_force_N
-from hb_drake.physics.impact import (
-    StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
-)  # fmt: skip
+from hb_drake.physics.impact import impact_force_N, predict_step_hit
 from hb_drake.systems.racket_impact import RacketHit, RacketImpact
 
 DRAKE_CONTACT_APPROXIMATION = "sap"

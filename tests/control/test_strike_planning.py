@@ -9,7 +9,8 @@ from scipy.integrate import solve_ivp
 
 from hb_drake.control.balance import ankle_pitch_update
 from hb_drake.control.strike_planning import racket_for_exit, return_velocity, speed_along
-from hb_drake.physics.impact import StringBedParams, impact_velocity
+from hb_drake.models.string_bed import StringBedParams
+from hb_drake.physics.impact import impact_velocity
 
 PARAMS = StringBedParams(restitution=0.5, friction=0.3, net_radius_m=0.1,
                          net_half_thickness_m=0.0075, shuttle_radius_m=0.014)

@@ -9,10 +9,8 @@ from scipy.spatial.transform import Rotation
 from hb_drake.config import load_config
 from hb_drake.models import robot_table
 from hb_drake.physics.drag import drag_acceleration
-from hb_drake.physics.impact import (
-    StringBedParams, default_string_bed_params, impact_force_N, impact_velocity,
-    predict_step_hit, swept_hit,
-)  # fmt: skip
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
+from hb_drake.physics.impact import impact_force_N, impact_velocity, predict_step_hit, swept_hit
 
 P = StringBedParams(restitution=0.5, friction=0.3, net_radius_m=0.1,
                     net_half_thickness_m=0.0075, shuttle_radius_m=0.014)  # fmt: skip

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from hb_drake.models import robot_table
-from hb_drake.physics.impact import StringBedParams, swept_hit
+from hb_drake.models.string_bed import StringBedParams
+from hb_drake.physics.impact import swept_hit
 
 DT_S = 1e-3  # the rally's physics step
 

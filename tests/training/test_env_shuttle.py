@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hb_drake.physics.impact import StringBedParams
+from hb_drake.models.string_bed import StringBedParams
 from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
 DT = 1e-3

@@ -32,8 +32,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.drag import rk4_step
-from hb_drake.physics.impact import StringBedParams, predict_step_hit
+from hb_drake.physics.impact import predict_step_hit
 
 
 @dataclass

@@ -19,7 +19,7 @@ import numpy as np
 from hb_drake.config import load_config
 from hb_drake.models import SHUTTLE_BODY_NAME, robot_table
 from hb_drake.models.mjcf_writer import SHUTTLE_PARK_POSITION_C_M
-from hb_drake.physics.impact import StringBedParams
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
 from training.env.backend import make_backend
 from training.env.config import EnvConfig, load_env_config
 from training.env.mj_model import FULL_PHYSICS, NUM_BASE_QPOS, NUM_BASE_QVEL, EnvModel
@@ -28,15 +28,7 @@ from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
 
 def string_bed_params(config) -> StringBedParams:
-    """The impact parameters: B's ``default_string_bed_params`` when present, else the
-    interface table's values from the robot table and the config (INTERFACES.md item 2)."""
-    try:
-        from hb_drake.physics.impact import default_string_bed_params
-    except ImportError:
-        net = robot_table().racket.net
-        return StringBedParams(restitution=0.5, friction=0.3, net_radius_m=net.radius_m,
-                               net_half_thickness_m=net.half_thickness_m,
-                               shuttle_radius_m=config.shuttle.contact_radius_m)  # fmt: skip
+    """The string-bed impact parameters of ``config`` (the same record the Drake side uses)."""
     return default_string_bed_params(config)
 
 
