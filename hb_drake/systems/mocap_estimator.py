@@ -28,6 +28,7 @@ from hb_drake.physics.drag import rk4_step_xyz
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
 from hb_drake.policies.observation_terms import PLANNER_HISTORY_LENGTH, planner_observation
+from hb_drake.systems.plain_scalars import plain_scalars
 
 _XYZ = ("x", "y", "z")
 PlannerObservationView = namedview("PlannerObservationView",
@@ -58,20 +59,7 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "floor_frames",  # consecutive measured frames at floor height (see FLOOR_FRAMES)
     "frames_since_fit",  # measured frames since the last fit (mocap.fit_every_frames)
 ])  # fmt: skip
-_SCALAR_FIELDS = tuple(_ScalarView.get_fields())
-
-
-class _Scalars:
-    """The ``_ScalarView`` fields as plain Python floats for the update: a namedview attribute
-    is a property over a NumPy element (~0.5 us a read, ~2 us a write; the update does ~150),
-    a plain attribute ~30 ns. ``array()`` packs them back in the ``_ScalarView`` layout."""
-
-    def __init__(self, values):
-        self.__dict__.update(zip(_SCALAR_FIELDS, np.asarray(values, dtype=float).tolist()))
-
-    def array(self) -> np.ndarray:
-        d = self.__dict__
-        return np.array([d[f] for f in _SCALAR_FIELDS], dtype=float)
+_Scalars = plain_scalars(_ScalarView)  # the update's working copy (~150 field reads/writes)
 
 
 # Frames in a segment before the estimate is called valid (50 ms at 120 Hz).

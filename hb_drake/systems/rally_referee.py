@@ -43,9 +43,10 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
+from hb_drake.systems.plain_scalars import plain_scalars
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
-from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
 
 STREAK_CAP = 10
 
@@ -90,7 +91,7 @@ _TrackView = namedview("RefereeTrack", [
     "prev_valid", "prev_t_s", "prev_px", "prev_py", "prev_pz", "prev_vx", "prev_vy", "prev_vz",
     "k_per_m", "n_outcomes",
 ])  # fmt: skip
-_TRACK_FIELDS = tuple(_TrackView.get_fields())
+_Track = plain_scalars(_TrackView)  # the update's working copy (~50 field reads/writes)
 # Phases of the current serve.
 _IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
 _OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
@@ -166,18 +167,6 @@ def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_i
     feet = np.array([f in touching for f in foot_indices])
     other = any(t in robot_indices and t not in foot_indices for t in touching)
     return feet, other
-
-
-class _Track:
-    """The ``_TrackView`` fields as plain Python floats for the update (a namedview attribute
-    is a property over a NumPy element: ~0.5 us a read, ~2 us a write, ~50 per update)."""
-
-    def __init__(self, values):
-        self.__dict__.update(zip(_TRACK_FIELDS, np.asarray(values, dtype=float).tolist()))
-
-    def array(self) -> np.ndarray:
-        d = self.__dict__
-        return np.array([d[f] for f in _TRACK_FIELDS], dtype=float)
 
 
 class RallyReferee(LeafSystem):
