@@ -11,10 +11,8 @@ import pytest
 from hb_drake.config import load_config
 from hb_drake.diagrams.rally import main
 from hb_drake.diagrams.rally_build import build_rally_diagram
+from hb_drake.diagrams.rally_log import SERIES_KEYS, SERVE_KEYS, load_rally_log
 from hb_drake.diagrams.rally_run import run_rally
-from hb_drake.diagrams.rally_log import (
-    SERIES_KEYS, SERVE_KEYS, load_rally_log,
-)  # fmt: skip
 from hb_drake.models import JOINT_NAMES
 from hb_drake.policies.checkpoint import CheckpointMismatch, save_policy_checkpoint
 from hb_drake.policies.observation_terms import obs_names
