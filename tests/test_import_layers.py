@@ -23,6 +23,7 @@ LAYERS = (
     ("hb_drake.systems",),
     ("hb_drake.verification",),
     ("hb_drake.diagrams",),
+    ("hb_drake.evaluation",),
 )
 # Which top-level packages each may import (besides itself and third-party code).
 ALLOWED_TOP = {
