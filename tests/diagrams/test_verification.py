@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -85,9 +84,27 @@ def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
         "grid_x_range_m": [0.2, 0.5], "grid_y_range_m": [-0.5, -0.2],
         "grid_z_range_m": [1.0, 1.3], "grid_step_m": 0.3, "num_serves": 3, "workers": 1,
         "sensitivity_target_scales": [0.5, 2.0]}})  # fmt: skip
-    t0 = time.perf_counter()
+    # Work is counted, not timed: the IK solves of the map and the serve draws (workers = 1
+    # runs both in this process).
+    import hb_drake.kinematics.racket_ik as racket_ik
+    import hb_drake.verification.contact_windows as contact_windows
+
+    calls = {"ik": 0, "serves": 0}
+
+    def counted(module, name, key):
+        fn = getattr(module, name)
+
+        def wrapper(*a, **k):
+            calls[key] += 1
+            return fn(*a, **k)
+
+        monkeypatch.setattr(module, name, wrapper)
+
+    counted(racket_ik, "solve_racket_pose", "ik")
+    counted(contact_windows, "draw_serves_range", "serves")
     s1 = run_verification(cfg, tmp_path / "run1", progress=False)
-    first = time.perf_counter() - t0
+    first = dict(calls)
+    assert first["ik"] > 0 and first["serves"] > 0
     assert not s1["cache_hit"]["reachability"] and not s1["cache_hit"]["serves"]
     out = tmp_path / "run1"
     for name in ("reachability.npz", "reachability_standing.png", "reachability_jump.png",
@@ -109,15 +126,13 @@ def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
     assert ap["takeoff_speed_mps"] <= ap["takeoff_speed_work_mps"] + 1e-12
     assert ap["apex_com_height_m"] == pytest.approx(ap["takeoff_com_height_m"] + ap["apex_rise_m"])
 
-    t1 = time.perf_counter()
     s2 = run_verification(cfg, tmp_path / "run2", progress=False)
-    second = time.perf_counter() - t1
     assert s2["cache_hit"] == {"reachability": True, "serves": True}
     assert s2["map_key"] == s1["map_key"]
     r2 = ReachabilityMap.load_npz(tmp_path / "run2" / "reachability.npz")
     np.testing.assert_array_equal(r2.reachable["jump"], rmap.reachable["jump"])
     assert s2["contact_windows"]["fractions"] == s1["contact_windows"]["fractions"]
-    assert second < first
+    assert calls == first  # the second run solved no IK and drew no serve: all from the cache
     # A different IK setting is a different key (no stale hit).
     cfg3 = load_config(overrides={"verification": {
         "grid_x_range_m": [0.2, 0.5], "grid_y_range_m": [-0.5, -0.2],
