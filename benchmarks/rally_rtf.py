@@ -177,6 +177,7 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
     from hb_drake.policies.observation_terms import obs_names
     from hb_drake.systems.low_level_policy import LowLevelPolicy
     from hb_drake.systems.planner_policy import PlannerPolicy
+    from training.config import load_stage1_config
 
     builder = DiagramBuilder()
     plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s), builder)
@@ -193,11 +194,12 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
         return {"arch": {"input_dim": n_in, "output_dim": n_out, "hidden_dims": list(hidden),
                          "activation": "elu", "output_activation": "identity"}, "state_dict": sd}
 
+    nz = load_stage1_config().networks.latent_dim  # the skill latent Stage 1 trains
     common = dict(joint_names=JOINT_NAMES, policy_rate_hz=config.sim.policy_rate_hz,
-                  physics_rate_hz=config.sim.physics_rate_hz, latent_dim=8, obs_mean=0.0,
+                  physics_rate_hz=config.sim.physics_rate_hz, latent_dim=nz, obs_mean=0.0,
                   obs_std=1.0)  # fmt: skip
     ll_names = obs_names(("z", "base_lin_vel_B", "base_ang_vel_B", "projected_gravity_B",
-                          "joint_pos_rel", "joint_vel", "last_action"))  # fmt: skip
+                          "joint_pos_rel", "joint_vel", "last_action"), nz)  # fmt: skip
     pl_names = obs_names(("planner_obs", "base_ang_vel_B", "projected_gravity_B", "joint_pos_rel",
                           "joint_vel"))  # fmt: skip
     out = {}
@@ -206,7 +208,7 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
                                network=net(len(ll_names), 29, (512, 256, 128)), obs_names=ll_names,
                                action_scale=0.25, action_offset=0.0, **common)  # fmt: skip
         save_policy_checkpoint(Path(d) / "pl.npz", kind="planner",
-                               network=net(len(pl_names), 8, (256, 128)), obs_names=pl_names,
+                               network=net(len(pl_names), nz, (256, 128)), obs_names=pl_names,
                                action_scale=1.0, action_offset=0.0, **common)  # fmt: skip
         low = LowLevelPolicy(plant, robot, Path(d) / "ll.npz", config.sim)
         planner = PlannerPolicy(plant, robot, Path(d) / "pl.npz", config.sim)
@@ -215,7 +217,7 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
     x0 = plant.GetPositionsAndVelocities(pctx, robot.model_instance)
     states = [x0 + rng.normal(size=x0.shape) * 1e-3 for _ in range(2)]
     ctx = low.CreateDefaultContext()
-    low.GetInputPort("z").FixValue(ctx, np.zeros(8))
+    low.GetInputPort("z").FixValue(ctx, np.zeros(nz))
     t0 = time.perf_counter()
     for i in range(n):  # a new input value each tick invalidates the cached update
         low.GetInputPort("robot_state").FixValue(ctx, states[i % 2])

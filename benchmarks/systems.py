@@ -58,7 +58,7 @@ def _ballistic_crossing(t_s, p_C_m, x_plane, t_now):
 
 
 def _prediction_errors(cfg, n_serves: int, leads_s):
-    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    x_plane = BASE_C_M[0] + cfg.serve.target_plane_offset_m
     base = RigidTransform(BASE_C_M)
     errors = {lead: ([], [], []) for lead in leads_s}
     short = int(round(0.1 * cfg.mocap.rate_hz))  # a drag-free fit's best case: its last 0.1 s
@@ -180,7 +180,8 @@ def _referee_cost(cfg):
     pc = plant.GetMyMutableContextFromRoot(diagram.CreateDefaultContext())
     set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
     ref = RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m,
-                       period_s=cfg.sim.time_step_s)  # fmt: skip
+                       period_s=cfg.sim.time_step_s,
+                       pelvis_min_height_m=cfg.robot.fall_pelvis_height_m)  # fmt: skip
     rc = ref.CreateDefaultContext()
     ref.GetInputPort("body_poses").FixValue(
         rc, AbstractValue.Make(list(plant.get_body_poses_output_port().Eval(pc))))

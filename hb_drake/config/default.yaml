@@ -30,21 +30,27 @@ serve:
   target_z_range_m: [1.0, 1.8]
   jump_probability: 0.2      # high balls that need a jump; reference SR-J ~ 20%
   jump_target_z_range_m: [2.1, 2.3]   # above the feet-planted racket reach at the target plane (shared IK, 2026-12-14: 2.05 m at y = 0, 1.99 m at |y| = 0.5)
+  # The robot's hit plane x = x_base + offset: serve targets lie on it, and the MocapEstimator
+  # predicts the shuttle's crossing of it (where the model-based striker hits).
   target_plane_offset_m: 0.35
 
 mocap:
   rate_hz: 120.0
   noise_std_m: 0.001
   dropout_probability: 0.0
-  history_length: 5
   fit_window_samples: 60          # 0.5 s at 120 Hz: drag-model fit of (p, v, k)
   fit_every_frames: 2             # refit at 60 Hz, flown in between (crossing error unchanged)
-  crossing_plane_offset_m: 0.35   # predicted crossing of the plane x = x_base + offset (= serve.target_plane_offset_m: where the model-based striker hits)
   prediction_horizon_s: 2.5
 
 robot:
   base_xy_m: [-2.5, 0.0]
   base_yaw_rad: 0.0
+  fall_pelvis_height_m: 0.45   # pelvis below this = a fall (standing 0.78 m): referee, training terminations
+
+# The Stage 1 skill's hit window W = [t* - n, t* + n] policy ticks: where the target reward
+# applies in training and what the contact-window verification measures serves against.
+skill:
+  hit_window_half_ticks: 2
 
 # Model-based striker (the no-checkpoint default). Stance gains: the table's 10 Hz PD leaves the
 # ankles below the gravity stiffness m g h (~230 N·m/rad) and a PD-only stance falls in ~1.5 s;
@@ -124,6 +130,5 @@ verification:
   jump_foot_free_xy_m: 0.05
   num_serves: 300
   flight_dt_s: 0.001
-  hit_window_half_ticks: 2          # [t*-2, t*+2] ticks at the policy rate
   mocap_latency_s: 0.005            # typical optical mocap pipeline latency (~5 ms)
   sensitivity_target_scales: [0.5, 1.0, 2.0]

@@ -128,16 +128,31 @@ def _convert(tp: Any, value: Any, where: str, meta: dict) -> Any:
     return _check_scalar(value, tp, where, meta)
 
 
+def user_section(user: dict, section: tuple[str, ...], path: Path) -> dict:
+    """The part of a user file at key path ``section`` ({} when absent)."""
+    for i, key in enumerate(section):
+        user = user.get(key, {})
+        if not isinstance(user, dict):
+            raise ConfigError(f"{path}: {'.'.join(section[:i + 1])} must be a mapping")
+    return user
+
+
 def load_dataclass(cls: type[T], default_path: Path, path: str | Path | None = None,
-                   overrides: dict | None = None) -> T:  # fmt: skip
+                   overrides: dict | None = None, *, section: tuple[str, ...] = (),
+                   exclude: tuple[str, ...] = ()) -> T:  # fmt: skip
     """Load ``cls`` from ``default_path`` merged with an optional user file and overrides.
+
+    Args:
+        section: the key path of ``cls``'s part in the user file (() = its top level).
+        exclude: top-level keys of that part that belong to other readers (skipped).
 
     Error messages name the user file when the bad value came from it.
     """
     data = read_yaml(default_path)
     source = Path(default_path)
     if path is not None:
-        user = read_yaml(Path(path))
+        user = user_section(read_yaml(Path(path)), section, Path(path))
+        user = {k: v for k, v in user.items() if k not in exclude}
         data = _deep_merge(data, user)
         source = Path(path)
     if overrides:

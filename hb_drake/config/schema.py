@@ -66,7 +66,8 @@ class ServeConfig:
     jump_probability: float = param(0.0, 1.0, doc="share of high balls that need a jump")
     jump_target_z_range_m: tuple[float, float] = param(0.1, 4.0, unit="m")
     target_plane_offset_m: float = param(-2.0, 2.0, unit="m",
-                                         doc="crossing plane x = x_base + offset")
+                                         doc="the hit plane x = x_base + offset: serve targets "
+                                             "and the estimator's predicted crossing")
 
     def validate(self) -> None:
         for name in ("interval_range_s", "launch_x_range_m", "launch_y_range_m",
@@ -84,11 +85,8 @@ class MocapConfig:
     rate_hz: float = param(10.0, 2000.0, unit="Hz")
     noise_std_m: float = param(0.0, 0.1, unit="m")
     dropout_probability: float = param(0.0, 0.9, doc="per-sample chance a frame is lost")
-    history_length: int = param(5, 5, doc="shuttle positions in the planner observation")
     fit_window_samples: int = param(6, 240, doc="samples in the estimator's sliding-window fit")
     fit_every_frames: int = param(1, 12, doc="refit every N measured frames (flown in between)")
-    crossing_plane_offset_m: float = param(-2.0, 2.0, unit="m",
-                                           doc="predicted crossing plane x = x_base + offset")
     prediction_horizon_s: float = param(0.1, 5.0, unit="s",
                                         doc="how far ahead a crossing is searched")
 
@@ -99,6 +97,8 @@ class RobotPlacement:
 
     base_xy_m: tuple[float, float] = param(-6.7, 6.7, unit="m", doc="court frame")
     base_yaw_rad: float = param(-3.1416, 3.1416, unit="rad")
+    fall_pelvis_height_m: float = param(0.1, 1.0, unit="m",
+                                        doc="pelvis below this = a fall (referee, terminations)")
 
     def validate(self) -> None:
         if self.base_xy_m[0] >= 0.0:
@@ -204,7 +204,6 @@ class VerificationConfig:
     jump_foot_free_xy_m: float = param(0.0, 0.5, unit="m", doc="feet slide while jumping")
     num_serves: int = param(1, 1000000)
     flight_dt_s: float = param(1e-4, 0.01, unit="s", doc="flight sampling step")
-    hit_window_half_ticks: int = param(0, 20, doc="hit window [t*-n, t*+n] control ticks")
     mocap_latency_s: float = param(0.0, 0.5, unit="s", doc="capture to estimator input")
     sensitivity_target_scales: tuple[float, ...] = param(0.05, 10.0)
 
@@ -220,6 +219,14 @@ class VerificationConfig:
 
 
 @dataclass(frozen=True)
+class SkillConfig:
+    """The Stage 1 skill's interface shared by training and the runtime's checks."""
+
+    hit_window_half_ticks: int = param(0, 20, doc="hit window [t*-n, t*+n] policy ticks: the "
+                                                  "target reward's and the verification's")
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -230,6 +237,7 @@ class HbConfig:
     serve: ServeConfig = param()
     mocap: MocapConfig = param()
     robot: RobotPlacement = param()
+    skill: SkillConfig = param()
     striker: StrikerConfig = param()
     rally: RallyConfig = param()
     verification: VerificationConfig = param()

@@ -145,7 +145,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
                                                           layout.quat_wxyz, layout.p_WB)),
                     "mocap_estimator")  # fmt: skip
     referee = add(RallyReferee(plant, robot, config.court, config.shuttle.contact_radius_m,
-                               period_s=config.rally.referee_period_s), "rally_referee")
+                               period_s=config.rally.referee_period_s,
+                               pelvis_min_height_m=config.robot.fall_pelvis_height_m),
+                  "rally_referee")  # fmt: skip
     _connect_estimator(builder, plant, robot, estimator)
     _connect_referee(builder, plant, robot, serve_machine, impact, estimator, referee)
 

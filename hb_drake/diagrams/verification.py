@@ -117,7 +117,7 @@ def run_verification(config, out_dir: Path, *, use_cache: bool = True, progress:
     timings["contact_windows_s"] = time.perf_counter() - t2
     plots.contact_window_histograms(analysis, out_dir / "contact_windows.png",
                                     config.sim.policy_period_s,
-                                    vcfg.hit_window_half_ticks)  # fmt: skip
+                                    config.skill.hit_window_half_ticks)  # fmt: skip
     if rows:
         plots.sensitivity_plot(rows, out_dir / "sensitivity.png")
     analysis["sensitivity"] = rows

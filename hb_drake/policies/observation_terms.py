@@ -39,13 +39,16 @@ PLANNER_OBS_DIM = 6 * PLANNER_HISTORY_LENGTH + 5
 _XYZ = ("x", "y", "z")
 
 
-def group_elements(group: str, latent_dim: int = 8) -> tuple[str, ...]:
-    """The element names of ``group`` (raises KeyError for an unknown group)."""
+def group_elements(group: str, latent_dim: int | None = None) -> tuple[str, ...]:
+    """The element names of ``group`` (raises KeyError for an unknown group). ``latent_dim``:
+    the size of the skill latent z (a checkpoint's ``latent_dim``), needed for group "z"."""
+    if group == "z" and latent_dim is None:
+        raise ValueError("observation group 'z' needs latent_dim (the skill latent's size)")
     table = {
         "base_pos_C": _XYZ, "base_heading_C": ("cos", "sin"), "base_lin_vel_B": _XYZ,
         "base_ang_vel_B": _XYZ, "projected_gravity_B": _XYZ, "joint_pos": JOINT_NAMES,
         "joint_pos_rel": JOINT_NAMES, "joint_vel": JOINT_NAMES, "last_action": JOINT_NAMES,
-        "z": tuple(str(i) for i in range(latent_dim)),
+        "z": tuple(str(i) for i in range(latent_dim or 0)),
         "planner_obs": tuple(str(i) for i in range(PLANNER_OBS_DIM)),
     }  # fmt: skip
     if group not in table:
@@ -57,7 +60,7 @@ ROBOT_STATE_GROUPS = ("base_pos_C", "base_heading_C", "base_lin_vel_B", "base_an
                       "projected_gravity_B", "joint_pos", "joint_pos_rel", "joint_vel")  # fmt: skip
 
 
-def obs_names(groups: Sequence[str], latent_dim: int = 8) -> list[str]:
+def obs_names(groups: Sequence[str], latent_dim: int | None = None) -> list[str]:
     """The flat list of names for ``groups`` in order, e.g. ``["z/0", ..., "joint_vel/..."]``."""
     return [f"{g}/{e}" for g in groups for e in group_elements(g, latent_dim)]
 
@@ -121,7 +124,7 @@ class ObservationAssembler:
     groups it needs and gathers with one precomputed index array.
     """
 
-    def __init__(self, names: Sequence[str], latent_dim: int = 8):
+    def __init__(self, names: Sequence[str], latent_dim: int | None = None):
         self.names = tuple(names)
         unknown, groups, picks = [], [], []
         for name in self.names:

@@ -23,14 +23,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.policies.checkpoint import PolicyCheckpoint
 from hb_drake.policies.observation_terms import ROBOT_STATE_GROUPS, ObservationAssembler
-from hb_drake.systems.policy_io import LATENT_DIM, RobotTerms, load_for_runtime
+from hb_drake.systems.policy_io import RobotTerms, load_for_runtime
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 LOW_LEVEL_GROUPS = ("z", "last_action", *ROBOT_STATE_GROUPS)
-# Discrete state layout: last raw action, joint targets q_d, the z used.
+# Discrete state layout: last raw action, joint targets q_d, the z used (the checkpoint's size).
 _A = slice(0, NUM_JOINTS)
 _Q = slice(NUM_JOINTS, 2 * NUM_JOINTS)
-_Z = slice(2 * NUM_JOINTS, 2 * NUM_JOINTS + LATENT_DIM)
 
 
 class LowLevelPolicy(LeafSystem):
@@ -48,12 +47,14 @@ class LowLevelPolicy(LeafSystem):
                                            allowed_groups=LOW_LEVEL_GROUPS,
                                            output_dim=NUM_JOINTS)  # fmt: skip
         self._layout = RobotStateLayout.from_plant(plant, handles)
-        self._asm = ObservationAssembler(self.checkpoint.obs_names, LATENT_DIM)
+        nz = self.checkpoint.latent_dim
+        self._z = slice(2 * NUM_JOINTS, 2 * NUM_JOINTS + nz)
+        self._asm = ObservationAssembler(self.checkpoint.obs_names, nz)
         self._terms = RobotTerms(self._layout, self._asm.groups)
-        self.z_input = self.DeclareVectorInputPort("z", LATENT_DIM)
+        self.z_input = self.DeclareVectorInputPort("z", nz)
         self.robot_state_input = self.DeclareVectorInputPort(
             "robot_state", self._layout.state_size)
-        x0 = np.zeros(2 * NUM_JOINTS + LATENT_DIM)
+        x0 = np.zeros(2 * NUM_JOINTS + nz)
         x0[_Q] = self.checkpoint.command(np.zeros(NUM_JOINTS))
         self._state = self.DeclareDiscreteState(x0)
         self.DeclarePeriodicDiscreteUpdateEvent(sim_cfg.policy_period_s, 0.0, self._tick)
@@ -65,8 +66,9 @@ class LowLevelPolicy(LeafSystem):
             lambda ctx, out: out.SetFromVector(ctx.get_discrete_state(self._state).value()[_Q]),
             prerequisites_of_calc={self.discrete_state_ticket(self._state)})
         self.latent_output = self.DeclareVectorOutputPort(
-            "latent", LATENT_DIM,
-            lambda ctx, out: out.SetFromVector(ctx.get_discrete_state(self._state).value()[_Z]),
+            "latent", nz,
+            lambda ctx, out: out.SetFromVector(
+                ctx.get_discrete_state(self._state).value()[self._z]),
             prerequisites_of_calc={self.discrete_state_ticket(self._state)})
 
     def observation(self, context) -> np.ndarray:
@@ -79,8 +81,8 @@ class LowLevelPolicy(LeafSystem):
     def _tick(self, context, discrete_state) -> None:
         z = self.z_input.Eval(context)
         a, q_d = self.checkpoint.act(self.observation(context))
-        x = np.empty(2 * NUM_JOINTS + LATENT_DIM)
-        x[_A], x[_Q], x[_Z] = a, q_d, z
+        x = np.empty(self._z.stop)
+        x[_A], x[_Q], x[self._z] = a, q_d, z
         discrete_state.set_value(self._state, x)
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:

@@ -99,7 +99,7 @@ class MocapEstimator(LeafSystem):
         shuttle_estimate (7): p_C (3, m), v_C (3, m/s), valid; flown by the model from the last
             frame to the context time, so it is current at any evaluation time.
         predicted_crossing (5): t_s (absolute simulation time, s), p_C (3, m), valid: the first
-            crossing of the plane x = x_base + ``mocap.crossing_plane_offset_m`` moving toward
+            crossing of the hit plane x = x_base + ``serve.target_plane_offset_m`` moving toward
             -x, above the floor, within ``mocap.prediction_horizon_s``.
         estimator_status (7): ``EstimatorStatusView`` (coasting flag, missing frames, ...).
 
@@ -149,7 +149,7 @@ class MocapEstimator(LeafSystem):
         self._p_drop = float(m.dropout_probability)
         self._window = int(m.fit_window_samples)
         self._fit_every = int(m.fit_every_frames)
-        self._plane_offset_m = float(m.crossing_plane_offset_m)
+        self._plane_offset_m = float(config.serve.target_plane_offset_m)  # the hit plane
         self._horizon_s = float(m.prediction_horizon_s)
         lo, hi = config.shuttle.drag_k_range_per_m
         self._k_prior = 0.5 * (lo + hi)

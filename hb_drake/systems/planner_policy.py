@@ -24,7 +24,7 @@ from hb_drake.policies.checkpoint import PolicyCheckpoint
 from hb_drake.policies.observation_terms import (
     PLANNER_OBS_DIM, ROBOT_STATE_GROUPS, ObservationAssembler,
 )  # fmt: skip
-from hb_drake.systems.policy_io import LATENT_DIM, RobotTerms, load_for_runtime
+from hb_drake.systems.policy_io import RobotTerms, load_for_runtime
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 PLANNER_GROUPS = ("planner_obs", *ROBOT_STATE_GROUPS)
@@ -43,15 +43,17 @@ class PlannerPolicy(LeafSystem):
         super().__init__()
         self.checkpoint = load_for_runtime(checkpoint, kind="planner", sim_cfg=sim_cfg,
                                            allowed_groups=PLANNER_GROUPS,
-                                           output_dim=LATENT_DIM)  # fmt: skip
+                                           output_dim=None)  # fmt: skip
+        # A planner's output is its z (the checkpoint refuses output_dim != latent_dim).
+        nz = self.checkpoint.latent_dim
         self._layout = RobotStateLayout.from_plant(plant, handles)
-        self._asm = ObservationAssembler(self.checkpoint.obs_names, LATENT_DIM)
+        self._asm = ObservationAssembler(self.checkpoint.obs_names, nz)
         self._terms = RobotTerms(self._layout, self._asm.groups)
         self.planner_observation_input = self.DeclareVectorInputPort(
             "planner_observation", PLANNER_OBS_DIM)
         self.robot_state_input = self.DeclareVectorInputPort(
             "robot_state", self._layout.state_size)
-        self.z_output = self.DeclareVectorOutputPort("z", LATENT_DIM, self._calc_z)
+        self.z_output = self.DeclareVectorOutputPort("z", nz, self._calc_z)
 
     def observation(self, context) -> np.ndarray:
         """The network input (raw, before normalization) for the current inputs."""

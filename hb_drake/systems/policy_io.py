@@ -16,22 +16,22 @@ from hb_drake.policies.observation_terms import (
 )  # fmt: skip
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
-LATENT_DIM = 8
-
 
 def load_for_runtime(checkpoint: PolicyCheckpoint | str, *, kind: str, sim_cfg,
                      allowed_groups: Iterable[str],
-                     output_dim: int) -> PolicyCheckpoint:  # fmt: skip
+                     output_dim: int | None) -> PolicyCheckpoint:  # fmt: skip
     """Load (or take) a checkpoint and refuse it unless it fits this runtime.
 
     Checked: kind, format version, joint order (JOINT_NAMES), policy and physics rates (the
-    config's), latent dim (8), output dim, and that every observation name is one this system
-    can compute (``allowed_groups``).
+    config's), output dim (when given), and that every observation name is one this system
+    can compute (``allowed_groups``). The skill latent's size is the checkpoint's own
+    (``latent_dim``, written by training from its ``networks.latent_dim``); the systems size
+    their z ports by it.
     """
     expected = ExpectedCheckpoint(kind=kind, joint_names=JOINT_NAMES,
                                   policy_rate_hz=sim_cfg.policy_rate_hz,
                                   physics_rate_hz=sim_cfg.physics_rate_hz,
-                                  output_dim=output_dim, latent_dim=LATENT_DIM)  # fmt: skip
+                                  output_dim=output_dim)  # fmt: skip
     if isinstance(checkpoint, PolicyCheckpoint):
         from hb_drake.policies.checkpoint import check_expected
 
@@ -48,7 +48,7 @@ def load_for_runtime(checkpoint: PolicyCheckpoint | str, *, kind: str, sim_cfg,
             f"observation layout: a {kind} policy here can read only groups {sorted(allowed)}; "
             f"the checkpoint asks for {bad[:6]}{' ...' if len(bad) > 6 else ''}"])  # fmt: skip
     try:
-        ObservationAssembler(ck.obs_names, LATENT_DIM)
+        ObservationAssembler(ck.obs_names, ck.latent_dim)
     except ValueError as e:
         raise CheckpointMismatch(ck.path or "<checkpoint>", [f"observation layout: {e}"]) from None
     return ck

@@ -201,14 +201,15 @@ class RallyReferee(LeafSystem):
     """
 
     def __init__(self, plant, handles, court, shuttle_radius_m: float, *,
-                 period_s: float = 1e-3, pelvis_min_height_m: float = 0.45,
+                 pelvis_min_height_m: float, period_s: float = 1e-3,
                  floor_contact_height_m: float = 0.05, landing_tolerance_m: float = 0.005,
                  max_serves: int = 2000):  # fmt: skip
         """Args:
             plant: the finalized MultibodyPlant; handles: ``G1PlantHandles``.
             court: ``CourtGeometry``; shuttle_radius_m: the shuttle's contact radius (m).
+            pelvis_min_height_m: pelvis origin below this is a fall (standing: ~0.78 m);
+                ``config.robot.fall_pelvis_height_m``.
             period_s: judging period (s).
-            pelvis_min_height_m: pelvis origin below this is a fall (standing: ~0.78 m).
             floor_contact_height_m: contacts with the world below this height are the floor's.
             landing_tolerance_m: landed when z <= shuttle radius + this.
             max_serves: capacity of the outcome table (more raises a clear error).

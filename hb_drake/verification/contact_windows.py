@@ -223,7 +223,7 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                 if not rec["solved"]:
                     continue
                 wins = crossing_windows(t, vals[j])
-                w = window_report(t, vals[j], period, vcfg.hit_window_half_ticks, wins)
+                w = window_report(t, vals[j], period, config.skill.hit_window_half_ticks, wins)
                 d = dataclasses.asdict(w)
                 d["latency_margin_s"] = (w.t_star_s - lat["total_s"]) if w.ticks else np.nan
                 d["feasible"] = bool(w.hit_window_fits and d["latency_margin_s"] > 0.0)
@@ -231,7 +231,7 @@ def analyse_serves(config, rmap, records, modes=("standing", "jump")) -> dict:
                 # hit window centred on the tick nearest the crossing time inside one window.
                 T = valid[j].flight_time_s
                 jt = int(round(T / period))
-                n_half = vcfg.hit_window_half_ticks
+                n_half = config.skill.hit_window_half_ticks
                 d["at_crossing_reachable"] = bool(
                     ind(court_to_B(valid[j].target_p_C_m, config.robot.base_xy_m,
                                    config.robot.base_yaw_rad))[0] >= 0.5)  # fmt: skip

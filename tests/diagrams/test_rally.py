@@ -96,9 +96,10 @@ def test_crash_mid_rally_keeps_completed_serves(tmp_path):
     assert s["serves_launched"] == 2 and s["serves_planned"] == 4
 
 
-def _checkpoint_dir(path, rate=50.0, with_planner=True):
+def _checkpoint_dir(path, rate=50.0, with_planner=True, nz=8):
     rng = np.random.default_rng(0)
-    names = obs_names(("z", "joint_pos_rel", "joint_vel", "projected_gravity_B", "last_action"))
+    names = obs_names(("z", "joint_pos_rel", "joint_vel", "projected_gravity_B", "last_action"),
+                      nz)  # fmt: skip
     from hb_drake.models.robot_table import robot_table
 
     def net(n_in, n_out):
@@ -110,13 +111,13 @@ def _checkpoint_dir(path, rate=50.0, with_planner=True):
                                "2.bias": np.zeros(n_out)}}  # fmt: skip
 
     common = dict(joint_names=JOINT_NAMES, policy_rate_hz=rate, physics_rate_hz=1000.0,
-                  latent_dim=8)  # fmt: skip
+                  latent_dim=nz)  # fmt: skip
     save_policy_checkpoint(path / "low_level.npz", kind="low_level", network=net(len(names), 29),
                            obs_names=names, obs_mean=0.0, obs_std=1.0, action_scale=0.05,
                            action_offset=robot_table().home_q_rad(), **common)  # fmt: skip
     if with_planner:
         pn = obs_names(("planner_obs", "base_heading_C"))
-        save_policy_checkpoint(path / "planner.npz", kind="planner", network=net(len(pn), 8),
+        save_policy_checkpoint(path / "planner.npz", kind="planner", network=net(len(pn), nz),
                                obs_names=pn, obs_mean=0.0, obs_std=1.0, action_scale=1.0,
                                action_offset=0.0, **common)  # fmt: skip
     return path

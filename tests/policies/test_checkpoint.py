@@ -158,7 +158,7 @@ def test_failed_write_keeps_old_file(tmp_path, monkeypatch):
 
 def test_assembler_orders_by_name_and_refuses_unknown():
     names = ["joint_vel/left_knee_joint", "z/2", "projected_gravity_B/z"]
-    asm = ObservationAssembler(names)
+    asm = ObservationAssembler(names, 8)
     jv = np.arange(29.0)
     out = asm.assemble({"joint_vel": jv, "z": np.array([0, 1, 2, 3, 4, 5, 6, 7.0]),
                         "projected_gravity_B": np.array([0.1, 0.2, -0.9])})  # fmt: skip

@@ -82,7 +82,7 @@ def test_error_statistics_against_known_noise(cfg, serve_index):
     assert sigma == pytest.approx(0.001)
     record = sample_serve(serve_rng(11, serve_index), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     truth = Truth(record)
-    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    x_plane = BASE_C_M[0] + cfg.serve.target_plane_offset_m
     t_cross, p_cross = truth.crossing(x_plane)
     est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=100 + serve_index)
     rows = _run(est, truth, t_cross)
@@ -373,7 +373,7 @@ def test_fit_every_n_frames_refits_on_every_nth_measured_frame_only(cfg):
     are within 1 cm of the truth."""
     record = sample_serve(serve_rng(11, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     truth = Truth(record)
-    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    x_plane = BASE_C_M[0] + cfg.serve.target_plane_offset_m
     t_cross, p_cross = truth.crossing(x_plane)
     results = {}
     for n in (1, 3):

@@ -54,7 +54,8 @@ def world():
 def _referee(world):
     plant, handles, _, _ = world
     cfg = load_config()
-    return RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m, period_s=PERIOD_S)
+    return RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m, period_s=PERIOD_S,
+                        pelvis_min_height_m=cfg.robot.fall_pelvis_height_m)  # fmt: skip
 
 
 class Game:

@@ -32,7 +32,9 @@ def test_wired_diagram_serves_flies_and_tracks():
                                  config=cfg).impact  # fmt: skip
     # Default plant_time_step_s: the config's physics step, which is this plant's.
     est = builder.AddSystem(MocapEstimator(cfg, handles.shuttle.index(), handles.pelvis.index()))
-    ref = builder.AddSystem(RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m))
+    ref = builder.AddSystem(RallyReferee(
+        plant, handles, cfg.court, cfg.shuttle.contact_radius_m,
+        pelvis_min_height_m=cfg.robot.fall_pelvis_height_m))  # fmt: skip
     poses = plant.get_body_poses_output_port()
     builder.Connect(poses, ref.GetInputPort("body_poses"))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),

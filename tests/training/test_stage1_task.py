@@ -14,6 +14,7 @@ from hb_drake.models import robot_table
 from hb_drake.policies.observation_terms import obs_names
 from training.augmentation import POSITION_HALF_RANGE_M
 from training.config import load_stage1_config
+from training.env import load_env_config
 from training.tasks.stage1 import (
     CONTEXT_GROUPS,
     action_offset_rad,
@@ -38,7 +39,7 @@ def env(cfg):
     from training.env.mj_model import EnvModel
     from hb_drake.config import load_config
 
-    em = EnvModel(load_config(), cfg.task.tracked_bodies,
+    em = EnvModel(load_config(), load_env_config().tracked_bodies,
                   ("left_ankle_roll_link", "right_ankle_roll_link"))  # fmt: skip
     clip = swing_clip(em, num_frames=100, hit_frames=HITS, hit_face=("+z", "-z"))
     e = make_stage1_env(cfg, num_envs=3, seed=0, threads=1, clips=[clip])
@@ -127,7 +128,7 @@ def test_seeded_random_start_phases(cfg):
     from training.env.mj_model import EnvModel
 
     c = load_stage1_config(overrides={"task": {"random_start_phase": True}})
-    em = EnvModel(load_config(), c.task.tracked_bodies,
+    em = EnvModel(load_config(), load_env_config().tracked_bodies,
                   ("left_ankle_roll_link", "right_ankle_roll_link"))  # fmt: skip
     clips = [swing_clip(em, name="a"), swing_clip(em, num_frames=80, name="b")]
     starts = []

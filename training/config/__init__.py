@@ -4,20 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hb_drake.config import TRAINING_SECTION
 from hb_drake.config.loader import load_dataclass
 
 STAGE1_DEFAULT_PATH = Path(__file__).with_name("stage1.yaml")
 
 
 def load_stage1_config(path: str | Path | None = None, overrides: dict | None = None):
-    """``stage1.yaml`` merged with an optional user file and overrides -> ``Stage1Config``.
+    """``stage1.yaml`` merged with the ``training.stage1`` section of an optional user file (the
+    same file every command's ``--config`` takes) and overrides -> ``Stage1Config``.
 
     Raises:
         hb_drake.config.ConfigError: naming the file, key and allowed range of a bad value.
     """
     from training.config.stage1_schema import Stage1Config
 
-    return load_dataclass(Stage1Config, STAGE1_DEFAULT_PATH, path, overrides)
+    return load_dataclass(Stage1Config, STAGE1_DEFAULT_PATH, path, overrides,
+                          section=(TRAINING_SECTION, "stage1"))  # fmt: skip
 
 
 __all__ = ["STAGE1_DEFAULT_PATH", "load_stage1_config"]

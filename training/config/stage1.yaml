@@ -1,18 +1,16 @@
 # Stage 1: skill encoder + low-level policy, trained jointly with rsl-rl-lib PPO.
-# A user file passed with --config is merged over this one (name only what you change).
+# A user --config file changes it in its ``training: {stage1: ...}`` section (name only what you
+# change). The episode length and the tracked bodies are the env's (training/env/env.yaml); the
+# fall height (robot.fall_pelvis_height_m) and the hit window (skill.hit_window_half_ticks) are
+# hb_drake/config/default.yaml's.
 seed: 1
 
 task:
   dataset_dir: ""            # "" = training/data/reference_strokes (the committed dataset)
   clips: []                  # clip names (file stems); empty = every clip in the dataset
-  episode_length_s: 10.0     # issue 6.1; an episode also ends (time-out) where its clip ends
   random_start_phase: true
   reference_lookahead_ticks: [1, 2, 5, 10, 25]   # upcoming reference frames the encoder sees
   anchor_body: pelvis
-  tracked_bodies: [pelvis, torso_link, left_hip_roll_link, right_hip_roll_link,
-                   left_knee_link, right_knee_link, left_ankle_roll_link, right_ankle_roll_link,
-                   left_shoulder_roll_link, right_shoulder_roll_link, left_elbow_link,
-                   right_elbow_link, left_wrist_yaw_link, right_wrist_yaw_link, racket]
   action_scale_factor: 0.25  # mjlab convention: scale_j = 0.25 * effort_j / kp_j ...
   action_scale_min_rad: 0.25 # ... but at least this: the 5 N m wrists would get 0.075 rad
   # Action 0 commands this pose. The strokes hold the racket with the right wrist flexed
@@ -27,13 +25,11 @@ task:
     joint_pos_rel: 0.01
     joint_vel: 0.5
   terminations:
-    min_pelvis_height_m: 0.35
     max_anchor_height_error_m: 0.25
     max_body_pos_error_m: 0.5
     max_tilt_rad: 1.0
 
 rewards:
-  hit_window_half_width_ticks: 2
   tracking:                  # sigma in the error's units (m^2, rad^2, (m/s)^2, (rad/s)^2)
     root_pos:     {weight: 0.5, sigma: 0.09}
     root_ori:     {weight: 0.5, sigma: 0.16}

@@ -81,14 +81,13 @@ class Rewards:
     tracking: TrackingRewards
     target: TargetRewards
     regularization: RegularizationRewards
-    hit_window_half_width_ticks: int = param(0, 50, doc="W = [t* - h, t* + h], policy ticks")
 
 
 @dataclass(frozen=True)
 class Terminations:
-    """Early termination: the robot fell or left the reference."""
+    """Early termination: the robot fell (``robot.fall_pelvis_height_m`` of the runtime config)
+    or left the reference."""
 
-    min_pelvis_height_m: float = param(0.0, 1.0, unit="m")
     max_anchor_height_error_m: float = param(0.01, 2.0, unit="m",
                                              doc="|z_pelvis - z_pelvis_ref|")
     max_body_pos_error_m: float = param(0.01, 5.0, unit="m",
@@ -114,12 +113,10 @@ class TaskConfig:
 
     dataset_dir: str = param(doc="clip directory; '' = the committed dataset")
     clips: tuple[str, ...] = param(doc="clip names to train on; empty = all clips")
-    episode_length_s: float = param(0.5, 60.0, unit="s")
     random_start_phase: bool = param(doc="start episodes at random clip frames")
     reference_lookahead_ticks: tuple[int, ...] = param(0, 200,
                                                        doc="future reference frames for z")
     anchor_body: str = param(doc="body the body terms are measured relative to")
-    tracked_bodies: tuple[str, ...] = param()
     action_scale_factor: float = param(0.01, 2.0,
                                        doc="action scale = factor * effort / kp (per joint)")
     action_scale_min_rad: float = param(0.0, 2.0, unit="rad",
@@ -133,8 +130,6 @@ class TaskConfig:
     obs_noise: ObservationNoise
 
     def validate(self) -> None:
-        if not self.tracked_bodies:
-            raise ValueError("tracked_bodies: at least one body")
         if not self.reference_lookahead_ticks:
             raise ValueError("reference_lookahead_ticks: at least one frame")
 

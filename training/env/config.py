@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from hb_drake.config import load_dataclass
+from hb_drake.config import TRAINING_SECTION, load_dataclass
 from hb_drake.config.fields import param
 
 DEFAULT_ENV_CONFIG_PATH = Path(__file__).with_name("env.yaml")
@@ -56,5 +56,7 @@ class EnvConfig:
 
 
 def load_env_config(path: str | Path | None = None, overrides: dict | None = None) -> EnvConfig:
-    """``env.yaml`` merged with an optional user file and overrides (ConfigError on bad input)."""
-    return load_dataclass(EnvConfig, DEFAULT_ENV_CONFIG_PATH, path, overrides)
+    """``env.yaml`` merged with the ``training.env`` section of an optional user file (the same
+    file every command's ``--config`` takes) and overrides (ConfigError on bad input)."""
+    return load_dataclass(EnvConfig, DEFAULT_ENV_CONFIG_PATH, path, overrides,
+                          section=(TRAINING_SECTION, "env"))  # fmt: skip

@@ -23,12 +23,13 @@ class StandTask:
         num_worlds: N.
         action_scale_rad: joint offset per unit action.
         obs_noise_std: std of the noise on the policy observation.
-        min_pelvis_height_m: terminate below this pelvis height.
+        min_pelvis_height_m: terminate below this pelvis height (default: the fall height,
+            the worlds' ``robot.fall_pelvis_height_m``).
         weights: reward weights (upright, height, posture, action_rate).
     """
 
     def __init__(self, num_worlds: int, action_scale_rad: float = 0.25,
-                 obs_noise_std: float = 0.01, min_pelvis_height_m: float = 0.5,
+                 obs_noise_std: float = 0.01, min_pelvis_height_m: float | None = None,
                  weights: dict[str, float] | None = None):  # fmt: skip
         self.num_actions = 29
         self.action_scale_rad = action_scale_rad
@@ -81,7 +82,9 @@ class StandTask:
 
     def terminations(self, w) -> tuple[np.ndarray, np.ndarray]:
         g = gravity_in_frame(w.root_quat_wxyz)
-        fallen = (w.root_pos_m[:, 2] < self.min_pelvis_height_m) | (g[:, 2] > -0.5)
+        z_min = (w.cfg.robot.fall_pelvis_height_m if self.min_pelvis_height_m is None
+                 else self.min_pelvis_height_m)  # fmt: skip
+        fallen = (w.root_pos_m[:, 2] < z_min) | (g[:, 2] > -0.5)
         return fallen, np.zeros(w.num_worlds, dtype=bool)
 
     def reset(self, w, ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:

@@ -106,18 +106,16 @@ class Stage1Task:
 
     Args:
         cfg: the Stage 1 configuration.
-        worlds: the batched worlds (their env config must track ``cfg.task.tracked_bodies`` in
-            that order: :func:`training.tasks.stage1_env.make_stage1_env` builds them so).
+        worlds: the batched worlds; the task tracks their sensed bodies (the env config's
+            ``tracked_bodies``), ends episodes at its ``episode_length_s`` and takes the fall
+            height (``robot.fall_pelvis_height_m``) and the hit window
+            (``skill.hit_window_half_ticks``) from their runtime config.
         clips: the reference clips (``select_clips(cfg)`` when None).
     """
 
     def __init__(self, cfg: Stage1Config, worlds, clips: list[MotionClip] | None = None):
         self.cfg = cfg
         tcfg = cfg.task
-        if tuple(worlds.body_names) != tuple(tcfg.tracked_bodies):
-            raise ValueError(f"the worlds track {worlds.body_names}, the task needs "
-                             f"{tcfg.tracked_bodies} (build them with "
-                             f"training.tasks.stage1_env.make_stage1_env)")  # fmt: skip
         self.num_worlds = n = worlds.num_worlds
         self.num_actions = len(JOINT_NAMES)
         self.policy_rate_hz = 1.0 / worlds.policy_dt_s
@@ -125,7 +123,10 @@ class Stage1Task:
         clips = clips if clips is not None else select_clips(cfg)
         self.ref: ReferenceMotions = build_reference(worlds.env_model, clips,
                                                      self.policy_rate_hz)  # fmt: skip
-        self.body_names = tuple(tcfg.tracked_bodies)
+        self.body_names = tuple(worlds.body_names)
+        if tcfg.anchor_body not in self.body_names:
+            raise ValueError(f"task.anchor_body {tcfg.anchor_body!r} is not a tracked body "
+                             f"({self.body_names})")  # fmt: skip
         self.anchor = self.body_names.index(tcfg.anchor_body)
         self.racket = self.ref.racket_index
         pairs = cfg.rewards.regularization.pairs()
@@ -144,7 +145,8 @@ class Stage1Task:
         # Action 0 <-> this pose; exported as the checkpoint's action_offset.
         self.action_offset = action_offset_rad(tcfg.action_offset_pose, clips)
         self.lookahead = np.asarray(tcfg.reference_lookahead_ticks, dtype=int)
-        self.half_width = cfg.rewards.hit_window_half_width_ticks
+        self.half_width = worlds.cfg.skill.hit_window_half_ticks
+        self.fall_height_m = worlds.cfg.robot.fall_pelvis_height_m
         rw = cfg.rewards
         self.track_weights = {k: getattr(rw.tracking, k).weight for k in TRACKING_TERMS}
         self.track_sigmas = {k: getattr(rw.tracking, k).sigma for k in TRACKING_TERMS}
@@ -288,7 +290,7 @@ class Stage1Task:
         term = self.cfg.task.terminations
         a = self.anchor
         z = w.body_pos_m[:, a, 2]
-        fell = z < term.min_pelvis_height_m
+        fell = z < self.fall_height_m
         height_off = np.abs(z - ref.body_pos[c, f, a, 2]) > term.max_anchor_height_error_m
         up = quat_rotate(w.body_quat_wxyz[:, a], np.tile([0.0, 0.0, 1.0], (self.num_worlds, 1)))
         up_ref = quat_rotate(ref.body_quat[c, f, a], np.tile([0.0, 0.0, 1.0],

@@ -12,13 +12,9 @@ from training.tasks.stage1 import Stage1Task
 
 
 def stage1_env_config(cfg: Stage1Config, env_config_path=None):
-    """``env.yaml`` (or ``env_config_path``) with what Stage 1 needs: its tracked bodies, its
-    episode length and no serves (Stage 1 hits virtual targets; the shuttle stays parked)."""
-    return load_env_config(env_config_path, overrides={
-        "tracked_bodies": list(cfg.task.tracked_bodies),
-        "episode_length_s": cfg.task.episode_length_s,
-        "serves_enabled": False,
-    })  # fmt: skip
+    """``env.yaml`` (merged with ``env_config_path``'s ``training.env`` section) with no serves:
+    Stage 1 hits virtual targets; the shuttle stays parked."""
+    return load_env_config(env_config_path, overrides={"serves_enabled": False})
 
 
 def make_stage1_env(cfg: Stage1Config, *, num_envs: int, seed: int, device: str = "cpu",
