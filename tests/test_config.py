@@ -73,3 +73,31 @@ def test_configs_are_frozen():
     cfg = load_config()
     with pytest.raises(AttributeError):
         cfg.sim.physics_rate_hz = 10.0  # type: ignore[misc]
+
+
+def test_one_user_file_configures_runtime_env_and_stage1(tmp_path):
+    """The runtime reads the top level, training its ``training.env`` / ``training.stage1``
+    sections; each loader leaves the others' keys alone."""
+    from training.config import load_stage1_config
+    from training.env import load_env_config
+
+    p = _write(tmp_path, "robot:\n  fall_pelvis_height_m: 0.4\n"
+                         "training:\n  env:\n    episode_length_s: 4.0\n"
+                         "  stage1:\n    ppo:\n      gamma: 0.9\n")  # fmt: skip
+    assert load_config(p).robot.fall_pelvis_height_m == 0.4
+    assert load_env_config(p).episode_length_s == 4.0
+    assert load_stage1_config(p).ppo.gamma == 0.9
+    assert load_env_config().episode_length_s == 10.0 and load_stage1_config().ppo.gamma == 0.99
+    with pytest.raises(ConfigError, match="episode_length_s"):
+        load_env_config(_write(tmp_path, "training:\n  env:\n    episode_length_s: -1.0\n"))
+    with pytest.raises(ConfigError, match="training.env must be a mapping"):
+        load_env_config(_write(tmp_path, "training:\n  env: 3\n"))
+
+
+def test_removed_duplicates_are_refused_by_name(tmp_path):
+    """Quantities defined once: the old second copies are unknown keys now."""
+    for text, key in (("mocap:\n  crossing_plane_offset_m: 0.35\n", "crossing_plane_offset_m"),
+                      ("mocap:\n  history_length: 5\n", "history_length"),
+                      ("verification:\n  hit_window_half_ticks: 2\n", "hit_window_half_ticks")):
+        with pytest.raises(ConfigError, match=f"unknown key\\(s\\) \\['{key}'\\]"):
+            load_config(_write(tmp_path, text))

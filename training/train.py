@@ -38,7 +38,7 @@ import torch
 import yaml
 
 from hb_drake.atomic_file import atomic_write
-from hb_drake.config import ConfigError
+from hb_drake.config import ConfigError, load_config
 from hb_drake.models import JOINT_NAMES
 from rsl_rl.runners import OnPolicyRunner
 from training.config import load_stage1_config
@@ -229,9 +229,11 @@ def _track_sum(row: dict) -> float:
 
 
 def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: str,
-                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None
-                 ) -> Stage1Runner:  # fmt: skip
-    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints)."""
+                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None,
+                 model_cfg=None, config_path=None) -> Stage1Runner:  # fmt: skip
+    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints). ``model_cfg``:
+    the runtime ``HbConfig`` (default.yaml when None); ``config_path``: the user file whose
+    ``training.env`` section configures the env."""
     from training.tasks.stage1_env import make_stage1_env
 
     seed = cfg.seed if seed is None else seed
@@ -242,7 +244,8 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
         # took 0.25 ms with 1 thread vs 3-7 ms with 2 threads next to busy rollout threads).
         torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=num_envs, seed=seed, device=device, backend=backend,
-                          threads=threads, clips=clips)  # fmt: skip
+                          threads=threads, clips=clips, model_cfg=model_cfg,
+                          env_config_path=config_path)  # fmt: skip
     task = env.task
     names = task.observation_names()
     layout = make_layout(actor_obs_names=names["skill"] + names["policy"],
@@ -266,7 +269,10 @@ def _parse(argv):
                                 description="Train the badminton G1's policies with PPO.")
     p.add_argument("--stage", type=int, required=True, choices=(1, 2, 3),
                    help="1: skill encoder + low-level policy (2, 3: not built yet)")
-    p.add_argument("--config", default=None, help="YAML merged over training/config/stage1.yaml")
+    p.add_argument("--config", default=None,
+                   help="YAML merged over the defaults: its top level over hb_drake's "
+                        "default.yaml, its training.env / training.stage1 sections over "
+                        "env.yaml / stage1.yaml")
     p.add_argument("--num-envs", type=int, default=None, help="parallel worlds (config default)")
     p.add_argument("--iterations", type=int, default=None,
                    help="total PPO iterations of the run (a resumed run continues up to it)")
@@ -298,6 +304,7 @@ def main(argv: list[str] | None = None) -> int:
         overrides["seed"] = args.seed
     try:
         cfg = load_stage1_config(args.config, overrides)
+        model_cfg = load_config(args.config)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -325,7 +332,8 @@ def main(argv: list[str] | None = None) -> int:
         # A resumed run draws fresh episodes (the env state is not in the checkpoint).
         seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1)
     runner = build_runner(cfg, out=out, num_envs=cfg.training.num_envs, device=device,
-                          backend=backend, threads=cfg.training.env_threads, seed=seed)
+                          backend=backend, threads=cfg.training.env_threads, seed=seed,
+                          model_cfg=model_cfg, config_path=args.config)  # fmt: skip
     if args.resume and existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)

@@ -23,20 +23,22 @@ from training.train import checkpoints, main
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = """
-task:
-  clips: [forehand_clear]
-networks:
-  encoder_hidden_dims: [16, 16]
-  policy_hidden_dims: [16, 16]
-  critic_hidden_dims: [16, 16]
-ppo:
-  num_steps_per_env: 4
-  num_learning_epochs: 1
-  num_mini_batches: 1
 training:
-  num_envs: 2
-  save_interval: 1
-  env_threads: 1
+  stage1:
+    task:
+      clips: [forehand_clear]
+    networks:
+      encoder_hidden_dims: [16, 16]
+      policy_hidden_dims: [16, 16]
+      critic_hidden_dims: [16, 16]
+    ppo:
+      num_steps_per_env: 4
+      num_learning_epochs: 1
+      num_mini_batches: 1
+    training:
+      num_envs: 2
+      save_interval: 1
+      env_threads: 1
 """
 
 
@@ -60,9 +62,14 @@ def test_unbuilt_stages_refused(stage, capsys):
 
 def test_bad_config_and_existing_run_refused(tmp_path, tiny, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("ppo:\n  gamma: 2.0\n")
+    bad.write_text("training:\n  stage1:\n    ppo:\n      gamma: 2.0\n")
     assert main(["--stage", "1", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
     assert "gamma" in capsys.readouterr().err
+    # Stage 1 keys at the top level are the runtime config's, which refuses them by name.
+    flat = tmp_path / "flat.yaml"
+    flat.write_text("ppo:\n  gamma: 0.9\n")
+    assert main(["--stage", "1", "--config", str(flat), "--out", str(tmp_path / "r")]) == 2
+    assert "unknown key(s) ['ppo']" in capsys.readouterr().err
     out = tmp_path / "run"
     assert main(["--stage", "1", "--config", str(tiny), "--iterations", "1", "--out",
                  str(out)]) == 0  # fmt: skip
