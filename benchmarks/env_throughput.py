@@ -1,10 +1,10 @@
-"""Training-env throughput (issue 6.7): BatchedWorlds / TaskVecEnv on CPU vs the raw rate of
+"""Training-env throughput: BatchedWorlds / TaskVecEnv on CPU vs the raw rate of
 ``mujoco.rollout`` on the same model with the same substeps (the machine's physical limit) and
 vs a naive Python loop of ``mj_step`` per world.
 
 Figures: policy steps x worlds per second and physics steps per second. The raw rollout steps
 the project's MJCF as loaded (robot + MuJoCo shuttle body, no sensors), ``decimation``
-substeps per call, with zero control as the issue specifies, and a second raw row with the
+substeps per call, with zero control (the machine's limit), and a second raw row with the
 home-posture targets the env runs with (zero control lets the robot collapse, which changes the
 contact load). The variants are timed call by call in one interleaved loop, so load from other
 processes on the shared machine falls on all of them alike; rates and ratios are medians over the rounds (a load burst spoils a round, not the figure).

@@ -1,4 +1,4 @@
-"""Sim-to-sim parity figures (issue 7.3): the same initial state and joint targets in Drake and
+"""Sim-to-sim parity figures: the same initial state and joint targets in Drake and
 MuJoCo; each figure is measured in this run (``rigs.parity.scenarios``)."""
 
 from __future__ import annotations

@@ -7,7 +7,8 @@ rest is the task's NumPy work and the VecEnv), the PPO update time per iteration
 configured networks at a 64-world batch, and the time a full ``stage1.yaml`` run
 (``training.num_envs`` x ``ppo.num_steps_per_env`` x ``training.iterations`` samples) needs at
 the measured CPU sample rate. The GPU figure is a projection from mjlab's reported G1 tracking
-rate (about 125K policy steps/s on one RTX 5090; FACTS.md), not a measurement.
+rate (about 125K policy steps/s on one RTX 5090 at 4,096 envs, mjlab's published G1
+motion-tracking figure), not a measurement.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from benchmarks.registry import Figure, benchmark
 
 NUM_WORLDS = 64
 STEPS = 30
-MJLAB_GPU_POLICY_STEPS_PER_S = 1.25e5  # FACTS.md: mjlab G1 tracking, one RTX 5090
+MJLAB_GPU_POLICY_STEPS_PER_S = 1.25e5  # mjlab's published G1 motion tracking, one RTX 5090
 
 
 def _rate_and_physics_share(env, steps: int) -> tuple[float, float]:
@@ -88,5 +89,5 @@ def stage1_training() -> list[Figure]:
         Figure("full run on this CPU", samples / cpu_rate / 86400.0, "days"),
         Figure("full run at mjlab's GPU rate (projection)",
                samples / MJLAB_GPU_POLICY_STEPS_PER_S / 3600.0, "hours",
-               "125K policy steps/s, one RTX 5090 (FACTS.md)"),
+               "125K policy steps/s, one RTX 5090 (mjlab)"),
     ]  # fmt: skip

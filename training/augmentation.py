@@ -1,4 +1,4 @@
-"""Task-randomized hit targets (issue 6.3): where, how fast and in which direction to hit.
+"""Task-randomized hit targets: where, how fast and in which direction to hit.
 
 A hit target is drawn around the reference stroke's racket position at its hit frame t*:
 
@@ -69,7 +69,7 @@ class HitTargets:
         return self.velocity_C_mps / self.speed_mps[:, None]
 
 
-# The name used in the team interfaces (one class holds the whole batch).
+# The singular name for the same class (one instance holds the whole batch).
 HitTarget = HitTargets
 
 

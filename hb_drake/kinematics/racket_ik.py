@@ -4,7 +4,7 @@ with the face pointing there, without moving its feet (or while jumping)?"
 One function, :func:`solve_racket_pose`, built on Drake's ``InverseKinematics`` (a nonlinear
 program solved with SNOPT, which the pip wheel ships; IPOPT as a fallback). The same plant the
 runtime uses (``hb_drake.models.drake_plant.add_g1_racket``) is passed in, so reachability,
-keyframes (helper D) and hit postures (helper F) all see one kinematic model.
+the reference strokes' keyframes and the striker's hit postures all see one kinematic model.
 
 Constraints (all in the world frame W of ``plant``):
   * racket centre: the origin of body ``racket``'s frame R (the string-bed centre) within

@@ -1,4 +1,4 @@
-"""The parity scenarios of issue 7.3, each run in Drake and MuJoCo from the same initial state
+"""The parity scenarios, each run in Drake and MuJoCo from the same initial state
 with the same joint-target sequence; each returns its measured figures.
 
 Gains: every scenario runs the robot under the striker's stance gains (``config.striker``, via

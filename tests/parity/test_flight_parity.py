@@ -8,7 +8,7 @@ import pytest
 from hb_drake.config import load_config
 from rigs.parity.scenarios import free_flight
 
-ISSUE_BOUND_M = 0.005  # issue 7.3: trajectories within 5 mm of each other
+PARITY_BOUND_M = 0.005  # the engines' trajectories within 5 mm of each other
 # Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.
 # Their gap is the Euler step's O(dt) error, growing with speed: measured 1.2 / 2.5 / 4.5 cm
 # after 1.5 s at 8 / 18 / 30 m/s (2026-12-14). It is what an analytic (RK4) flight, e.g. the
@@ -21,6 +21,6 @@ EULER_VS_RK4_BOUND_M = 0.06
 def test_free_flight_engines_agree(speed_mps, k_per_m, elevation_deg):
     r = free_flight(load_config(), speed_mps, k_per_m, elevation_deg=elevation_deg)
     print(r)
-    assert r.max_engine_gap_m < ISSUE_BOUND_M
+    assert r.max_engine_gap_m < PARITY_BOUND_M
     assert r.max_drake_vs_rk4_m < EULER_VS_RK4_BOUND_M
     assert r.max_mujoco_vs_rk4_m < EULER_VS_RK4_BOUND_M

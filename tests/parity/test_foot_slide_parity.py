@@ -6,7 +6,7 @@ from __future__ import annotations
 from hb_drake.config import load_config
 from rigs.parity.scenarios import foot_slide
 
-GAP_REL = 0.10  # issue 7.3: within 10 %
+GAP_REL = 0.10  # the parity bound: within 10 %
 # Onset = feet faster than 5 cm/s while the push ramps at 100 N/s: the detection lags the true
 # Coulomb limit by the time to accelerate, ~8 N (6 %) in both engines alike.
 VS_COULOMB_REL = 0.12

@@ -12,7 +12,7 @@ import pytest
 from hb_drake.config import load_config
 from rigs.parity.scenarios import impact
 
-SPEED_REL = 0.05  # issue 7.3: exit speed within 5 %
+SPEED_REL = 0.05  # the parity bound: exit speed within 5 %
 DIRECTION_DEG = 3.0  # and direction within 3 deg
 
 CASES = [(s, a, 1.0 if i % 2 == 0 else -1.0)
@@ -31,7 +31,7 @@ def test_impact_exit_velocity_agrees(speed_mps, incidence_deg, side):
 
 def test_impact_on_the_swinging_racket_agrees():
     """End to end: the forehand swings the racket (~6 m/s) in both engines; a shuttle put on
-    its path leaves with the same velocity within the issue's bounds (the engines' racket
+    its path leaves with the same velocity within the parity bounds (the engines' racket
     states differ by their joint-trajectory gap only)."""
     from rigs.parity.scenarios import swing_impact
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from hb_drake.config import load_config
 from rigs.parity.scenarios import stance_swing
 
-JOINT_RMS_RAD = 0.05  # issue 7.3
+JOINT_RMS_RAD = 0.05  # the parity bound on the joint-angle RMS gap
 BASE_GAP_M = 0.02
 
 

@@ -1,4 +1,4 @@
-"""Task-randomized hit targets: the issue's distributions, checked statistically (seeded).
+"""Task-randomized hit targets: the specified distributions, checked statistically (seeded).
 
 Each distribution is checked with a Kolmogorov-Smirnov test against the exact law (scipy.stats),
 plus bounds and means; ``test_the_checks_have_power`` shows the same checks reject slightly wrong

@@ -1,4 +1,4 @@
-"""TaskVecEnv speaks rsl-rl-lib's VecEnv contract: a smoke test per task, time-outs, logging,
+"""TaskVecEnv speaks rsl-rl-lib's VecEnv interface: a smoke test per task, time-outs, logging,
 and one real OnPolicyRunner iteration."""
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def _sole_points_C(p_F, R_F, foot):
 
 
 def check_clip_physical(clip, *, tol_m=1e-3):
-    """Every property the issue asks of a reference clip, from FK."""
+    """Every physical property a reference clip must have, checked from FK."""
     table = robot_table()
     q = clip.joint_pos_rad
     assert np.all(q >= table.joint_lower_rad() - 1e-6)

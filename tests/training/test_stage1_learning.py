@@ -1,9 +1,9 @@
-"""Stage 1 learns (issue 6.6): on one clip with 16 worlds, 30 PPO iterations on CPU raise the
+"""Stage 1 learns: on one clip with 16 worlds, 30 PPO iterations on CPU raise the
 deterministic policy's tracking return clearly above the untrained policy's, same seeds.
 
 The figure: r_track (weighted tracking terms, max 6.5 per step) summed over 50 policy steps
 (1 s) from 16 fixed seeded starts, 0 after a fall (``training.tasks.stage1_eval``).
-Measured on the 2-core dev box (2026-12-14, shared with other jobs): 68.9 untrained -> 78.0,
+Measured on a 2-core machine shared with other jobs (2026-12-14): 68.9 untrained -> 78.0,
 85.7, 86.8 after 10, 20, 30 iterations (x1.26; survival over the horizon 25 % -> 38 %), 55-110 s.
 The asserted margin (x1.15 and +10) leaves room for float differences between machines; the
 run itself is seeded and repeats exactly here.

@@ -1,6 +1,6 @@
 """rsl-rl-lib's ``VecEnv`` on top of :class:`BatchedWorlds` and a :class:`Task`.
 
-The contract (rsl_rl/env/vec_env.py of ``training.RSL_RL_VERSION``): attributes ``num_envs``, ``num_actions``,
+The interface (rsl_rl/env/vec_env.py of ``training.RSL_RL_VERSION``): attributes ``num_envs``, ``num_actions``,
 ``max_episode_length``, ``episode_length_buf`` (a tensor the runner may replace, e.g. with
 random lengths), ``device``, ``cfg``; ``get_observations() -> TensorDict`` with groups
 "policy" and "critic" (map them with the runner's ``obs_groups``); ``step(actions) -> (obs,

@@ -13,7 +13,7 @@ per policy tick (clips are at the policy rate). At reference frame f of clip c:
     or leaves the reference (pelvis height or a body's anchor-relative position off by more
     than the configured bound), and times out where its clip ends.
 
-Observation groups (rsl-rl TensorDict keys; the env's contract names "policy" and "critic"):
+Observation groups (rsl-rl TensorDict keys; rsl-rl's names "policy" and "critic"):
 
   - "policy": the robot context [s, a_{t-1}] (with seeded observation noise on s), in the
     vocabulary of
