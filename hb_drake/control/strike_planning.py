@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.flight import fast_step
-from hb_drake.physics.impact import StringBedParams, impact_velocity
+from hb_drake.physics.impact import impact_velocity
 
 _FLIGHT_DT_S = 0.005  # fast-model step of the planning roll-outs (~0.03 mm from the law over 1.5 s)
 

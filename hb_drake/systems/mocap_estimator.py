@@ -28,6 +28,7 @@ from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.physics.plane_crossing import predict_plane_crossing
 from hb_drake.physics.trajectory_fit import fit_drag_trajectory, initial_guess, propagate_theta
 from hb_drake.policies.observation_terms import PLANNER_HISTORY_LENGTH, planner_observation
+from hb_drake.systems.plain_scalars import plain_scalars
 
 _XYZ = ("x", "y", "z")
 PlannerObservationView = namedview("PlannerObservationView",
@@ -58,20 +59,7 @@ _ScalarView = namedview("MocapEstimatorScalars", [
     "floor_frames",  # consecutive measured frames at floor height (see FLOOR_FRAMES)
     "frames_since_fit",  # measured frames since the last fit (mocap.fit_every_frames)
 ])  # fmt: skip
-_SCALAR_FIELDS = tuple(_ScalarView.get_fields())
-
-
-class _Scalars:
-    """The ``_ScalarView`` fields as plain Python floats for the update: a namedview attribute
-    is a property over a NumPy element (~0.5 us a read, ~2 us a write; the update does ~150),
-    a plain attribute ~30 ns. ``array()`` packs them back in the ``_ScalarView`` layout."""
-
-    def __init__(self, values):
-        self.__dict__.update(zip(_SCALAR_FIELDS, np.asarray(values, dtype=float).tolist()))
-
-    def array(self) -> np.ndarray:
-        d = self.__dict__
-        return np.array([d[f] for f in _SCALAR_FIELDS], dtype=float)
+_Scalars = plain_scalars(_ScalarView)  # the update's working copy (~150 field reads/writes)
 
 
 # Frames in a segment before the estimate is called valid (50 ms at 120 Hz).
@@ -111,7 +99,7 @@ class MocapEstimator(LeafSystem):
         shuttle_estimate (7): p_C (3, m), v_C (3, m/s), valid; flown by the model from the last
             frame to the context time, so it is current at any evaluation time.
         predicted_crossing (5): t_s (absolute simulation time, s), p_C (3, m), valid: the first
-            crossing of the plane x = x_base + ``mocap.crossing_plane_offset_m`` moving toward
+            crossing of the hit plane x = x_base + ``serve.target_plane_offset_m`` moving toward
             -x, above the floor, within ``mocap.prediction_horizon_s``.
         estimator_status (7): ``EstimatorStatusView`` (coasting flag, missing frames, ...).
 
@@ -164,7 +152,7 @@ class MocapEstimator(LeafSystem):
         self._p_drop = float(m.dropout_probability)
         self._window = int(m.fit_window_samples)
         self._fit_every = int(m.fit_every_frames)
-        self._plane_offset_m = float(m.crossing_plane_offset_m)
+        self._plane_offset_m = float(config.serve.target_plane_offset_m)  # the hit plane
         self._horizon_s = float(m.prediction_horizon_s)
         lo, hi = config.shuttle.drag_k_range_per_m
         self._k_prior = 0.5 * (lo + hi)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hb_drake.config import load_config
-from hb_drake.physics.impact import default_string_bed_params
+from hb_drake.models.string_bed import default_string_bed_params
 from rigs.parity.scenarios import free_flight
 from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
