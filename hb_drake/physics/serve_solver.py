@@ -2,8 +2,8 @@
 1 kHz semi-implicit Euler of v' = g - k|v|v) through a target point at a given flight time: a
 3-equation shooting problem solved with scipy.
 
-The shooting flights are the law's fast model (at most 10 ms steps: ~1 um from the law); the
-answer is then checked against the law itself (``law_state_at``, the launch on a step boundary)
+The shooting flights are the law's fast model (at most 25 ms steps: <= ~0.05 mm from the law for
+serves); the answer is then checked against the law itself (``law_state_at``, the launch on a step boundary)
 and corrected by Newton steps until the law's own flight meets the target within ``tol_m``.
 
 Serves are parameterized by *where and when* they reach the robot (target crossing point and
@@ -19,9 +19,10 @@ from scipy.optimize import root
 from hb_drake.physics.drag import GRAVITY_C_MPS2
 from hb_drake.physics.flight import LAW_STEP_S, fast_step, law_state_at
 
-# Fast-model step of the shooting integration: 10 ms keeps the end point within ~3 um of the law
-# for 1 s flights at k <= 0.3 1/m (tests/physics/test_serve_solver.py checks it with the law).
-_MAX_STEP_S = 1e-2
+# Fast-model step of the shooting integration: 25 ms keeps the end point within ~0.05 mm of the
+# law for serves (<= 25 m/s, k <= 0.3 1/m), which the Newton corrections on the law itself then
+# remove (tests/physics/test_serve_solver.py checks the launch on the law to 1 um).
+_MAX_STEP_S = 0.025
 # Launches faster than this are refused as unreachable (the fastest smashes are ~120 m/s).
 _MAX_LAUNCH_SPEED_MPS = 200.0
 # Forward-difference step of the Jacobian (m/s).
@@ -36,7 +37,7 @@ def flight_end_position(p0_C_m, v0_C_mps, k_per_m: float, flight_time_s: float,
                         n_steps: int | None = None,
                         law_step_s: float = LAW_STEP_S) -> np.ndarray:  # fmt: skip
     """Position (m, C) after ``flight_time_s`` of the law's flight from (p0, v0), batched over
-    the leading axes of ``v0_C_mps`` (uniform fast-model steps of at most 10 ms)."""
+    the leading axes of ``v0_C_mps`` (uniform fast-model steps of at most 25 ms)."""
     if n_steps is None:
         n_steps = max(1, int(np.ceil(flight_time_s / _MAX_STEP_S)))
     dt = flight_time_s / n_steps
@@ -116,15 +117,21 @@ def solve_launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: flo
 
 def _polish_on_the_law(p0, target, T, k, v0, J, tol_m, law_step_s):
     """Newton corrections of v0 (N, 3) with the fast model's Jacobians J (N, 3, 3) on the law's
-    own end-point miss until it is below a hundredth of ``tol_m`` (the fast model is ~1e-6 m
-    from the law, so one correction at most; three are allowed). Returns (v0, law miss)."""
+    own end-point miss until it is below a hundredth of ``tol_m`` (the fast model is <= ~5e-5 m
+    from the law, so one or two corrections; three are allowed). Returns (v0, law miss)."""
+
+    def law_end(v):
+        if len(v) == 1:  # one serve: law_state_at's plain-float stepping (~10x faster)
+            return law_state_at(p0[0], v[0], float(k[0]), float(T[0]), law_step_s)[0][None]
+        return law_state_at(p0, v, k, T, law_step_s)[0]
+
     for _ in range(3):
-        miss = law_state_at(p0, v0, k, T, law_step_s)[0] - target
+        miss = law_end(v0) - target
         if not np.isfinite(miss).all() or np.all(np.linalg.norm(miss, axis=1) < 0.01 * tol_m):
             break
         v0 = v0 - np.linalg.solve(J, miss[..., None])[..., 0]
     else:
-        miss = law_state_at(p0, v0, k, T, law_step_s)[0] - target
+        miss = law_end(v0) - target
     return v0, miss
 
 
