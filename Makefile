@@ -72,7 +72,7 @@ test-latest:
 	rm -rf $(LATEST_VENV)
 	$(PYTHON) -m venv $(LATEST_VENV)
 	$(LATEST_VENV)/bin/python -m pip install --quiet -c lock-constraints.txt -e ".[test,gpu]"
-	$(LATEST_VENV)/bin/python -m tests.lock_drift $(GPU_LOCK)
+	$(LATEST_VENV)/bin/python -m tools.lock_drift $(GPU_LOCK)
 	HB_DRAKE_LOCK= $(LATEST_VENV)/bin/python -m pytest -q -m "not slow" $(PYTEST_ARGS)
 
 clean:
