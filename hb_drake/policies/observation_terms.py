@@ -33,17 +33,22 @@ import numpy as np
 
 from hb_drake.models.robot_table import JOINT_NAMES
 
-PLANNER_OBS_DIM = 35
+PLANNER_HISTORY_LENGTH = 5  # shuttle positions in the planner observation (the reference design)
+# [history in C (3 H), history in the yaw frame (3 H), base position (3), cos yaw, sin yaw]
+PLANNER_OBS_DIM = 6 * PLANNER_HISTORY_LENGTH + 5
 _XYZ = ("x", "y", "z")
 
 
-def group_elements(group: str, latent_dim: int = 8) -> tuple[str, ...]:
-    """The element names of ``group`` (raises KeyError for an unknown group)."""
+def group_elements(group: str, latent_dim: int | None = None) -> tuple[str, ...]:
+    """The element names of ``group`` (raises KeyError for an unknown group). ``latent_dim``:
+    the size of the skill latent z (a checkpoint's ``latent_dim``), needed for group "z"."""
+    if group == "z" and latent_dim is None:
+        raise ValueError("observation group 'z' needs latent_dim (the skill latent's size)")
     table = {
         "base_pos_C": _XYZ, "base_heading_C": ("cos", "sin"), "base_lin_vel_B": _XYZ,
         "base_ang_vel_B": _XYZ, "projected_gravity_B": _XYZ, "joint_pos": JOINT_NAMES,
         "joint_pos_rel": JOINT_NAMES, "joint_vel": JOINT_NAMES, "last_action": JOINT_NAMES,
-        "z": tuple(str(i) for i in range(latent_dim)),
+        "z": tuple(str(i) for i in range(latent_dim or 0)),
         "planner_obs": tuple(str(i) for i in range(PLANNER_OBS_DIM)),
     }  # fmt: skip
     if group not in table:
@@ -55,9 +60,27 @@ ROBOT_STATE_GROUPS = ("base_pos_C", "base_heading_C", "base_lin_vel_B", "base_an
                       "projected_gravity_B", "joint_pos", "joint_pos_rel", "joint_vel")  # fmt: skip
 
 
-def obs_names(groups: Sequence[str], latent_dim: int = 8) -> list[str]:
+def obs_names(groups: Sequence[str], latent_dim: int | None = None) -> list[str]:
     """The flat list of names for ``groups`` in order, e.g. ``["z/0", ..., "joint_vel/..."]``."""
     return [f"{g}/{e}" for g in groups for e in group_elements(g, latent_dim)]
+
+
+def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
+    """The planner's observation (35, or (..., 35) batched) from the last
+    ``PLANNER_HISTORY_LENGTH`` (5) shuttle positions ``history_C_m`` (..., 5, 3) (oldest first, m, C), the base position (..., 3) and yaw (...,)
+    (rad): [history in C (15), history in the yaw frame Y (15), base (3), cos yaw, sin yaw] with
+    p_Y = Rz(-yaw) (p_C - p_base). One implementation for the Drake estimator (its
+    ``planner_observation`` output) and training."""
+    hist = np.asarray(history_C_m, dtype=float)
+    base = np.asarray(base_C_m, dtype=float)
+    yaw = np.asarray(base_yaw_rad, dtype=float)
+    c, sn = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+    d = hist - base[..., None, :]
+    hist_Y = np.stack([c * d[..., 0] + sn * d[..., 1], -sn * d[..., 0] + c * d[..., 1], d[..., 2]],
+                      axis=-1)  # fmt: skip
+    lead = hist.shape[:-2]
+    return np.concatenate([hist.reshape(lead + (-1,)), hist_Y.reshape(lead + (-1,)), base,
+                           np.cos(yaw)[..., None], np.sin(yaw)[..., None]], axis=-1)  # fmt: skip
 
 
 def quat_wxyz_to_R(q: np.ndarray) -> np.ndarray:
@@ -101,7 +124,7 @@ class ObservationAssembler:
     groups it needs and gathers with one precomputed index array.
     """
 
-    def __init__(self, names: Sequence[str], latent_dim: int = 8):
+    def __init__(self, names: Sequence[str], latent_dim: int | None = None):
         self.names = tuple(names)
         unknown, groups, picks = [], [], []
         for name in self.names:

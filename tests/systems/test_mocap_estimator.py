@@ -17,7 +17,7 @@ from hb_drake.physics.drag import drag_acceleration
 from hb_drake.systems.mocap_estimator import (
     PLANNER_OBSERVATION_SIZE, MocapEstimator, PlannerObservationView,
 )  # fmt: skip
-from hb_drake.systems.serve_machine import sample_serve, serve_rng
+from hb_drake.physics.serves import sample_serve, serve_rng
 
 BASE_C_M = np.array([-2.5, 0.0, 0.78])
 REST_C_M = np.array([-1.0, 0.8, 0.014])  # the previous shuttle, at rest on the floor
@@ -82,7 +82,7 @@ def test_error_statistics_against_known_noise(cfg, serve_index):
     assert sigma == pytest.approx(0.001)
     record = sample_serve(serve_rng(11, serve_index), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     truth = Truth(record)
-    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    x_plane = BASE_C_M[0] + cfg.serve.target_plane_offset_m
     t_cross, p_cross = truth.crossing(x_plane)
     est = MocapEstimator(cfg, 0, 1, plant_time_step_s=0.0, seed=100 + serve_index)
     rows = _run(est, truth, t_cross)
@@ -236,7 +236,7 @@ def test_random_dropouts_from_config_keep_the_estimate(cfg):
 
 
 def test_planner_observation_pure_function_batched():
-    from hb_drake.systems.mocap_estimator import planner_observation
+    from hb_drake.policies.observation_terms import planner_observation
 
     hist = np.array([[[0.0, 1.0, 1.5]] * 5, [[1.0, 0.0, 2.0]] * 5])
     base = np.array([[-2.0, 1.0, 0.78], [0.0, 0.0, 0.8]])
@@ -373,7 +373,7 @@ def test_fit_every_n_frames_refits_on_every_nth_measured_frame_only(cfg):
     are within 1 cm of the truth."""
     record = sample_serve(serve_rng(11, 0), cfg.serve, cfg.shuttle, BASE_C_M[:2], 0.0)
     truth = Truth(record)
-    x_plane = BASE_C_M[0] + cfg.mocap.crossing_plane_offset_m
+    x_plane = BASE_C_M[0] + cfg.serve.target_plane_offset_m
     t_cross, p_cross = truth.crossing(x_plane)
     results = {}
     for n in (1, 3):

@@ -14,7 +14,7 @@ from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
 from hb_drake.systems.rally_referee import (
     Outcome, RallyReferee, Stroke, average_consecutive_hits, compute_metrics, MetricsView,
 )  # fmt: skip
-from hb_drake.systems.serve_machine import ServeRecord
+from hb_drake.physics.serves import ServeRecord
 
 G = np.array([0.0, 0.0, -9.81])
 PERIOD_S = 0.005
@@ -54,7 +54,8 @@ def world():
 def _referee(world):
     plant, handles, _, _ = world
     cfg = load_config()
-    return RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m, period_s=PERIOD_S)
+    return RallyReferee(plant, handles, cfg.court, cfg.shuttle.contact_radius_m, period_s=PERIOD_S,
+                        pelvis_min_height_m=cfg.robot.fall_pelvis_height_m)  # fmt: skip
 
 
 class Game:

@@ -38,10 +38,9 @@ from hb_drake.models.drake_plant import add_g1_racket, foot_contact_points_F, se
 from hb_drake.models.mjcf_writer import SHUTTLE_BODY_NAME, SHUTTLE_JOINT_NAME
 from hb_drake.models.robot_table import RACKET_BODY_NAME
 from hb_drake.models.state_mapping import StateMap
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
 from hb_drake.physics.drag import drag_force_N
-from hb_drake.physics.impact import (
-    StringBedParams, default_string_bed_params, impact_force_N, predict_step_hit,
-)  # fmt: skip
+from hb_drake.physics.impact import impact_force_N, predict_step_hit
 from hb_drake.systems.racket_impact import RacketHit, RacketImpact
 
 DRAKE_CONTACT_APPROXIMATION = "sap"
@@ -116,7 +115,7 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     table's when None; joint targets ``targets(t)``, home when None)."""
     table = robot_table()
     builder = DiagramBuilder()
-    # SAP, as the rally runtime (hb_drake/diagrams/rally.py) runs the plant.
+    # SAP, as the rally runtime (hb_drake/diagrams/rally_build.py) runs the plant.
     plant_config = MultibodyPlantConfig(time_step=config.sim.time_step_s,
                                         discrete_contact_approximation=DRAKE_CONTACT_APPROXIMATION)
     plant, sg = AddMultibodyPlant(plant_config, builder)
