@@ -105,6 +105,20 @@ racket:
     # shuttle sees a 43 mm overlap band along the normal: at the 1 kHz step no closing speed
     # below 43 m/s can jump over it.
     - {name: racket_net,   type: cylinder, pos: [0, 0, 0], radius: 0.100, half_thickness: 0.0075, mass: 0.028}
+# Visual only: the colours a renderer gives the links (the rendered replay). Neither engine
+# reads this section and the MJCF does not carry it, so the physics model is unchanged by it.
+# A link takes the colour of the first pattern (Python regular expression, matched against the
+# whole body name) that matches it, else default_rgba; racket parts are coloured by geom name.
+# Unitree's G1: dark grey housings and joints, silver-grey shells on the torso and limbs.
+visual:
+  default_rgba: [0.17, 0.18, 0.20, 1.0]        # dark grey
+  links:
+    - {match: "torso_link|pelvis", rgba: [0.70, 0.72, 0.75, 1.0]}                   # silver
+    - {match: ".*_(hip_yaw|knee|shoulder_yaw|elbow)_link", rgba: [0.62, 0.64, 0.67, 1.0]}
+  racket:
+    racket_grip:  [0.10, 0.10, 0.12, 1.0]
+    racket_shaft: [0.80, 0.80, 0.82, 1.0]
+    racket_net:   [1.00, 0.42, 0.08, 1.0]       # orange string bed
 bodies:
 - name: pelvis
   parent: world
