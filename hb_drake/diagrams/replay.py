@@ -104,7 +104,7 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
                   fps: float | None = None, max_frames: int | None = None,
                   animation: bool = True, renderer: str = "auto", window_s=(None, None),
                   scale: float = 1.0, shadows: bool = False, progress: bool | None = None,
-                  plots: bool = True) -> ReplayResult:  # fmt: skip
+                  plots: bool = True, still_s: float | None = None) -> ReplayResult:  # fmt: skip
     """Render the animation and the plots of a rally log (no simulation).
 
     Args:
@@ -121,6 +121,7 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
         shadows: shadow mapping in the vtk frames (about 2x the render cost).
         progress: a progress bar over the frames (default: when stderr is a terminal).
         plots: False skips the PNG figures.
+        still_s: also write the vtk frame at this time as ``replay_still.png`` (lossless).
     """
     if renderer not in RENDERERS:
         raise ValueError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
@@ -176,7 +177,14 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
                                  scale=scale, shadows=shadows, progress=progress)  # fmt: skip
             files["video"], files["animation"] = video.mp4, video.gif
             frames, per_frame = video.frames, video.seconds_per_frame
+            if still_s is not None:
+                from hb_drake.diagrams.replay_render import render_still
+
+                files["still"] = render_still(log, out / "replay_still.png", config, still_s,
+                                              scale=scale, shadows=shadows)  # fmt: skip
         else:
+            if still_s is not None:
+                notes.append("no still frame: the wireframe renderer writes only replay.gif")
             from hb_drake.diagrams.replay_wireframe import render_animation
 
             files["animation"] = out / "replay.gif"
@@ -211,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scale", type=float, default=1.0,
                    help="vtk frame size factor (1: 1504 x 544 px)")
     p.add_argument("--shadows", action="store_true", help="shadow mapping (about 2x slower)")
+    p.add_argument("--still", type=float, default=None, metavar="T",
+                   help="also write the frame at time T (s) as replay_still.png")
     p.add_argument("--no-animation", action="store_true", help="only the PNG plots")
     p.add_argument("--no-plots", action="store_true", help="only the animation")
     args = p.parse_args(argv)
@@ -230,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
                             max_frames=args.max_frames, animation=not args.no_animation,
                             renderer=args.renderer, window_s=(args.t0, args.t1),
                             scale=args.scale, shadows=args.shadows, progress=True,
-                            plots=not args.no_plots)  # fmt: skip
+                            plots=not args.no_plots, still_s=args.still)  # fmt: skip
     except (RallyLogError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -126,6 +126,49 @@ def _caption(image: np.ndarray, text: str):
     return img
 
 
+class FrameComposer:
+    """Poses the scene from log sample i and returns the captioned side-by-side frame."""
+
+    def __init__(self, log: dict, config, *, scale: float = 1.0, shadows: bool = False):
+        from hb_drake.diagrams.replay_scene import ReplayScene, default_views, renderer_params
+
+        self.log, t = log, log["t"]
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+        self.trail_n = max(1, int(round(TRAIL_S / max(dt, 1e-6))))
+        self.scene = ReplayScene(config, log["q_names"].tolist(), self.trail_n,
+                                 renderer_params(shadows=shadows))  # fmt: skip
+        self.court_view, self.robot_view = default_views(scale)
+        names = log["q_names"].tolist()
+        self._base_cols = [names.index("pelvis_x"), names.index("pelvis_y")]
+        self._base_xy = log["q"][0, self._base_cols]
+        self.size = (self.court_view.width + self.robot_view.width, self.court_view.height)
+
+    def frame(self, i: int):
+        """The PIL image of sample ``i``."""
+        from hb_drake.diagrams.rally_log import PENDING
+
+        log, t = self.log, self.log["t"]
+        serve_t, outcome, stroke = log["serve_t"], log["outcome"], log["stroke"]
+        s = int(np.searchsorted(serve_t, t[i], side="right")) - 1
+        lo = max(0, i - self.trail_n + 1)
+        if s >= 0:  # the trail never reaches back before the current serve's launch
+            lo = max(lo, int(np.searchsorted(t, serve_t[s])))
+        trail = log["shuttle_p"][lo:i + 1][::-1]
+        crossing = log["pred_cross_p"][i] if log["pred_valid"][i] > 0.5 else None
+        self.scene.set_sample(log["q"][i], log["shuttle_p"][i], trail, crossing)
+        if np.all(np.isfinite(log["q"][i, self._base_cols])):
+            self._base_xy = log["q"][i, self._base_cols]
+        image = np.concatenate([self.scene.render(self.court_view),
+                                self.scene.render(self.robot_view, self._base_xy)], axis=1)
+        label = "before the first serve"
+        if s >= 0:
+            state = "in play" if outcome[s] == PENDING else str(outcome[s])
+            label = f"serve {s + 1}/{len(serve_t)}: {state}"
+            if stroke[s] not in ("none", ""):
+                label += f" ({stroke[s]})"
+        return _caption(image, f"t = {t[i]:5.2f} s   {label}")
+
+
 def render_video(log: dict, out_dir: Path, config, *, fps: float, max_frames: int,
                  scale: float = 1.0, gif_scale: float = 0.5, gif: bool = True,
                  shadows: bool = False, progress: bool = True) -> RenderedReplay:  # fmt: skip
@@ -133,21 +176,9 @@ def render_video(log: dict, out_dir: Path, config, *, fps: float, max_frames: in
     import imageio_ffmpeg
     from tqdm import tqdm
 
-    from hb_drake.diagrams.rally_log import PENDING
-    from hb_drake.diagrams.replay_scene import ReplayScene, default_views, renderer_params
-
-    t = log["t"]
-    idx, rate = frame_indices(t, fps, max_frames)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    trail_n = max(1, int(round(TRAIL_S / max(dt, 1e-6))))
-    scene = ReplayScene(config, log["q_names"].tolist(), trail_n,
-                        renderer_params(shadows=shadows))  # fmt: skip
-    court_view, robot_view = default_views(scale)
-    names = log["q_names"].tolist()
-    base_cols = [names.index("pelvis_x"), names.index("pelvis_y")]
-    base_xy = log["q"][0, base_cols]
-    serve_t, outcome, stroke = log["serve_t"], log["outcome"], log["stroke"]
-    W, H = court_view.width + robot_view.width, court_view.height
+    idx, rate = frame_indices(log["t"], fps, max_frames)
+    composer = FrameComposer(log, config, scale=scale, shadows=shadows)
+    W, H = composer.size
     mp4, tmp_mp4 = out_dir / "replay.mp4", out_dir / f".replay-{os.getpid()}.mp4"
     gif_path, gif_frames = out_dir / "replay.gif", []
     writer = imageio_ffmpeg.write_frames(
@@ -157,31 +188,17 @@ def render_video(log: dict, out_dir: Path, config, *, fps: float, max_frames: in
     start = time.perf_counter()
     try:
         for i in tqdm(idx, desc="replay", unit="frame", disable=not progress, leave=False):
-            s = int(np.searchsorted(serve_t, t[i], side="right")) - 1
-            lo = max(0, i - trail_n + 1)
-            if s >= 0:  # the trail never reaches back before the current serve's launch
-                lo = max(lo, int(np.searchsorted(t, serve_t[s])))
-            trail = log["shuttle_p"][lo:i + 1][::-1]
-            crossing = log["pred_cross_p"][i] if log["pred_valid"][i] > 0.5 else None
-            scene.set_sample(log["q"][i], log["shuttle_p"][i], trail, crossing)
-            if np.all(np.isfinite(log["q"][i, base_cols])):
-                base_xy = log["q"][i, base_cols]
-            frame = np.concatenate([scene.render(court_view),
-                                    scene.render(robot_view, base_xy)], axis=1)  # fmt: skip
-            label = "before the first serve"
-            if s >= 0:
-                state = "in play" if outcome[s] == PENDING else str(outcome[s])
-                label = f"serve {s + 1}/{len(serve_t)}: {state}"
-                if stroke[s] not in ("none", ""):
-                    label += f" ({stroke[s]})"
-            img = _caption(frame, f"t = {t[i]:5.2f} s   {label}")
+            img = composer.frame(int(i))
             writer.send(np.ascontiguousarray(np.asarray(img)))
             if gif:
                 gif_frames.append(img.resize((int(W * gif_scale) // 2 * 2,
                                               int(H * gif_scale) // 2 * 2)))  # fmt: skip
         per_frame = (time.perf_counter() - start) / max(len(idx), 1)
-    finally:
+    except BaseException:
         writer.close()
+        tmp_mp4.unlink(missing_ok=True)
+        raise
+    writer.close()
     os.replace(tmp_mp4, mp4)
     if gif and gif_frames:
         tmp_gif = out_dir / f".replay-{os.getpid()}.gif"
@@ -189,6 +206,15 @@ def render_video(log: dict, out_dir: Path, config, *, fps: float, max_frames: in
                            duration=max(20, int(round(1000.0 / rate))), loop=0)  # fmt: skip
         os.replace(tmp_gif, gif_path)
     return RenderedReplay(mp4, gif_path if gif else None, len(idx), rate, (W, H), per_frame)
+
+
+def render_still(log: dict, path: Path, config, t_s: float, *, scale: float = 1.0,
+                 shadows: bool = False) -> Path:
+    """Write the frame of the latest sample at or before ``t_s`` as a (lossless) PNG."""
+    i = int(np.clip(np.searchsorted(log["t"], t_s + 1e-9, side="right") - 1, 0,
+                    len(log["t"]) - 1))  # fmt: skip
+    FrameComposer(log, config, scale=scale, shadows=shadows).frame(i).save(path, optimize=True)
+    return path
 
 
 def video_info(path: str | Path) -> dict:

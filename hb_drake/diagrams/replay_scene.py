@@ -119,11 +119,14 @@ def view_pose(view: CameraView, base_xy_m=(0.0, 0.0)):
 
 def default_views(scale: float = 1.0) -> tuple[CameraView, CameraView]:
     """The court view (behind and beside the robot's half, both halves in the frame) and a
-    close-up of the robot from its front-right (the racket side). Sizes are multiples of 16 (what
-    H.264's macroblocks want) at ``scale`` 1 and 0.5."""
-    w, h, s = int(round(960 * scale)), int(round(544 * scale)), int(round(544 * scale))
+    close-up of the robot from its front-right (the racket side); image sizes are rounded to
+    multiples of 16 (what H.264's macroblocks want)."""
+    def px(n):  # a multiple of 16 (H.264 macroblocks), at least 16
+        return max(16, int(round(n * scale / 16.0)) * 16)
+
+    w, h, s = px(960), px(544), px(544)
     return (CameraView("court", w, h, np.deg2rad(40.0), (-7.0, -4.2, 2.8), (0.6, 0.0, 0.9)),
-            CameraView("robot", s, s, np.deg2rad(40.0), (1.7, -2.5, 1.45), (0.25, -0.15, 0.85),
+            CameraView("robot", s, s, np.deg2rad(44.0), (1.7, -2.5, 1.55), (0.25, -0.15, 0.98),
                        follow=True))  # fmt: skip
 
 
