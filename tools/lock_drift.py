@@ -10,6 +10,7 @@ fails when a direct dependency of the project differs from the lock.
 
 from __future__ import annotations
 
+import argparse
 import re
 import sys
 import tomllib
@@ -62,8 +63,14 @@ def drift(lock: dict[str, str], installed: dict[str, str],
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    lock_path = Path(argv[0] if argv else ROOT / "requirements.lock")
+    p = argparse.ArgumentParser(prog="python -m tools.lock_drift",
+                                description="Report the installed packages that differ from a "
+                                            "lock file (exit 0 either way).")  # fmt: skip
+    p.add_argument("lock", nargs="?", default=str(ROOT / "requirements.lock"),
+                   help="a pip-compile lock file (default: requirements.lock)")
+    lock_path = Path(p.parse_args(argv).lock)
+    if not lock_path.is_file():
+        p.error(f"no lock file at {lock_path}")
     lock, installed = read_lock(lock_path), installed_versions()
     changed = drift(lock, installed)
     extra = sorted(set(installed) - set(lock) - {"hb-drake", "pip", "setuptools", "wheel"})
