@@ -3,8 +3,9 @@
 3-equation shooting problem solved with scipy.
 
 The shooting flights are the law's fast model (at most 25 ms steps: <= ~0.05 mm from the law for
-serves); the answer is then checked against the law itself (``law_state_at``, the launch on a step boundary)
-and corrected by Newton steps until the law's own flight meets the target within ``tol_m``.
+serves); the answer is then checked against the law itself (``law_state_at``, the launch on a
+step boundary) and corrected by Newton steps until the law's own flight meets the target to a
+hundredth of ``tol_m``.
 
 Serves are parameterized by *where and when* they reach the robot (target crossing point and
 flight time) so difficulty is controllable; the launch velocity follows from the physics.
