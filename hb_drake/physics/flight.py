@@ -232,31 +232,35 @@ def fast_weights(k_per_m, h_s: float = LAW_STEP_S) -> _Weights:
     return _Weights(k_per_m, float(h_s))
 
 
-def _modified_acc_xyz(vx, vy, vz, w: _Weights):
-    s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    u = vz * (_G_Z_MPS2 / s) if s > 0.0 else 0.0
-    gamma = w.b1 * u - s * (w.k + s * (w.b2 + w.b4 * s))
-    return gamma * vx, gamma * vy, (1.0 + w.a1 * s) * _G_Z_MPS2 + gamma * vz
-
-
 def fast_step_xyz(p, v, k_per_m: float, dt_s: float, h_s: float = LAW_STEP_S):
-    """``fast_step`` of one flight on plain floats (3-sequences in, two 3-tuples out)."""
+    """``fast_step`` of one flight on plain floats (3-sequences in, two 3-tuples out). Each
+    stage is ``_modified_acc`` written out on floats with the weights as locals
+    (a1 = b1 = c): the searches call this ~10^4 times per simulated second."""
     px, py, pz = p
     vx, vy, vz = v
     k, dt, h = float(k_per_m), float(dt_s), float(h_s)
-    wts = _Weights(k, h)
+    hk = h * k
+    c, b2, b4 = 0.5 * hk, hk * k, 1.5 * hk * hk * k  # _Weights' a1 = b1, b2, b4
     c1, c2 = 0.5 * h, h * h / 12.0
-    ks = k * math.sqrt(vx * vx + vy * vy + vz * vz)
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    ks = k * s
     qx, qy = px - c1 * vx + c2 * ks * vx, py - c1 * vy + c2 * ks * vy
     qz = pz - c1 * vz - c2 * (_G_Z_MPS2 - ks * vz)
-    m1x, m1y, m1z = _modified_acc_xyz(vx, vy, vz, wts)
+    g = c * (vz * (_G_Z_MPS2 / s) if s > 0.0 else 0.0) - s * (k + s * (b2 + b4 * s))
+    m1x, m1y, m1z = g * vx, g * vy, (1.0 + c * s) * _G_Z_MPS2 + g * vz
     half = 0.5 * dt
     v2x, v2y, v2z = vx + half * m1x, vy + half * m1y, vz + half * m1z
-    m2x, m2y, m2z = _modified_acc_xyz(v2x, v2y, v2z, wts)
+    s = math.sqrt(v2x * v2x + v2y * v2y + v2z * v2z)
+    g = c * (v2z * (_G_Z_MPS2 / s) if s > 0.0 else 0.0) - s * (k + s * (b2 + b4 * s))
+    m2x, m2y, m2z = g * v2x, g * v2y, (1.0 + c * s) * _G_Z_MPS2 + g * v2z
     v3x, v3y, v3z = vx + half * m2x, vy + half * m2y, vz + half * m2z
-    m3x, m3y, m3z = _modified_acc_xyz(v3x, v3y, v3z, wts)
+    s = math.sqrt(v3x * v3x + v3y * v3y + v3z * v3z)
+    g = c * (v3z * (_G_Z_MPS2 / s) if s > 0.0 else 0.0) - s * (k + s * (b2 + b4 * s))
+    m3x, m3y, m3z = g * v3x, g * v3y, (1.0 + c * s) * _G_Z_MPS2 + g * v3z
     v4x, v4y, v4z = vx + dt * m3x, vy + dt * m3y, vz + dt * m3z
-    m4x, m4y, m4z = _modified_acc_xyz(v4x, v4y, v4z, wts)
+    s = math.sqrt(v4x * v4x + v4y * v4y + v4z * v4z)
+    g = c * (v4z * (_G_Z_MPS2 / s) if s > 0.0 else 0.0) - s * (k + s * (b2 + b4 * s))
+    m4x, m4y, m4z = g * v4x, g * v4y, (1.0 + c * s) * _G_Z_MPS2 + g * v4z
     w = dt / 6.0
     qx += w * (vx + 2.0 * (v2x + v3x) + v4x)
     qy += w * (vy + 2.0 * (v2y + v3y) + v4y)
