@@ -179,12 +179,13 @@ class RobotTable:
     sha256: str
     # Contact compliance (MuJoCo solref / solimp; Drake's values derive from them, see
     # hb_drake.models.contact_params) and the string-bed impact (hb_drake.physics.impact).
-    solref: tuple[float, float] = (0.02, 1.0)
-    solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
-    impact_restitution: float = 0.5
-    impact_friction: float = 0.3
-    friction_cone: str = "pyramidal"  # MuJoCo <option cone>; Drake's cone is always isotropic
-    impratio: float = 1.0             # MuJoCo <option impratio>
+    # Values only from the YAML table (its contact: and impact: blocks), no defaults here.
+    solref: tuple[float, float]
+    solimp: tuple[float, float, float, float, float]
+    impact_restitution: float
+    impact_friction: float
+    friction_cone: str  # MuJoCo <option cone>; Drake's cone is always isotropic
+    impratio: float     # MuJoCo <option impratio>
 
     def joint(self, name: str) -> Joint:
         for b in self.bodies:
@@ -281,12 +282,10 @@ def _parse(raw: dict, sha: str) -> RobotTable:
         home_joint_positions_rad={k: float(v) for k, v in
                                   raw["home_posture"]["joint_positions_rad"].items()},
         racket=racket, friction=float(raw["contact"]["friction"]), sha256=sha,
-        solref=_t(raw["contact"].get("solref", (0.02, 1.0))),
-        solimp=_t(raw["contact"].get("solimp", (0.9, 0.95, 0.001, 0.5, 2.0))),
-        impact_restitution=float(raw.get("impact", {}).get("restitution", 0.5)),
-        impact_friction=float(raw.get("impact", {}).get("friction", 0.3)),
-        friction_cone=str(raw["contact"].get("cone", "pyramidal")),
-        impratio=float(raw["contact"].get("impratio", 1.0)))  # fmt: skip
+        solref=_t(raw["contact"]["solref"]), solimp=_t(raw["contact"]["solimp"]),
+        impact_restitution=float(raw["impact"]["restitution"]),
+        impact_friction=float(raw["impact"]["friction"]),
+        friction_cone=str(raw["contact"]["cone"]), impratio=float(raw["contact"]["impratio"]))
     if table.friction_cone not in ("pyramidal", "elliptic") or table.impratio < 1.0:
         raise ValueError(f"{TABLE_PATH}: contact.cone must be pyramidal|elliptic, impratio >= 1")
     if len(table.solref) != 2 or len(table.solimp) != 5:
