@@ -97,8 +97,19 @@ def test_a_cloned_context_stepped_alone_leaves_the_original_unchanged(clone_run)
     assert _differences(before, original_after_clone) == []
 
 
-@pytest.mark.xfail(strict=True, reason="the striker's plan holds its planning wall time "
-                   "(StrikePlan.plan_wall_s) in the Context")  # fmt: skip
+def _fields_that_differ(a, b) -> set[str]:
+    """Names of the dataclass fields (of abstract-state values) that differ."""
+    if isinstance(a, tuple) and len(a) == 2 and isinstance(a[1], dict):
+        return {k for k in a[1] if not _same(a[1][k], b[1][k])}
+    return {"<value>"}
+
+
 def test_the_original_stepped_the_same_reaches_the_clones_state(clone_run):
     _, stepped_clone, _, original_stepped = clone_run
-    assert _differences(original_stepped, stepped_clone) == []
+    diffs = _differences(original_stepped, stepped_clone)
+    fields = set().union(*(_fields_that_differ(original_stepped[k], stepped_clone[k])
+                           for k in diffs if k[1] == "xa"))  # fmt: skip
+    if diffs and fields == {"plan_wall_s"} and all(k[1] == "xa" for k in diffs):
+        pytest.xfail("the striker's plan holds its planning wall time (plan_wall_s) in the "
+                     "Context: the only difference")  # fmt: skip
+    assert diffs == []
