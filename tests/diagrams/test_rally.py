@@ -17,6 +17,8 @@ from hb_drake.models import JOINT_NAMES
 from hb_drake.policies.checkpoint import CheckpointMismatch, save_policy_checkpoint
 from hb_drake.policies.observation_terms import obs_names
 
+pytestmark = pytest.mark.slow  # end-to-end rally runs
+
 # One serve 1.0 s in, 1.0 s of its flight after it: a 2 s rally.
 SHORT = {"serve": {"interval_range_s": [1.0, 1.0]}, "rally": {"tail_s": 1.0}}
 SUMMARY_KEYS = ("serves", "hits", "successes", "sr", "sr_f", "sr_b", "sr_j", "ac", "falls",

@@ -12,6 +12,8 @@ from hb_drake.diagrams.rally_run import run_rally
 from hb_drake.diagrams.rally_log import RallyLogError, load_rally_log
 from hb_drake.diagrams.replay import main, render_replay
 
+pytestmark = pytest.mark.slow  # a rally run and its rendering
+
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):

@@ -75,6 +75,7 @@ def test_window_ticks_and_hit_window():
     assert none.duration_s == 0.0 and none.ticks == 0 and not none.hit_window_fits
 
 
+@pytest.mark.slow  # the verification pipeline end to end, twice
 def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
     from hb_drake.config import load_config
     from hb_drake.diagrams.verification import run_verification

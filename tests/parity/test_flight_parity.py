@@ -8,6 +8,8 @@ import pytest
 from hb_drake.config import load_config
 from rigs.parity.scenarios import free_flight
 
+pytestmark = pytest.mark.slow  # full flights in both engines
+
 PARITY_BOUND_M = 0.005  # the engines' trajectories within 5 mm of each other
 # Both engines integrate semi-implicit Euler at 1 kHz; hb_drake.physics.drag.propagate is RK4.
 # Their gap is the Euler step's O(dt) error, growing with speed: measured 1.2 / 2.5 / 4.5 cm

@@ -3,8 +3,12 @@ slide, Drake vs MuJoCo (and vs Coulomb's mu M g / 2)."""
 
 from __future__ import annotations
 
+import pytest
+
 from hb_drake.config import load_config
 from rigs.parity.scenarios import foot_slide
+
+pytestmark = pytest.mark.slow  # a push sweep in both engines
 
 GAP_REL = 0.10  # the parity bound: within 10 %
 # Onset = feet faster than 5 cm/s while the push ramps at 100 N/s: the detection lags the true

@@ -29,6 +29,7 @@ def test_impact_exit_velocity_agrees(speed_mps, incidence_deg, side):
     assert np.linalg.norm(r.v_out_drake) > 0.2 * speed_mps
 
 
+@pytest.mark.slow  # a whole swing in both engines
 def test_impact_on_the_swinging_racket_agrees():
     """End to end: the forehand swings the racket (~6 m/s) in both engines; a shuttle put on
     its path leaves with the same velocity within the parity bounds (the engines' racket

@@ -3,8 +3,12 @@ scripted forehand (2 s): joint trajectories and base position, Drake vs MuJoCo."
 
 from __future__ import annotations
 
+import pytest
+
 from hb_drake.config import load_config
 from rigs.parity.scenarios import stance_swing
+
+pytestmark = pytest.mark.slow  # seconds of whole-robot simulation in both engines
 
 JOINT_RMS_RAD = 0.05  # the parity bound on the joint-angle RMS gap
 BASE_GAP_M = 0.02

@@ -100,6 +100,7 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     assert table.lookup(ticks[0] + 1e-4) == (None, None)
 
 
+@pytest.mark.slow  # seconds of simulated stance or swing
 def test_stance_stands(cfg):
     bench = build_bench(cfg, [])
     bench.simulator.AdvanceTo(4.0)
@@ -109,6 +110,7 @@ def test_stance_stands(cfg):
     assert np.linalg.norm(p[:2] - np.asarray(cfg.robot.base_xy_m)) < 0.03
 
 
+@pytest.mark.slow  # seconds of simulated stance or swing
 def test_table_gains_fall_without_stance(cfg):
     """The control case: the table's 10 Hz PD (scale 1) does not hold the stance."""
     soft = load_config(overrides={"striker": {"leg_kp_scale": 1.0, "leg_kd_scale": 1.0,
@@ -119,6 +121,7 @@ def test_table_gains_fall_without_stance(cfg):
     assert bench.plant.EvalBodyPoseInWorld(pc, bench.handles.pelvis).translation()[2] < 0.6
 
 
+@pytest.mark.slow  # seconds of simulated stance or swing
 def test_scripted_serve_is_hit(cfg):
     base = np.asarray(cfg.robot.base_xy_m)
     target = np.array([base[0] + 0.35, base[1] - 0.2, 1.45])

@@ -143,6 +143,7 @@ def short_clips():
     return synthesize_clip(_short_forehand()), synthesize_clip(_short_step())
 
 
+@pytest.mark.slow  # stroke synthesis by IK
 def test_fresh_forehand_is_physical_and_hits_its_target(short_clips):
     clip, _ = short_clips
     assert clip.num_frames == 46 and clip.hit_frames == (22,) and clip.hit_face == ("+z",)
@@ -154,6 +155,7 @@ def test_fresh_forehand_is_physical_and_hits_its_target(short_clips):
     assert speed[22] > 2.0  # the racket sweeps through the hit, it does not stop there
 
 
+@pytest.mark.slow  # stroke synthesis by IK
 def test_fresh_step_swings_one_foot(short_clips):
     _, clip = short_clips
     check_clip_physical(clip)
@@ -165,6 +167,7 @@ def test_fresh_step_swings_one_foot(short_clips):
     assert p_feet[swing, 1, 2].max() > p_feet[0, 1, 2] + 0.03  # the swing foot lifts
 
 
+@pytest.mark.slow  # stroke synthesis by IK
 def test_synthesis_is_deterministic(short_clips, tmp_path):
     _, first = short_clips
     again = synthesize_clip(_short_step())
@@ -219,6 +222,7 @@ def test_committed_dataset_is_physical(dataset):
     assert jumps and all((~c.foot_planted.any(axis=1)).any() for c in jumps)
 
 
+@pytest.mark.slow  # stroke synthesis by IK
 def test_committed_clip_matches_the_synthesizer():
     """The committed files are what the code produces (regenerate with
     ``python -m training.motions synthesize --out training/data/reference_strokes``)."""

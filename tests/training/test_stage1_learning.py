@@ -13,11 +13,15 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from training.config import load_stage1_config
 from training.tasks.stage1 import select_clips
 from training.tasks.stage1_env import make_stage1_env
 from training.tasks.stage1_eval import evaluate_tracking
 from training.train import build_runner
+
+pytestmark = pytest.mark.slow  # a learning run (30 PPO iterations)
 
 SMALL = {
     "seed": 1,

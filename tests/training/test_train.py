@@ -78,6 +78,7 @@ def test_bad_config_and_existing_run_refused(tmp_path, tiny, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # training runs
 def test_resume_continues_counter_and_weights(tmp_path, tiny):
     out = tmp_path / "run"
     args = ["--stage", "1", "--config", str(tiny), "--out", str(out)]
@@ -108,6 +109,7 @@ def test_resume_continues_counter_and_weights(tmp_path, tiny):
             "loss/surrogate"} <= set(header)  # fmt: skip
 
 
+@pytest.mark.slow  # training runs
 def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "training.train", "--stage", "1", "--config", str(tiny),
@@ -116,10 +118,14 @@ def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     proc = subprocess.Popen(cmd + ["--iterations", "100000"], cwd=REPO, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
-        deadline = time.time() + 120
-        while time.time() < deadline and len(checkpoints(out) if out.is_dir() else []) < 3:
+        # Wait for the run's own progress (three checkpoints) while it is alive; the cap only
+        # keeps a hung run from blocking the suite, far above a loaded machine's start-up.
+        deadline = time.monotonic() + 900
+        while (proc.poll() is None and time.monotonic() < deadline
+               and len(checkpoints(out) if out.is_dir() else []) < 3):  # fmt: skip
             time.sleep(0.2)
-        assert len(checkpoints(out)) >= 3, "training did not start"
+        assert proc.poll() is None, f"training exited early (code {proc.returncode})"
+        assert len(checkpoints(out)) >= 3, "training made no three checkpoints"
         proc.send_signal(signal.SIGKILL)  # no chance to clean up
         proc.wait(timeout=30)
     finally:
@@ -138,6 +144,7 @@ def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     assert _csv_iterations(out) == list(range(target))
 
 
+@pytest.mark.slow  # training runs
 def test_export_loads_in_the_drake_low_level_policy(tmp_path, tiny, drake_plant):
     from hb_drake.config import load_config
     from hb_drake.models.drake_plant import set_home_state
