@@ -33,14 +33,14 @@ class SkillActorModel(MLPModel):
 
     Args (besides ``MLPModel``'s; ``hidden_dims`` are the low-level policy's):
         encoder_groups: observation groups of the actor set that only the encoder sees.
-        latent_dim: dimension of z.
+        latent_dim: dimension of z (the config's ``networks.latent_dim``; required).
         encoder_hidden_dims: hidden layers of the encoder (2 hidden = a 3-layer MLP).
     """
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str,
                  output_dim: int, hidden_dims=(256, 256, 128), activation: str = "elu",
                  obs_normalization: bool = False, distribution_cfg: dict | None = None,
-                 encoder_groups: tuple[str, ...] | list[str] = ("skill",), latent_dim: int = 8,
+                 encoder_groups: tuple[str, ...] | list[str] = ("skill",), latent_dim: int | None = None,
                  encoder_hidden_dims=(256, 128)) -> None:  # fmt: skip
         groups = list(obs_groups[obs_set])
         missing = [g for g in encoder_groups if g not in groups]
@@ -50,6 +50,8 @@ class SkillActorModel(MLPModel):
         if len(encoder_groups) == len(groups):
             raise ValueError("the low-level policy needs at least one context group besides "
                              f"the encoder groups {list(encoder_groups)}")  # fmt: skip
+        if latent_dim is None:
+            raise ValueError("SkillActorModel needs latent_dim (Stage 1's networks.latent_dim)")
         # Plain attributes read by _get_latent_dim() during MLPModel.__init__.
         self._latent_dim_z = int(latent_dim)
         sizes = [int(obs[g].shape[-1]) for g in groups]
