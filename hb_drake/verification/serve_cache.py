@@ -23,9 +23,10 @@ _FIELDS = ("t_s", "p0_C_m", "v0_C_mps", "k_per_m", "target_p_C_m", "flight_time_
 def serve_key(config, num_serves: int) -> str:
     import hb_drake.physics.drag as drag
     import hb_drake.physics.serve_solver as solver
-    import hb_drake.systems.serve_machine as machine
+    import hb_drake.physics.serves as serves
 
-    src = "".join(Path(m.__file__).read_text() for m in (drag, solver, machine))
+    # The key covers the code that draws and solves the serves, so an edit there is a miss.
+    src = "".join(Path(m.__file__).read_text() for m in (drag, solver, serves))
     payload = json.dumps(dict(serve=dataclasses.asdict(config.serve),
                               shuttle=dataclasses.asdict(config.shuttle),
                               robot=dataclasses.asdict(config.robot), seed=config.seed,
