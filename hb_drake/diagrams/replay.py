@@ -114,8 +114,9 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
             config next to the log if readable, else the default config).
         fps, max_frames: animation sampling (default ``config.rally``).
         animation: False renders only the PNG figures.
-        renderer: "vtk" (Drake's RenderEngineVtk with EGL: MP4 + GIF), "matplotlib" (the
-            wireframe GIF), or "auto": vtk where EGL renders here, else matplotlib (noted).
+        renderer: "vtk" (Drake's RenderEngineVtk with EGL: MP4 + GIF; RuntimeError where EGL
+            cannot render), "matplotlib" (the wireframe GIF), or "auto": vtk where EGL renders
+            here, else matplotlib (said on stderr and in ``notes``).
         window_s: (t0, t1) simulated-time window to animate (None: that end of the log).
         scale: image size of the vtk frames (1: 1504 x 544 px).
         shadows: shadow mapping in the vtk frames (about 2x the render cost).
@@ -161,10 +162,12 @@ def render_replay(log_path: str | Path, out_dir: str | Path | None = None, *, co
     if animation:
         shown = select_window(log, *window_s)
         used = renderer
-        if renderer == "auto":
+        if renderer != "matplotlib":
             from hb_drake.diagrams.replay_render import egl_unavailable_reason
 
             reason = egl_unavailable_reason()
+            if reason is not None and renderer == "vtk":  # asked for: refuse, do not crash
+                raise RuntimeError(f"EGL unavailable: {reason}")
             used = "vtk" if reason is None else "matplotlib"
             if reason is not None:
                 notes.append(f"EGL unavailable ({reason}); falling back to the matplotlib "
@@ -241,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
                             renderer=args.renderer, window_s=(args.t0, args.t1),
                             scale=args.scale, shadows=args.shadows, progress=True,
                             plots=not args.no_plots, still_s=args.still)  # fmt: skip
-    except (RallyLogError, ValueError, OSError) as e:
+    except (RallyLogError, ValueError, OSError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(res.extent)

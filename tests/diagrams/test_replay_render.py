@@ -153,6 +153,9 @@ def test_without_egl_the_replay_says_so_and_falls_back(tmp_path, monkeypatch, ca
 
     assert Image.open(res.files["animation"]).n_frames == res.frames >= 5
     assert not (tmp_path / "replay.mp4").exists()
+    with pytest.raises(RuntimeError, match="EGL unavailable: no EGL display"):
+        render_replay(log, tmp_path, config=load_config(), renderer="vtk", plots=False)
+    assert main([str(log), "--renderer", "vtk", "--no-plots"]) == 2  # said, not crashed
 
 
 def test_the_egl_probe_reports_a_missing_egl_driver():
