@@ -23,20 +23,22 @@ from training.train import checkpoints, main
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = """
-task:
-  clips: [forehand_clear]
-networks:
-  encoder_hidden_dims: [16, 16]
-  policy_hidden_dims: [16, 16]
-  critic_hidden_dims: [16, 16]
-ppo:
-  num_steps_per_env: 4
-  num_learning_epochs: 1
-  num_mini_batches: 1
 training:
-  num_envs: 2
-  save_interval: 1
-  env_threads: 1
+  stage1:
+    task:
+      clips: [forehand_clear]
+    networks:
+      encoder_hidden_dims: [16, 16]
+      policy_hidden_dims: [16, 16]
+      critic_hidden_dims: [16, 16]
+    ppo:
+      num_steps_per_env: 4
+      num_learning_epochs: 1
+      num_mini_batches: 1
+    training:
+      num_envs: 2
+      save_interval: 1
+      env_threads: 1
 """
 
 
@@ -60,9 +62,14 @@ def test_unbuilt_stages_refused(stage, capsys):
 
 def test_bad_config_and_existing_run_refused(tmp_path, tiny, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("ppo:\n  gamma: 2.0\n")
+    bad.write_text("training:\n  stage1:\n    ppo:\n      gamma: 2.0\n")
     assert main(["--stage", "1", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
     assert "gamma" in capsys.readouterr().err
+    # Stage 1 keys at the top level are the runtime config's, which refuses them by name.
+    flat = tmp_path / "flat.yaml"
+    flat.write_text("ppo:\n  gamma: 0.9\n")
+    assert main(["--stage", "1", "--config", str(flat), "--out", str(tmp_path / "r")]) == 2
+    assert "unknown key(s) ['ppo']" in capsys.readouterr().err
     out = tmp_path / "run"
     assert main(["--stage", "1", "--config", str(tiny), "--iterations", "1", "--out",
                  str(out)]) == 0  # fmt: skip
@@ -71,6 +78,7 @@ def test_bad_config_and_existing_run_refused(tmp_path, tiny, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # training runs
 def test_resume_continues_counter_and_weights(tmp_path, tiny):
     out = tmp_path / "run"
     args = ["--stage", "1", "--config", str(tiny), "--out", str(out)]
@@ -101,6 +109,7 @@ def test_resume_continues_counter_and_weights(tmp_path, tiny):
             "loss/surrogate"} <= set(header)  # fmt: skip
 
 
+@pytest.mark.slow  # training runs
 def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "training.train", "--stage", "1", "--config", str(tiny),
@@ -109,10 +118,14 @@ def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     proc = subprocess.Popen(cmd + ["--iterations", "100000"], cwd=REPO, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
-        deadline = time.time() + 120
-        while time.time() < deadline and len(checkpoints(out) if out.is_dir() else []) < 3:
+        # Wait for the run's own progress (three checkpoints) while it is alive; the cap only
+        # keeps a hung run from blocking the suite, far above a loaded machine's start-up.
+        deadline = time.monotonic() + 900
+        while (proc.poll() is None and time.monotonic() < deadline
+               and len(checkpoints(out) if out.is_dir() else []) < 3):  # fmt: skip
             time.sleep(0.2)
-        assert len(checkpoints(out)) >= 3, "training did not start"
+        assert proc.poll() is None, f"training exited early (code {proc.returncode})"
+        assert len(checkpoints(out)) >= 3, "training made no three checkpoints"
         proc.send_signal(signal.SIGKILL)  # no chance to clean up
         proc.wait(timeout=30)
     finally:
@@ -131,6 +144,7 @@ def test_killed_run_resumes_losing_at_most_one_interval(tmp_path, tiny):
     assert _csv_iterations(out) == list(range(target))
 
 
+@pytest.mark.slow  # training runs
 def test_export_loads_in_the_drake_low_level_policy(tmp_path, tiny, drake_plant):
     from hb_drake.config import load_config
     from hb_drake.models.drake_plant import set_home_state
