@@ -81,3 +81,15 @@ def test_every_named_module_answers_help():
     assert not failed, f"python -m MODULE --help did not exit 0: {failed}"
     assert all("usage" in res[1].lower() for res in results.values()), results
     assert sorted(results) == names
+
+
+def test_the_repository_map_lists_every_package():
+    """The README's map names each package of the tree (hb_drake's subpackages and the top-level
+    ones) and nothing that is not there, so a move shows up here until the map follows it."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text.split("## Repository map", 1)[1].split("```", 2)[1]
+    mapped = {m.group(1).rstrip("/") for m in re.finditer(r"^(\S+/)\s", block, re.MULTILINE)}
+    real = {f"hb_drake/{d.name}" for d in (ROOT / "hb_drake").iterdir()
+            if (d / "__init__.py").is_file()}  # fmt: skip
+    real |= {top for top in (*PROJECT_PACKAGES[1:], "tests") if (ROOT / top).is_dir()}
+    assert mapped == real, f"only in the map: {mapped - real}; only in the tree: {real - mapped}"
