@@ -36,9 +36,11 @@ _PROBE_OK = "egl-probe-ok"
 def egl_unavailable_reason(timeout_s: float = 120.0) -> str | None:
     """None when RenderEngineVtk renders with the EGL backend here, else why not (one line)."""
     cmd = [sys.executable, "-m", "hb_drake.diagrams.replay_render", "--probe"]
+    env = os.environ.copy()  # the child imports this same hb_drake, wherever it was found
+    root = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
     try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
-                           env=os.environ.copy())  # fmt: skip
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=env)
     except subprocess.TimeoutExpired:
         return f"the EGL probe did not finish in {timeout_s:.0f} s"
     if r.returncode == 0 and _PROBE_OK in r.stdout:
