@@ -165,3 +165,23 @@ def test_the_egl_probe_reports_a_missing_egl_driver():
     r = subprocess.run([sys.executable, "-m", "hb_drake.diagrams.replay_render"],
                        capture_output=True, text=True, env=env, timeout=180)  # fmt: skip
     assert r.returncode == 1 and "EGL unavailable" in r.stdout, (r.stdout, r.stderr)
+
+
+def test_the_colours_are_visual_only():
+    """The robot table's visual section changes nothing the engines load: the MJCF built from
+    the table without it is the same text, and it carries no colour."""
+    import yaml
+
+    from hb_drake.models import g1_racket_mjcf_text
+    from hb_drake.models.mjcf_writer import build_mjcf_string
+    from hb_drake.models.robot_table import TABLE_PATH, _parse
+
+    raw = yaml.safe_load(TABLE_PATH.read_text(encoding="utf-8"))
+    assert "visual" in raw
+    bare = _parse({k: v for k, v in raw.items() if k != "visual"}, "no-visual")
+    cfg = load_config()
+    text = build_mjcf_string(bare, cfg.court, shuttle_mass_kg=cfg.shuttle.mass_kg,
+                             shuttle_radius_m=cfg.shuttle.contact_radius_m,
+                             time_step_s=cfg.sim.time_step_s, friction=bare.friction)  # fmt: skip
+    assert text == g1_racket_mjcf_text(cfg)
+    assert "rgba" not in text
