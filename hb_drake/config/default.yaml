@@ -127,3 +127,20 @@ verification:
   hit_window_half_ticks: 2          # [t*-2, t*+2] ticks at the policy rate
   mocap_latency_s: 0.005            # typical optical mocap pipeline latency (~5 ms)
   sensitivity_target_scales: [0.5, 1.0, 2.0]
+
+# Whole-body balance (hb_drake/systems/balance_controller.py): a QP on the centroidal dynamics
+# per tick gives the stance's torques, fed into the plant's actuation input (added to the PD).
+balance:
+  enabled: false
+  rate_hz: 100.0
+  mu: 0.6                 # the floor's friction is 0.8 (robot table)
+  f_min_N: 1.0
+  kp_com_per_s2: 30.0
+  kd_com_per_s: 10.0
+  k_ang_per_s: 5.0
+  kp_rot_per_s2: 60.0
+  kd_rot_per_s: 12.0
+  inertia_kgm2: 2.0
+  w_ang: 1.0
+  tracking_hz: 8.0
+  planted_height_m: 0.01

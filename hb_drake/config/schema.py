@@ -220,6 +220,26 @@ class VerificationConfig:
 
 
 @dataclass(frozen=True)
+class BalanceConfig:
+    """The whole-body balance controller (hb_drake.systems.balance_controller; the QP in
+    hb_drake.control.balance_qp): its rate, the CoM / posture feedback and the contact model."""
+
+    enabled: bool = param(doc="model-based player: balance QP torques into the actuation input")
+    rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="QP solves per simulated second")
+    mu: float = param(0.05, 2.0, doc="friction pyramid coefficient (below the floor's)")
+    f_min_N: float = param(0.0, 100.0, unit="N", doc="least normal force per sole corner")
+    kp_com_per_s2: float = param(0.0, 1000.0, unit="1/s^2")
+    kd_com_per_s: float = param(0.0, 200.0, unit="1/s")
+    k_ang_per_s: float = param(0.0, 200.0, unit="1/s", doc="angular momentum damping")
+    kp_rot_per_s2: float = param(0.0, 2000.0, unit="1/s^2", doc="pelvis tilt stiffness")
+    kd_rot_per_s: float = param(0.0, 200.0, unit="1/s")
+    inertia_kgm2: float = param(0.01, 100.0, unit="kg m^2", doc="body inertia about the CoM")
+    w_ang: float = param(0.0, 100.0, doc="angular vs linear momentum-rate weight")
+    tracking_hz: float = param(0.5, 50.0, unit="Hz", doc="joint plan tracking bandwidth")
+    planted_height_m: float = param(0.0, 0.1, unit="m", doc="foot planted below this")
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -233,3 +253,4 @@ class HbConfig:
     striker: StrikerConfig = param()
     rally: RallyConfig = param()
     verification: VerificationConfig = param()
+    balance: BalanceConfig = param()

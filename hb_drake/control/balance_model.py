@@ -1,0 +1,149 @@
+"""The balance QP's inputs from a Drake MultibodyPlant: mass matrix, bias, planted sole corners
+with their Jacobians, CoM and centroidal angular momentum of the robot (the shuttle, which
+shares the robot's model instance, taken out), and the joint-acceleration reference of a plan.
+
+Support polygon: a foot is planted when its lowest sole sphere is within ``planted_height_m``
+of the floor; its four sole corners (the sphere bottoms) are then contact points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from hb_drake.control.balance_qp import NUM_BASE_V, BalanceInputs
+from hb_drake.models.drake_plant import G1PlantHandles, foot_contact_points_F
+from hb_drake.models.robot_table import FOOT_BODY_NAMES, NUM_JOINTS, robot_table
+
+# Joint columns (JOINT_NAMES order) of each leg, in the order of handles.feet (left, right).
+LEG_COLS = (np.arange(0, 6), np.arange(6, 12))
+
+
+@dataclass(frozen=True)
+class JointTracking:
+    """The plan's joint-acceleration reference vdot_ref = a_d + kp (q_d - q) + kd (v_d - v)
+    (per joint, JOINT_NAMES order; the planted legs' entries are not used)."""
+
+    kp_per_s2: np.ndarray
+    kd_per_s: np.ndarray
+
+    @staticmethod
+    def critically_damped(hz: float = 8.0) -> JointTracking:
+        """Second-order tracking of every joint at ``hz`` with damping ratio 1."""
+        w = np.full(NUM_JOINTS, 2 * np.pi * hz)
+        return JointTracking(w**2, 2 * w)
+
+    def reference(self, q, v, q_d, v_d, a_d) -> np.ndarray:
+        return a_d + self.kp_per_s2 * (q_d - q) + self.kd_per_s * (v_d - v)
+
+
+class DrakeBalanceModel:
+    """Fills :class:`BalanceInputs` from a plant context (the context's positions and
+    velocities must be set by the caller)."""
+
+    def __init__(self, plant, handles: G1PlantHandles, tracking: JointTracking | None = None,
+                 planted_height_m: float = 0.01):  # fmt: skip
+        self.plant, self.handles = plant, handles
+        self.tracking = tracking or JointTracking.critically_damped()
+        self.planted_height_m = float(planted_height_m)
+        s0 = handles.pelvis.floating_velocities_start_in_v()
+        self.v_idx = np.concatenate([np.arange(s0, s0 + NUM_BASE_V),
+                                     handles.joint_velocity_indices(plant)])  # fmt: skip
+        self.q_idx = handles.joint_position_indices(plant)
+        table = robot_table()
+        self.tau_max_Nm = table.effort_limits_Nm().astype(float)
+        self.radius_m = min(g.size[0] for b in table.bodies if b.name in FOOT_BODY_NAMES
+                            for g in b.geoms)  # fmt: skip
+        pts = foot_contact_points_F()
+        self.p_F = [pts[b.name()].T.copy() for b in handles.feet]  # (3, 4) per foot
+        self.m_shuttle = float(handles.shuttle.default_mass())
+        ctx = plant.CreateDefaultContext()
+        self.mass_kg = plant.CalcTotalMass(ctx, [handles.model_instance]) - self.m_shuttle
+
+    def corners_W(self, ctx) -> list[np.ndarray]:
+        """Each foot's sole corners (4, 3) in W: the sphere centres less the radius in z."""
+        out = []
+        for body, p_F in zip(self.handles.feet, self.p_F):
+            X = self.plant.EvalBodyPoseInWorld(ctx, body)
+            p = (X.rotation().matrix() @ p_F).T + X.translation()
+            p[:, 2] -= self.radius_m
+            out.append(p)
+        return out
+
+    def planted(self, ctx) -> tuple[bool, bool]:
+        """(left, right): whether each foot's lowest corner is within planted_height_m of z=0."""
+        return tuple(bool(c[:, 2].min() < self.planted_height_m) for c in self.corners_W(ctx))
+
+    def com_state(self, ctx) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The robot's CoM p (3,), v (3,) and angular momentum about it L (3,) in W, without
+        the shuttle (5 g, but up to ~8 m away at ~20 m/s: ~1 kg m^2/s about the robot's CoM)."""
+        plant, h, mi = self.plant, self.handles, [self.handles.model_instance]
+        m_tot = self.mass_kg + self.m_shuttle
+        X_s = plant.EvalBodyPoseInWorld(ctx, h.shuttle).translation()
+        V_s = plant.EvalBodySpatialVelocityInWorld(ctx, h.shuttle).translational()
+        c = (m_tot * plant.CalcCenterOfMassPositionInWorld(ctx, mi) - self.m_shuttle * X_s)
+        c /= self.mass_kg
+        cd = (m_tot * plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx, mi)
+              - self.m_shuttle * V_s) / self.mass_kg  # fmt: skip
+        L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, mi, c).rotational()
+        L = L - np.cross(X_s - c, self.m_shuttle * V_s)
+        return c, cd, L
+
+    def pelvis_rotation_error(self, ctx) -> np.ndarray:
+        """Rotation vector (3,) from the reference pelvis orientation to the pelvis's: upright,
+        yawed as the mean heading of the two feet (the stance the legs hold)."""
+        from pydrake.math import RollPitchYaw, RotationMatrix
+        from pydrake.common.eigen_geometry import AngleAxis
+
+        plant = self.plant
+        heading = sum(plant.EvalBodyPoseInWorld(ctx, b).rotation().matrix()[:2, 0]
+                      for b in self.handles.feet)  # fmt: skip
+        R_ref = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
+        R_WP = plant.EvalBodyPoseInWorld(ctx, self.handles.pelvis).rotation()
+        aa = AngleAxis((R_WP @ R_ref.inverse()).matrix())
+        return aa.axis() * aa.angle()
+
+    def inputs(self, ctx, q_d, v_d, a_d, c_ref_z_m: float,
+               planted: tuple[bool, bool] | None = None) -> BalanceInputs:  # fmt: skip
+        """The QP's inputs at ``ctx`` for the joint plan (q_d, v_d, a_d) (29 each, JOINT_NAMES
+        order) and a CoM height target; ``planted`` defaults to :meth:`planted`."""
+        plant, W = self.plant, self.plant.world_frame()
+        vi = self.v_idx
+        M = plant.CalcMassMatrix(ctx)[np.ix_(vi, vi)]
+        h = (plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))[vi]
+        corners = self.corners_W(ctx)
+        if planted is None:
+            planted = tuple(bool(c[:, 2].min() < self.planted_height_m) for c in corners)
+        Jf, af, Jc, pts, cols = [], [], [], [], []
+        for i, (on, body, p_F, p_W) in enumerate(zip(planted, self.handles.feet, self.p_F,
+                                                     corners)):  # fmt: skip
+            if not on:
+                continue
+            F = body.body_frame()
+            Jf.append(plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, F,
+                                                        np.zeros(3), W, W)[:, vi])  # fmt: skip
+            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, np.zeros(3),
+                                                  W, W)  # fmt: skip
+            af.append(np.concatenate([a.rotational(), a.translational()]))
+            Jc.append(plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, F, p_F, W, W)[:, vi])
+            pts.append(p_W)
+            cols.append(LEG_COLS[i])
+        n = len(vi)
+        c, cd, L = self.com_state(ctx)
+        p_c = np.vstack(pts) if pts else np.zeros((0, 3))
+        c_ref = np.array([*(p_c[:, :2].mean(axis=0) if len(p_c) else c[:2]), c_ref_z_m])
+        e_rot = self.pelvis_rotation_error(ctx)
+        w_P = plant.EvalBodySpatialVelocityInWorld(ctx, self.handles.pelvis).rotational()
+        q = plant.GetPositions(ctx)[self.q_idx]
+        v = plant.GetVelocities(ctx)[vi[NUM_BASE_V:]]
+        return BalanceInputs(
+            M=M, h=h, J_feet=np.vstack(Jf) if Jf else np.zeros((0, n)),
+            Jdot_v_feet=np.concatenate(af) if af else np.zeros(0),
+            planted_cols=np.concatenate(cols) if cols else np.zeros(0, int),
+            J_c=np.vstack(Jc) if Jc else np.zeros((0, n)), p_c_W=p_c, mass_kg=self.mass_kg,
+            p_com_W=c, v_com_W=cd, L_com_W=L, e_rot_W=e_rot,
+            w_base_W=w_P, c_ref_W=c_ref,
+            vdot_ref=self.tracking.reference(q, v, q_d, v_d, a_d), tau_max_Nm=self.tau_max_Nm)

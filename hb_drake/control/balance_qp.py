@@ -1,0 +1,250 @@
+"""Whole-body balance QP on the centroidal dynamics: the pure problem, no Drake systems.
+
+The joint plan (waist and arms: the striker's swing; a swinging leg: the footwork's step) fixes
+those joints' accelerations vdot_K = vdot_ref_K. The remaining unknowns are the floating base's
+6 accelerations and the joints of the planted legs (6 per planted foot), and the contact forces
+f_i (3 each, world frame) at the planted sole corners p_i. For given f the unknown accelerations
+follow from a square linear system,
+
+    J_U vdot_U = -Jdot v - J_K vdot_K                     each planted foot does not accelerate
+    M_uU vdot_U = -h_u - M_uK vdot_K + J_u^T f            the floating-base (unactuated) rows
+
+so vdot and the torques tau = M_a vdot + h_a - J_a^T f are affine in f. The QP is over f only:
+
+    min   w_com |sum f_i + m g - m cdd_des|^2             linear momentum rate
+        + w_ang |sum (p_i - c) x f_i - Ldot_des|^2        angular momentum rate about c
+        + w_reg |f|^2
+    s.t.  |f_x|, |f_y| <= mu f_z,  f_min <= f_z <= f_max  friction pyramid, unilateral
+          -tau_max <= tau_legs(f) <= tau_max              the planted legs' torque limits
+
+with cdd_des = kp_com (c_ref - c) - kd_com c_dot (c_ref: the support polygon's centroid in xy,
+a standing height in z) and Ldot_des = -k_ang L - I_c (kp_rot e_R + kd_rot w_base) (e_R: the
+pelvis rotation from upright at the feet's heading, a rotation vector; I_c a scalar inertia). The rate of the centroidal
+momentum equals the external wrench about the CoM (Newton-Euler), so both terms are linear in f
+and need no centroidal momentum matrix; the arm swing enters through the dynamics rows (its
+reaction on the base) and the QP finds the forces, hence the leg torques, that hold the body.
+
+Why the centre of pressure stays in the support polygon: the forces act only at the corners of
+the planted soles with f_z >= f_min >= 0, so the CoP sum p_i f_zi / sum f_zi is a convex
+combination of the corners. An arm swing whose reaction would need a CoP outside is met by a
+worse momentum-rate match (the body sways) instead of a heel or toe lifting.
+
+Why only f is a decision variable: with vdot as well (59 unknowns, dense) Drake's OSQP interface
+took ~2 ms per solve on this machine; eliminating vdot leaves 24 and the same physics, at the
+price of the joint plan being followed exactly (its torques are clipped at their limits).
+
+The program is built once per contact count with Drake's MathematicalProgram and only its
+coefficients change per tick (``UpdateCoefficients``); OSQP (Drake's OsqpSolver) solves it. The
+MuJoCo side can fill :class:`BalanceInputs` from its own model and call the same solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+
+GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+NUM_BASE_V = 6
+
+
+@dataclass(frozen=True)
+class BalanceQpParams:
+    """Weights and gains of the QP (SI units)."""
+
+    mu: float = 0.6  # friction coefficient of the pyramid (the model's is 0.8: a margin)
+    f_min_N: float = 1.0  # per corner: every planted corner keeps some load (a CoP margin)
+    f_max_N: float = 800.0
+    kp_com_per_s2: float = 30.0
+    kd_com_per_s: float = 10.0
+    k_ang_per_s: float = 5.0
+    kp_rot_per_s2: float = 60.0
+    kd_rot_per_s: float = 12.0
+    inertia_kgm2: float = 2.0  # scalar stand-in for the body's inertia about its CoM
+    w_com: float = 1.0
+    w_ang: float = 1.0
+    w_reg: float = 1e-5
+    torque_margin: float = 0.95  # use this fraction of each effort limit
+
+    def __post_init__(self):
+        if not (self.mu > 0 and 0 <= self.f_min_N < self.f_max_N and 0 < self.torque_margin <= 1):
+            raise ValueError(f"bad BalanceQpParams {self}")
+
+
+@dataclass(frozen=True)
+class BalanceInputs:
+    """One tick's model quantities (world frame W, SI units). n = 6 + joints velocities,
+    floating base first (angular, then translational, as Drake orders a free body).
+
+    Attributes:
+        M: (n, n) mass matrix; h: (n,) bias C(q, v) v - tau_g(q).
+        J_feet: (6 p, n) spatial Jacobians of the p planted feet; Jdot_v_feet: (6 p,).
+        planted_cols: joint columns (into the n - 6 joints) of the planted legs (6 p,).
+        J_c: (3 k, n) translational Jacobians of the k planted corners; p_c_W: (k, 3).
+        mass_kg, p_com_W (3,), v_com_W (3,), L_com_W (3,) angular momentum about the CoM.
+        e_rot_W (3,): the pelvis rotation from its reference (rotation vector); w_base_W (3,)
+            the pelvis angular velocity.
+        c_ref_W: (3,) the CoM target.
+        vdot_ref: (n - 6,) the joint plan's accelerations (planted legs' entries unused).
+        tau_max_Nm: (n - 6,) effort limits.
+    """
+
+    M: np.ndarray
+    h: np.ndarray
+    J_feet: np.ndarray
+    Jdot_v_feet: np.ndarray
+    planted_cols: np.ndarray
+    J_c: np.ndarray
+    p_c_W: np.ndarray
+    mass_kg: float
+    p_com_W: np.ndarray
+    v_com_W: np.ndarray
+    L_com_W: np.ndarray
+    e_rot_W: np.ndarray
+    w_base_W: np.ndarray
+    c_ref_W: np.ndarray
+    vdot_ref: np.ndarray
+    tau_max_Nm: np.ndarray
+
+
+@dataclass(frozen=True)
+class BalanceSolution:
+    """The QP's answer: joint torques tau_Nm (n - 6,), vdot (n,), forces f_W_N (k, 3), the
+    centre of pressure p_cop_W (3,) (nan in flight), success and the solver's status."""
+
+    tau_Nm: np.ndarray
+    vdot: np.ndarray
+    f_W_N: np.ndarray
+    p_cop_W: np.ndarray
+    success: bool
+    status: str
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """[r]x such that skew(r) @ f = r x f."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
+    """The CoP of point forces on the floor: sum p_i f_zi / sum f_zi (nan if unloaded)."""
+    fz = f_W_N[:, 2] if len(f_W_N) else np.zeros(0)
+    if len(fz) == 0 or fz.sum() <= 1e-9:
+        return np.full(3, np.nan)
+    return (p_c_W * fz[:, None]).sum(axis=0) / fz.sum()
+
+
+class BalanceQp:
+    """The balance QP for a robot with n generalized velocities; :meth:`solve` per tick."""
+
+    def __init__(self, n_v: int, params: BalanceQpParams | None = None):
+        if n_v <= NUM_BASE_V:
+            raise ValueError(f"n_v must exceed the {NUM_BASE_V} floating-base velocities")
+        self.n_v = n_v
+        self.params = params or BalanceQpParams()
+        self._progs: dict[tuple[int, int], tuple] = {}
+        self._solver = OsqpSolver()
+        self._options = SolverOptions()
+        for key, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("max_iter", 2000),
+                           ("polishing", 0), ("verbose", 0)):  # fmt: skip
+            self._options.SetOption(self._solver.id(), key, value)
+
+    def _program(self, k: int, n_tau: int):
+        """(prog, f, cost, torque binding) for k corners and n_tau limited torques, built once."""
+        key = (k, n_tau)
+        if key not in self._progs:
+            p = self.params
+            prog = MathematicalProgram()
+            f = prog.NewContinuousVariables(3 * k, "f")
+            cost = prog.AddQuadraticCost(np.eye(3 * k), np.zeros(3 * k), f, is_convex=True)
+            cone = np.array([[1.0, 0.0, -p.mu], [-1.0, 0.0, -p.mu],
+                             [0.0, 1.0, -p.mu], [0.0, -1.0, -p.mu]])  # fmt: skip
+            prog.AddLinearConstraint(np.kron(np.eye(k), cone), np.full(4 * k, -np.inf),
+                                     np.zeros(4 * k), f)  # fmt: skip
+            prog.AddBoundingBoxConstraint(p.f_min_N, p.f_max_N, f[2::3])
+            torque = prog.AddLinearConstraint(np.zeros((n_tau, 3 * k)), -np.ones(n_tau),
+                                              np.ones(n_tau), f)  # fmt: skip
+            self._progs[key] = (prog, f, cost, torque)
+        return self._progs[key]
+
+    def affine_dynamics(self, d: BalanceInputs):
+        """(G, g0, T, t0): vdot = G f + g0 and tau = T f + t0 (see the module docstring)."""
+        n = self.n_v
+        na = n - NUM_BASE_V
+        k = len(d.p_c_W)
+        U = np.concatenate([np.arange(NUM_BASE_V), NUM_BASE_V + np.asarray(d.planted_cols, int)])
+        K = np.setdiff1d(np.arange(n), U)
+        vdot_K = d.vdot_ref[K - NUM_BASE_V]
+        p6 = len(d.planted_cols)
+        A = np.vstack([d.J_feet[:, U], d.M[:NUM_BASE_V][:, U]]) if p6 else d.M[:NUM_BASE_V][:, U]
+        b0 = -d.h[:NUM_BASE_V] - d.M[:NUM_BASE_V][:, K] @ vdot_K
+        B = np.zeros((len(U), 3 * k))
+        if p6:
+            b0 = np.concatenate([-d.Jdot_v_feet - d.J_feet[:, K] @ vdot_K, b0])
+            B[p6:] = d.J_c[:, :NUM_BASE_V].T
+        rhs = np.column_stack([b0, B])
+        try:  # square: 6 + 6 per planted foot equations and unknowns
+            sol = np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:  # a straight-kneed (singular) leg
+            sol = np.linalg.lstsq(A, rhs, rcond=1e-9)[0]
+        G = np.zeros((n, 3 * k))
+        g0 = np.zeros(n)
+        G[U], g0[U] = sol[:, 1:], sol[:, 0]
+        g0[K] = vdot_K
+        Ma, ha, Ja = d.M[NUM_BASE_V:], d.h[NUM_BASE_V:], d.J_c[:, NUM_BASE_V:]
+        T = Ma @ G - Ja.T if k else np.zeros((na, 0))
+        t0 = Ma @ g0 + ha
+        return G, g0, T, t0
+
+    def solve(self, d: BalanceInputs) -> BalanceSolution:
+        """Solve one tick. Raises ValueError on inconsistent sizes."""
+        n, p = self.n_v, self.params
+        na = n - NUM_BASE_V
+        k = len(d.p_c_W)
+        if d.M.shape != (n, n) or d.h.shape != (n,) or d.J_c.shape != (3 * k, n):
+            raise ValueError(f"BalanceInputs sizes: M {d.M.shape}, h {d.h.shape}, J_c "
+                             f"{d.J_c.shape} for n_v={n}, {k} contact points")  # fmt: skip
+        if d.J_feet.shape != (len(d.planted_cols), n) or d.vdot_ref.shape != (na,):
+            raise ValueError("J_feet must be (6 per planted foot, n_v); vdot_ref (n_v - 6,)")
+        if (k == 0) != (len(d.planted_cols) == 0):
+            raise ValueError("corners and planted feet must both be given or both be empty")
+        G, g0, T, t0 = self.affine_dynamics(d)
+        tau_max = p.torque_margin * d.tau_max_Nm
+        if k == 0:  # flight: no forces; the base follows from the dynamics
+            tau = np.clip(t0, -tau_max, tau_max)
+            return BalanceSolution(tau, g0, np.zeros((0, 3)), np.full(3, np.nan), True, "flight")
+        c = d.p_com_W
+        a_des = p.kp_com_per_s2 * (d.c_ref_W - c) - p.kd_com_per_s * d.v_com_W
+        A_lin = np.tile(np.eye(3), k)
+        r_lin = d.mass_kg * (a_des - GRAVITY_W_MPS2)
+        A_ang = np.hstack([skew(pi - c) for pi in d.p_c_W])
+        r_ang = -p.k_ang_per_s * d.L_com_W - p.inertia_kgm2 * (
+            p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
+        Q = 2.0 * (p.w_com * A_lin.T @ A_lin + p.w_ang * A_ang.T @ A_ang
+                   + p.w_reg * np.eye(3 * k))  # fmt: skip
+        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang)
+        lim = np.asarray(d.planted_cols, int)
+        prog, f, cost, torque = self._program(k, len(lim))
+        cost.evaluator().UpdateCoefficients(Q, b)
+        torque.evaluator().UpdateCoefficients(T[lim], -tau_max[lim] - t0[lim],
+                                              tau_max[lim] - t0[lim])  # fmt: skip
+        result = self._solver.Solve(prog, None, self._options)
+        fs = result.GetSolution(f)
+        ok = bool(result.is_success() and np.all(np.isfinite(fs)))
+        if not ok:  # keep the torques finite: the weight shared evenly, as standing
+            fs = np.tile([0.0, 0.0, -d.mass_kg * GRAVITY_W_MPS2[2] / k], k)
+        tau = np.clip(T @ fs + t0, -tau_max, tau_max)
+        F = fs.reshape(k, 3)
+        return BalanceSolution(tau_Nm=tau, vdot=G @ fs + g0, f_W_N=F,
+                               p_cop_W=centre_of_pressure(d.p_c_W, F), success=ok,
+                               status=str(result.get_solution_result()))  # fmt: skip
+
+
+def point_in_convex_polygon(p_xy: np.ndarray, vertices_xy: np.ndarray,
+                            margin_m: float = 0.0) -> bool:  # fmt: skip
+    """Whether ``p_xy`` lies inside the convex hull of ``vertices_xy`` (m, n >= 3) by at least
+    ``margin_m`` (scipy's hull; its facets are oriented outward: a.x + b <= 0 inside)."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(np.asarray(vertices_xy, float))
+    return bool(np.all(hull.equations[:, :2] @ p_xy + hull.equations[:, 2] <= -margin_m))

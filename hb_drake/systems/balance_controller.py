@@ -1,0 +1,112 @@
+"""BalanceController: the whole-body balance QP (hb_drake.control.balance_qp) as a LeafSystem.
+
+Each tick (``balance.rate_hz``) it reads the robot's state and the player's joint plan (the
+striker's desired state: the arm swing, the legs' posture), forms the QP on the centroidal
+dynamics (:class:`hb_drake.control.balance_model.DrakeBalanceModel`: CoM and angular momentum
+from the plant, the support polygon from the planted feet, torque and friction limits), solves
+it and holds the joint torques until the next tick.
+
+The torques go into the plant's actuation input. Drake adds the actuation input to the output
+of its PD-controlled actuators and clips the sum at the effort limit (MultibodyPlant docs,
+"Actuation": u = clamp(u_ff + PD(q_d, v_d), -e, e); measured in Drake 1.51), so the PD on the
+same desired state stays as a feedback on top of the QP's torques.
+
+The plan's accelerations a_d are the finite difference of the desired velocity between ticks
+(the striker streams q_d, v_d; its cubic segments have continuous v, so the difference is their
+mean acceleration over the tick).
+
+Ports:
+  inputs  "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
+          "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s),
+          "support" (2: left, right planted (> 0.5)) — optional: unconnected, a foot is planted
+          when its sole is within ``balance.planted_height_m`` of the floor.
+  outputs "actuation" (29, N·m) -> plant.get_actuation_input_port(model_instance),
+          "balance_info" (INFO_SIZE: see INFO_FIELDS) for logging.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from hb_drake.control.balance_model import DrakeBalanceModel, JointTracking
+from hb_drake.control.balance_qp import BalanceQp, BalanceQpParams
+from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
+from hb_drake.models.robot_table import NUM_JOINTS
+
+INFO_FIELDS = ("cop_x_m", "cop_y_m", "left_planted", "right_planted", "qp_success",
+               "normal_force_N", "com_x_m", "com_y_m")  # fmt: skip
+INFO_SIZE = len(INFO_FIELDS)
+
+
+def qp_params(balance_cfg) -> BalanceQpParams:
+    """The QP's parameters from ``HbConfig.balance``."""
+    c = balance_cfg
+    return BalanceQpParams(mu=c.mu, f_min_N=c.f_min_N, kp_com_per_s2=c.kp_com_per_s2,
+                           kd_com_per_s=c.kd_com_per_s, k_ang_per_s=c.k_ang_per_s,
+                           kp_rot_per_s2=c.kp_rot_per_s2, kd_rot_per_s=c.kd_rot_per_s,
+                           inertia_kgm2=c.inertia_kgm2, w_ang=c.w_ang)  # fmt: skip
+
+
+class BalanceController(LeafSystem):
+    """Whole-body balance for the G1 (see the module docstring)."""
+
+    def __init__(self, plant, handles: G1PlantHandles, balance_cfg):
+        """
+        Args:
+            plant: the finalized plant (read on a scratch context; never the simulation's).
+            handles: from ``add_g1_racket``.
+            balance_cfg: ``HbConfig.balance``.
+        """
+        super().__init__()
+        if not plant.is_finalized():
+            raise ValueError("BalanceController needs a finalized plant")
+        self._plant, self._handles, self._cfg = plant, handles, balance_cfg
+        self._model = DrakeBalanceModel(plant, handles,
+                                        JointTracking.critically_damped(balance_cfg.tracking_hz),
+                                        balance_cfg.planted_height_m)  # fmt: skip
+        self._qp = BalanceQp(len(self._model.v_idx), qp_params(balance_cfg))
+        # Scratch context: fully overwritten from robot_state every tick (no state kept in it).
+        self._scratch = plant.CreateDefaultContext()
+        set_home_state(plant, self._scratch, handles)
+        # The standing CoM height of the home posture: the QP's height target.
+        self._c_ref_z_m = float(self._model.com_state(self._scratch)[0][2])
+        self._period_s = 1.0 / balance_cfg.rate_hz
+        mi = handles.model_instance
+        self._robot_state = self.DeclareVectorInputPort("robot_state",
+                                                        plant.num_multibody_states(mi))
+        self._desired = self.DeclareVectorInputPort("desired_state", 2 * NUM_JOINTS)
+        self._support = self.DeclareVectorInputPort("support", 2)
+        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
+        self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
+        info0 = np.zeros(INFO_SIZE)
+        info0[:2] = np.nan
+        self._info_index = self.DeclareDiscreteState(info0)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("actuation", self._tau_index)
+        self.DeclareStateOutputPort("balance_info", self._info_index)
+
+    @property
+    def com_height_target_m(self) -> float:
+        return self._c_ref_z_m
+
+    def _update(self, context, discrete_state) -> None:
+        plant, mi = self._plant, self._handles.model_instance
+        plant.SetPositionsAndVelocities(self._scratch, mi, self._robot_state.Eval(context))
+        xd = self._desired.Eval(context)
+        q_d, v_d = xd[:NUM_JOINTS], xd[NUM_JOINTS:]
+        v_prev = context.get_discrete_state(self._vd_index).get_value()
+        a_d = (v_d - v_prev) / self._period_s if np.all(np.isfinite(v_prev)) else np.zeros_like(v_d)
+        if self._support.HasValue(context):
+            planted = tuple(bool(s > 0.5) for s in self._support.Eval(context))
+        else:
+            planted = self._model.planted(self._scratch)
+        d = self._model.inputs(self._scratch, q_d, v_d, a_d, self._c_ref_z_m, planted)
+        sol = self._qp.solve(d)
+        discrete_state.get_mutable_vector(self._tau_index).SetFromVector(sol.tau_Nm)
+        discrete_state.get_mutable_vector(self._vd_index).SetFromVector(v_d)
+        info = [sol.p_cop_W[0], sol.p_cop_W[1], float(planted[0]), float(planted[1]),
+                float(sol.success),
+                float(sol.f_W_N[:, 2].sum()) if len(sol.f_W_N) else 0.0, d.p_com_W[0],
+                d.p_com_W[1]]  # fmt: skip
+        discrete_state.get_mutable_vector(self._info_index).SetFromVector(info)
