@@ -127,8 +127,12 @@ class DrakeBalanceModel:
             a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, np.zeros(3),
                                                   W, W)  # fmt: skip
             af.append(np.concatenate([a.rotational(), a.translational()]))
+            # At the corners on the floor (the sphere bottoms, where the QP's moments act),
+            # fixed in the foot at this instant.
+            X_WF = plant.EvalBodyPoseInWorld(ctx, body)
+            p_F_bottom = X_WF.inverse().multiply(p_W.T)
             Jc.append(plant.CalcJacobianTranslationalVelocity(
-                ctx, JacobianWrtVariable.kV, F, p_F, W, W)[:, vi])
+                ctx, JacobianWrtVariable.kV, F, p_F_bottom, W, W)[:, vi])
             pts.append(p_W)
             cols.append(LEG_COLS[i])
         n = len(vi)

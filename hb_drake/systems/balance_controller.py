@@ -83,6 +83,7 @@ class BalanceController(LeafSystem):
         info0[:2] = np.nan
         self._info_index = self.DeclareDiscreteState(info0)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)  # one tick on demand (tests)
         self.DeclareStateOutputPort("actuation", self._tau_index)
         self.DeclareStateOutputPort("balance_info", self._info_index)
 

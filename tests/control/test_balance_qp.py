@@ -1,0 +1,124 @@
+"""The balance QP under a hand-built arm disturbance: the centre of pressure stays inside the
+support polygon (where the same arm acceleration with the body held still would need it
+outside), the forces obey the friction pyramid, and the answer satisfies the dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+
+from hb_drake.control.balance_model import DrakeBalanceModel
+from hb_drake.control.balance_qp import NUM_BASE_V, BalanceQp, BalanceQpParams
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.robot_table import JOINT_NAMES, robot_table
+
+# A forehand throw's peak: shoulder pitch/roll, elbow and waist yaw accelerating hard.
+_THROW_RADPS2 = {"right_shoulder_pitch_joint": -120.0, "right_shoulder_roll_joint": -60.0,
+                 "right_elbow_joint": -80.0, "waist_yaw_joint": 40.0}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def standing():
+    plant = MultibodyPlant(1e-3)
+    h = add_g1_racket(plant)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h)
+    plant.SetFreeBodyPose(ctx, h.shuttle, RigidTransform([6.0, 0.0, 3.0]))
+    model = DrakeBalanceModel(plant, h)
+    return plant, h, ctx, model
+
+
+def _throw_inputs(model, ctx):
+    q_home = robot_table().home_q_rad().astype(float)
+    a = np.zeros(len(q_home))
+    for name, acc in _THROW_RADPS2.items():
+        a[JOINT_NAMES.index(name)] = acc
+    c_z = model.com_state(ctx)[0][2]
+    # q_d = q and v_d = v: the reference is exactly the throw's acceleration.
+    return model.inputs(ctx, q_home, np.zeros(len(q_home)), a, c_z)
+
+
+def _cop_from_base_wrench(wrench_base: np.ndarray, p_Po_W: np.ndarray) -> np.ndarray:
+    """CoP (x, y) on z = 0 of the ground wrench acting as the floating base's generalized force
+    [torque about the pelvis origin Po; force] (Drake's free-body v = [w_WP, v_WPo] in W)."""
+    tau_Po, F = wrench_base[:3], wrench_base[3:]
+    tau_O = tau_Po + np.cross(p_Po_W, F)
+    return np.array([-tau_O[1] / F[2], tau_O[0] / F[2]])
+
+
+def _margin(p_xy, corners_xy):
+    from scipy.spatial import ConvexHull
+
+    eq = ConvexHull(corners_xy).equations
+    return float(-np.max(eq[:, :2] @ p_xy + eq[:, 2]))
+
+
+def test_throw_needs_a_cop_outside_when_the_body_is_held(standing):
+    """The disturbance is real: holding base and legs still against the throw needs a ground
+    wrench whose CoP lies outside the feet (so a stiff statue would tip)."""
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    vdot = np.zeros(model.v_idx.size)
+    vdot[NUM_BASE_V:] = d.vdot_ref
+    vdot[NUM_BASE_V:NUM_BASE_V + 12] = 0.0
+    wrench = d.M[:NUM_BASE_V] @ vdot + d.h[:NUM_BASE_V]
+    p_Po = plant.EvalBodyPoseInWorld(ctx, h.pelvis).translation()
+    cop = _cop_from_base_wrench(wrench, p_Po)
+    assert _margin(cop, d.p_c_W[:, :2]) < -0.02, cop
+
+
+def test_qp_keeps_the_cop_inside_the_support_polygon(standing):
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    params = BalanceQpParams()
+    sol = BalanceQp(model.v_idx.size, params).solve(d)
+    assert sol.success, sol.status
+    # CoP of the solved forces, and the same through the dynamics' base rows (independent of
+    # the corner weighting): inside the polygon of the planted corners.
+    p_Po = plant.EvalBodyPoseInWorld(ctx, h.pelvis).translation()
+    cop_dyn = _cop_from_base_wrench(d.J_c[:, :NUM_BASE_V].T @ sol.f_W_N.reshape(-1), p_Po)
+    np.testing.assert_allclose(cop_dyn, sol.p_cop_W[:2], atol=1e-6)
+    assert _margin(sol.p_cop_W[:2], d.p_c_W[:, :2]) > 0.0
+    f = sol.f_W_N
+    assert np.all(f[:, 2] >= params.f_min_N - 1e-3)
+    assert np.all(np.abs(f[:, :2]) <= params.mu * f[:, 2:3] + 1e-3)
+    # The throw is followed exactly; the dynamics hold: M vdot + h = S' tau + J_c' f.
+    arm = np.arange(12, 29)
+    np.testing.assert_allclose(sol.vdot[NUM_BASE_V + arm], d.vdot_ref[arm], atol=1e-9)
+    gen = d.J_c.T @ f.reshape(-1)
+    resid = d.M @ sol.vdot + d.h - gen
+    np.testing.assert_allclose(resid[:NUM_BASE_V], 0.0, atol=1e-6)
+    legs = np.arange(12)
+    np.testing.assert_allclose(resid[NUM_BASE_V + legs], sol.tau_Nm[legs], atol=1e-6)
+    # Planted feet do not accelerate.
+    np.testing.assert_allclose(d.J_feet @ sol.vdot + d.Jdot_v_feet, 0.0, atol=1e-6)
+
+
+def test_qp_pushes_the_com_toward_the_support_centre(standing):
+    """A CoM ahead of the support centre gets a net horizontal ground force pointing back."""
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    import dataclasses
+
+    zero = dataclasses.replace(d, vdot_ref=np.zeros_like(d.vdot_ref))
+    ahead = dataclasses.replace(zero, c_ref_W=zero.p_com_W - np.array([0.03, 0.0, 0.0]))
+    behind = dataclasses.replace(zero, c_ref_W=zero.p_com_W + np.array([0.03, 0.0, 0.0]))
+    qp = BalanceQp(model.v_idx.size)
+    assert qp.solve(ahead).f_W_N[:, 0].sum() < -5.0
+    assert qp.solve(behind).f_W_N[:, 0].sum() > 5.0
+
+
+def test_flight_has_no_forces_and_bad_sizes_raise(standing):
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    air = model.inputs(ctx, robot_table().home_q_rad(), np.zeros(29), np.zeros(29), 0.7,
+                       planted=(False, False))  # fmt: skip
+    sol = BalanceQp(model.v_idx.size).solve(air)
+    assert sol.f_W_N.shape == (0, 3) and np.isnan(sol.p_cop_W).all()
+    import dataclasses
+
+    with pytest.raises(ValueError):
+        BalanceQp(model.v_idx.size).solve(dataclasses.replace(d, vdot_ref=np.zeros(3)))
