@@ -106,9 +106,15 @@ class DrakeBalanceModel:
         return aa.axis() * aa.angle()
 
     def inputs(self, ctx, q_d, v_d, a_d, c_ref_z_m: float,
-               planted: tuple[bool, bool] | None = None) -> BalanceInputs:  # fmt: skip
+               planted: tuple[bool, bool] | None = None, weights=None,
+               com_reference=None) -> BalanceInputs:  # fmt: skip
         """The QP's inputs at ``ctx`` for the joint plan (q_d, v_d, a_d) (29 each, JOINT_NAMES
-        order) and a CoM height target; ``planted`` defaults to :meth:`planted`."""
+        order) and a CoM height target; ``planted`` defaults to :meth:`planted`.
+
+        ``weights`` (2,): each planted foot's share of the CoM's xy target (the weighted mean of
+        the planted feet's corner centroids; default equal). ``com_reference``: (p, v, a) (3,
+        each, W) replacing the default target (support centroid, ``c_ref_z_m``) and zero v, a.
+        """
         plant, W = self.plant, self.plant.world_frame()
         vi = self.v_idx
         M = plant.CalcMassMatrix(ctx)[np.ix_(vi, vi)]
@@ -138,7 +144,14 @@ class DrakeBalanceModel:
         n = len(vi)
         c, cd, L = self.com_state(ctx)
         p_c = np.vstack(pts) if pts else np.zeros((0, 3))
-        c_ref = np.array([*(p_c[:, :2].mean(axis=0) if len(p_c) else c[:2]), c_ref_z_m])
+        c_ref = np.array([*c[:2], c_ref_z_m])
+        if pts:
+            w = np.array([1.0 if weights is None else max(float(weights[i]), 1e-6)
+                          for i, on in enumerate(planted) if on])  # fmt: skip
+            c_ref[:2] = (w[:, None] * np.array([p[:, :2].mean(axis=0) for p in pts])).sum(0) / w.sum()
+        v_ref = a_ref = np.zeros(3)
+        if com_reference is not None:
+            c_ref, v_ref, a_ref = (np.asarray(x, float) for x in com_reference)
         e_rot = self.pelvis_rotation_error(ctx)
         w_P = plant.EvalBodySpatialVelocityInWorld(ctx, self.handles.pelvis).rotational()
         q = plant.GetPositions(ctx)[self.q_idx]
@@ -149,5 +162,5 @@ class DrakeBalanceModel:
             planted_cols=np.concatenate(cols) if cols else np.zeros(0, int),
             J_c=np.vstack(Jc) if Jc else np.zeros((0, n)), p_c_W=p_c, mass_kg=self.mass_kg,
             p_com_W=c, v_com_W=cd, L_com_W=L, e_rot_W=e_rot,
-            w_base_W=w_P, c_ref_W=c_ref,
+            w_base_W=w_P, c_ref_W=c_ref, v_ref_W=v_ref, a_ref_W=a_ref,
             vdot_ref=self.tracking.reference(q, v, q_d, v_d, a_d), tau_max_Nm=self.tau_max_Nm)

@@ -17,8 +17,8 @@ so vdot and the torques tau = M_a vdot + h_a - J_a^T f are affine in f. The QP i
     s.t.  |f_x|, |f_y| <= mu f_z,  f_min <= f_z <= f_max  friction pyramid, unilateral
           -tau_max <= tau_legs(f) <= tau_max              the planted legs' torque limits
 
-with cdd_des = kp_com (c_ref - c) - kd_com c_dot (c_ref: the support polygon's centroid in xy,
-a standing height in z) and Ldot_des = -k_ang L - I_c (kp_rot e_R + kd_rot w_base) (e_R: the
+with cdd_des = a_ref + kp_com (c_ref - c) + kd_com (v_ref - c_dot) (by default c_ref is the
+support polygon's centroid in xy and a standing height in z, v_ref = a_ref = 0) and Ldot_des = -k_ang L - I_c (kp_rot e_R + kd_rot w_base) (e_R: the
 pelvis rotation from upright at the feet's heading, a rotation vector; I_c a scalar inertia). The rate of the centroidal
 momentum equals the external wrench about the CoM (Newton-Euler), so both terms are linear in f
 and need no centroidal momentum matrix; the arm swing enters through the dynamics rows (its
@@ -40,7 +40,7 @@ MuJoCo side can fill :class:`BalanceInputs` from its own model and call the same
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
@@ -85,7 +85,8 @@ class BalanceInputs:
         mass_kg, p_com_W (3,), v_com_W (3,), L_com_W (3,) angular momentum about the CoM.
         e_rot_W (3,): the pelvis rotation from its reference (rotation vector); w_base_W (3,)
             the pelvis angular velocity.
-        c_ref_W: (3,) the CoM target.
+        c_ref_W: (3,) the CoM target, v_ref_W (3,) its velocity, a_ref_W (3,) its acceleration
+            (a feedforward: a jump's push, a step's weight shift; zero when standing).
         vdot_ref: (n - 6,) the joint plan's accelerations (planted legs' entries unused).
         tau_max_Nm: (n - 6,) effort limits.
     """
@@ -106,6 +107,8 @@ class BalanceInputs:
     c_ref_W: np.ndarray
     vdot_ref: np.ndarray
     tau_max_Nm: np.ndarray
+    v_ref_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    a_ref_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -214,7 +217,8 @@ class BalanceQp:
             tau = np.clip(t0, -tau_max, tau_max)
             return BalanceSolution(tau, g0, np.zeros((0, 3)), np.full(3, np.nan), True, "flight")
         c = d.p_com_W
-        a_des = p.kp_com_per_s2 * (d.c_ref_W - c) - p.kd_com_per_s * d.v_com_W
+        a_des = (d.a_ref_W + p.kp_com_per_s2 * (d.c_ref_W - c)
+                 + p.kd_com_per_s * (d.v_ref_W - d.v_com_W))  # fmt: skip
         A_lin = np.tile(np.eye(3), k)
         r_lin = d.mass_kg * (a_des - GRAVITY_W_MPS2)
         A_ang = np.hstack([skew(pi - c) for pi in d.p_c_W])

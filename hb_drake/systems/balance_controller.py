@@ -18,8 +18,13 @@ mean acceleration over the tick).
 Ports:
   inputs  "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
           "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s),
-          "support" (2: left, right planted (> 0.5)) — optional: unconnected, a foot is planted
-          when its sole is within ``balance.planted_height_m`` of the floor.
+          "support" (2: left, right weight in [0, 1]) — optional: a foot with weight > 0 is
+          planted and the weights share the CoM's xy target between the planted feet (a step's
+          weight shift); unconnected, a foot is planted when its sole is within
+          ``balance.planted_height_m`` of the floor, weights equal,
+          "com_reference" (10: p (3), v (3), a (3) in W, active (> 0.5)) — optional: the CoM
+          trajectory to track (a jump's crouch and push, a landing); inactive or unconnected:
+          the support target at the standing height.
   outputs "actuation" (29, N·m) -> plant.get_actuation_input_port(model_instance),
           "balance_info" (INFO_SIZE: see INFO_FIELDS) for logging.
 """
@@ -37,6 +42,7 @@ from hb_drake.models.robot_table import NUM_JOINTS
 INFO_FIELDS = ("cop_x_m", "cop_y_m", "left_planted", "right_planted", "qp_success",
                "normal_force_N", "com_x_m", "com_y_m")  # fmt: skip
 INFO_SIZE = len(INFO_FIELDS)
+COM_REFERENCE_SIZE = 10
 
 
 def qp_params(balance_cfg) -> BalanceQpParams:
@@ -77,6 +83,7 @@ class BalanceController(LeafSystem):
                                                         plant.num_multibody_states(mi))
         self._desired = self.DeclareVectorInputPort("desired_state", 2 * NUM_JOINTS)
         self._support = self.DeclareVectorInputPort("support", 2)
+        self._com_ref = self.DeclareVectorInputPort("com_reference", COM_REFERENCE_SIZE)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
         info0 = np.zeros(INFO_SIZE)
@@ -98,11 +105,19 @@ class BalanceController(LeafSystem):
         q_d, v_d = xd[:NUM_JOINTS], xd[NUM_JOINTS:]
         v_prev = context.get_discrete_state(self._vd_index).get_value()
         a_d = (v_d - v_prev) / self._period_s if np.all(np.isfinite(v_prev)) else np.zeros_like(v_d)
+        weights = None
         if self._support.HasValue(context):
-            planted = tuple(bool(s > 0.5) for s in self._support.Eval(context))
+            weights = self._support.Eval(context)
+            planted = tuple(bool(w > 0.0) for w in weights)
         else:
             planted = self._model.planted(self._scratch)
-        d = self._model.inputs(self._scratch, q_d, v_d, a_d, self._c_ref_z_m, planted)
+        com_ref = None
+        if self._com_ref.HasValue(context):
+            r = self._com_ref.Eval(context)
+            if r[9] > 0.5:
+                com_ref = (r[0:3], r[3:6], r[6:9])
+        d = self._model.inputs(self._scratch, q_d, v_d, a_d, self._c_ref_z_m, planted, weights,
+                               com_ref)  # fmt: skip
         sol = self._qp.solve(d)
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(sol.tau_Nm)
         discrete_state.get_mutable_vector(self._vd_index).SetFromVector(v_d)

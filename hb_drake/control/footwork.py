@@ -1,0 +1,207 @@
+"""Footwork: side steps toward a crossing the standing robot cannot take well, and back.
+
+When to step (:func:`side_step_offset`), with the crossing's lateral offset y_B from the
+pelvis (robot frame B, +y left):
+  - in front of the body centre (|y_B| < ``centre_band_m``): neither racket face reaches the
+    wanted normal there, so the body moves left until the crossing is at the forehand's
+    lateral position (y_B = ``forehand_y_m``, right of the body);
+  - out of the standing reach (|y_B| > ``reach_y_m``): the body moves toward it until it is at
+    ``reach_y_m`` - ``reach_margin_m``.
+The body offset is clipped at what two steps reach (``2 * max_step_m`` / 2 + ``max_step_m``).
+
+How (:func:`plan_side_step`): one step (the lead foot, on the side of the move, by twice the
+body offset, at most ``max_step_m``) or two (the lead foot, then the trailing foot, each by the
+body offset), each foot move preceded by a weight shift onto the other foot, then a shift back
+to the middle of the new stance; all of it timed to end ``settle_before_hit_s`` before the hit;
+after the stroke (``return_after_hit_s``) the same moves in reverse back to the ready stance.
+The support weights and the CoM path follow from the foot placements (see
+``hb_drake.control.leg_plan``); the leg joint targets come from the leg IK on the planned pelvis
+(the CoM's xy shift, height and orientation kept) and feet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform
+from scipy.interpolate import CubicSpline
+
+from hb_drake.control.leg_plan import LegPlan, Step, foot_poses, leg_ik, smoothstep
+from hb_drake.models.drake_plant import foot_contact_points_F
+
+
+@dataclass(frozen=True)
+class FootworkParams:
+    """When and how to step (SI units)."""
+
+    centre_band_m: float = 0.15
+    forehand_y_m: float = -0.35
+    reach_y_m: float = 0.6
+    reach_margin_m: float = 0.1
+    max_step_m: float = 0.3
+    shift_s: float = 0.25
+    swing_s: float = 0.3
+    clearance_m: float = 0.05
+    crouch_m: float = 0.07  # pelvis and CoM lowered while stepping: bent knees reach wider
+    light_weight: float = 0.05  # the unloading foot's weight at the end of a shift
+    settle_before_hit_s: float = 0.1
+    return_after_hit_s: float = 0.6
+    dt_s: float = 0.01
+    ik_stride: int = 5  # leg IK every ik_stride grid times (0.05 s), splined between
+
+
+def side_step_offset(y_B_m: float, p: FootworkParams) -> float:
+    """The body's lateral move (m, +y_B left) for a crossing at lateral offset ``y_B_m``."""
+    if abs(y_B_m) < p.centre_band_m:
+        d = y_B_m - p.forehand_y_m
+    elif abs(y_B_m) > p.reach_y_m:
+        d = y_B_m - np.sign(y_B_m) * (p.reach_y_m - p.reach_margin_m)
+    else:
+        return 0.0
+    return float(np.clip(d, -1.5 * p.max_step_m, 1.5 * p.max_step_m))
+
+
+def step_moves(offset_m: float, p: FootworkParams) -> list[tuple[int, float]]:
+    """[(foot 0 left | 1 right, lateral move m)] for a body move ``offset_m`` (+ = left)."""
+    if offset_m == 0.0:
+        return []
+    lead, trail = (0, 1) if offset_m > 0 else (1, 0)
+    if abs(2 * offset_m) <= p.max_step_m:
+        return [(lead, 2 * offset_m)]
+    s = float(np.sign(offset_m))
+    first = min(abs(offset_m) * 4 / 3, p.max_step_m)
+    return [(lead, s * first), (trail, 2 * offset_m - s * first)]
+
+
+def moves_duration_s(n_moves: int, p: FootworkParams) -> float:
+    """Time for n foot moves: a shift and a swing each, and the final shift to the middle."""
+    return n_moves * (p.shift_s + p.swing_s) + p.shift_s if n_moves else 0.0
+
+
+def _centroid_F(body_name: str) -> np.ndarray:
+    return foot_contact_points_F()[body_name].mean(axis=0)
+
+
+def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: float,
+                   p: FootworkParams, with_return: bool = True) -> LegPlan | None:  # fmt: skip
+    """The footwork plan moving the body ``offset_m`` sideways (robot +y, + = left) from the
+    robot's state in ``ctx`` (a scratch plant context: its positions are used and then
+    overwritten by the IK), starting at ``t0_s`` and set ``settle_before_hit_s`` before
+    ``t_hit_s``; with the return to this stance ``return_after_hit_s`` after the hit.
+    None when there is no move or no time for it."""
+    moves = step_moves(offset_m, p)
+    if not moves:
+        return None
+    t_out = moves_duration_s(len(moves), p)
+    t_start = max(t0_s, t_hit_s - p.settle_before_hit_s - t_out)
+    if t_start + t_out > t_hit_s - p.settle_before_hit_s + 1e-9:
+        return None
+    X_WP0 = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    X_feet0 = foot_poses(plant, ctx, handles)
+    q_idx = handles.joint_position_indices(plant)
+    q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
+    y_W = X_WP0.rotation().matrix()[:, 1].copy()
+    y_W[2] = 0.0
+    y_W /= np.linalg.norm(y_W)
+    # Keyframes: (time, foot positions (2, 3), weights (2), swing foot or -1).
+    feet = np.array([X.translation() for X in X_feet0])
+    keys = [(t_start, feet.copy(), np.ones(2), -1)]
+    t = t_start
+    steps = []
+
+    def add_moves(seq, t, feet):
+        for foot, dy in seq:
+            other = 1 - foot
+            w = np.ones(2)
+            w[foot] = p.light_weight
+            t += p.shift_s
+            keys.append((t, feet.copy(), w, -1))
+            new = feet.copy()
+            new[foot] += dy * y_W
+            steps.append(Step(foot, t, t + p.swing_s, feet[foot].copy(), new[foot].copy()))
+            t += p.swing_s
+            keys.append((t, new.copy(), w, foot))
+            feet = new
+            del other
+        t += p.shift_s
+        keys.append((t, feet.copy(), np.ones(2), -1))
+        return t, feet
+
+    t, feet = add_moves(moves, t, feet)
+    t_back = None
+    if with_return:
+        t_back = max(t, t_hit_s + p.return_after_hit_s)
+        keys.append((t_back, feet.copy(), np.ones(2), -1))
+        back = [(f, -dy) for f, dy in reversed(moves)]
+        # The reverse order is lead-last; for the return the trailing foot (now the lead).
+        t, feet = add_moves(back, t_back, feet)
+    return _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s,
+                  t_back)  # fmt: skip
+
+
+def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s, t_back):
+    cents = [_centroid_F(b.name()) for b in handles.feet]
+    R_feet = [X.rotation() for X in X_feet0]
+
+    def centroid_xy(feet, w):
+        c = [feet[i] + R_feet[i].matrix() @ cents[i] for i in range(2)]
+        return (w[0] * c[0][:2] + w[1] * c[1][:2]) / (w[0] + w[1])
+
+    c0 = plant.CalcCenterOfMassPositionInWorld(ctx, [handles.model_instance])
+    c0 = (c0 * _mass_with_shuttle(plant, handles) - handles.shuttle.default_mass()
+          * plant.EvalBodyPoseInWorld(ctx, handles.shuttle).translation()) / _mass(plant, handles)
+    ts = np.arange(keys[0][0], keys[-1][0] + 0.5 * p.dt_s, p.dt_s)
+    n = len(ts)
+    support = np.ones((n, 2))
+    com = np.tile(c0, (n, 1))
+    knots = []
+    X_P = X_WP0
+    q_seed = q_legs0
+    cxy0 = centroid_xy(keys[0][1], keys[0][2])
+    for i, t in enumerate(ts):
+        k = max(0, min(len(keys) - 2, int(np.searchsorted([kk[0] for kk in keys], t, "right")) - 1))
+        (ta, fa, wa, _), (tb, fb, wb, swing) = keys[k], keys[k + 1]
+        s = (t - ta) / max(tb - ta, 1e-9)
+        y = smoothstep(np.array([s]))[0][0]
+        w = wa + (wb - wa) * y
+        feet = fa + (fb - fa) * y
+        if swing >= 0:
+            support[i] = w
+            support[i, swing] = 0.0
+            feet[swing, 2] = fa[swing, 2] + p.clearance_m * 4 * s * (1 - s)
+        else:
+            support[i] = w
+        com[i, :2] = c0[:2] + centroid_xy(feet, np.maximum(w, 1e-6)) - cxy0
+        # Down over the first shift, up over the last one.
+        down = min(smoothstep(np.array([(t - ts[0]) / p.shift_s]))[0][0],
+                   smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
+        com[i, 2] = c0[2] - p.crouch_m * down
+        X_P = RigidTransform(X_WP0.rotation(), X_WP0.translation()
+                             + np.array([*(com[i, :2] - c0[:2]), com[i, 2] - c0[2]]))  # fmt: skip
+        knots.append((X_P, [RigidTransform(R_feet[j], feet[j]) for j in range(2)]))
+    # Leg IK on every ik_stride-th grid time (and the last), a cubic spline in between.
+    idx = np.unique(np.r_[np.arange(0, n, p.ik_stride), n - 1])
+    q_knots, worst_ik = [], 0.0
+    for i in idx:
+        q_seed, res = leg_ik(plant, ctx, handles, knots[i][0], knots[i][1], q_seed)
+        worst_ik = max(worst_ik, res)
+        q_knots.append(q_seed)
+    spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
+    q_legs = spline(ts)
+    v = np.gradient(com, ts, axis=0)
+    a = np.gradient(v, ts, axis=0)
+    events = {"ik_residual": worst_ik}
+    if t_back is not None:
+        events["t_back_s"] = t_back
+    return LegPlan(kind="step", t_s=ts, q_legs=q_legs, v_legs=spline(ts, 1),
+                   support=support, com_p_W=com, com_v_W=v, com_a_W=a, t_contact_s=t_hit_s,
+                   steps=tuple(steps), events=events)  # fmt: skip
+
+
+def _mass_with_shuttle(plant, handles) -> float:
+    return float(plant.CalcTotalMass(plant.CreateDefaultContext(), [handles.model_instance]))
+
+
+def _mass(plant, handles) -> float:
+    return _mass_with_shuttle(plant, handles) - float(handles.shuttle.default_mass())

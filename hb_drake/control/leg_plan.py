@@ -1,0 +1,126 @@
+"""Leg motion plans shared by footwork and jumps: a time grid of leg joint targets, support
+weights and a CoM reference, and the leg inverse kinematics that makes the joint targets.
+
+A :class:`LegPlan` is what the legs' controller plays back: at each grid time the 12 leg joint
+targets (JOINT_NAMES order) and their rates, the support weights (left, right; a foot with
+weight > 0 is planted, the weights share the CoM's xy target; see BalanceController) and the
+CoM reference p, v, a (W). Between grid times it holds the sample at or before t.
+
+Leg IK (:func:`leg_ik`): Newton's method on each leg's 6 joints, the pelvis pose given, to
+put each foot body at a wanted pose (position and orientation). Why not Drake's
+InverseKinematics (SNOPT): a plan needs one solve per grid time (~60-200), and each 6x6 Newton
+solve converges in a few Jacobian evaluations (~0.1 ms each) where an SNOPT program costs
+milliseconds to set up; the G1 leg is a 6-DoF chain, so the square Jacobian is invertible away
+from the straight knee, which the plans keep clear of.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import JacobianWrtVariable
+
+LEG_COLS = (np.arange(0, 6), np.arange(6, 12))  # JOINT_NAMES columns of the left, right leg
+
+
+@dataclass(frozen=True)
+class Step:
+    """One foot move: ``foot`` 0 = left, 1 = right; lift and land times (s, absolute); the foot
+    body origin before and after (W, m)."""
+
+    foot: int
+    t_lift_s: float
+    t_land_s: float
+    p_from_W: np.ndarray
+    p_to_W: np.ndarray
+
+    def as_log_dict(self) -> dict:
+        return {"foot": "left" if self.foot == 0 else "right", "t_lift_s": self.t_lift_s,
+                "t_land_s": self.t_land_s, "from_W_m": [float(x) for x in self.p_from_W],
+                "to_W_m": [float(x) for x in self.p_to_W]}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LegPlan:
+    """Leg targets on a time grid (see the module docstring). ``kind`` names the plan
+    ("step", "jump", "stand"); ``t_contact_s`` is the hit time it was planned for (nan: none);
+    ``steps`` the foot moves (footwork) and ``events`` named times (a jump's take-off, apex,
+    landing)."""
+
+    kind: str
+    t_s: np.ndarray  # (N,)
+    q_legs: np.ndarray  # (N, 12) rad
+    v_legs: np.ndarray  # (N, 12) rad/s
+    support: np.ndarray  # (N, 2)
+    com_p_W: np.ndarray  # (N, 3)
+    com_v_W: np.ndarray  # (N, 3)
+    com_a_W: np.ndarray  # (N, 3)
+    t_contact_s: float = float("nan")
+    steps: tuple[Step, ...] = ()
+    events: dict = field(default_factory=dict)
+
+    def __deepcopy__(self, memo):  # immutable: shared by Drake's abstract-state clones
+        return self
+
+    @property
+    def end_s(self) -> float:
+        return float(self.t_s[-1])
+
+    def index(self, t_s: float) -> int:
+        """The grid sample held at ``t_s`` (the last at or before it, clamped)."""
+        return int(np.clip(np.searchsorted(self.t_s, t_s + 1e-9) - 1, 0, len(self.t_s) - 1))
+
+    def com_reference(self, t_s: float) -> np.ndarray:
+        """[p (3), v (3), a (3), 1] at ``t_s`` (the BalanceController's com_reference)."""
+        i = self.index(t_s)
+        return np.concatenate([self.com_p_W[i], self.com_v_W[i], self.com_a_W[i], [1.0]])
+
+
+def foot_poses(plant, ctx, handles) -> list[RigidTransform]:
+    """The two foot bodies' poses in W (left, right)."""
+    return [plant.EvalBodyPoseInWorld(ctx, b) for b in handles.feet]
+
+
+def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs: np.ndarray,
+           iterations: int = 12, tol_m: float = 1e-5) -> tuple[np.ndarray, float]:  # fmt: skip
+    """Leg joints (12,) putting each foot body at ``X_WF_targets`` (left, right) with the pelvis
+    at ``X_WP``; ``ctx`` is a scratch plant context (its q is overwritten). Returns
+    (q_legs, worst residual: position m + orientation rad)."""
+    W = plant.world_frame()
+    q_idx = handles.joint_position_indices(plant)
+    v_idx = handles.joint_velocity_indices(plant)
+    plant.SetFreeBodyPose(ctx, handles.pelvis, X_WP)
+    q = plant.GetPositions(ctx)
+    q[q_idx[:12]] = q_seed_legs
+    lo = plant.GetPositionLowerLimits()[q_idx[:12]]
+    hi = plant.GetPositionUpperLimits()[q_idx[:12]]
+    worst = 0.0
+    for _ in range(iterations):
+        plant.SetPositions(ctx, q)
+        worst = 0.0
+        for side, (body, X_t) in enumerate(zip(handles.feet, X_WF_targets)):
+            X = plant.EvalBodyPoseInWorld(ctx, body)
+            aa = AngleAxis((X_t.rotation() @ X.rotation().inverse()).matrix())
+            err = np.concatenate([aa.axis() * aa.angle(), X_t.translation() - X.translation()])
+            worst = max(worst, float(np.abs(err).max()))
+            cols = LEG_COLS[side]
+            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(),
+                                                  np.zeros(3), W, W)[:, v_idx[cols]]  # fmt: skip
+            # Damped least squares: the Newton step near a solution, bounded near the limits.
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), err)
+            dq *= min(1.0, 0.3 / max(float(np.abs(dq).max()), 1e-12))  # a bounded Newton step
+            q[q_idx[cols]] = np.clip(q[q_idx[cols]] + dq, lo[cols], hi[cols])
+        if worst < tol_m:
+            break
+    return q[q_idx[:12]].copy(), worst
+
+
+def smoothstep(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic 0 -> 1 on s in [0, 1] with zero rate and curvature at both ends: (y, dy/ds,
+    d2y/ds2)."""
+    s = np.clip(s, 0.0, 1.0)
+    return (10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4,
+            60 * s - 180 * s**2 + 120 * s**3)  # fmt: skip
