@@ -11,10 +11,14 @@ hit is evaluated afterwards from the logged robot state at 1 kHz with the shared
 (``hb_drake.physics.impact.swept_hit`` / ``impact_velocity``, once per physics step exactly as the
 RacketImpact system does in the rally diagram), then the return is flown to the floor.
 
-Outcomes per serve: "success" (hit, over the net, lands in the opponent's singles region),
-"out" (hit, lands outside), "net" (hit, does not clear the net), "miss" (no hit), "fall".
-Stroke: "F" forehand face, "B" backhand face, "J" a serve from the jump branch that was hit,
-"none" when not hit.
+Outcomes per serve are the rally referee's (``hb_drake.systems.rally_referee``: ``Outcome``,
+``Stroke``, ``ServeOutcome``, ``classify_return``, ``compute_metrics``), so the bench's SR, AC
+and the rally's are one definition: SUCCESS (hit, over the net, lands in the singles region),
+OUT, NET, MISS (no hit), FALL (the robot fell; the bench stands it up again and restarts the
+striker). Stroke at the hit: J if both feet are off the floor (each foot more than
+``_AIRBORNE_M`` above its home height), else F / B by the face that met the shuttle. Each
+serve's ``BenchServe`` adds what the bench sees beyond the referee: the racket speed at the
+contact and the plan's, the chosen hit point, the return target and the landing error.
 """
 
 from __future__ import annotations
@@ -30,15 +34,19 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.stance_gains import apply_stance_gains
+from hb_drake.control.strike_plan import StrikePlan
 from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
 from hb_drake.physics.drag import propagate
 from hb_drake.physics.impact import impact_velocity, swept_hit
-from hb_drake.systems.model_based_striker import ModelBasedStriker, default_string_bed_params
+from hb_drake.systems.model_based_striker import ModelBasedStriker
+from hb_drake.systems.rally_referee import (MetricsView, Outcome, ServeOutcome, Stroke,
+                                            classify_return, compute_metrics)  # fmt: skip
 from hb_drake.systems.serve_machine import ServeRecord, sample_serve, serve_rng, serve_wait_s
 
 _PARK_SHUTTLE_C_M = (0.0, 6.0, 0.014)  # off court, beside the net post, resting on the floor
 _FALL_PELVIS_Z_M = 0.45  # pelvis below this (standing: 0.78 m) = a fall
 _AFTER_CROSSING_S = 0.35  # simulate this long after each crossing before scoring
+_AIRBORNE_M = 0.01  # a foot this far above its home height is off the floor
 
 
 def _flight_table(rec: ServeRecord, dt_s: float, extra_s: float):
@@ -111,6 +119,7 @@ class StrikerBench:
     logger: object
     simulator: Simulator
     serves: list
+    foot_home_z_m: tuple = ()
 
 
 def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) -> StrikerBench:
@@ -136,30 +145,73 @@ def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) 
     set_home_state(plant, pc, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
     plant.SetFreeBodyPose(pc, handles.shuttle, RigidTransform(list(_PARK_SHUTTLE_C_M)))
     sim.Initialize()
-    return StrikerBench(diagram, plant, handles, striker, oracle, logger, sim, list(serves))
+    foot_z = tuple(float(plant.EvalBodyPoseInWorld(pc, f).translation()[2]) for f in handles.feet)
+    return StrikerBench(diagram, plant, handles, striker, oracle, logger, sim, list(serves),
+                        foot_z)  # fmt: skip
 
 
 @dataclass(frozen=True)
-class ServeOutcome:
-    serve_index: int
-    outcome: str
-    stroke: str
-    contact_t_s: float
-    racket_speed_mps: float
-    exit_v_C_mps: tuple
-    landing_C_m: tuple
-    miss_distance_m: float  # closest shuttle-to-string-bed-centre distance (racket frame)
-    n_contact_W: tuple = (np.nan,) * 3  # face normal toward the shuttle at the contact
-    v_contact_W_mps: tuple = (np.nan,) * 3  # racket velocity at the contact point
-    v_in_W_mps: tuple = (np.nan,) * 3  # shuttle velocity before the contact
+class BenchServe:
+    """One serve on the bench: the referee's record plus what the bench measures.
+
+    Attributes:
+        result: the referee's ``ServeOutcome`` (outcome, stroke, contact time, landing xy).
+        racket_speed_mps: |racket velocity| at the contact point at the hit (nan: no hit).
+        planned_speed_mps: the plan's racket speed at the hit (nan: no swing planned).
+        miss_distance_m: closest shuttle-to-string-bed-centre distance (racket frame).
+        p_hit_C_m: the plan's chosen hit point (nan: no swing planned).
+        p_target_C_m: the plan's return target on the floor (nan: no swing planned).
+        exit_v_C_mps, landing_C_m: the return's exit velocity and landing point (nan: no hit).
+        landing_error_m: |landing - target| in the floor plane for a SUCCESS, else nan.
+        n_contact_W, v_contact_W_mps, v_in_W_mps: face normal, racket and shuttle velocity at
+            the contact (nan: no hit).
+    """
+
+    result: ServeOutcome
+    racket_speed_mps: float = float("nan")
+    planned_speed_mps: float = float("nan")
+    miss_distance_m: float = float("nan")
+    p_hit_C_m: tuple = (np.nan,) * 3
+    p_target_C_m: tuple = (np.nan,) * 3
+    exit_v_C_mps: tuple = (np.nan,) * 3
+    landing_C_m: tuple = (np.nan,) * 3
+    landing_error_m: float = float("nan")
+    n_contact_W: tuple = (np.nan,) * 3
+    v_contact_W_mps: tuple = (np.nan,) * 3
+    v_in_W_mps: tuple = (np.nan,) * 3
+
+    @property
+    def outcome(self) -> Outcome:
+        return self.result.outcome
+
+    @property
+    def stroke(self) -> Stroke:
+        return self.result.stroke
+
+
+def _result(rec: ServeRecord, outcome: Outcome, stroke=Stroke.NONE, contact_t_s=-1.0,
+            landing_xy=(0.0, 0.0), fell=False) -> ServeOutcome:  # fmt: skip
+    return ServeOutcome(serve_index=rec.serve_index, serve_t_s=rec.t_s, contact_t_s=contact_t_s,
+                        outcome=outcome, stroke=stroke, landing_xy_m=tuple(landing_xy),
+                        fell=fell, predicted=False)  # fmt: skip
+
+
+def _plan_fields(rec: ServeRecord, plan: StrikePlan | None) -> dict:
+    """The plan's hit point, target and racket speed if it was made for this serve's crossing."""
+    if plan is None or not plan.swing or abs(plan.t_cross_s - (rec.t_s + rec.flight_time_s)) > 0.3:
+        return {}
+    return dict(planned_speed_mps=float(np.linalg.norm(plan.v_racket_W_mps)),
+                p_hit_C_m=tuple(map(float, plan.p_hit_C_m)),
+                p_target_C_m=tuple(map(float, plan.p_target_C_m)))
 
 
 def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log: np.ndarray,
-                court, params) -> ServeOutcome:  # fmt: skip
+                court, params, plan: StrikePlan | None = None) -> BenchServe:  # fmt: skip
     """Hit detection and return flight for one serve from the logged robot states (1 kHz)."""
     plant, h = bench.plant, bench.handles
     mi = h.model_instance
     ctx = plant.CreateDefaultContext()
+    planned = _plan_fields(rec, plan)
     tt, p_S, v_S = _flight_table(rec, 1e-3, _AFTER_CROSSING_S)
     t_cross = rec.t_s + rec.flight_time_s
     sel = np.nonzero((t_log >= t_cross - 0.3) & (t_log <= t_cross + _AFTER_CROSSING_S - 0.01))[0]
@@ -174,7 +226,7 @@ def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log:
         p_R = X_WR.inverse().multiply(p_S[k])
         best_d = min(best_d, float(np.linalg.norm(p_R)))
         if prev is not None:
-            p_R0, X0, V0, k0 = prev
+            p_R0, X0, V0, k0, airborne0 = prev
             # Relative path over the step: shuttle in the racket frame at both ends.
             hit, s, side = swept_hit(p_R0, p_R, params)
             if bool(hit):
@@ -184,65 +236,73 @@ def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log:
                 v_out = impact_velocity(v_S[k0], v_c, n_W, params)
                 net_z = sp.net_crossing_height(p_c, v_out, rec.k_per_m)
                 land = sp.landing_point(p_c, v_out, rec.k_per_m)
-                if net_z < court.net_height_m:
-                    outcome = "net"
-                elif bool(court.in_landing_region(land[0], land[1])):
-                    outcome = "success"
-                else:
-                    outcome = "out"
-                stroke = "J" if rec.needs_jump else ("F" if side > 0 else "B")
-                return ServeOutcome(rec.serve_index, outcome, stroke, float(t_log[prev_i]),
-                                    float(np.linalg.norm(v_c)), tuple(v_out), tuple(land),
-                                    best_d, tuple(n_W), tuple(v_c), tuple(v_S[k0]))  # fmt: skip
+                outcome = classify_return(net_z >= court.net_height_m, land[:2], court)
+                stroke = Stroke.J if airborne0 else (Stroke.F if side > 0 else Stroke.B)
+                err = np.nan
+                if outcome == Outcome.SUCCESS and "p_target_C_m" in planned:
+                    err = float(np.linalg.norm(land[:2] - np.asarray(planned["p_target_C_m"])[:2]))
+                return BenchServe(
+                    _result(rec, outcome, stroke, float(t_log[prev_i]), land[:2]),
+                    racket_speed_mps=float(np.linalg.norm(v_c)), miss_distance_m=best_d,
+                    exit_v_C_mps=tuple(v_out), landing_C_m=tuple(land), landing_error_m=err,
+                    n_contact_W=tuple(n_W), v_contact_W_mps=tuple(v_c),
+                    v_in_W_mps=tuple(v_S[k0]), **planned)  # fmt: skip
         V = plant.EvalBodySpatialVelocityInWorld(ctx, h.racket)
-        prev, prev_i = (p_R, X_WR, V, k), i
-    return ServeOutcome(rec.serve_index, "miss", "none", float("nan"), float("nan"),
-                        (np.nan,) * 3, (np.nan,) * 3, best_d)  # fmt: skip
+        airborne = all(plant.EvalBodyPoseInWorld(ctx, f).translation()[2] > z0 + _AIRBORNE_M
+                       for f, z0 in zip(h.feet, bench.foot_home_z_m))  # fmt: skip
+        prev, prev_i = (p_R, X_WR, V, k, airborne), i
+    return BenchServe(_result(rec, Outcome.MISS), miss_distance_m=best_d, **planned)
 
 
 def run_bench(bench: StrikerBench, config, progress: bool = False) -> dict:
-    """Play every serve of the bench; returns per-serve outcomes, metrics and timing."""
+    """Play every serve of the bench; returns per-serve ``BenchServe`` records, the referee's
+    metrics (sr, sr_f, sr_b, sr_j, ac, hits, falls, ...), the landing error of the successful
+    returns and timing."""
     from tqdm import tqdm
 
-    params = default_string_bed_params()
+    striker = bench.striker
+    params = striker.string_bed_params
     plant, h, sim = bench.plant, bench.handles, bench.simulator
     pc = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     log = bench.logger.FindMutableLog(sim.get_mutable_context())
-    outcomes, falls = [], 0
-    plans, plan_wall = 0, 0.0  # summed over striker restarts
+    records, falls = [], 0
+    profile0 = (striker.controller.profile.plans, striker.controller.profile.wall_s)
     wall0 = time.perf_counter()
-    for rec in tqdm(bench.serves, disable=not progress, desc="serves"):
+    bar = tqdm(bench.serves, disable=not progress, desc="serves")
+    for rec in bar:
         sim.AdvanceTo(rec.t_s + rec.flight_time_s + _AFTER_CROSSING_S)
         t_log, x_log = log.sample_times().copy(), log.data().copy()
         log.Clear()
+        sctx = striker.GetMyMutableContextFromRoot(sim.get_mutable_context())
         z = plant.EvalBodyPoseInWorld(pc, h.pelvis).translation()[2]
         # The instance's q is the plant's q (the world holds no other dofs): pelvis z index.
         pelvis_z = x_log[h.pelvis.floating_positions_start() + 6] if x_log.size else [z]
         if min(np.min(pelvis_z), z) < _FALL_PELVIS_Z_M:
             falls += 1
-            outcomes.append(ServeOutcome(rec.serve_index, "fall", "none", float("nan"),
-                                         float("nan"), (np.nan,) * 3, (np.nan,) * 3, np.nan))
+            records.append(BenchServe(_result(rec, Outcome.FALL, fell=True),
+                                      **_plan_fields(rec, striker.plan(sctx))))  # fmt: skip
             # Stand the robot up again and restart the striker (plan and balance state) so the
-            # remaining serves are measured from a fresh stance (the rally diagram does not).
+            # remaining serves are measured from a fresh stance.
             set_home_state(plant, pc, h, config.robot.base_xy_m, config.robot.base_yaw_rad)
-            sctx = bench.striker.GetMyMutableContextFromRoot(sim.get_mutable_context())
-            plans += bench.striker.plan(sctx).n_plans
-            plan_wall += bench.striker.plan(sctx).plan_wall_s
-            bench.striker.restart(sctx)
+            striker.restart(sctx)
             continue
-        outcomes.append(score_serve(bench, rec, t_log, x_log, config.court, params))
+        records.append(score_serve(bench, rec, t_log, x_log, config.court, params,
+                                   striker.plan(sctx)))  # fmt: skip
+        if progress:
+            n_ok = sum(r.outcome == Outcome.SUCCESS for r in records)
+            bar.set_postfix(sr=f"{n_ok / len(records):.2f}")
     wall = time.perf_counter() - wall0
     sim_t = sim.get_context().get_time()
-    plan = bench.striker.plan(bench.striker.GetMyContextFromRoot(sim.get_context()))
-    n = len(outcomes)
-    succ = [o for o in outcomes if o.outcome == "success"]
-    hits = [o for o in outcomes if o.outcome in ("success", "out", "net")]
+    m = dict(zip(MetricsView.get_fields(),
+                 compute_metrics([r.result for r in records], falls).tolist()))
+    for key in ("serves", "hits", "successes", "falls"):
+        m[key] = int(m[key])
+    errs = np.array([r.landing_error_m for r in records if np.isfinite(r.landing_error_m)])
     return dict(
-        outcomes=outcomes, serves=n, hits=len(hits), successes=len(succ),
-        sr=len(succ) / max(n, 1),
-        sr_f=sum(o.stroke == "F" for o in succ) / max(n, 1),
-        sr_b=sum(o.stroke == "B" for o in succ) / max(n, 1),
-        sr_j=sum(o.stroke == "J" for o in succ) / max(n, 1),
-        falls=falls, sim_time_s=sim_t, wall_time_s=wall, real_time_factor=sim_t / wall,
-        plans=plans + plan.n_plans, plan_wall_s=plan_wall + plan.plan_wall_s,
+        outcomes=records, **m,
+        landing_error_mean_m=float(errs.mean()) if errs.size else float("nan"),
+        landing_error_p90_m=float(np.percentile(errs, 90)) if errs.size else float("nan"),
+        sim_time_s=sim_t, wall_time_s=wall, real_time_factor=sim_t / wall,
+        plans=striker.controller.profile.plans - profile0[0],
+        plan_wall_s=striker.controller.profile.wall_s - profile0[1],
     )

@@ -117,6 +117,14 @@ def compute_metrics(outcomes, falls: int = 0) -> np.ndarray:
     return m[:].copy()
 
 
+def classify_return(net_cleared: bool, landing_xy_m, court) -> Outcome:
+    """The outcome of a serve that was hit: NET if the return did not clear the net, else
+    SUCCESS if it landed in the singles region (``court.in_landing_region``), else OUT."""
+    if not net_cleared:
+        return Outcome.NET
+    return Outcome.SUCCESS if bool(court.in_landing_region(*landing_xy_m)) else Outcome.OUT
+
+
 def average_consecutive_hits(successes, cap: int = STREAK_CAP) -> float:
     """Mean streak length of consecutive successes (see the module docstring), streaks capped
     at ``cap``."""
@@ -289,11 +297,9 @@ class RallyReferee(LeafSystem):
     def _judge_landing(self, s, table, x, y, predicted=False) -> None:
         if s.phase == _INCOMING:
             self._record(s, table, Outcome.MISS, (x, y), predicted)
-        elif s.net_cleared > 0.5:
-            ok = bool(self._court.in_landing_region(x, y))
-            self._record(s, table, Outcome.SUCCESS if ok else Outcome.OUT, (x, y), predicted)
         else:
-            self._record(s, table, Outcome.NET, (x, y), predicted)
+            self._record(s, table, classify_return(s.net_cleared > 0.5, (x, y), self._court),
+                         (x, y), predicted)  # fmt: skip
 
     def _check_net(self, s, p_prev, p) -> None:
         """First crossing of x = 0 toward +x after contact, interpolated between samples."""

@@ -15,6 +15,7 @@ from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.physics.serve_solver import solve_launch_velocity
 from hb_drake.systems.model_based_striker import ModelBasedStriker
+from hb_drake.systems.rally_referee import Outcome, Stroke
 from hb_drake.systems.serve_machine import ServeRecord
 
 
@@ -94,7 +95,7 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     for t in ticks:
         q_tab, v_tab = table.lookup(t)
         assert q_tab is not None
-        q_dir, v_dir = striker._command_at(striker.plan(ctx), t)
+        q_dir, v_dir = striker.controller._sample(striker.plan(ctx), t)
         np.testing.assert_allclose(q_tab, q_dir, atol=1e-12)
         np.testing.assert_allclose(v_tab, v_dir, atol=1e-12)
     assert table.lookup(ticks[0] + 1e-4) == (None, None)
@@ -130,7 +131,7 @@ def test_scripted_serve_is_hit(cfg):
     res = run_bench(bench, cfg)
     (o,) = res["outcomes"]
     assert res["falls"] == 0
-    assert o.outcome in ("success", "out", "net"), o
-    assert o.stroke == "F"
-    assert abs(o.contact_t_s - (rec.t_s + T)) < 0.05
+    assert o.outcome in (Outcome.SUCCESS, Outcome.OUT, Outcome.NET), o
+    assert o.stroke == Stroke.F
+    assert abs(o.result.contact_t_s - (rec.t_s + T)) < 0.05
     assert o.racket_speed_mps > 1.0

@@ -1,0 +1,240 @@
+"""The model-based striker's decisions as plain functions of arrays, for any simulator.
+
+``StrikerController`` plans a stroke from a predicted crossing, samples the plan into joint
+targets at a time, and runs the ankle balance loop. It holds no simulation state: everything
+that changes over a run (the plan, the ankle offset, the held command) is passed in and handed
+back, so the Drake ``ModelBasedStriker`` LeafSystem keeps it in its Context and a MuJoCo loop
+keeps it in its own variables. It uses a finalized Drake ``MultibodyPlant`` of the robot for
+kinematics only (IK, Jacobians, centre of mass) on scratch contexts it overwrites on every call.
+
+API (all times absolute simulation time in s; vectors in the court frame C = Drake's W):
+
+  ctl = StrikerController(plant, handles, config)
+      ``handles`` from ``add_g1_racket``; ``config`` an ``HbConfig`` (sections striker, court,
+      shuttle); the string-bed parameters come from the same config
+      (``hb_drake.physics.impact.default_string_bed_params(config)``).
+  plan = ctl.initial_plan(t_s)              the home -> ready move starting at t_s
+  plan = ctl.update_plan(plan, t_s, crossing, x_robot, shuttle_estimate=None)
+      call every ``ctl.planning_period_s``; returns ``plan`` itself when nothing changes, else
+      a new ``StrikePlan`` (``hb_drake.control.strike_plan``: an immutable value).
+      crossing (5,): [t_cross_s, p_C_m (3), valid (>0.5)] — the estimator's predicted crossing.
+      x_robot: [q, v] of the robot's model instance in Drake's layout (the instance holds every
+        dof of the plant, the shuttle's free body included; MuJoCo's qpos/qvel convert with
+        ``hb_drake.models.state_mapping.StateMap``).
+      shuttle_estimate (7,) or None: [p_C_m (3), v_C_mps (3), valid]; None -> the configured
+        nominal incoming velocity.
+  offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
+      call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
+      [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
+      t_s + ``ctl.command_lead_s`` (the mean time of the physics steps that will read it);
+      ``offset`` the new ankle-pitch offset (rad) of the balance loop (start from 0.0).
+  ctl.command_at(plan, t_s, ankle_offset_rad)      the command at any time (no balance step)
+  ctl.reference_at(plan, t_s) -> (q, v, vdot)      the plan's joint reference (29 each)
+  ctl.initial_command()                            the command before the first tick (home)
+
+Diagnostics: ``ctl.profile`` counts the IK plans made by this object and their wall time
+(s) — a profiler, outside any simulation state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hb_drake.control import balance
+from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
+from hb_drake.control.stroke_planner import StrokePlanner
+from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
+from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS, robot_table
+from hb_drake.physics.impact import StringBedParams, default_string_bed_params
+
+CROSSING_SIZE = 5  # t_s, p_C (3), valid
+SHUTTLE_ESTIMATE_SIZE = 7  # p (3), v (3), valid
+_SAME_SERVE_S = 0.3  # crossing-time change below which a prediction is the same serve's
+_LIMIT_MARGIN_RAD = 0.02  # keep targets this far inside the joint limits
+
+
+@dataclass
+class PlanningProfile:
+    """Plans made (IK solves) and the wall time spent making them (s)."""
+
+    plans: int = 0
+    wall_s: float = 0.0
+
+
+class StrikerController:
+    """The model-based striker's planning, command sampling and ankle loop (module docstring)."""
+
+    def __init__(self, plant, handles: G1PlantHandles, config,
+                 string_bed_params: StringBedParams | None = None):  # fmt: skip
+        if not plant.is_finalized():
+            raise ValueError("StrikerController needs a finalized plant")
+        self._plant = plant
+        self._handles = handles
+        self._cfg = c = config.striker
+        self.params = (string_bed_params if string_bed_params is not None
+                       else default_string_bed_params(config))  # fmt: skip
+        self._q_idx = handles.joint_position_indices(plant)
+        self.q_home = robot_table().home_q_rad().astype(float)
+        self.q_lo = plant.GetPositionLowerLimits()[self._q_idx] + _LIMIT_MARGIN_RAD
+        self.q_hi = plant.GetPositionUpperLimits()[self._q_idx] - _LIMIT_MARGIN_RAD
+        self.state_size = plant.num_multibody_states(handles.model_instance)
+        self._ankle_pitch_cols = np.array([JOINT_NAMES.index("left_ankle_pitch_joint"),
+                                           JOINT_NAMES.index("right_ankle_pitch_joint")])
+        # Scratch plant context of the balance loop's kinematics, fully overwritten from x_robot
+        # on every use (creating one per 5 ms tick costs more than the kinematics).
+        self._scratch = plant.CreateDefaultContext()
+        # Per-joint IK posture weights: the waist twists the 20 kg upper body, whose reaction
+        # tips the stance, so it moves only where the arm cannot reach.
+        self._posture_w = np.full(NUM_JOINTS, c.ik_posture_weight)
+        self._posture_w[12:15] *= c.ik_waist_weight_scale
+        self.q_ready = self._solve_ready_posture()
+        self.planning_period_s = 1.0 / c.planning_rate_hz
+        self.command_period_s = period = 1.0 / c.command_rate_hz
+        # The plant steps before the command update at the same time t, so the command written
+        # at t is read by the steps starting at t + h, ..., t + period: sampled at their mean.
+        h = float(plant.time_step()) if plant.time_step() > 0.0 else 0.0
+        self.command_lead_s = 0.5 * (period + h) if h > 0.0 else 0.5 * period
+        self.profile = PlanningProfile()
+        self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
+                                     self._posture_w, self._clip)  # fmt: skip
+
+    def _solve_ready_posture(self) -> np.ndarray:
+        """Ready posture (29,): racket up in front (``ready_racket_offset_m``), forehand face
+        toward the net, by the shared IK on the home stance at the origin."""
+        plant, h = self._plant, self._handles
+        ctx = plant.CreateDefaultContext()
+        set_home_state(plant, ctx, h)
+        off = np.asarray(self._cfg.ready_racket_offset_m, float)
+        r = solve_arm_pose(plant, ctx, h, np.array([off[0], off[1], off[2]]), [1.0, 0.0, 0.0],
+                           "forehand", normal_tol_deg=20.0, q_nominal_joints=self.q_home,
+                           joint_weights=self._posture_w, position_tol_m=0.02)  # fmt: skip
+        if not r.success:
+            raise RuntimeError(f"striker: ready posture unreachable ({r.info})")
+        return np.clip(r.q[self._q_idx], self.q_lo, self.q_hi)
+
+    def _clip(self, q: np.ndarray) -> np.ndarray:
+        return np.clip(q, self.q_lo, self.q_hi)
+
+    # ---- plans ---------------------------------------------------------------------------
+    def initial_plan(self, t_s: float = 0.0) -> StrikePlan:
+        """The home -> ready move over ``ready_transition_s`` from ``t_s`` (no swing)."""
+        traj = JointTrajectory.rest_to_rest(self.q_home, self.q_ready, t_s,
+                                            t_s + self._cfg.ready_transition_s)  # fmt: skip
+        return self.with_table(StrikePlan(traj))
+
+    def initial_command(self) -> np.ndarray:
+        """[q_home clipped to the limits, 0]: the command held before the first tick."""
+        return np.concatenate([np.clip(self.q_home, self.q_lo, self.q_hi), np.zeros(NUM_JOINTS)])
+
+    def with_table(self, plan: StrikePlan) -> StrikePlan:
+        """``plan`` with its trajectory sampled on the command ticks (one C++ call per plan
+        instead of two trajectory evaluations per tick): from the plan's start (plans are made
+        on planning ticks, which are command ticks) to just past its end, each at its lead."""
+        period = self.command_period_s
+        t0 = np.floor(plan.traj.start_time() / period + 1e-9) * period + self.command_lead_s
+        n = int(np.ceil((plan.traj.end_time() - t0) / period)) + 2
+        ts = t0 + period * np.arange(max(n, 1))
+        q, v = self._sample(plan, ts)
+        return dataclasses.replace(plan, table=CommandTable(t0, period, frozen_array(q),
+                                                            frozen_array(v)))  # fmt: skip
+
+    def update_plan(self, plan: StrikePlan, t_s: float, crossing, x_robot,
+                    shuttle_estimate=None) -> StrikePlan:  # fmt: skip
+        """The plan after a planning tick at ``t_s`` (``plan`` itself if it stands)."""
+        crossing = np.asarray(crossing, float)
+        if crossing.shape != (CROSSING_SIZE,):
+            raise ValueError(f"crossing must have shape ({CROSSING_SIZE},), got {crossing.shape}")
+        if crossing[4] <= 0.5 or not np.all(np.isfinite(crossing[:4])):
+            return plan
+        t = float(t_s)
+        t_cross, p_C = float(crossing[0]), crossing[1:4].copy()
+        c = self._cfg
+        if not c.hit_height_range_m[0] <= p_C[2] <= c.hit_height_range_m[1]:
+            return plan  # out of the standing reach: do not swing at it
+        same_serve = np.isfinite(plan.t_hit_s) and abs(t_cross - plan.t_cross_s) < _SAME_SERVE_S
+        if same_serve:
+            if plan.t_hit_s - t < c.commit_before_hit_s:
+                return plan  # committed: the swing is under way
+            if t - plan.t_planned_s < c.replan_min_interval_s - 1e-9:
+                return plan  # bounds the IK solves per serve (the estimate converges meanwhile)
+            moved = np.linalg.norm(p_C - plan.p_cross_C_m) > c.replan_position_m
+            retimed = abs(t_cross - plan.t_cross_s) > c.replan_time_s
+            if not (moved or retimed):
+                return plan
+        elif np.isfinite(plan.t_hit_s) and t < plan.t_hit_s + c.follow_through_s:
+            return plan  # finish this stroke's swing before planning the next
+        if t_cross - c.timing_lead_s - t < c.swing_duration_s / 3.0 + 1e-3:
+            return plan  # too late to swing at it
+        x = np.asarray(x_robot, float)
+        if x.shape != (self.state_size,):
+            raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
+        v_in = self._stroke.incoming_velocity(t, t_cross, shuttle_estimate)
+        wall0 = time.perf_counter()
+        q_now, qd_now = self._sample(plan, t)
+        new = self._stroke.make_plan(plan, t, t_cross, p_C, x, v_in, q_now, qd_now,
+                                     q_seed_prev=same_serve)  # fmt: skip
+        self.profile.plans += 1
+        self.profile.wall_s += time.perf_counter() - wall0
+        return self.with_table(new)
+
+    # ---- commands ------------------------------------------------------------------------
+    def _sample(self, plan: StrikePlan, t):
+        """(q (29,), v (29,)) of ``plan`` at ``t``, or (q (N, 29), v (N, 29)) at times (N,);
+        held at rest after the trajectory's end."""
+        traj = plan.traj
+        if np.ndim(t) == 1:
+            tt = np.clip(t, traj.start_time(), traj.end_time())
+            q, v = traj.vector_values(tt)
+            v[np.asarray(t) >= traj.end_time()] = 0.0
+            return q, v
+        t_end = traj.end_time()
+        if t >= t_end:
+            return traj.value(t_end), np.zeros(NUM_JOINTS)
+        t = max(t, traj.start_time())
+        return traj.value(t), traj.derivative(t)
+
+    def reference_at(self, plan: StrikePlan, t_s: float):
+        """(q (29,) rad, v (29,) rad/s, vdot (29,) rad/s^2) of the plan's trajectory at
+        ``t_s``: the arm plan a whole-body controller tracks (rest outside the span)."""
+        q, v = self._sample(plan, t_s)
+        traj = plan.traj
+        inside = traj.start_time() <= t_s < traj.end_time()
+        vdot = traj.second_derivative(t_s) if inside else np.zeros(NUM_JOINTS)
+        return q, v, vdot
+
+    def command_at(self, plan: StrikePlan, t_s: float, ankle_offset_rad: float = 0.0) -> np.ndarray:
+        """[q_d (29), v_d (29)] of ``plan`` at ``t_s``: the trajectory (the table's row on a
+        tick), the ankle offset added when the balance loop is on, clipped to the limits."""
+        q, v = plan.table.lookup(t_s) if plan.table is not None else (None, None)
+        if q is None:  # off the command ticks: evaluate the trajectory
+            q, v = self._sample(plan, t_s)
+        if self._cfg.balance_gain > 0.0:
+            q = q.copy()
+            q[self._ankle_pitch_cols] += ankle_offset_rad
+        q_c = np.minimum(np.maximum(q, self.q_lo), self.q_hi)
+        v = v * (q_c == q)  # a clipped target does not keep moving into the limit
+        return np.concatenate([q_c, v])
+
+    def balance_step(self, ankle_offset_rad: float, x_robot) -> float:
+        """One tick of the ankle loop (``hb_drake.control.balance``): the new offset (rad)."""
+        c = self._cfg
+        self._plant.SetPositionsAndVelocities(self._scratch, self._handles.model_instance,
+                                              x_robot)  # fmt: skip
+        err, z_c = balance.capture_point_error_W(self._plant, self._scratch, self._handles)
+        return balance.ankle_pitch_update(ankle_offset_rad, err[0], z_c, c.balance_gain,
+                                          c.balance_max_rad)  # fmt: skip
+
+    def command_tick(self, plan: StrikePlan, t_s: float, ankle_offset_rad: float, x_robot):
+        """(new ankle offset rad, command (58,)) of the command tick at ``t_s``."""
+        delta = ankle_offset_rad
+        if self._cfg.balance_gain > 0.0:
+            delta = self.balance_step(ankle_offset_rad, x_robot)
+        return delta, self.command_at(plan, t_s + self.command_lead_s, delta)
+
+
+__all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "PlanningProfile", "StrikerController"]

@@ -1,0 +1,194 @@
+"""One stroke of the model-based striker: from a hit point, its time and the incoming shuttle
+velocity to a joint trajectory (a ``StrikePlan``).
+
+  1. exit velocity landing at the return target over the net
+     (:func:`hb_drake.control.strike_planning.return_velocity`), inverted through the string-bed
+     model (``hb_drake.physics.impact``) into a face normal and a racket speed along it;
+  2. hit posture by Drake ``InverseKinematics`` over the waist yaw and the right arm, the stance
+     held (``hb_drake.control.arm_ik``); forehand for hit points right of
+     ``backhand_y_offset_m``, backhand left of it; fallbacks: the other face, a looser position
+     (4 cm), then a looser normal; no swing when the best posture misses the point by more than
+     ``max_ik_error_m`` or the wanted normal by more than ``max_normal_error_deg``;
+  3. hit joint velocity q̇_h = weighted pseudo-inverse of the racket-centre Jacobian (waist and
+     right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
+     at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
+     by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
+     posture (``recover_s``); no swing if the approach needs joint speeds above
+     ``max_prep_speed_radps``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from hb_drake.control import strike_planning as sp
+from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
+from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
+
+# Swing joints (JOINT_NAMES positions) and their pseudo-inverse weights (larger = used less):
+# waist yaw and the right arm; the wrist pitch/yaw motors have only 5 N·m, so they are used least.
+_SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
+                 "right_shoulder_roll_joint": 1.0, "right_shoulder_yaw_joint": 1.0,
+                 "right_elbow_joint": 1.0, "right_wrist_roll_joint": 2.0,
+                 "right_wrist_pitch_joint": 8.0, "right_wrist_yaw_joint": 8.0}  # fmt: skip
+
+
+def other_face(face: str) -> str:
+    return "backhand" if face == "forehand" else "forehand"
+
+
+def face_normal_W(plant, ctx, handles, q, face: str) -> np.ndarray:
+    """The chosen face's unit normal in W at plant q (sets q in ``ctx``)."""
+    plant.SetPositions(ctx, q)
+    z_R = plant.EvalBodyPoseInWorld(ctx, handles.racket).rotation().matrix()[:, 2]
+    return z_R * (1.0 if face == "forehand" else -1.0)
+
+
+class StrokePlanner:
+    """Plans one stroke (see the module docstring); kinematics on a scratch plant context."""
+
+    def __init__(self, plant, handles, config, params, q_ready, posture_weights, clip):
+        self._plant, self._h = plant, handles
+        self._cfg = config.striker
+        self._net_height_m = config.court.net_height_m
+        self.k_nominal = float(np.mean(config.shuttle.drag_k_range_per_m))
+        self._params = params
+        self._q_ready = q_ready
+        self._posture_w = posture_weights
+        self._clip = clip
+        self._q_idx = handles.joint_position_indices(plant)
+        self._v_idx = handles.joint_velocity_indices(plant)
+        self._swing_cols = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
+        self._swing_w = np.array(list(_SWING_JOINTS.values()))
+        self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
+
+    def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate) -> np.ndarray:
+        """The shuttle velocity (3,) at the crossing: the estimate flown there with the nominal
+        drag, or the configured nominal velocity without a valid estimate."""
+        if shuttle_estimate is not None:
+            est = np.asarray(shuttle_estimate, float)
+            if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
+                return sp.fly(est[:3], est[3:6], self.k_nominal, max(t_cross_s - t_s, 0.0),
+                              0.025)[1]  # fmt: skip
+        return np.asarray(self._cfg.nominal_incoming_C_mps, float)
+
+    def _rest(self, t, q_now, qd_now, t_hit, common, info) -> StrikePlan:
+        """No swing: go (back) to the ready posture and wait for a better prediction."""
+        c = self._cfg
+        t_end = t + max(c.recover_s, 1e-2)
+        traj = JointTrajectory([t, t_end], np.column_stack([q_now, self._q_ready]),
+                               np.column_stack([qd_now, np.zeros(NUM_JOINTS)]))  # fmt: skip
+        return StrikePlan(traj=traj, t_hit_s=t_hit, ik_info=info, swing=False, **common)
+
+    def make_plan(self, plan: StrikePlan, t: float, t_s: float, p_C: np.ndarray,
+                  x: np.ndarray, v_in: np.ndarray, q_now: np.ndarray, qd_now: np.ndarray,
+                  q_seed_prev: bool) -> StrikePlan:  # fmt: skip
+        """The plan made at ``t`` for a hit at ``p_C`` at ``t_s`` (the command at ``t`` is
+        (q_now, qd_now): the new trajectory starts there, C1)."""
+        c = self._cfg
+        plant, h = self._plant, self._h
+        ctx = self._ctx
+        plant.SetPositionsAndVelocities(ctx, h.model_instance, x)
+        q_full = plant.GetPositions(ctx)
+
+        if q_seed_prev and np.linalg.norm(p_C - plan.p_cross_C_m) < 0.1:
+            v_out = plan.v_out_C_mps  # the return barely changes for a small move: reuse it
+        else:
+            v_out = sp.return_velocity(p_C, c.return_target_xy_m, c.return_flight_time_s,
+                                       self.k_nominal, self._net_height_m,
+                                       c.net_clearance_m).v_out_C_mps  # fmt: skip
+        strike = sp.racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
+
+        y_base = plant.EvalBodyPoseInWorld(ctx, h.pelvis).translation()[1]
+        first = "backhand" if p_C[1] - y_base > c.backhand_y_offset_m else "forehand"
+        seed = None
+        if q_seed_prev and plan.ik_success:
+            seed = q_full.copy()
+            seed[self._q_idx] = plan.traj.value(plan.t_hit_s)
+        # Nearest the ready posture: the smallest swing.
+        kw = dict(q_seed=seed, joint_weights=self._posture_w, q_nominal_joints=self._q_ready)
+        best = None
+        # Fallbacks: the other face, then a looser position (the string bed is 0.1 m in
+        # radius), then a looser normal (the racket velocity makes up for it, see below).
+        loose_m = 4 * c.ik_position_tol_m
+        for face, tol_deg, tol_m in ((first, c.ik_normal_tol_deg, c.ik_position_tol_m),
+                                     (other_face(first), c.ik_normal_tol_deg, c.ik_position_tol_m),
+                                     (first, c.ik_normal_tol_deg, loose_m),
+                                     (other_face(first), c.ik_normal_tol_deg, loose_m),
+                                     (first, 3 * c.ik_normal_tol_deg, loose_m),
+                                     (first, 60.0, loose_m)):
+            r = solve_arm_pose(plant, ctx, h, p_C, strike.n_W, face, normal_tol_deg=tol_deg,
+                               position_tol_m=tol_m, max_iterations=c.ik_max_iterations,
+                               **kw)  # fmt: skip
+            if best is None or r.info["position_error_m"] < best.info["position_error_m"]:
+                best = r
+            if r.success:
+                best = r
+                break
+        common = dict(p_cross_C_m=p_C.copy(), t_cross_s=t_s, t_planned_s=t,
+                      n_plans=plan.n_plans + 1, v_out_C_mps=np.asarray(v_out, float))
+        n_err_deg = np.rad2deg(np.arccos(np.clip(
+            face_normal_W(plant, ctx, h, best.q, best.info["face"]) @ strike.n_W, -1.0, 1.0)))
+        t_hit_cmd = t_s - c.timing_lead_s
+        if best.info["position_error_m"] > c.max_ik_error_m or n_err_deg > c.max_normal_error_deg:
+            return self._rest(t, q_now, qd_now, t_hit_cmd, common, dict(best.info))
+        face = best.info["face"]
+        q_hit_full = best.q
+        # Achieved face normal and the racket speed along it for the wanted exit velocity.
+        plant.SetPositions(ctx, q_hit_full)
+        X_WR = plant.EvalBodyPoseInWorld(ctx, h.racket)
+        n_ik = X_WR.rotation().matrix()[:, 2] * (1.0 if face == "forehand" else -1.0)
+        # Racket moving along its achieved normal (a swing "through" the face). A velocity with
+        # a large tangential part can fit a poor normal's exit better (sticking contact), but on
+        # the bench those sideways swings missed more and tipped the stance.
+        speed = sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
+        v_racket = speed * n_ik
+        qd_hit = self._hit_joint_velocity(ctx, v_racket)
+        q_hit = q_hit_full[self._q_idx]
+
+        # The swing is one cubic from rest at the ready posture (reached first, if there is
+        # time) to the hit state (q_hit, qd_hit) over swing_duration_s: it winds up by itself
+        # where the hit velocity needs it (a cubic with end slope v over T backs off by up to
+        # ~0.15 v T), with no separate wind-up posture far from ready (those preparation sweeps,
+        # tried first, spun the robot on its soles).
+        k0, k_h = t, t_hit_cmd
+        k_f, k_r = k_h + c.follow_through_s, k_h + c.follow_through_s + c.recover_s
+        k_w = k_h - c.swing_duration_s
+        q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
+        Z = np.zeros(NUM_JOINTS)
+        if k_w > k0 + c.prepare_min_s:
+            breaks = [k0, k_w, k_h, k_f, k_r]
+            Q = np.column_stack([q_now, self._q_ready, q_hit, q_f, self._q_ready])
+            Qd = np.column_stack([qd_now, Z, qd_hit, Z, Z])
+        else:
+            breaks = [k0, k_h, k_f, k_r]
+            Q = np.column_stack([q_now, q_hit, q_f, self._q_ready])
+            Qd = np.column_stack([qd_now, qd_hit, Z, Z])
+        traj = JointTrajectory(breaks, Q, Qd)
+        # Gate: the approach (up to 0.1 s before the hit) must stay below max_prep_speed_radps.
+        ts = np.linspace(k0, max(k0, k_h - 0.1), 16)
+        prep_speed = float(max(np.max(np.abs(traj.derivative(tt))) for tt in ts))
+        if prep_speed > c.max_prep_speed_radps:
+            return self._rest(t, q_now, qd_now, t_hit_cmd, common,
+                              dict(best.info, prep_speed_radps=prep_speed))  # fmt: skip
+        return StrikePlan(traj=traj, t_hit_s=t_hit_cmd, face=face, n_hit_W=n_ik,
+                          v_racket_W_mps=v_racket, ik_success=bool(best.success),
+                          ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
+                          p_hit_C_m=p_C.copy(),
+                          p_target_C_m=np.array([*c.return_target_xy_m, 0.0]),
+                          **common)  # fmt: skip
+
+    def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
+        """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""
+        plant = self._plant
+        J = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),
+            plant.world_frame(), plant.world_frame())  # fmt: skip
+        Js = J[:, self._v_idx[self._swing_cols]]
+        Winv = np.diag(1.0 / self._swing_w)
+        qd_s = Winv @ Js.T @ np.linalg.solve(Js @ Winv @ Js.T + 1e-6 * np.eye(3), v_racket_W)
+        qd = np.zeros(NUM_JOINTS)
+        qd[self._swing_cols] = qd_s
+        return qd

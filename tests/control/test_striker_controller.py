@@ -1,0 +1,142 @@
+"""StrikerController driven without Drake's systems framework, the plan's immutability, Context
+cloning, and the one string-bed parameter set."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from hb_drake.config import load_config
+from hb_drake.control.stance_gains import apply_stance_gains
+from hb_drake.control.striker_controller import StrikerController
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.robot_table import NUM_JOINTS
+from hb_drake.systems.model_based_striker import ModelBasedStriker
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+@pytest.fixture(scope="module")
+def setup(cfg):
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    handles = add_g1_racket(plant, sg, cfg)
+    apply_stance_gains(plant, handles, cfg.striker)
+    plant.Finalize()
+    pc = plant.CreateDefaultContext()
+    set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
+    x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
+    return plant, handles, ModelBasedStriker(plant, handles, cfg), x
+
+
+def _crossing(cfg, t_s=2.2, dy=-0.25, z=1.35):
+    base = np.asarray(cfg.robot.base_xy_m)
+    return np.array([t_s, base[0] + 0.35, base[1] + dy, z, 1.0])
+
+
+def _fixed_context(striker, x, crossing):
+    ctx = striker.CreateDefaultContext()
+    striker.GetInputPort("robot_state").FixValue(ctx, x)
+    striker.GetInputPort("predicted_crossing").FixValue(ctx, crossing)
+    return ctx
+
+
+def test_plain_loop_matches_the_leaf_system(cfg, setup):
+    """A loop calling the controller (as the MuJoCo side does) gives the LeafSystem's commands."""
+    plant, handles, striker, x = setup
+    ctl = StrikerController(plant, handles, cfg)
+    crossing = _crossing(cfg)
+    ctx = _fixed_context(striker, x, [np.nan] * 4 + [0.0])
+    sim = Simulator(striker, ctx)
+    plan, delta = ctl.initial_plan(0.0), 0.0
+    per_plan = int(round(ctl.planning_period_s / ctl.command_period_s))
+    n_ticks = int(round(2.6 / ctl.command_period_s))
+    swung = False
+    for k in range(n_ticks):
+        t = k * ctl.command_period_s
+        if k == 100:  # the prediction arrives at 0.5 s
+            striker.GetInputPort("predicted_crossing").FixValue(ctx, crossing)
+        c = crossing if k >= 100 else np.array([np.nan] * 4 + [0.0])
+        if k % per_plan == 0:
+            plan = ctl.update_plan(plan, t, c, x)
+        delta, command = ctl.command_tick(plan, t, delta, x)
+        sim.AdvanceTo(t + 1e-4)  # the system's events at t are done
+        np.testing.assert_allclose(striker.GetOutputPort("desired_state").Eval(ctx), command,
+                                   atol=1e-9, err_msg=f"tick {k} (t = {t:.3f} s)")  # fmt: skip
+        swung |= plan.swing
+    assert swung and plan.n_plans == striker.plan(ctx).n_plans >= 1
+    q, v, vdot = ctl.reference_at(plan, plan.t_hit_s)
+    assert q.shape == v.shape == vdot.shape == (NUM_JOINTS,) and np.linalg.norm(v) > 1.0
+
+
+def test_bad_inputs_raise(cfg, setup):
+    plant, handles, striker, x = setup
+    ctl = striker.controller
+    plan = ctl.initial_plan(0.0)
+    with pytest.raises(ValueError, match="crossing"):
+        ctl.update_plan(plan, 0.0, [1.0, 2.0, 3.0], x)
+    with pytest.raises(ValueError, match="x_robot"):
+        ctl.update_plan(plan, 0.0, _crossing(cfg), x[:10])
+
+
+def test_plan_is_immutable(cfg, setup):
+    plant, handles, striker, x = setup
+    ctl = striker.controller
+    plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, _crossing(cfg), x)
+    assert plan.swing
+    for arr in (plan.p_cross_C_m, plan.n_hit_W, plan.v_racket_W_mps, plan.v_out_C_mps,
+                plan.p_hit_C_m, plan.table.q, plan.table.v, plan.ik_info["q_hit"]):  # fmt: skip
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 1.0
+    with pytest.raises(TypeError):
+        plan.ik_info["face"] = "backhand"
+    with pytest.raises(AttributeError):
+        plan.t_hit_s = 0.0
+    for name in ("shiftRight", "ConcatenateInTime", "AppendCubicHermiteSegment"):
+        assert not hasattr(plan.traj, name)
+    assert copy.deepcopy(plan) is plan  # sharing is safe because nothing can change
+
+
+def test_cloned_context_stepped_alone_leaves_the_original(cfg, setup):
+    plant, handles, striker, x = setup
+    ctx = _fixed_context(striker, x, _crossing(cfg))
+    sim = Simulator(striker, ctx)
+    sim.AdvanceTo(1.0)
+    plan0 = striker.plan(ctx)
+    xd0 = [ctx.get_discrete_state(i).get_value().copy()
+           for i in range(ctx.num_discrete_state_groups())]  # fmt: skip
+    snapshot = (plan0.n_plans, plan0.t_hit_s, plan0.table.q.copy(), plan0.p_cross_C_m.copy())
+
+    clone = ctx.Clone()
+    # The clone sees another serve (a new crossing) and is stepped through its swing.
+    striker.GetInputPort("predicted_crossing").FixValue(clone, _crossing(cfg, 3.4, -0.3, 1.2))
+    Simulator(striker, clone).AdvanceTo(4.0)
+    assert striker.plan(clone).n_plans > plan0.n_plans  # the clone did re-plan
+
+    assert ctx.get_time() == pytest.approx(1.0)
+    assert striker.plan(ctx) is plan0
+    assert (plan0.n_plans, plan0.t_hit_s) == snapshot[:2]
+    np.testing.assert_array_equal(plan0.table.q, snapshot[2])
+    np.testing.assert_array_equal(plan0.p_cross_C_m, snapshot[3])
+    for i, v in enumerate(xd0):
+        np.testing.assert_array_equal(ctx.get_discrete_state(i).get_value(), v)
+
+
+def test_contact_radius_override_reaches_impact_striker_and_bench():
+    from hb_drake.control.striker_harness import build_bench
+    from hb_drake.diagrams.rally import build_rally_diagram
+
+    over = load_config(overrides={"shuttle": {"contact_radius_m": 0.021}})
+    _, handles = build_rally_diagram(over)
+    assert handles.impact.params.shuttle_radius_m == pytest.approx(0.021)
+    assert handles.striker.string_bed_params == handles.impact.params
+    bench = build_bench(over, [])
+    assert bench.striker.string_bed_params == handles.impact.params
