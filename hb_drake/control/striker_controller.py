@@ -12,7 +12,7 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
   ctl = StrikerController(plant, handles, config)
       ``handles`` from ``add_g1_racket``; ``config`` an ``HbConfig`` (sections striker, court,
       shuttle); the string-bed parameters come from the same config
-      (``hb_drake.physics.impact.default_string_bed_params(config)``).
+      (``hb_drake.models.string_bed.default_string_bed_params(config)``).
   plan = ctl.initial_plan(t_s)              the home -> ready move starting at t_s
   plan = ctl.update_plan(plan, t_s, crossing, x_robot, shuttle_estimate=None)
       call every ``ctl.planning_period_s``; returns ``plan`` itself when nothing changes, else
@@ -50,7 +50,7 @@ from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePl
 from hb_drake.control.stroke_planner import StrokePlanner
 from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS, robot_table
-from hb_drake.physics.impact import StringBedParams, default_string_bed_params
+from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
 
 CROSSING_SIZE = 5  # t_s, p_C (3), valid
 SHUTTLE_ESTIMATE_SIZE = 7  # p (3), v (3), valid

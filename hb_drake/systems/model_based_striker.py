@@ -40,7 +40,7 @@ from hb_drake.control.strike_plan import StrikePlan
 from hb_drake.control.striker_controller import (CROSSING_SIZE, SHUTTLE_ESTIMATE_SIZE,
                                                  StrikerController)  # fmt: skip
 from hb_drake.models.drake_plant import G1PlantHandles
-from hb_drake.physics.impact import StringBedParams
+from hb_drake.models.string_bed import StringBedParams
 
 
 class ModelBasedStriker(LeafSystem):

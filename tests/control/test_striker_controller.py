@@ -131,8 +131,8 @@ def test_cloned_context_stepped_alone_leaves_the_original(cfg, setup):
 
 
 def test_contact_radius_override_reaches_impact_striker_and_bench():
-    from hb_drake.control.striker_harness import build_bench
-    from hb_drake.diagrams.rally import build_rally_diagram
+    from rigs.striker_harness import build_bench
+    from hb_drake.diagrams.rally_build import build_rally_diagram
 
     over = load_config(overrides={"shuttle": {"contact_radius_m": 0.021}})
     _, handles = build_rally_diagram(over)
