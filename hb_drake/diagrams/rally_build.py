@@ -20,6 +20,9 @@ benchmarks).
   ``rally.referee_period_s`` (5 ms).
 - policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
+  whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
+  striker's desired state; the striker's ankle-only loop is then off.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -28,6 +31,8 @@ as ``training.export`` writes, or a ``low_level`` checkpoint file.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,6 +65,7 @@ class RallyHandles:
     referee: object
     policy_name: str
     striker: object | None = None
+    balance: object | None = None  # BalanceController (model-based player, balance.enabled)
     planner: object | None = None
     low_level: object | None = None
     loggers: dict = field(default_factory=dict)
@@ -157,7 +163,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     if low_path is None:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
-        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        # With the balance system on it replaces the striker's ankle-only loop.
+        striker_config = (dataclasses.replace(config, striker=dataclasses.replace(
+            config.striker, balance_gain=0.0)) if config.balance.enabled else config)
+        striker = add(ModelBasedStriker(plant, robot, striker_config), "model_based_striker")
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
@@ -165,6 +174,14 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
+        if config.balance.enabled:
+            from hb_drake.systems.balance_controller import BalanceController
+
+            bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
+            builder.Connect(state_port, bal.GetInputPort("robot_state"))
+            builder.Connect(desired, bal.GetInputPort("desired_state"))
+            builder.Connect(bal.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
+            handles.balance = bal
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
