@@ -13,7 +13,7 @@ so vdot and the torques tau = M_a vdot + h_a - J_a^T f are affine in f. The QP i
 
     min   w_com |sum f_i + m g - m cdd_des|^2             linear momentum rate
         + w_ang |sum (p_i - c) x f_i - Ldot_des|^2        angular momentum rate about c
-        + w_reg |f|^2
+        + w_tau |tau_legs(f)|^2 + w_reg |f|^2                 the planted legs' torques
     s.t.  |f_x|, |f_y| <= mu f_z,  f_min <= f_z <= f_max  friction pyramid, unilateral
           -tau_max <= tau_legs(f) <= tau_max              the planted legs' torque limits
 
@@ -65,6 +65,9 @@ class BalanceQpParams:
     w_com: float = 1.0
     w_ang: float = 1.0
     w_reg: float = 1e-5
+    # Leg torques: without this term any split of the load between the feet fits the wrench,
+    # and the QP put a jump's whole push on one knee (at its limit) and none on the other.
+    w_tau: float = 1e-3
     torque_margin: float = 0.95  # use this fraction of each effort limit
 
     def __post_init__(self):
@@ -224,10 +227,11 @@ class BalanceQp:
         A_ang = np.hstack([skew(pi - c) for pi in d.p_c_W])
         r_ang = -p.k_ang_per_s * d.L_com_W - p.inertia_kgm2 * (
             p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
-        Q = 2.0 * (p.w_com * A_lin.T @ A_lin + p.w_ang * A_ang.T @ A_ang
-                   + p.w_reg * np.eye(3 * k))  # fmt: skip
-        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang)
         lim = np.asarray(d.planted_cols, int)
+        T_l, t_l = T[lim], t0[lim]
+        Q = 2.0 * (p.w_com * A_lin.T @ A_lin + p.w_ang * A_ang.T @ A_ang
+                   + p.w_tau * T_l.T @ T_l + p.w_reg * np.eye(3 * k))  # fmt: skip
+        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang - p.w_tau * T_l.T @ t_l)
         prog, f, cost, torque = self._program(k, len(lim))
         cost.evaluator().UpdateCoefficients(Q, b)
         torque.evaluator().UpdateCoefficients(T[lim], -tau_max[lim] - t0[lim],

@@ -74,9 +74,12 @@ class LegPlan:
         return int(np.clip(np.searchsorted(self.t_s, t_s + 1e-9) - 1, 0, len(self.t_s) - 1))
 
     def com_reference(self, t_s: float) -> np.ndarray:
-        """[p (3), v (3), a (3), 1] at ``t_s`` (the BalanceController's com_reference)."""
+        """[p (3), v (3), a (3), active] at ``t_s`` (the BalanceController's com_reference).
+        Inactive where the support follows the feet (a landing: touch-down comes when it comes,
+        so the controller's standing target, not a timed path, catches the body)."""
         i = self.index(t_s)
-        return np.concatenate([self.com_p_W[i], self.com_v_W[i], self.com_a_W[i], [1.0]])
+        active = 0.0 if np.any(self.support[i] < 0.0) else 1.0
+        return np.concatenate([self.com_p_W[i], self.com_v_W[i], self.com_a_W[i], [active]])
 
 
 def foot_poses(plant, ctx, handles) -> list[RigidTransform]:

@@ -18,9 +18,9 @@ mean acceleration over the tick).
 Ports:
   inputs  "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
           "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s),
-          "support" (2: left, right weight in [0, 1]) — optional: a foot with weight > 0 is
-          planted and the weights share the CoM's xy target between the planted feet (a step's
-          weight shift); unconnected, a foot is planted when its sole is within
+          "support" (2: left, right weight in [0, 1], or < 0) — optional: a foot with weight
+          > 0 is planted and the weights share the CoM's xy target between the planted feet (a
+          step's weight shift); < 0: planted when on the floor (a landing); unconnected, a foot is planted when its sole is within
           ``balance.planted_height_m`` of the floor, weights equal,
           "com_reference" (10: p (3), v (3), a (3) in W, active (> 0.5)) — optional: the CoM
           trajectory to track (a jump's crouch and push, a landing); inactive or unconnected:
@@ -106,11 +106,14 @@ class BalanceController(LeafSystem):
         v_prev = context.get_discrete_state(self._vd_index).get_value()
         a_d = (v_d - v_prev) / self._period_s if np.all(np.isfinite(v_prev)) else np.zeros_like(v_d)
         weights = None
+        detected = self._model.planted(self._scratch)
         if self._support.HasValue(context):
-            weights = self._support.Eval(context)
-            planted = tuple(bool(w > 0.0) for w in weights)
+            # A negative weight: that foot is planted when it is on the floor, weight 1.
+            weights = [1.0 if w < 0.0 else float(w) for w in self._support.Eval(context)]
+            planted = tuple(bool(on) if w < 0.0 else bool(w > 0.0)
+                            for w, on in zip(self._support.Eval(context), detected))  # fmt: skip
         else:
-            planted = self._model.planted(self._scratch)
+            planted = detected
         com_ref = None
         if self._com_ref.HasValue(context):
             r = self._com_ref.Eval(context)

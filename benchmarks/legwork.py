@@ -1,0 +1,187 @@
+"""Legwork bench: the G1 on the runtime plant with the BalanceController and Legwork playing one
+hand-given plan — a jump (apex height and time, both feet off the floor at the apex, landing
+without a fall) or a side step (the foot's final placement against the planned one).
+
+    python -m benchmarks.run legwork
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from benchmarks.registry import Figure, benchmark
+
+FALL_PELVIS_Z_M = 0.5
+
+
+@dataclass
+class LegworkBench:
+    diagram: object
+    plant: object
+    robot: object
+    balance: object
+    legwork: object
+
+
+def scaled_striker(striker_cfg, gain_scale: float):
+    """The striker config with legs/waist at ``gain_scale`` x the table's kp (kd by the square
+    root), arms at gain_scale / 5 (at least 1x)."""
+    f = float(gain_scale)
+    r = np.sqrt(f)
+    return dataclasses.replace(striker_cfg, leg_kp_scale=f, leg_kd_scale=r, waist_kp_scale=f,
+                               waist_kd_scale=r, arm_kp_scale=max(1.0, f / 5),
+                               arm_kd_scale=max(1.0, np.sqrt(f / 5)))  # fmt: skip
+
+
+def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Adder, ConstantVectorSource
+
+    from hb_drake.control.stance_gains import apply_stance_gains
+    from hb_drake.models.drake_plant import add_runtime_plant
+    from hb_drake.models.robot_table import robot_table
+    from hb_drake.systems.balance_controller import BalanceController
+    from hb_drake.systems.legwork import Legwork
+
+    builder = DiagramBuilder()
+    plant, _, robot = add_runtime_plant(builder, config)
+    apply_stance_gains(plant, robot, scaled_striker(config.striker, gain_scale))
+    plant.Finalize()
+    inst = robot.model_instance
+    home = robot_table().home_q_rad().astype(float)
+    src = builder.AddSystem(ConstantVectorSource(np.concatenate([home, np.zeros(len(home))])))
+    legwork = builder.AddSystem(Legwork(plant, robot, config))
+    add = builder.AddSystem(Adder(2, 2 * len(home)))
+    builder.Connect(src.get_output_port(), add.get_input_port(0))
+    builder.Connect(legwork.GetOutputPort("leg_offset"), add.get_input_port(1))
+    builder.Connect(add.get_output_port(), plant.get_desired_state_input_port(inst))
+    balance = builder.AddSystem(BalanceController(plant, robot, config.balance))
+    state = plant.get_state_output_port(inst)
+    builder.Connect(state, balance.GetInputPort("robot_state"))
+    builder.Connect(state, legwork.GetInputPort("robot_state"))
+    builder.Connect(add.get_output_port(), balance.GetInputPort("desired_state"))
+    builder.Connect(legwork.GetOutputPort("support"), balance.GetInputPort("support"))
+    builder.Connect(legwork.GetOutputPort("com_reference"), balance.GetInputPort("com_reference"))
+    builder.Connect(balance.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
+    crossing = builder.AddSystem(ConstantVectorSource(np.zeros(5)))  # nothing predicted
+    builder.Connect(crossing.get_output_port(), legwork.GetInputPort("predicted_crossing"))
+    return LegworkBench(builder.Build(), plant, robot, balance, legwork)
+
+
+def _start(bench: LegworkBench, config):
+    from pydrake.systems.analysis import Simulator
+
+    from hb_drake.models.drake_plant import set_home_state
+
+    sim = Simulator(bench.diagram)
+    root = sim.get_mutable_context()
+    pctx = bench.plant.GetMyMutableContextFromRoot(root)
+    set_home_state(bench.plant, pctx, bench.robot, config.robot.base_xy_m,
+                   config.robot.base_yaw_rad)  # fmt: skip
+    sim.Initialize()
+    return sim, root, pctx
+
+
+def _scratch_at(bench, pctx):
+    ctx = bench.plant.CreateDefaultContext()
+    bench.plant.SetPositionsAndVelocities(ctx, bench.plant.GetPositionsAndVelocities(pctx))
+    return ctx
+
+
+def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s: float = 0.5,
+             lead_s: float = 1.2, params=None) -> dict:  # fmt: skip
+    """Stand, plan a jump for a crossing at ``z_cross_m`` ``lead_s`` after ``t_plan_s``, play it;
+    report the planned and reached CoM apex, the feet's lowest corner at the planned apex,
+    whether it fell and the pelvis height after landing."""
+    from hb_drake.control.balance_model import DrakeBalanceModel
+    from hb_drake.control.jump import JumpParams, plan_jump
+
+    bench = build_legwork_bench(config, gain_scale)
+    sim, root, pctx = _start(bench, config)
+    sim.AdvanceTo(t_plan_s)
+    plant, robot = bench.plant, bench.robot
+    plan = plan_jump(plant, _scratch_at(bench, pctx), robot, z_cross_m, t_plan_s + lead_s,
+                     params or JumpParams(), t_plan_s)  # fmt: skip
+    if plan is None:
+        raise ValueError("no time for the jump: raise lead_s")
+    bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    model = DrakeBalanceModel(plant, robot)
+    t_apex = plan.events["t_apex_s"]
+    com_z, ts, lowest_at_apex, fell = [], [], np.nan, False
+    wall0 = time.perf_counter()
+    t = t_plan_s
+    while t < plan.end_s + 0.5:
+        t += 0.005
+        sim.AdvanceTo(t)
+        com_z.append(model.com_state(pctx)[0][2])
+        ts.append(t)
+        if abs(t - t_apex) < 0.0025 + 1e-9:
+            lowest_at_apex = float(np.vstack(model.corners_W(pctx))[:, 2].min())
+        if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
+            fell = True
+            break
+    com_z, ts = np.array(com_z), np.array(ts)
+    i = int(np.argmax(com_z))
+    return {"plan": plan, "planned_apex_com_z_m": plan.events["apex_com_z_m"],
+            "standing_com_z_m": float(plan.com_p_W[0, 2]), "apex_com_z_m": float(com_z[i]),
+            "apex_t_s": float(ts[i]), "planned_apex_t_s": t_apex,
+            "lowest_corner_at_apex_m": lowest_at_apex, "fell": fell,
+            "final_pelvis_z_m": float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
+                                      .translation()[2]),
+            "wall_s": time.perf_counter() - wall0}  # fmt: skip
+
+
+def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
+                  t_plan_s: float = 0.5, params=None) -> dict:  # fmt: skip
+    """Stand, plan a side step moving the body ``offset_m`` (+ left) with no return, play it;
+    report each planned step's landing placement error (foot body origin, m) and falls."""
+    from hb_drake.control.footwork import FootworkParams, moves_duration_s, plan_side_step, step_moves
+
+    p = params or FootworkParams()
+    bench = build_legwork_bench(config, gain_scale)
+    sim, root, pctx = _start(bench, config)
+    sim.AdvanceTo(t_plan_s)
+    plant, robot = bench.plant, bench.robot
+    t_hit = t_plan_s + moves_duration_s(len(step_moves(offset_m, p)), p) + p.settle_before_hit_s
+    plan = plan_side_step(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, p,
+                          with_return=False)  # fmt: skip
+    bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    fell = False
+    t = t_plan_s
+    while t < plan.end_s + 0.5:
+        t += 0.01
+        sim.AdvanceTo(t)
+        if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
+            fell = True
+            break
+    errors = []
+    for s in plan.steps:
+        p_now = plant.EvalBodyPoseInWorld(pctx, robot.feet[s.foot]).translation()
+        errors.append(float(np.linalg.norm(p_now - s.p_to_W)))
+    return {"plan": plan, "placement_error_m": errors, "fell": fell,
+            "ik_residual": plan.events.get("ik_residual")}
+
+
+@benchmark("legwork")
+def run() -> list[Figure]:
+    from hb_drake.config import load_config
+
+    config = load_config()
+    config = dataclasses.replace(config, balance=dataclasses.replace(config.balance, enabled=True))
+    figs = []
+    for z in (2.05, 2.2):
+        r = run_jump(config, z)
+        figs.append(Figure(f"jump for a {z} m crossing: CoM apex rise", r["apex_com_z_m"]
+                           - r["standing_com_z_m"], "m",
+                           f"planned {r['planned_apex_com_z_m'] - r['standing_com_z_m']:.3f}, "
+                           f"apex at {r['apex_t_s'] - r['planned_apex_t_s']:+.3f} s from plan, "
+                           f"feet {r['lowest_corner_at_apex_m']:.3f} m up at the planned apex, "
+                           f"fell {r['fell']}"))  # fmt: skip
+    r = run_side_step(config, 0.05)
+    figs.append(Figure("side step: worst placement error", max(r["placement_error_m"]), "m",
+                       f"{len(r['plan'].steps)} steps, fell {r['fell']}"))
+    return figs

@@ -1,0 +1,186 @@
+"""Jump returns: a vertical jump timed so that the body is at its apex when the shuttle crosses.
+
+For a crossing at height z in the jump band (``band_m``, 2.0-2.3 m by default: above what the
+standing striker reaches), the CoM has to rise by about rise = z - ``standing_reach_m``, clipped
+to [``min_rise_m``, ``max_rise_m``]; ``max_rise_m`` stays below the torque-limited estimate of
+``hb_drake.verification.jump_apex`` (~0.42 m, optimistic: it ignores the motors' torque-speed
+droop and the legs' own mass). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
+take-off, and the plan is timed backwards from the apex = the hit time:
+
+  crouch   the CoM down by ``crouch_m`` over ``crouch_s`` (quintic, at rest at both ends);
+  push     a constant upward CoM acceleration a = v^2 / (2 stroke) over the stroke from the
+           crouch to the take-off height (the standing height + ``extension_m``), lasting v / a;
+  flight   ballistic; the legs hold the take-off posture; both feet unplanted;
+  landing  from touch-down (the take-off height, falling at v) a quintic to the standing height
+           less ``absorb_m`` at rest over ``absorb_s``, then back up to standing over
+           ``recover_s``; the support follows the feet's measured height (they land when they
+           land, not when planned).
+
+The CoM reference (p, v, a) drives the balance QP through the crouch and the push (its a is
+the push's feedforward); from take-off on the support follows the feet (after ``unplant_s``)
+and the controller's standing target catches the body. The leg joint targets come from the leg
+IK: up to take-off the pelvis at the CoM's planned height and the feet flat on the floor; then
+the standing posture, held through flight and landing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform
+from scipy.interpolate import CubicSpline
+
+from hb_drake.control.leg_plan import LegPlan, foot_poses, leg_ik, smoothstep
+
+GRAVITY_MPS2 = 9.81
+AUTO_SUPPORT = -1.0  # a support weight meaning "planted when the foot is on the floor"
+
+
+@dataclass(frozen=True)
+class JumpParams:
+    """When and how to jump (SI units)."""
+
+    band_m: tuple[float, float] = (2.0, 2.3)
+    standing_reach_m: float = 1.85
+    min_rise_m: float = 0.1
+    max_rise_m: float = 0.3
+    crouch_m: float = 0.15
+    crouch_s: float = 0.4
+    extension_m: float = 0.02
+    absorb_m: float = 0.12
+    absorb_s: float = 0.3
+    recover_s: float = 0.6
+    unplant_s: float = 0.05  # after take-off the feet count as unplanted this long
+    dt_s: float = 0.005
+    ik_stride: int = 4
+
+
+@dataclass(frozen=True)
+class JumpTiming:
+    """A jump's numbers: rise (m), take-off speed (m/s), push acceleration (m/s^2) and the
+    absolute times of its phases (s)."""
+
+    rise_m: float
+    takeoff_speed_mps: float
+    push_accel_mps2: float
+    t_start_s: float
+    t_push_s: float
+    t_takeoff_s: float
+    t_apex_s: float
+    t_land_s: float
+    t_end_s: float
+
+
+def wants_jump(z_cross_m: float, p: JumpParams) -> bool:
+    return p.band_m[0] <= z_cross_m <= p.band_m[1]
+
+
+def jump_timing(z_cross_m: float, t_apex_s: float, p: JumpParams) -> JumpTiming:
+    """The timing of a jump whose apex is at ``t_apex_s`` for a crossing at ``z_cross_m``."""
+    rise = float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+    v = float(np.sqrt(2 * GRAVITY_MPS2 * rise))
+    stroke = p.crouch_m + p.extension_m
+    a = v * v / (2 * stroke)
+    t_to = t_apex_s - v / GRAVITY_MPS2
+    t_push = t_to - v / a
+    t0 = t_push - p.crouch_s
+    t_land = t_apex_s + v / GRAVITY_MPS2
+    return JumpTiming(rise, v, a, t0, t_push, t_to, t_apex_s, t_land,
+                      t_land + p.absorb_s + p.recover_s)  # fmt: skip
+
+
+def _quintic(t, T, x0, v0, x1):
+    """Quintic from (x0, v0, a=0) to (x1, 0, 0) over T, at times t in [0, T]: (x, v, a)."""
+    # Coefficients of x(t) = sum c_k t^k with the six boundary conditions.
+    A = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                  [1, T, T**2, T**3, T**4, T**5], [0, 1, 2 * T, 3 * T**2, 4 * T**3, 5 * T**4],
+                  [0, 0, 2, 6 * T, 12 * T**2, 20 * T**3]], float)  # fmt: skip
+    c = np.linalg.solve(A, [x0, v0, 0.0, x1, 0.0, 0.0])
+    x = sum(c[k] * t**k for k in range(6))
+    v = sum(k * c[k] * t ** (k - 1) for k in range(1, 6))
+    a = sum(k * (k - 1) * c[k] * t ** (k - 2) for k in range(2, 6))
+    return x, v, a
+
+
+def com_height_profile(ts: np.ndarray, z0: float, tm: JumpTiming, p: JumpParams):
+    """(z, v, a) (N,) of the planned CoM height at times ``ts`` and the support flag (N,):
+    1 = both planted, 0 = flight, AUTO_SUPPORT = landing (planted when on the floor)."""
+    z, v, a = np.full(len(ts), z0), np.zeros(len(ts)), np.zeros(len(ts))
+    sup = np.ones(len(ts))
+    z_cr, z_to = z0 - p.crouch_m, z0 + p.extension_m
+    g, vt, acc = GRAVITY_MPS2, tm.takeoff_speed_mps, tm.push_accel_mps2
+    for i, t in enumerate(ts):
+        if t < tm.t_start_s:
+            continue
+        if t < tm.t_push_s:
+            s = (t - tm.t_start_s) / p.crouch_s
+            y, dy, ddy = smoothstep(np.array([s]))
+            z[i] = z0 - p.crouch_m * y[0]
+            v[i] = -p.crouch_m * dy[0] / p.crouch_s
+            a[i] = -p.crouch_m * ddy[0] / p.crouch_s**2
+        elif t < tm.t_takeoff_s:
+            tau = t - tm.t_push_s
+            z[i], v[i], a[i] = z_cr + 0.5 * acc * tau**2, acc * tau, acc
+        elif t < tm.t_land_s:
+            tau = t - tm.t_takeoff_s
+            z[i], v[i], a[i] = z_to + vt * tau - 0.5 * g * tau**2, vt - g * tau, -g
+            sup[i] = 0.0 if tau < p.unplant_s else AUTO_SUPPORT
+        elif t < tm.t_land_s + p.absorb_s:
+            z[i], v[i], a[i] = _quintic(t - tm.t_land_s, p.absorb_s, z_to, -vt, z0 - p.absorb_m)
+            sup[i] = AUTO_SUPPORT
+        else:
+            s = (t - tm.t_land_s - p.absorb_s) / p.recover_s
+            y, dy, ddy = smoothstep(np.array([s]))
+            z[i] = z0 - p.absorb_m * (1 - y[0])
+            v[i] = p.absorb_m * dy[0] / p.recover_s
+            a[i] = p.absorb_m * ddy[0] / p.recover_s**2
+            sup[i] = AUTO_SUPPORT
+    return z, v, a, sup
+
+
+def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpParams,
+              t_now_s: float) -> LegPlan | None:  # fmt: skip
+    """The jump plan from the standing robot in ``ctx`` (a scratch plant context, its positions
+    overwritten by the IK), None if there is no time for it (the crouch would start before
+    ``t_now_s``)."""
+    tm = jump_timing(z_cross_m, t_apex_s, p)
+    if tm.t_start_s < t_now_s:
+        return None
+    from hb_drake.control.balance_model import DrakeBalanceModel
+
+    c0 = DrakeBalanceModel(plant, handles).com_state(ctx)[0]
+    X_WP0 = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    X_feet0 = foot_poses(plant, ctx, handles)
+    q_idx = handles.joint_position_indices(plant)
+    q_seed = plant.GetPositions(ctx)[q_idx[:12]].copy()
+    ts = np.arange(tm.t_start_s, tm.t_end_s + 0.5 * p.dt_s, p.dt_s)
+    z, vz, az, sup = com_height_profile(ts, c0[2], tm, p)
+    dz_to = p.extension_m
+    idx = np.unique(np.r_[np.arange(0, len(ts), p.ik_stride), len(ts) - 1])
+    q_knots = []
+    for i in idx:
+        # Up to take-off: the pelvis at the planned CoM height, the feet on the floor. After it
+        # the legs hold the standing posture (knees bent: a straight-kneed landing is singular)
+        # through flight and landing: the landing posture must not depend on when touch-down
+        # really comes.
+        dz = 0.0 if ts[i] >= tm.t_takeoff_s else z[i] - c0[2]
+        X_P = RigidTransform(X_WP0.rotation(), X_WP0.translation() + [0.0, 0.0, dz])
+        lift = 0.0
+        feet = [RigidTransform(X.rotation(), X.translation() + [0.0, 0.0, lift]) for X in X_feet0]
+        q_seed, _ = leg_ik(plant, ctx, handles, X_P, feet, q_seed)
+        q_knots.append(q_seed)
+    spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
+    n = len(ts)
+    com = np.tile(c0, (n, 1))
+    com[:, 2] = z
+    vel, acc = np.zeros((n, 3)), np.zeros((n, 3))
+    vel[:, 2], acc[:, 2] = vz, az
+    support = np.repeat(sup[:, None], 2, axis=1)
+    events = {"rise_m": tm.rise_m, "takeoff_speed_mps": tm.takeoff_speed_mps,
+              "push_accel_mps2": tm.push_accel_mps2, "t_start_s": tm.t_start_s,
+              "t_takeoff_s": tm.t_takeoff_s, "t_apex_s": tm.t_apex_s, "t_land_s": tm.t_land_s,
+              "apex_com_z_m": float(c0[2] + dz_to + tm.rise_m)}  # fmt: skip
+    return LegPlan(kind="jump", t_s=ts, q_legs=spline(ts), v_legs=spline(ts, 1), support=support,
+                   com_p_W=com, com_v_W=vel, com_a_W=acc, t_contact_s=t_apex_s,
+                   events=events)  # fmt: skip

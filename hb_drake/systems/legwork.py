@@ -1,0 +1,168 @@
+"""Legwork: the model-based player's legs — side steps (hb_drake.control.footwork) and jumps
+(hb_drake.control.jump) — as a LeafSystem between the estimator, the striker and the balance
+controller.
+
+Planning (``planning_rate_hz``, an unrestricted update): once per serve, when the predicted
+crossing is valid, a crossing in the jump band gets a jump with its apex at the crossing time,
+else one that is out of the standing reach or in front of the body centre gets a side step
+(none when there is no time for it). While a plan is active, the crossing handed to the striker
+is the predicted one less the body's planned displacement at the hit (the jump's rise, the
+step's lateral move), so the striker's arm IK, made on the standing body, puts the racket on
+the shuttle once the legs have moved the body there. Plans stay in the abstract state until they
+end; every plan made is summarized (kind, foot placements, step and jump timing) in the
+context's history (:meth:`history`) for the log.
+
+Commands (``command_rate_hz``, a discrete update): the plan sampled at t + half a command
+period: leg joint targets as an offset (58: q (29), v (29); zero outside the legs) that a C++
+Adder adds to the striker's desired state (whose legs hold the home posture), the support
+weights and the CoM reference for the BalanceController. Without a plan: zero offset, support
+(-1, -1) (planted when on the floor) and an inactive CoM reference.
+
+Ports:
+  inputs  "predicted_crossing" (5), "robot_state" (the instance's q, v)
+  outputs "crossing_for_striker" (5), "leg_offset" (58), "support" (2), "com_reference" (10)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
+from hb_drake.control.jump import JumpParams, plan_jump, wants_jump
+from hb_drake.control.leg_plan import LegPlan
+from hb_drake.models.robot_table import NUM_JOINTS, robot_table
+
+_SAME_SERVE_S = 0.3
+
+
+@dataclass(frozen=True)
+class LegworkState:
+    """The abstract state: the active plan (or None), the body's planned displacement at the
+    hit (W, m) and the crossing time it was planned for, and the plans made so far."""
+
+    plan: LegPlan | None = None
+    shift_W: tuple = (0.0, 0.0, 0.0)
+    t_cross_s: float = float("nan")
+    history: tuple = ()
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+def _summary(plan: LegPlan, shift_W) -> dict:
+    d = {"kind": plan.kind, "t_contact_s": plan.t_contact_s, "t_start_s": float(plan.t_s[0]),
+         "t_end_s": plan.end_s, "shift_W_m": [float(x) for x in shift_W],
+         "steps": [s.as_log_dict() for s in plan.steps]}  # fmt: skip
+    d.update({k: float(v) for k, v in plan.events.items() if v is not None})
+    return d
+
+
+class Legwork(LeafSystem):
+    """Footwork and jumps for the model-based player (see the module docstring)."""
+
+    def __init__(self, plant, handles, config, footwork: FootworkParams | None = None,
+                 jump: JumpParams | None = None, enable_footwork: bool = True,
+                 enable_jump: bool = True):  # fmt: skip
+        super().__init__()
+        self._plant, self._handles = plant, handles
+        self._fw = footwork or FootworkParams()
+        self._jp = jump or JumpParams()
+        self._enable = (enable_footwork, enable_jump)
+        self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
+        self._q_home_legs = robot_table().home_q_rad()[:12].astype(float)
+        c = config.striker
+        self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
+        self._robot_state = self.DeclareVectorInputPort(
+            "robot_state", plant.num_multibody_states(handles.model_instance))
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make(LegworkState()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / c.planning_rate_hz, 0.0, self._plan)
+        self._period_s = 1.0 / c.command_rate_hz
+        self._offset_index = self.DeclareDiscreteState(2 * NUM_JOINTS)
+        self._support_index = self.DeclareDiscreteState([-1.0, -1.0])
+        self._com_index = self.DeclareDiscreteState(10)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._command)
+        self.DeclareVectorOutputPort("crossing_for_striker", 5, self._calc_crossing,
+                                     {self.input_port_ticket(self._crossing.get_index()),
+                                      self.abstract_state_ticket(self._state_index)})  # fmt: skip
+        self.DeclareStateOutputPort("leg_offset", self._offset_index)
+        self.DeclareStateOutputPort("support", self._support_index)
+        self.DeclareStateOutputPort("com_reference", self._com_index)
+
+    # ---- state access ------------------------------------------------------------------
+    def state(self, context) -> LegworkState:
+        return context.get_abstract_state(self._state_index).get_value()
+
+    def history(self, context) -> list[dict]:
+        """Every plan made so far (kind, times, foot placements, jump numbers)."""
+        return list(self.state(context).history)
+
+    def set_plan(self, context, plan: LegPlan, shift_W=(0.0, 0.0, 0.0)) -> None:
+        """Make ``plan`` the active one (benches)."""
+        st = self.state(context)
+        context.SetAbstractState(self._state_index, LegworkState(
+            plan, tuple(shift_W), plan.t_contact_s, st.history + (_summary(plan, shift_W),)))
+
+    # ---- planning ----------------------------------------------------------------------
+    def _plan(self, context, state) -> None:
+        st = self.state(context)
+        t = context.get_time()
+        if st.plan is not None and t > st.plan.end_s:
+            st = LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, st.history)
+            state.get_mutable_abstract_state(self._state_index).set_value(st)
+        crossing = self._crossing.Eval(context)
+        if st.plan is not None or crossing[4] <= 0.5 or not np.all(np.isfinite(crossing[:4])):
+            return
+        t_c, p_C = float(crossing[0]), np.asarray(crossing[1:4], float)
+        if np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S:
+            return  # this serve was decided already
+        plant, h, ctx = self._plant, self._handles, self._scratch
+        plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
+        plan, shift = None, np.zeros(3)
+        if wants_jump(p_C[2], self._jp):
+            if self._enable[1]:
+                plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
+                if plan is not None:
+                    shift[2] = plan.events["apex_com_z_m"] - plan.com_p_W[0, 2]
+        elif self._enable[0]:
+            X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
+            y_W = X_WP.rotation().matrix()[:, 1].copy()
+            y_W[2] = 0.0
+            y_W /= np.linalg.norm(y_W)
+            d = side_step_offset(float((p_C - X_WP.translation()) @ y_W), self._fw)
+            if d != 0.0:
+                plan = plan_side_step(plant, ctx, h, t, d, t_c, self._fw)
+                if plan is not None:
+                    shift = d * y_W
+        history = st.history + ((_summary(plan, shift),) if plan is not None else ())
+        state.get_mutable_abstract_state(self._state_index).set_value(
+            LegworkState(plan, tuple(shift) if plan is not None else (0.0, 0.0, 0.0), t_c,
+                         history))  # fmt: skip
+
+    # ---- outputs -----------------------------------------------------------------------
+    def _calc_crossing(self, context, output) -> None:
+        c = np.array(self._crossing.Eval(context), float)
+        st = self.state(context)
+        if st.plan is not None and abs(c[0] - st.t_cross_s) < _SAME_SERVE_S:
+            c[1:4] -= np.asarray(st.shift_W)
+        output.SetFromVector(c)
+
+    def _command(self, context, discrete_state) -> None:
+        st = self.state(context)
+        t = context.get_time() + 0.5 * self._period_s
+        offset = np.zeros(2 * NUM_JOINTS)
+        support = np.array([-1.0, -1.0])
+        com = np.zeros(10)
+        plan = st.plan
+        if plan is not None and plan.t_s[0] <= t <= plan.end_s:
+            i = plan.index(t)
+            offset[:12] = plan.q_legs[i] - self._q_home_legs
+            offset[NUM_JOINTS:NUM_JOINTS + 12] = plan.v_legs[i]
+            support = plan.support[i]
+            com = plan.com_reference(t)
+        discrete_state.get_mutable_vector(self._offset_index).SetFromVector(offset)
+        discrete_state.get_mutable_vector(self._support_index).SetFromVector(support)
+        discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
