@@ -3,7 +3,6 @@
 #   python -m hb_drake.diagrams.rally --serves 100 --seed 0 --config benchmarks/configs/balance_stance_100x.yaml
 balance:
   enabled: true
-striker:
   leg_kp_scale: 100.0
   leg_kd_scale: 10.0
   waist_kp_scale: 100.0

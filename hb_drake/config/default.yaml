@@ -142,5 +142,13 @@ balance:
   kd_rot_per_s: 12.0
   inertia_kgm2: 2.0
   w_ang: 1.0
+  w_post: 0.0
   tracking_hz: 8.0
   planted_height_m: 0.01
+  # Stance PD gains while balancing (x the robot table's; kd by the square root of kp's factor)
+  leg_kp_scale: 1.0
+  leg_kd_scale: 1.0
+  waist_kp_scale: 1.0
+  waist_kd_scale: 1.0
+  arm_kp_scale: 1.0
+  arm_kd_scale: 1.0

@@ -222,7 +222,8 @@ class VerificationConfig:
 @dataclass(frozen=True)
 class BalanceConfig:
     """The whole-body balance controller (hb_drake.systems.balance_controller; the QP in
-    hb_drake.control.balance_qp): its rate, the CoM / posture feedback and the contact model."""
+    hb_drake.control.balance_qp): its rate, the CoM / posture feedback, the contact model, and
+    the stance PD gains the rally uses while it runs (in place of the striker's)."""
 
     enabled: bool = param(doc="model-based player: balance QP torques into the actuation input")
     rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="QP solves per simulated second")
@@ -235,8 +236,15 @@ class BalanceConfig:
     kd_rot_per_s: float = param(0.0, 200.0, unit="1/s")
     inertia_kgm2: float = param(0.01, 100.0, unit="kg m^2", doc="body inertia about the CoM")
     w_ang: float = param(0.0, 100.0, doc="angular vs linear momentum-rate weight")
+    w_post: float = param(0.0, 100.0, doc="planted legs' joint-acceleration tracking weight")
     tracking_hz: float = param(0.5, 50.0, unit="Hz", doc="joint plan tracking bandwidth")
     planted_height_m: float = param(0.0, 0.1, unit="m", doc="foot planted below this")
+    leg_kp_scale: float = param(1.0, 1000.0, doc="stance gains while balancing: x table kp, legs")
+    leg_kd_scale: float = param(0.0, 1000.0)
+    waist_kp_scale: float = param(1.0, 1000.0)
+    waist_kd_scale: float = param(0.0, 1000.0)
+    arm_kp_scale: float = param(1.0, 1000.0)
+    arm_kd_scale: float = param(0.0, 1000.0)
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,17 @@ class JointTracking:
         return a_d + self.kp_per_s2 * (q_d - q) + self.kd_per_s * (v_d - v)
 
 
+def balanced_striker_config(striker_cfg, balance_cfg):
+    """The striker config with the stance gains the balance system runs with (``balance.*_scale``
+    in place of ``striker.*_scale``): the gains ``apply_stance_gains`` sets when it is on."""
+    import dataclasses
+
+    names = ("leg_kp_scale", "leg_kd_scale", "waist_kp_scale", "waist_kd_scale", "arm_kp_scale",
+             "arm_kd_scale")  # fmt: skip
+    return dataclasses.replace(striker_cfg, balance_gain=0.0,
+                               **{n: getattr(balance_cfg, n) for n in names})
+
+
 class DrakeBalanceModel:
     """Fills :class:`BalanceInputs` from a plant context (the context's positions and
     velocities must be set by the caller)."""

@@ -14,6 +14,7 @@ so vdot and the torques tau = M_a vdot + h_a - J_a^T f are affine in f. The QP i
     min   w_com |sum f_i + m g - m cdd_des|^2             linear momentum rate
         + w_ang |sum (p_i - c) x f_i - Ldot_des|^2        angular momentum rate about c
         + w_tau |tau_legs(f)|^2 + w_reg |f|^2                 the planted legs' torques
+        + w_post |vdot_legs(f) - vdot_ref_legs|^2             the planted legs' posture
     s.t.  |f_x|, |f_y| <= mu f_z,  f_min <= f_z <= f_max  friction pyramid, unilateral
           -tau_max <= tau_legs(f) <= tau_max              the planted legs' torque limits
 
@@ -68,6 +69,9 @@ class BalanceQpParams:
     # Leg torques: without this term any split of the load between the feet fits the wrench,
     # and the QP put a jump's whole push on one knee (at its limit) and none on the other.
     w_tau: float = 1e-3
+    # The planted legs' posture (their joints fix the pelvis pose relative to the feet): the
+    # CoM and momentum terms leave the pelvis free to roll and yaw about the CoM.
+    w_post: float = 0.0
     torque_margin: float = 0.95  # use this fraction of each effort limit
 
     def __post_init__(self):
@@ -90,7 +94,7 @@ class BalanceInputs:
             the pelvis angular velocity.
         c_ref_W: (3,) the CoM target, v_ref_W (3,) its velocity, a_ref_W (3,) its acceleration
             (a feedforward: a jump's push, a step's weight shift; zero when standing).
-        vdot_ref: (n - 6,) the joint plan's accelerations (planted legs' entries unused).
+        vdot_ref: (n - 6,) the joint plan's accelerations (the planted legs' only in w_post).
         tau_max_Nm: (n - 6,) effort limits.
     """
 
@@ -229,9 +233,13 @@ class BalanceQp:
             p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
         lim = np.asarray(d.planted_cols, int)
         T_l, t_l = T[lim], t0[lim]
+        G_l = G[NUM_BASE_V + lim]
+        e_l = g0[NUM_BASE_V + lim] - d.vdot_ref[lim]
         Q = 2.0 * (p.w_com * A_lin.T @ A_lin + p.w_ang * A_ang.T @ A_ang
-                   + p.w_tau * T_l.T @ T_l + p.w_reg * np.eye(3 * k))  # fmt: skip
-        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang - p.w_tau * T_l.T @ t_l)
+                   + p.w_tau * T_l.T @ T_l + p.w_post * G_l.T @ G_l
+                   + p.w_reg * np.eye(3 * k))  # fmt: skip
+        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang
+                    - p.w_tau * T_l.T @ t_l - p.w_post * G_l.T @ e_l)  # fmt: skip
         prog, f, cost, torque = self._program(k, len(lim))
         cost.evaluator().UpdateCoefficients(Q, b)
         torque.evaluator().UpdateCoefficients(T[lim], -tau_max[lim] - t0[lim],

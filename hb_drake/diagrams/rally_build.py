@@ -22,7 +22,8 @@ benchmarks).
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
 - ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
   whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
-  striker's desired state; the striker's ankle-only loop is then off.
+  striker's desired state; the striker's ankle-only loop is then off and the stance PD gains are
+  ``balance.*_scale`` (``balanced_striker_config``) instead of ``striker.*_scale``.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -125,6 +126,12 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     builder = DiagramBuilder()
     plant, scene_graph, robot = add_runtime_plant(builder, config)
     if low_path is None:
+        if config.balance.enabled:
+            from hb_drake.control.balance_model import balanced_striker_config
+
+            # The balance system replaces the striker's ankle loop and sets the stance gains.
+            config = dataclasses.replace(config, striker=balanced_striker_config(
+                config.striker, config.balance))
         apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()
     inst = robot.model_instance
@@ -163,10 +170,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     if low_path is None:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
-        # With the balance system on it replaces the striker's ankle-only loop.
-        striker_config = (dataclasses.replace(config, striker=dataclasses.replace(
-            config.striker, balance_gain=0.0)) if config.balance.enabled else config)
-        striker = add(ModelBasedStriker(plant, robot, striker_config), "model_based_striker")
+        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),

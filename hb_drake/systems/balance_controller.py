@@ -51,7 +51,8 @@ def qp_params(balance_cfg) -> BalanceQpParams:
     return BalanceQpParams(mu=c.mu, f_min_N=c.f_min_N, kp_com_per_s2=c.kp_com_per_s2,
                            kd_com_per_s=c.kd_com_per_s, k_ang_per_s=c.k_ang_per_s,
                            kp_rot_per_s2=c.kp_rot_per_s2, kd_rot_per_s=c.kd_rot_per_s,
-                           inertia_kgm2=c.inertia_kgm2, w_ang=c.w_ang)  # fmt: skip
+                           inertia_kgm2=c.inertia_kgm2, w_ang=c.w_ang,
+                           w_post=c.w_post)  # fmt: skip
 
 
 class BalanceController(LeafSystem):

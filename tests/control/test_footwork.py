@@ -1,0 +1,95 @@
+"""Footwork: when and how far to step, and a plan whose legs put the foot where it planned."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+
+from hb_drake.control.footwork import (FootworkParams, moves_duration_s, plan_side_step,
+                                       side_step_offset, step_moves)  # fmt: skip
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+
+
+@pytest.fixture(scope="module")
+def robot():
+    plant = MultibodyPlant(1e-3)
+    h = add_g1_racket(plant)
+    plant.Finalize()
+    return plant, h
+
+
+def test_when_to_step():
+    p = FootworkParams()
+    # In front of the body centre: move left until the crossing is at the forehand position.
+    assert side_step_offset(0.05, p) == pytest.approx(0.05 - p.forehand_y_m)
+    # Inside the standing reach: stay.
+    assert side_step_offset(0.3, p) == 0.0 and side_step_offset(-0.4, p) == 0.0
+    # Out of reach: toward it, by what brings it back inside with the margin.
+    assert side_step_offset(-0.8, p) == pytest.approx(-0.8 + p.reach_y_m - p.reach_margin_m)
+    assert abs(side_step_offset(3.0, p)) <= 1.5 * p.max_step_m
+
+
+def test_one_or_two_steps_and_their_length():
+    p = FootworkParams(max_step_m=0.3)
+    assert step_moves(0.1, p) == [(0, pytest.approx(0.2))]  # left foot leads a move left
+    two = step_moves(-0.25, p)
+    assert [f for f, _ in two] == [1, 0]  # right foot leads a move right, then the left
+    assert sum(d for _, d in two) == pytest.approx(-0.5)  # each foot ends 0.25 m over
+    assert all(abs(d) <= p.max_step_m + 1e-12 for _, d in two)
+
+
+def _foot_at(plant, h, plan, t_s, side):
+    """Foot body origin (W) with the plan's leg joints and its pelvis at t_s."""
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h, (-2.5, 0.0))
+    X0 = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
+    i = plan.index(t_s)
+    q = plant.GetPositions(ctx)
+    q[h.joint_position_indices(plant)[:12]] = plan.q_legs[i]
+    plant.SetPositions(ctx, q)
+    dc = plan.com_p_W[i] - plan.com_p_W[0]
+    plant.SetFreeBodyPose(ctx, h.pelvis, RigidTransform(X0.rotation(), X0.translation() + dc))
+    return plant.EvalBodyPoseInWorld(ctx, h.feet[side]).translation()
+
+
+def test_plan_lands_the_foot_at_its_placement_and_ends_before_the_hit(robot):
+    plant, h = robot
+    p = FootworkParams(crouch_m=0.04)
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h, (-2.5, 0.0))
+    t_hit = 0.2 + moves_duration_s(1, p) + p.settle_before_hit_s + 0.3
+    plan = plan_side_step(plant, ctx, h, 0.2, 0.03, t_hit, p, with_return=False)
+    assert plan is not None and len(plan.steps) == 1
+    step = plan.steps[0]
+    assert step.p_to_W[1] - step.p_from_W[1] == pytest.approx(0.06)
+    assert plan.end_s <= t_hit - p.settle_before_hit_s + 1e-9
+    # The leg joints the plan holds after landing put the foot at its planned placement.
+    np.testing.assert_allclose(_foot_at(plant, h, plan, step.t_land_s + 0.05, step.foot),
+                               step.p_to_W, atol=0.02)  # fmt: skip
+    # The swing foot is unplanted between lift and land, both are planted before and after.
+    mid = plan.index(0.5 * (step.t_lift_s + step.t_land_s))
+    assert plan.support[mid, step.foot] == 0.0 and plan.support[mid, 1 - step.foot] > 0.0
+    assert np.all(plan.support[0] > 0) and np.all(plan.support[-1] > 0)
+
+
+def test_no_plan_without_time(robot):
+    plant, h = robot
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h, (-2.5, 0.0))
+    p = FootworkParams()
+    assert plan_side_step(plant, ctx, h, 1.0, 0.1, 1.2, p) is None
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="the simulated side step does not yet land where planned: on the "
+                          "1x-gain bench a 6 cm step ends ~0.45 m off (the stance slides)",
+                   strict=False)  # fmt: skip
+def test_simulated_side_step_ends_at_its_placement():
+    from benchmarks.legwork import run_side_step
+    from hb_drake.config import load_config
+
+    r = run_side_step(load_config(), 0.03, 1.0, params=FootworkParams(crouch_m=0.04))
+    assert not r["fell"]
+    assert max(r["placement_error_m"]) < 0.02, r["placement_error_m"]

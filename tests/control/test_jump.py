@@ -1,0 +1,67 @@
+"""Jumps: timing from the crossing (apex at the hit), the CoM profile's consistency, and the
+jump on the bench (apex and landing)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hb_drake.control.jump import (AUTO_SUPPORT, GRAVITY_MPS2, JumpParams, com_height_profile,
+                                   jump_timing, wants_jump)  # fmt: skip
+
+
+def test_band_and_rise():
+    p = JumpParams()
+    assert wants_jump(2.1, p) and not wants_jump(1.8, p) and not wants_jump(2.4, p)
+    assert jump_timing(2.0, 1.0, p).rise_m == pytest.approx(2.0 - p.standing_reach_m)
+    assert jump_timing(2.3, 1.0, p).rise_m == pytest.approx(p.max_rise_m)  # clipped
+
+
+def test_timing_puts_the_apex_at_the_hit():
+    p = JumpParams()
+    tm = jump_timing(2.1, 5.0, p)
+    v = tm.takeoff_speed_mps
+    assert v == pytest.approx(np.sqrt(2 * GRAVITY_MPS2 * tm.rise_m))
+    assert tm.t_apex_s == 5.0 and tm.t_apex_s - tm.t_takeoff_s == pytest.approx(v / GRAVITY_MPS2)
+    assert tm.t_start_s < tm.t_push_s < tm.t_takeoff_s < tm.t_apex_s < tm.t_land_s < tm.t_end_s
+    # The push reaches the take-off speed over the stroke.
+    assert tm.push_accel_mps2 * (tm.t_takeoff_s - tm.t_push_s) == pytest.approx(v)
+
+
+def test_com_profile_is_continuous_and_peaks_at_the_apex():
+    p = JumpParams()
+    z0 = 0.69
+    tm = jump_timing(2.15, 3.0, p)
+    ts = np.arange(tm.t_start_s - 0.1, tm.t_end_s, 1e-4)
+    z, v, a, sup = com_height_profile(ts, z0, tm, p)
+    assert np.max(np.abs(np.diff(z))) < 5e-4  # no jumps in the path (v <= ~3 m/s)
+    assert np.max(np.abs(np.diff(v))) < 5e-3
+    i = int(np.argmax(z))
+    assert ts[i] == pytest.approx(tm.t_apex_s, abs=2e-4)
+    assert z[i] == pytest.approx(z0 + p.extension_m + tm.rise_m, abs=1e-4)
+    np.testing.assert_allclose(np.gradient(z, ts)[5:-5], v[5:-5], atol=0.01)
+    # Planted through the push, off in early flight, then following the feet.
+    assert np.all(sup[ts < tm.t_takeoff_s] == 1.0)
+    assert np.all(sup[(ts > tm.t_takeoff_s) & (ts < tm.t_takeoff_s + p.unplant_s)] == 0.0)
+    assert np.all(sup[ts > tm.t_land_s] == AUTO_SUPPORT)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="the simulated jump falls short: on the 1x-gain bench the push "
+                          "reaches ~1.4 of the planned 2.0-2.4 m/s (CoM rise ~0.11 m, apex "
+                          "~0.1 s early) and some landings fall", strict=False)  # fmt: skip
+def test_jump_on_the_bench_reaches_its_apex_and_lands():
+    import dataclasses
+
+    from benchmarks.legwork import run_jump
+    from hb_drake.config import load_config
+
+    config = load_config()
+    config = dataclasses.replace(config, balance=dataclasses.replace(
+        config.balance, planted_height_m=0.025, kp_rot_per_s2=200.0, kd_rot_per_s=30.0))
+    r = run_jump(config, 2.05)
+    planned = r["planned_apex_com_z_m"] - r["standing_com_z_m"]
+    assert r["apex_com_z_m"] - r["standing_com_z_m"] > 0.8 * planned, r
+    assert abs(r["apex_t_s"] - r["planned_apex_t_s"]) < 0.05, r
+    assert r["lowest_corner_at_apex_m"] > 0.01, r  # both feet off the floor at the apex
+    assert not r["fell"], r
