@@ -77,6 +77,7 @@ class _Timers:
 
 
 def _python_system_classes():
+    from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.low_level_policy import LowLevelPolicy
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.model_based_striker import ModelBasedStriker
@@ -89,7 +90,7 @@ def _python_system_classes():
     # wall (as in run_rally), so it is not in the split either.
     return {"racket_impact": RacketImpact,
             "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
-            "model_based_striker": ModelBasedStriker,
+            "model_based_striker": ModelBasedStriker, "balance_controller": BalanceController,
             "planner_policy": PlannerPolicy, "low_level_policy": LowLevelPolicy}  # fmt: skip
 
 
@@ -150,7 +151,10 @@ def noop_rally_rate(config, duration_s: float) -> float:
     def noop(self, context, state):
         return None
 
+    from hb_drake.systems.balance_controller import BalanceController
+
     handlers = [(RacketImpact, "_update"), (MocapEstimator, "_update"), (RallyReferee, "_update"),
+                (BalanceController, "_update"),
                 (ModelBasedStriker, "_update_command"), (ModelBasedStriker, "_update_plan")]
     saved = [(cls, name, getattr(cls, name)) for cls, name in handlers]
     try:
