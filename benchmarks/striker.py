@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -80,3 +81,64 @@ def run() -> list[Figure]:
                "plant + striker + oracle, no estimator/referee"),
     ]
     return figs
+
+
+def speed_tracking(records) -> dict:
+    """Racket speed at contact over the plan's, and the tracking errors at the planned hit,
+    over the serves that were hit with a swing planned."""
+    hits = [r for r in records if np.isfinite(r.racket_speed_mps)
+            and np.isfinite(r.planned_speed_mps)]  # fmt: skip
+    ratio = np.array([r.racket_speed_mps / r.planned_speed_mps for r in hits])
+    swung = [r for r in records if np.isfinite(r.tracking_error_rad)]
+    return dict(
+        hits_with_plan=len(hits),
+        speed_ratio_mean=float(ratio.mean()) if hits else float("nan"),
+        speed_ratio_p10=float(np.percentile(ratio, 10)) if hits else float("nan"),
+        speed_ratio_p90=float(np.percentile(ratio, 90)) if hits else float("nan"),
+        racket_speed_mean_mps=float(np.mean([r.racket_speed_mps for r in hits])) if hits
+        else float("nan"),
+        planned_speed_mean_mps=float(np.mean([r.planned_speed_mps for r in hits])) if hits
+        else float("nan"),
+        swings=len(swung),
+        tracking_error_mean_rad=float(np.mean([r.tracking_error_rad for r in swung])) if swung
+        else float("nan"),
+        racket_error_mean_m=float(np.mean([r.racket_error_m for r in swung])) if swung
+        else float("nan"))  # fmt: skip
+
+
+def main(argv=None) -> int:
+    """``python -m benchmarks.striker --serves N --seed S [--config YAML] --out DIR``: the
+    striker bench on N serves; writes serves.csv, summary.json (SR, landing error, racket
+    speed vs plan, the loss table) and losses.md."""
+    import argparse
+    from pathlib import Path
+
+    from hb_drake.config import load_config
+    from hb_drake.control.placement import landing_error_summary
+    from rigs.striker_harness import build_bench, make_serves, run_bench
+    from rigs.striker_losses import loss_table, serve_rows, write_run
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.striker", description=main.__doc__)
+    ap.add_argument("--serves", type=int, default=N_SERVES)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--config", default=None, help="YAML merged over the default config")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    cfg = load_config(args.config, overrides={"seed": args.seed})
+    serves = make_serves(cfg, args.serves, seed=args.seed)
+    res = run_bench(build_bench(cfg, serves), cfg, progress=True)
+    rows = serve_rows(res["outcomes"], serves, cfg.robot.base_xy_m[1])
+    summary = {k: v for k, v in res.items() if k != "outcomes"}
+    summary.update(landing_error_summary([r.landing_error_m for r in res["outcomes"]]))
+    summary.update(speed_tracking(res["outcomes"]))
+    summary.update(seed=args.seed, config=args.config, net_height_m=cfg.court.net_height_m,
+                   losses=loss_table(rows))  # fmt: skip
+    write_run(Path(args.out), rows, summary)
+    keys = ("serves", "sr", "sr_f", "sr_b", "sr_j", "hits", "falls", "landing_error_mean_m",
+            "speed_ratio_mean", "tracking_error_mean_rad", "real_time_factor")
+    print(json.dumps({k: summary[k] for k in keys}, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

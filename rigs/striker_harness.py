@@ -137,6 +137,9 @@ def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) 
     builder.Connect(oracle.GetOutputPort("shuttle_estimate"),
                     striker.GetInputPort("shuttle_estimate"))  # fmt: skip
     builder.Connect(striker.GetOutputPort("desired_state"), plant.get_desired_state_input_port(mi))
+    if config.striker.feedforward:  # added to the PD actuators' output by the plant
+        builder.Connect(striker.GetOutputPort("feedforward_torque"),
+                        plant.get_actuation_input_port(mi))  # fmt: skip
     logger = LogVectorOutput(plant.get_state_output_port(mi), builder, config.sim.time_step_s)
     diagram = builder.Build()
     sim = Simulator(diagram)
@@ -163,6 +166,9 @@ class BenchServe:
         p_target_C_m: the plan's return target on the floor (nan: no swing planned).
         exit_v_C_mps, landing_C_m: the return's exit velocity and landing point (nan: no hit).
         landing_error_m: |landing - target| in the floor plane for a SUCCESS, else nan.
+        tracking_error_rad: |q - q_d| (2-norm over the waist and right-arm swing joints) at
+            the planned hit time (nan: no swing planned).
+        racket_error_m: |racket centre - planned hit point| at the planned hit time.
         n_contact_W, v_contact_W_mps, v_in_W_mps: face normal, racket and shuttle velocity at
             the contact (nan: no hit).
     """
@@ -179,6 +185,8 @@ class BenchServe:
     n_contact_W: tuple = (np.nan,) * 3
     v_contact_W_mps: tuple = (np.nan,) * 3
     v_in_W_mps: tuple = (np.nan,) * 3
+    tracking_error_rad: float = float("nan")
+    racket_error_m: float = float("nan")
 
     @property
     def outcome(self) -> Outcome:
@@ -205,6 +213,24 @@ def _plan_fields(rec: ServeRecord, plan: StrikePlan | None) -> dict:
                 p_target_C_m=tuple(map(float, plan.p_target_C_m)))
 
 
+def _tracking_at_hit(bench: StrikerBench, plan: StrikePlan, t_log, x_log, ctx) -> dict:
+    """Joint tracking error of the swing joints and racket-centre error at the planned hit."""
+    from hb_drake.control.arm_ik import SWING_JOINT_NAMES
+    from hb_drake.models.robot_table import JOINT_NAMES
+
+    if t_log.size == 0 or not (t_log[0] <= plan.t_hit_s <= t_log[-1]):
+        return {}
+    plant, h = bench.plant, bench.handles
+    i = int(np.argmin(np.abs(t_log - plan.t_hit_s)))
+    plant.SetPositionsAndVelocities(ctx, h.model_instance, x_log[:, i])
+    cols = [JOINT_NAMES.index(n) for n in SWING_JOINT_NAMES]
+    q = plant.GetPositions(ctx)[h.joint_position_indices(plant)]
+    err = q[cols] - plan.traj.value(float(t_log[i]))[cols]
+    p_R = plant.EvalBodyPoseInWorld(ctx, h.racket).translation()
+    return dict(tracking_error_rad=float(np.linalg.norm(err)),
+                racket_error_m=float(np.linalg.norm(p_R - np.asarray(plan.p_hit_C_m))))
+
+
 def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log: np.ndarray,
                 court, params, plan: StrikePlan | None = None) -> BenchServe:  # fmt: skip
     """Hit detection and return flight for one serve from the logged robot states (1 kHz)."""
@@ -212,6 +238,8 @@ def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log:
     mi = h.model_instance
     ctx = plant.CreateDefaultContext()
     planned = _plan_fields(rec, plan)
+    if planned:
+        planned.update(_tracking_at_hit(bench, plan, t_log, x_log, ctx))
     tt, p_S, v_S = _flight_table(rec, 1e-3, _AFTER_CROSSING_S)
     t_cross = rec.t_s + rec.flight_time_s
     sel = np.nonzero((t_log >= t_cross - 0.3) & (t_log <= t_cross + _AFTER_CROSSING_S - 0.01))[0]

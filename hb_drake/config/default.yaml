@@ -86,6 +86,12 @@ striker:
   ready_racket_offset_m: [0.35, -0.35, 1.15]  # ready waist yaw 1.14 rad ([0.30,-0.30,1.10]: 1.78)
   ready_transition_s: 1.0
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
+  feedforward: false              # inverse-dynamics torques on the waist and arms
+  return_target_mode: fixed       # fixed: return_target_xy_m; per_serve: drawn per serve
+  return_target_x_range_m: [1.0, 5.5]   # per_serve: inside the singles region, 0.5 m margins
+  return_target_y_range_m: [-2.0, 2.0]
+  hit_search_s: [0.0, 0.0]        # hit times along the predicted flight, from the crossing
+  hit_search_step_s: 0.0
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).

@@ -156,8 +156,25 @@ class StrikerConfig:
     ready_transition_s: float = param(0.1, 5.0, unit="s", doc="home -> ready at start")
     nominal_incoming_C_mps: tuple[float, float, float] = param(
         -30.0, 30.0, unit="m/s", doc="shuttle velocity at the crossing when no estimate is wired")
+    feedforward: bool = param(doc="inverse-dynamics torque feedforward on the waist and arms")
+    return_target_mode: str = param(choices=("fixed", "per_serve"),
+                                    doc="fixed: return_target_xy_m; per_serve: drawn per serve")
+    return_target_x_range_m: tuple[float, float] = param(
+        0.0, 6.7, unit="m", doc="per_serve target x range (opponent's half)")
+    return_target_y_range_m: tuple[float, float] = param(
+        -2.59, 2.59, unit="m", doc="per_serve target y range")
+    hit_search_s: tuple[float, float] = param(
+        -0.3, 0.3, unit="s", doc="hit times searched along the predicted flight, from the crossing")
+    hit_search_step_s: float = param(0.0, 0.2, unit="s",
+                                     doc="spacing of the searched hit times (0: crossing only)")
 
     def validate(self) -> None:
+        for name in ("return_target_x_range_m", "return_target_y_range_m", "hit_search_s"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name}: low end {lo} above high end {hi}")
+        if self.return_target_x_range_m[0] <= 0.0:
+            raise ValueError("return_target_x_range_m: must lie in the opponent's half (x > 0)")
         if self.return_target_xy_m[0] <= 0.0:
             raise ValueError(f"return_target_xy_m: must land in the opponent's half (x > 0), "
                              f"got x = {self.return_target_xy_m[0]}")  # fmt: skip

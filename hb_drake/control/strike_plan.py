@@ -139,8 +139,9 @@ class StrikePlan:
         t_planned_s: when the plan was made.
         table: the command ticks (``StrikerController.with_table``).
         swing: whether the plan swings at the shuttle (else it rests at the ready posture).
-        p_hit_C_m: the chosen hit point (3,) (nan when resting).
-        p_target_C_m: the return's landing target (3,) (nan when resting).
+        p_hit_C_m: the chosen hit point (3,) (nan before the first plan).
+        p_target_C_m: the return's landing target (3,) (nan before the first plan).
+        serve_number: serves planned for so far in this run, this one included (0: none).
     """
 
     traj: JointTrajectory
@@ -159,6 +160,7 @@ class StrikePlan:
     swing: bool = False
     p_hit_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
     p_target_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
+    serve_number: int = 0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -22,12 +22,22 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
         dof of the plant, the shuttle's free body included; MuJoCo's qpos/qvel convert with
         ``hb_drake.models.state_mapping.StateMap``).
       shuttle_estimate (7,) or None: [p_C_m (3), v_C_mps (3), valid]; None -> the configured
-        nominal incoming velocity.
+        nominal incoming velocity (and no search along the flight).
+      return_target_xy_m (2,) or None: where the return should land; None -> the config's
+        (``striker.return_target_mode``: fixed ``return_target_xy_m`` or drawn per serve).
+      Hit point: the predicted crossing; if no swing reaches it, points along the predicted
+      flight at ``striker.hit_search_s`` offsets inside the standing reachable set
+      (``hb_drake.control.hit_point``). The plan records the chosen ``p_hit_C_m``, its time
+      ``t_hit_s``, the target ``p_target_C_m`` and the serve count ``serve_number``.
   offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
       call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
       [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
       t_s + ``ctl.command_lead_s`` (the mean time of the physics steps that will read it);
       ``offset`` the new ankle-pitch offset (rad) of the balance loop (start from 0.0).
+  tau = ctl.feedforward_torque(plan, t_s, command, x_robot)
+      (29,) N·m for the plant's actuation input (zeros unless ``striker.feedforward``): the
+      commanded state's inverse dynamics (``hb_drake.control.feedforward``); MuJoCo position
+      actuators take it as ``mujoco_ctrl_with_feedforward(q_d, v_d, tau, kp, kd)``.
   ctl.command_at(plan, t_s, ankle_offset_rad)      the command at any time (no balance step)
   ctl.reference_at(plan, t_s) -> (q, v, vdot)      the plan's joint reference (29 each)
   ctl.initial_command()                            the command before the first tick (home)
@@ -46,6 +56,9 @@ import numpy as np
 
 from hb_drake.control import balance
 from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.control.feedforward import InverseDynamicsFeedforward
+from hb_drake.control.hit_point import HitPointSearch
+from hb_drake.control.placement import return_target_xy
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
 from hb_drake.control.stroke_planner import StrokePlanner
 from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
@@ -100,6 +113,10 @@ class StrikerController:
         h = float(plant.time_step()) if plant.time_step() > 0.0 else 0.0
         self.command_lead_s = 0.5 * (period + h) if h > 0.0 else 0.5 * period
         self.profile = PlanningProfile()
+        self._seed = int(config.seed)
+        self._search = HitPointSearch.from_config(config, plant, handles)
+        self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
+                            else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
                                      self._posture_w, self._clip)  # fmt: skip
 
@@ -144,8 +161,11 @@ class StrikerController:
                                                             frozen_array(v)))  # fmt: skip
 
     def update_plan(self, plan: StrikePlan, t_s: float, crossing, x_robot,
-                    shuttle_estimate=None) -> StrikePlan:  # fmt: skip
-        """The plan after a planning tick at ``t_s`` (``plan`` itself if it stands)."""
+                    shuttle_estimate=None, return_target_xy_m=None) -> StrikePlan:  # fmt: skip
+        """The plan after a planning tick at ``t_s`` (``plan`` itself if it stands).
+
+        ``return_target_xy_m`` (2,) overrides the configured return target (fixed, or drawn
+        per serve: :func:`hb_drake.control.placement.return_target_xy`)."""
         crossing = np.asarray(crossing, float)
         if crossing.shape != (CROSSING_SIZE,):
             raise ValueError(f"crossing must have shape ({CROSSING_SIZE},), got {crossing.shape}")
@@ -173,14 +193,38 @@ class StrikerController:
         x = np.asarray(x_robot, float)
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
-        v_in = self._stroke.incoming_velocity(t, t_cross, shuttle_estimate)
         wall0 = time.perf_counter()
+        if not same_serve:
+            plan = dataclasses.replace(plan, serve_number=plan.serve_number + 1)
+        if return_target_xy_m is not None:
+            target = np.asarray(return_target_xy_m, float)
+        else:
+            target = return_target_xy(c, self._seed, plan.serve_number)
         q_now, qd_now = self._sample(plan, t)
-        new = self._stroke.make_plan(plan, t, t_cross, p_C, x, v_in, q_now, qd_now,
-                                     q_seed_prev=same_serve)  # fmt: skip
+        new = None
+        for i, (t_hit, p_hit, v_in) in enumerate(self._hit_candidates(
+                t, t_cross, p_C, shuttle_estimate)):  # fmt: skip
+            cand = self._stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
+                                          q_seed_prev=same_serve, target_xy_m=target,
+                                          crossing=(t_cross, p_C), faces=6 if i == 0 else 2)
+            if new is None or cand.swing:
+                new = cand
+            if cand.swing:
+                break
         self.profile.plans += 1
         self.profile.wall_s += time.perf_counter() - wall0
         return self.with_table(new)
+
+    def _hit_candidates(self, t: float, t_cross: float, p_cross, shuttle_estimate):
+        """(t_hit, p_hit, v_in) to try, best first: the predicted crossing, then points along
+        the predicted flight at ``hit_search_s`` offsets (nearest first) that the standing
+        reachable set admits (:class:`hb_drake.control.hit_point.HitPointSearch`)."""
+        v_in = self._stroke.incoming_velocity(t, t_cross, shuttle_estimate)
+        yield t_cross - self._cfg.timing_lead_s, p_cross, v_in
+        if self._search is None or shuttle_estimate is None:
+            return
+        yield from self._search.candidates(t, t_cross, shuttle_estimate,
+                                           self._stroke.k_nominal)  # fmt: skip
 
     # ---- commands ------------------------------------------------------------------------
     def _sample(self, plan: StrikePlan, t):
@@ -235,6 +279,15 @@ class StrikerController:
         if self._cfg.balance_gain > 0.0:
             delta = self.balance_step(ankle_offset_rad, x_robot)
         return delta, self.command_at(plan, t_s + self.command_lead_s, delta)
+
+    def feedforward_torque(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
+        """tau_ff (29,) N·m for the command of the tick at ``t_s`` (zeros when
+        ``striker.feedforward`` is off): inverse dynamics of the commanded joint state with the
+        plan's acceleration at the command's sample time (``hb_drake.control.feedforward``)."""
+        if self.feedforward is None:
+            return np.zeros(NUM_JOINTS)
+        _, _, vdot = self.reference_at(plan, t_s + self.command_lead_s)
+        return self.feedforward.torque(x_robot, command[:NUM_JOINTS], command[NUM_JOINTS:], vdot)
 
 
 __all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "PlanningProfile", "StrikerController"]

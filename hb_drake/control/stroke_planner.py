@@ -84,19 +84,25 @@ class StrokePlanner:
 
     def make_plan(self, plan: StrikePlan, t: float, t_s: float, p_C: np.ndarray,
                   x: np.ndarray, v_in: np.ndarray, q_now: np.ndarray, qd_now: np.ndarray,
-                  q_seed_prev: bool) -> StrikePlan:  # fmt: skip
+                  q_seed_prev: bool, target_xy_m, crossing: tuple,
+                  faces: int = 6) -> StrikePlan:  # fmt: skip
         """The plan made at ``t`` for a hit at ``p_C`` at ``t_s`` (the command at ``t`` is
-        (q_now, qd_now): the new trajectory starts there, C1)."""
+        (q_now, qd_now): the new trajectory starts there, C1), returning the shuttle to
+        ``target_xy_m``; ``crossing`` = (t_cross_s, p_cross_C_m) the prediction it answers;
+        ``faces``: how many of the IK fallbacks to try (6 = all)."""
         c = self._cfg
+        t_cross_s, p_cross = crossing
         plant, h = self._plant, self._h
         ctx = self._ctx
         plant.SetPositionsAndVelocities(ctx, h.model_instance, x)
         q_full = plant.GetPositions(ctx)
 
-        if q_seed_prev and np.linalg.norm(p_C - plan.p_cross_C_m) < 0.1:
+        target = np.array([target_xy_m[0], target_xy_m[1], 0.0])
+        same_target = np.array_equal(target, plan.p_target_C_m)
+        if q_seed_prev and same_target and np.linalg.norm(p_C - plan.p_hit_C_m) < 0.1:
             v_out = plan.v_out_C_mps  # the return barely changes for a small move: reuse it
         else:
-            v_out = sp.return_velocity(p_C, c.return_target_xy_m, c.return_flight_time_s,
+            v_out = sp.return_velocity(p_C, target[:2], c.return_flight_time_s,
                                        self.k_nominal, self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
         strike = sp.racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
@@ -113,12 +119,13 @@ class StrokePlanner:
         # Fallbacks: the other face, then a looser position (the string bed is 0.1 m in
         # radius), then a looser normal (the racket velocity makes up for it, see below).
         loose_m = 4 * c.ik_position_tol_m
-        for face, tol_deg, tol_m in ((first, c.ik_normal_tol_deg, c.ik_position_tol_m),
-                                     (other_face(first), c.ik_normal_tol_deg, c.ik_position_tol_m),
-                                     (first, c.ik_normal_tol_deg, loose_m),
-                                     (other_face(first), c.ik_normal_tol_deg, loose_m),
-                                     (first, 3 * c.ik_normal_tol_deg, loose_m),
-                                     (first, 60.0, loose_m)):
+        attempts = ((first, c.ik_normal_tol_deg, c.ik_position_tol_m),
+                    (other_face(first), c.ik_normal_tol_deg, c.ik_position_tol_m),
+                    (first, c.ik_normal_tol_deg, loose_m),
+                    (other_face(first), c.ik_normal_tol_deg, loose_m),
+                    (first, 3 * c.ik_normal_tol_deg, loose_m),
+                    (first, 60.0, loose_m))
+        for face, tol_deg, tol_m in attempts[:max(1, faces)]:
             r = solve_arm_pose(plant, ctx, h, p_C, strike.n_W, face, normal_tol_deg=tol_deg,
                                position_tol_m=tol_m, max_iterations=c.ik_max_iterations,
                                **kw)  # fmt: skip
@@ -127,8 +134,10 @@ class StrokePlanner:
             if r.success:
                 best = r
                 break
-        common = dict(p_cross_C_m=p_C.copy(), t_cross_s=t_s, t_planned_s=t,
-                      n_plans=plan.n_plans + 1, v_out_C_mps=np.asarray(v_out, float))
+        common = dict(p_cross_C_m=np.asarray(p_cross, float).copy(), t_cross_s=t_cross_s,
+                      t_planned_s=t, n_plans=plan.n_plans + 1,
+                      v_out_C_mps=np.asarray(v_out, float), p_hit_C_m=p_C.copy(),
+                      p_target_C_m=target, serve_number=plan.serve_number)  # fmt: skip
         n_err_deg = np.rad2deg(np.arccos(np.clip(
             face_normal_W(plant, ctx, h, best.q, best.info["face"]) @ strike.n_W, -1.0, 1.0)))
         t_hit_cmd = t_s - c.timing_lead_s
@@ -176,8 +185,6 @@ class StrokePlanner:
         return StrikePlan(traj=traj, t_hit_s=t_hit_cmd, face=face, n_hit_W=n_ik,
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
                           ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
-                          p_hit_C_m=p_C.copy(),
-                          p_target_C_m=np.array([*c.return_target_xy_m, 0.0]),
                           **common)  # fmt: skip
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:

@@ -163,6 +163,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
+        if config.striker.feedforward:  # added to the PD actuators' output by the plant
+            builder.Connect(striker.GetOutputPort("feedforward_torque"),
+                            plant.get_actuation_input_port(inst))  # fmt: skip
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
     else:

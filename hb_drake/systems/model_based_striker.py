@@ -24,12 +24,23 @@ moves the legs, waist roll/pitch or the left arm.
 Ports:
   inputs  "predicted_crossing" (5: t_s [absolute sim time, s], p_C_m (3), valid (>0.5)),
           "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
-          "shuttle_estimate" (7: p_C_m (3), v_C_mps (3), valid) — optional, may stay unconnected.
-  output  "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s)
-          -> plant.get_desired_state_input_port(model_instance).
+          "shuttle_estimate" (7: p_C_m (3), v_C_mps (3), valid) — optional, may stay unconnected,
+          "return_target" (3: x_m, y_m on the floor in C, valid) — optional; unconnected or
+          invalid: the config's target (``striker.return_target_mode``).
+  outputs "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s)
+          -> plant.get_desired_state_input_port(model_instance);
+          "feedforward_torque" (29, N·m, held with the command; zeros unless
+          ``striker.feedforward``) -> plant.get_actuation_input_port(model_instance), which
+          Drake adds to the PD actuators' output before clipping at the effort limits;
+          "arm_plan" (87: q (29) rad, v (29) rad/s, vdot (29) rad/s^2 of the plan at the
+          context's time; the legs' entries are the stance) for a whole-body controller;
+          "decisions" (abstract tuple of read-only mappings, one per serve planned for: the
+          chosen hit point and time, the return target, the face, the planned racket speed).
 """
 
 from __future__ import annotations
+
+from types import MappingProxyType
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -40,6 +51,7 @@ from hb_drake.control.strike_plan import StrikePlan
 from hb_drake.control.striker_controller import (CROSSING_SIZE, SHUTTLE_ESTIMATE_SIZE,
                                                  StrikerController)  # fmt: skip
 from hb_drake.models.drake_plant import G1PlantHandles
+from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.models.string_bed import StringBedParams
 
 
@@ -62,13 +74,23 @@ class ModelBasedStriker(LeafSystem):
         self._robot_state = self.DeclareVectorInputPort("robot_state", ctl.state_size)
         self._shuttle_estimate = self.DeclareVectorInputPort("shuttle_estimate",
                                                              SHUTTLE_ESTIMATE_SIZE)  # fmt: skip
+        self._target = self.DeclareVectorInputPort("return_target", 3)
         self._plan_index = self.DeclareAbstractState(AbstractValue.Make(ctl.initial_plan(0.0)))
+        self._decisions_index = self.DeclareAbstractState(AbstractValue.Make(DecisionLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(ctl.planning_period_s, 0.0,
                                                     self._update_plan)  # fmt: skip
         self._ankle_index = self.DeclareDiscreteState(1)
         self._command_index = self.DeclareDiscreteState(ctl.initial_command())
         self.DeclarePeriodicDiscreteUpdateEvent(ctl.command_period_s, 0.0, self._update_command)
         self.DeclareStateOutputPort("desired_state", self._command_index)
+        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
+        self.DeclareStateOutputPort("feedforward_torque", self._tau_index)
+        self.DeclareVectorOutputPort("arm_plan", 3 * NUM_JOINTS, self._calc_arm_plan,
+                                     prerequisites_of_calc={self.abstract_state_ticket(
+                                         self._plan_index), self.time_ticket()})  # fmt: skip
+        self.DeclareAbstractOutputPort(
+            "decisions", lambda: AbstractValue.Make(DecisionLog()), self._calc_decisions,
+            prerequisites_of_calc={self.abstract_state_ticket(self._decisions_index)})
 
     @property
     def string_bed_params(self) -> StringBedParams:
@@ -82,6 +104,7 @@ class ModelBasedStriker(LeafSystem):
         plan = self.controller.initial_plan(t)
         context.SetAbstractState(self._plan_index, plan)
         context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
+        context.get_mutable_discrete_state(self._tau_index).SetFromVector(np.zeros(NUM_JOINTS))
         context.get_mutable_discrete_state(self._command_index).SetFromVector(
             self.controller.command_at(plan, t, 0.0))
 
@@ -99,12 +122,26 @@ class ModelBasedStriker(LeafSystem):
             ankle_offset_rad = self.ankle_offset_rad(context)
         return self.controller.command_at(self.plan(context), t_s, ankle_offset_rad)
 
+    def decisions(self, context) -> tuple:
+        """One read-only mapping per serve planned for (see :class:`DecisionLog`)."""
+        return context.get_abstract_state(self._decisions_index).get_value().rows
+
+    def _calc_decisions(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self._decisions_index).get_value())
+
+    def _calc_arm_plan(self, context, output) -> None:
+        q, v, vdot = self.controller.reference_at(self.plan(context), context.get_time())
+        output.SetFromVector(np.concatenate([q, v, vdot]))
+
     def _update_command(self, context, discrete_state) -> None:
-        delta, command = self.controller.command_tick(
-            self.plan(context), context.get_time(), self.ankle_offset_rad(context),
-            self._robot_state.Eval(context))  # fmt: skip
+        ctl = self.controller
+        plan, t, x = self.plan(context), context.get_time(), self._robot_state.Eval(context)
+        delta, command = ctl.command_tick(plan, t, self.ankle_offset_rad(context), x)
         discrete_state.get_mutable_vector(self._ankle_index).SetAtIndex(0, delta)
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
+        if ctl.feedforward is not None:
+            discrete_state.get_mutable_vector(self._tau_index).SetFromVector(
+                ctl.feedforward_torque(plan, t, command, x))
 
     def _update_plan(self, context, state) -> None:
         plan = self.plan(context)
@@ -113,10 +150,44 @@ class ModelBasedStriker(LeafSystem):
             return  # nothing predicted: skip reading the other inputs
         est = (self._shuttle_estimate.Eval(context) if self._shuttle_estimate.HasValue(context)
                else None)  # fmt: skip
+        target = None
+        if self._target.HasValue(context):
+            tgt = self._target.Eval(context)
+            target = tgt[:2].copy() if tgt[2] > 0.5 else None
         new = self.controller.update_plan(plan, context.get_time(), crossing,
-                                          self._robot_state.Eval(context), est)  # fmt: skip
+                                          self._robot_state.Eval(context), est, target)  # fmt: skip
         if new is not plan:
             state.get_mutable_abstract_state(self._plan_index).set_value(new)
+            log = context.get_abstract_state(self._decisions_index).get_value()
+            state.get_mutable_abstract_state(self._decisions_index).set_value(log.with_plan(new))
 
 
-__all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "ModelBasedStriker", "StrikePlan"]
+class DecisionLog:
+    """The striker's per-serve decisions, read-only: ``rows`` is a tuple with one mapping per
+    serve planned for (the latest plan of that serve): serve_number, t_planned_s, t_cross_s,
+    p_cross_C_m, t_hit_s, p_hit_C_m, p_target_C_m, swing, face, planned_speed_mps."""
+
+    __slots__ = ("rows",)
+
+    def __init__(self, rows: tuple = ()):
+        self.rows = tuple(rows)
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def with_plan(self, plan: StrikePlan) -> DecisionLog:
+        row = MappingProxyType(dict(
+            serve_number=int(plan.serve_number), t_planned_s=float(plan.t_planned_s),
+            t_cross_s=float(plan.t_cross_s), p_cross_C_m=tuple(map(float, plan.p_cross_C_m)),
+            t_hit_s=float(plan.t_hit_s), p_hit_C_m=tuple(map(float, plan.p_hit_C_m)),
+            p_target_C_m=tuple(map(float, plan.p_target_C_m)), swing=bool(plan.swing),
+            face=plan.face, planned_speed_mps=float(np.linalg.norm(plan.v_racket_W_mps))
+            if plan.swing else float("nan")))  # fmt: skip
+        rows = self.rows
+        if rows and rows[-1]["serve_number"] == row["serve_number"]:
+            rows = rows[:-1]
+        return DecisionLog(rows + (row,))
+
+
+__all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "DecisionLog", "ModelBasedStriker",
+           "StrikePlan"]

@@ -77,6 +77,18 @@ class _PushForces(LeafSystem):
         output.set_value(out)
 
 
+class _JointTorques(LeafSystem):
+    """Feedforward joint torques tau(t) (29, N·m) for the plant's actuation input."""
+
+    def __init__(self, torques: Callable[[float], np.ndarray]):
+        super().__init__()
+        self._torques = torques
+        self.DeclareVectorOutputPort("actuation", 29, self._calc)
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._torques(context.get_time()))
+
+
 class _JointTargets(LeafSystem):
     """Desired state [q_d(t) (29), 0 (29)] for the PD controllers, from a function of time."""
 
@@ -110,9 +122,12 @@ class DrakeRig:
 def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
                 targets: Callable[[float], np.ndarray] | None = None,
                 push: PushFn | None = None,
-                params: StringBedParams | None = None) -> DrakeRig:  # fmt: skip
+                params: StringBedParams | None = None,
+                feedforward: Callable[[float], np.ndarray] | None = None) -> DrakeRig:  # fmt: skip
     """The Drake diagram for one parity run (gains ``kp``/``kd`` in JOINT_NAMES order; the
-    table's when None; joint targets ``targets(t)``, home when None)."""
+    table's when None; joint targets ``targets(t)``, home when None; feedforward torques
+    ``feedforward(t)`` on the actuation input, which the plant adds to the PD output before
+    the effort-limit clip; zero when None)."""
     table = robot_table()
     builder = DiagramBuilder()
     # SAP, as the rally runtime (hb_drake/diagrams/rally_build.py) runs the plant.
@@ -137,10 +152,14 @@ def build_drake(config, *, kp=None, kd=None, drag_k_per_m: float = 0.0,
     tgt = builder.AddSystem(_JointTargets(targets if targets is not None else (lambda t: q_home)))
     builder.Connect(tgt.get_output_port(),
                     plant.get_desired_state_input_port(handles.model_instance))
+    if feedforward is not None:
+        ff = builder.AddSystem(_JointTorques(feedforward))
+        builder.Connect(ff.get_output_port(), plant.get_actuation_input_port(handles.model_instance))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     pc = plant.GetMyMutableContextFromRoot(context)
-    plant.get_actuation_input_port(handles.model_instance).FixValue(pc, np.zeros(29))
+    if feedforward is None:
+        plant.get_actuation_input_port(handles.model_instance).FixValue(pc, np.zeros(29))
     return DrakeRig(diagram, plant, handles, impact, aero, context, pc, config.sim.time_step_s)
 
 

@@ -32,7 +32,11 @@ def _pair(config, gains: str = "stance", **kw):
     """(DrakeRig, MujocoRig, StateMap) with the stance gains (or the table's, ``gains="table"``)
     and the same home initial state."""
     kp, kd = stance_gains(config.striker) if gains == "stance" else (None, None)
-    dk = build_drake(config, kp=kp, kd=kd, **kw)
+    feedforward = kw.pop("feedforward", None)  # Drake: the actuation input
+    mj_targets = kw.pop("mj_targets", None)  # MuJoCo: its control (feedforward folded in)
+    dk = build_drake(config, kp=kp, kd=kd, feedforward=feedforward, **kw)
+    if mj_targets is not None:
+        kw["targets"] = mj_targets
     mj = MujocoRig(config, kp=kp, kd=kd, **kw)
     smap = StateMap.build(mj.model, dk.plant, dk.handles.model_instance)
     drake_home_state(dk, BASE_XY_M)
@@ -216,12 +220,54 @@ class StanceSwingResult:
     times_s: np.ndarray = field(repr=False)
     q_drake: np.ndarray = field(repr=False)
     q_mujoco: np.ndarray = field(repr=False)
+    tracking_rms_mujoco_rad: float = float("nan")
+    feedforward: bool = False
 
 
-def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10) -> StanceSwingResult:
-    """The G1 standing under PD for ``stance_s``, then the scripted forehand (2 s)."""
-    targets, _, (t0, t1) = forehand_targets(stance_s)
-    dk, mj, smap = _pair(config, targets=targets)
+def swing_feedforward(config, traj, t_end_s: float):
+    """tau_ff(t) (29, N·m) of the scripted swing ``traj``: the inverse dynamics of (q_d, q̇_d,
+    q̈_d) on the waist and arms at the home base pose (``hb_drake.control.feedforward``), the
+    same function of time for both engines."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.control.feedforward import InverseDynamicsFeedforward
+    from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s), builder)
+    handles = add_g1_racket(plant, sg, config)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, handles, base_xy_m=BASE_XY_M)
+    x_home = plant.GetPositionsAndVelocities(ctx, handles.model_instance)
+    ff = InverseDynamicsFeedforward(plant, handles)
+    dtraj, ddtraj = traj.MakeDerivative(1), traj.MakeDerivative(2)
+
+    def torques(t: float) -> np.ndarray:
+        tt = min(max(t, 0.0), t_end_s)
+        inside = 0.0 < t < t_end_s
+        v = dtraj.value(tt)[:, 0] if inside else np.zeros(29)
+        a = ddtraj.value(tt)[:, 0] if inside else np.zeros(29)
+        return ff.torque(x_home, traj.value(tt)[:, 0], v, a)
+
+    return torques
+
+
+def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10,
+                 feedforward: bool = False) -> StanceSwingResult:  # fmt: skip
+    """The G1 standing under PD for ``stance_s``, then the scripted forehand (2 s); with
+    ``feedforward`` both engines add the swing's inverse-dynamics torques (Drake on the
+    actuation input, MuJoCo folded into the position actuators' control, ctrl = q_d + tau/kp,
+    the same PD + feedforward law clipped at the same effort limits)."""
+    targets, traj, (t0, t1) = forehand_targets(stance_s)
+    if feedforward:
+        tau = swing_feedforward(config, traj, t1)
+        kp, _ = stance_gains(config.striker)
+        dk, mj, smap = _pair(config, targets=targets, feedforward=tau,
+                             mj_targets=lambda t: targets(t) + tau(t) / kp)  # fmt: skip
+    else:
+        dk, mj, smap = _pair(config, targets=targets)
     _sync(dk, mj, smap)
     sim = drake_simulator(dk)
     dt = config.sim.time_step_s
@@ -257,7 +303,9 @@ def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10) -> Stanc
         pelvis_z_drake_m=float(bd[j_end, 2]), pelvis_z_mujoco_m=float(bm[j_end, 2]),
         tracking_rms_drake_rad=float(np.sqrt(np.mean((qd[w] - qdes[w]) ** 2))),
         fell=bool(min(bd[:, 2].min(), bm[:, 2].min()) < 0.6),
-        times_s=times, q_drake=qd, q_mujoco=qm)  # fmt: skip
+        times_s=times, q_drake=qd, q_mujoco=qm,
+        tracking_rms_mujoco_rad=float(np.sqrt(np.mean((qm[w] - qdes[w]) ** 2))),
+        feedforward=feedforward)  # fmt: skip
 
 
 # -- foot-floor friction ---------------------------------------------------------------------

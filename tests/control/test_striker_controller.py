@@ -73,6 +73,14 @@ def test_plain_loop_matches_the_leaf_system(cfg, setup):
                                    atol=1e-9, err_msg=f"tick {k} (t = {t:.3f} s)")  # fmt: skip
         swung |= plan.swing
     assert swung and plan.n_plans == striker.plan(ctx).n_plans >= 1
+    # One decision row for the one serve, with the plan's hit point and target.
+    (row,) = striker.decisions(ctx)
+    assert row["serve_number"] == 1 and row["swing"]
+    np.testing.assert_allclose(row["p_hit_C_m"], crossing[1:4])
+    np.testing.assert_allclose(row["p_target_C_m"][:2], cfg.striker.return_target_xy_m)
+    arm = striker.GetOutputPort("arm_plan").Eval(ctx)
+    np.testing.assert_allclose(arm, np.concatenate(ctl.reference_at(plan, ctx.get_time())),
+                               atol=1e-9)  # fmt: skip
     q, v, vdot = ctl.reference_at(plan, plan.t_hit_s)
     assert q.shape == v.shape == vdot.shape == (NUM_JOINTS,) and np.linalg.norm(v) > 1.0
 

@@ -1,0 +1,96 @@
+"""Where along the predicted flight to hit: candidate hit points the standing robot can reach.
+
+The predicted crossing of the striker's plane is tried first (``StrikerController``). When no
+swing reaches it, the shuttle estimate is flown (nominal drag) to the crossing time plus each
+offset of ``striker.hit_search_s`` (spacing ``hit_search_step_s``), and the points inside the
+standing reachable set are tried, deepest inside first, then nearest the crossing. The reachable
+set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
+whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
+interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The
+map comes from the verification's disk cache; computing it when missing takes minutes, once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hb_drake.control import strike_planning as sp
+
+MAX_EXTRA_CANDIDATES = 3  # points along the flight tried after the crossing (IK cost bound)
+
+
+def standing_reach_indicator(config):
+    """p_B (N, 3) -> (N,) in [0, 1]: the verification's standing reachability map (cached)."""
+    from hb_drake.verification.jump_apex import estimate_jump_apex
+    from hb_drake.verification.reachability import _standing_plant, compute_reachability
+
+    vcfg = config.verification
+    world = _standing_plant(config)
+    apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
+                              vcfg.jump_takeoff_knee_rad)  # fmt: skip
+    rmap, _ = compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
+                                   progress=False, modes=("standing",))  # fmt: skip
+    return rmap.indicator("standing")
+
+
+class HitPointSearch:
+    """Candidate hit points along a predicted flight (see the module docstring).
+
+    Args:
+        striker_cfg: ``HbConfig.striker``.
+        base_xy_m, base_yaw_rad: the robot's stance in C (frame B's placement).
+        indicator: p_B (N, 3) -> (N,) reachability in [0, 1].
+    """
+
+    def __init__(self, striker_cfg, base_xy_m, base_yaw_rad: float, indicator):
+        self._cfg = striker_cfg
+        lo, hi = striker_cfg.hit_search_s
+        step = striker_cfg.hit_search_step_s
+        n_lo, n_hi = int(np.floor(-lo / step + 1e-9)), int(np.floor(hi / step + 1e-9))
+        offs = [k * step for k in range(-n_lo, n_hi + 1) if k != 0]
+        self.offsets_s = np.array(sorted(offs, key=abs))
+        self._base = np.asarray(base_xy_m, float)
+        self._yaw = float(base_yaw_rad)
+        self._indicator = indicator
+
+    @classmethod
+    def from_config(cls, config, plant=None, handles=None, indicator=None):
+        """The search for ``config``, or None when ``hit_search_s`` holds only the crossing."""
+        c = config.striker
+        if c.hit_search_step_s <= 0.0 or c.hit_search_s[0] == c.hit_search_s[1] == 0.0:
+            return None
+        if indicator is None:
+            indicator = standing_reach_indicator(config)
+        return cls(c, config.robot.base_xy_m, config.robot.base_yaw_rad, indicator)
+
+    def to_B(self, p_C) -> np.ndarray:
+        """Court-frame points (N, 3) in the robot frame B."""
+        c, s = np.cos(self._yaw), np.sin(self._yaw)
+        d = np.atleast_2d(p_C) - np.array([self._base[0], self._base[1], 0.0])
+        return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]])
+
+    def reach(self, p_C) -> np.ndarray:
+        """Indicator (N,) of court-frame points."""
+        return self._indicator(self.to_B(p_C))
+
+    def candidates(self, t_s: float, t_cross_s: float, shuttle_estimate, k_per_m: float):
+        """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] best first, at most
+        ``MAX_EXTRA_CANDIDATES``: flight points at the offsets that are reachable in time."""
+        c = self._cfg
+        est = np.asarray(shuttle_estimate, float)
+        if est[6] <= 0.5 or not np.all(np.isfinite(est[:6])):
+            return []
+        pts = []
+        for d in self.offsets_s:
+            t_hit = t_cross_s + d - c.timing_lead_s
+            if t_hit - t_s < c.swing_duration_s / 3.0 + 1e-3:
+                continue  # too late to swing there
+            p, v = sp.fly(est[:3], est[3:6], k_per_m, t_cross_s + d - t_s, 0.025)
+            if c.hit_height_range_m[0] <= p[2] <= c.hit_height_range_m[1]:
+                pts.append((t_hit, p, v, abs(d)))
+        if not pts:
+            return []
+        r = self.reach(np.array([p for _, p, _, _ in pts]))
+        inside = [i for i in range(len(pts)) if r[i] >= 0.5]
+        order = sorted(inside, key=lambda i: (-r[i], pts[i][3]))
+        return [pts[i][:3] for i in order[:MAX_EXTRA_CANDIDATES]]

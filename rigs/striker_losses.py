@@ -1,0 +1,93 @@
+"""Where the model-based striker loses serves: per-serve rows and the loss table.
+
+Each serve of the striker bench (``rigs.striker_harness``) is put in one class: ``success``,
+``no_swing`` (no stroke was planned for it: out of the hitting height range, unreachable, or
+too late), ``miss`` (a stroke was planned, no contact), ``net``, ``out``, ``fall``; and binned by
+its incoming height (the crossing's z) and lateral offset (the crossing's y minus the robot's
+base y, + to the robot's left).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hb_drake.systems.rally_referee import Outcome
+
+CLASSES = ("success", "no_swing", "miss", "net", "out", "fall")
+HEIGHT_EDGES_M = (0.0, 0.7, 1.2, 1.6, 1.9, 2.1, 3.0)
+LATERAL_EDGES_M = (-3.0, -0.5, -0.15, 0.15, 0.5, 3.0)
+
+
+def loss_class(row) -> str:
+    """The class of one ``BenchServe``."""
+    o = row.outcome
+    if o == Outcome.MISS:
+        return "no_swing" if not np.isfinite(row.planned_speed_mps) else "miss"
+    return o.name.lower()
+
+
+def serve_rows(records, serves, base_y_m: float) -> list[dict]:
+    """One flat dict per serve (the CSV rows)."""
+    rows = []
+    for rec, b in zip(serves, records):
+        p = np.asarray(rec.target_p_C_m, float)
+        r = b.result
+        rows.append(dict(
+            serve_index=rec.serve_index, t_s=rec.t_s, k_per_m=rec.k_per_m,
+            cross_x_m=p[0], cross_y_m=p[1], cross_z_m=p[2], lateral_m=p[1] - base_y_m,
+            flight_time_s=rec.flight_time_s, needs_jump=bool(rec.needs_jump),
+            outcome=r.outcome.name.lower(), loss_class=loss_class(b), stroke=r.stroke.name,
+            contact_t_s=r.contact_t_s, racket_speed_mps=b.racket_speed_mps,
+            planned_speed_mps=b.planned_speed_mps, tracking_error_rad=b.tracking_error_rad,
+            racket_error_m=b.racket_error_m,
+            hit_x_m=b.p_hit_C_m[0], hit_y_m=b.p_hit_C_m[1], hit_z_m=b.p_hit_C_m[2],
+            target_x_m=b.p_target_C_m[0], target_y_m=b.p_target_C_m[1],
+            land_x_m=b.landing_C_m[0], land_y_m=b.landing_C_m[1],
+            landing_error_m=b.landing_error_m))  # fmt: skip
+    return rows
+
+
+def _bin(v: float, edges) -> str:
+    i = int(np.clip(np.searchsorted(edges, v, side="right") - 1, 0, len(edges) - 2))
+    return f"[{edges[i]:.2f}, {edges[i + 1]:.2f})"
+
+
+def loss_table(rows: list[dict]) -> dict:
+    """{"height": {bin: {class: count}}, "lateral": {...}, "total": {class: count}}."""
+    out = {"height": {}, "lateral": {}, "total": dict.fromkeys(CLASSES, 0)}
+    for r in rows:
+        out["total"][r["loss_class"]] += 1
+        for key, v, edges in (("height", r["cross_z_m"], HEIGHT_EDGES_M),
+                              ("lateral", r["lateral_m"], LATERAL_EDGES_M)):  # fmt: skip
+            b = out[key].setdefault(_bin(v, edges), dict.fromkeys(CLASSES, 0))
+            b[r["loss_class"]] += 1
+    for key in ("height", "lateral"):
+        out[key] = dict(sorted(out[key].items(), key=lambda kv: float(kv[0][1:].split(",")[0])))
+    return out
+
+
+def loss_table_markdown(table: dict) -> str:
+    lines = []
+    for key, title in (("height", "incoming height z (m)"), ("lateral", "lateral offset (m)")):
+        lines.append(f"| {title} | " + " | ".join(CLASSES) + " |")
+        lines.append("|---" * (len(CLASSES) + 1) + "|")
+        for b, counts in table[key].items():
+            lines.append(f"| {b} | " + " | ".join(str(counts[c]) for c in CLASSES) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_run(out_dir: Path, rows: list[dict], summary: dict) -> None:
+    """serves.csv, summary.json and losses.md in ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if rows:
+        with open(out_dir / "serves.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    (out_dir / "losses.md").write_text(loss_table_markdown(summary["losses"]))
