@@ -9,6 +9,11 @@
    on ``rigs.striker_harness`` (oracle crossing: a perfect estimator, 0.1 s after
    launch; hits scored with the shared string-bed model); SR / SR-F / SR-B / SR-J, falls, and
    the bench's real-time factor.
+
+``python -m benchmarks.striker --serves N --seed S [--config YAML] --out DIR`` runs item 3 on
+any configuration and writes the per-serve rows, the summary (landing error, racket speed at
+contact over the plan's, tracking error at the planned hit) and the loss table
+(``rigs.striker_losses``).
 """
 
 from __future__ import annotations

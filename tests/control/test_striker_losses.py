@@ -1,0 +1,35 @@
+"""The striker bench's loss classes and the loss table by incoming height and lateral offset."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hb_drake.systems.rally_referee import Outcome, ServeOutcome, Stroke
+from rigs.striker_harness import BenchServe
+from rigs.striker_losses import CLASSES, loss_class, loss_table, loss_table_markdown
+
+
+def _serve(outcome, planned=np.nan):
+    r = ServeOutcome(0, 0.0, -1.0, outcome, Stroke.NONE, (0.0, 0.0), False, False)
+    return BenchServe(r, planned_speed_mps=planned)
+
+
+def test_loss_classes():
+    assert loss_class(_serve(Outcome.MISS)) == "no_swing"
+    assert loss_class(_serve(Outcome.MISS, planned=3.0)) == "miss"
+    for o, name in ((Outcome.NET, "net"), (Outcome.OUT, "out"), (Outcome.FALL, "fall"),
+                    (Outcome.SUCCESS, "success")):  # fmt: skip
+        assert loss_class(_serve(o, 3.0)) == name
+
+
+def test_loss_table_counts_every_serve_once_per_axis():
+    rows = [dict(loss_class=c, cross_z_m=z, lateral_m=y)
+            for c, z, y in (("success", 1.3, 0.0), ("net", 1.3, -0.3), ("no_swing", 2.05, 0.3),
+                            ("miss", 0.8, 0.7), ("fall", 1.8, -0.6))]  # fmt: skip
+    t = loss_table(rows)
+    assert sum(t["total"].values()) == len(rows)
+    for axis in ("height", "lateral"):
+        assert sum(sum(b.values()) for b in t[axis].values()) == len(rows)
+    assert t["height"]["[1.20, 1.60)"] == dict(dict.fromkeys(CLASSES, 0), success=1, net=1)
+    assert t["lateral"]["[-0.50, -0.15)"]["net"] == 1
+    assert "| incoming height z (m) |" in loss_table_markdown(t)
