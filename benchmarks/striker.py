@@ -136,8 +136,11 @@ def main(argv=None) -> int:
     summary = {k: v for k, v in res.items() if k != "outcomes"}
     summary.update(landing_error_summary([r.landing_error_m for r in res["outcomes"]]))
     summary.update(speed_tracking(res["outcomes"]))
+    from collections import Counter
+
+    reasons = Counter(r["no_swing_reason"] for r in rows if r["loss_class"] == "no_swing")
     summary.update(seed=args.seed, config=args.config, net_height_m=cfg.court.net_height_m,
-                   losses=loss_table(rows))  # fmt: skip
+                   losses=loss_table(rows), no_swing_reasons=dict(reasons))  # fmt: skip
     write_run(Path(args.out), rows, summary)
     keys = ("serves", "sr", "sr_f", "sr_b", "sr_j", "hits", "falls", "landing_error_mean_m",
             "speed_ratio_mean", "tracking_error_mean_rad", "real_time_factor")

@@ -33,6 +33,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from hb_drake.control import strike_planning as sp
+from hb_drake.control.hit_point import hit_search_enabled
 from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.control.strike_plan import StrikePlan
 from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
@@ -128,7 +129,13 @@ def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) 
     plant, sg, handles = add_runtime_plant(builder, config)
     apply_stance_gains(plant, handles, config.striker)
     plant.Finalize()
-    striker = builder.AddNamedSystem("striker", ModelBasedStriker(plant, handles, config))
+    reach = None
+    if hit_search_enabled(config.striker):
+        from hb_drake.diagrams.rally_build import standing_reach_indicator
+
+        reach = standing_reach_indicator(config)
+    striker = builder.AddNamedSystem("striker", ModelBasedStriker(plant, handles, config,
+                                                                  reach_indicator=reach))
     oracle = builder.AddNamedSystem("oracle", OracleCrossing(serves, oracle_delay_s))
     mi = handles.model_instance
     builder.Connect(plant.get_state_output_port(mi), striker.GetInputPort("robot_state"))
@@ -187,6 +194,7 @@ class BenchServe:
     v_in_W_mps: tuple = (np.nan,) * 3
     tracking_error_rad: float = float("nan")
     racket_error_m: float = float("nan")
+    no_swing_reason: str = ""  # a plan was made for the serve but does not swing: why
 
     @property
     def outcome(self) -> Outcome:
@@ -205,9 +213,12 @@ def _result(rec: ServeRecord, outcome: Outcome, stroke=Stroke.NONE, contact_t_s=
 
 
 def _plan_fields(rec: ServeRecord, plan: StrikePlan | None) -> dict:
-    """The plan's hit point, target and racket speed if it was made for this serve's crossing."""
-    if plan is None or not plan.swing or abs(plan.t_cross_s - (rec.t_s + rec.flight_time_s)) > 0.3:
+    """The plan's hit point, target and racket speed if it was made for this serve's crossing
+    (for a resting plan made for it: why it does not swing)."""
+    if plan is None or abs(plan.t_cross_s - (rec.t_s + rec.flight_time_s)) > 0.3:
         return {}
+    if not plan.swing:
+        return dict(no_swing_reason=plan.ik_info.get("no_swing_reason", ""))
     return dict(planned_speed_mps=float(np.linalg.norm(plan.v_racket_W_mps)),
                 p_hit_C_m=tuple(map(float, plan.p_hit_C_m)),
                 p_target_C_m=tuple(map(float, plan.p_target_C_m)))
@@ -238,7 +249,7 @@ def score_serve(bench: StrikerBench, rec: ServeRecord, t_log: np.ndarray, x_log:
     mi = h.model_instance
     ctx = plant.CreateDefaultContext()
     planned = _plan_fields(rec, plan)
-    if planned:
+    if "planned_speed_mps" in planned:
         planned.update(_tracking_at_hit(bench, plan, t_log, x_log, ctx))
     tt, p_S, v_S = _flight_table(rec, 1e-3, _AFTER_CROSSING_S)
     t_cross = rec.t_s + rec.flight_time_s

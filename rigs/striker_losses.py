@@ -47,7 +47,9 @@ def serve_rows(records, serves, base_y_m: float) -> list[dict]:
             hit_x_m=b.p_hit_C_m[0], hit_y_m=b.p_hit_C_m[1], hit_z_m=b.p_hit_C_m[2],
             target_x_m=b.p_target_C_m[0], target_y_m=b.p_target_C_m[1],
             land_x_m=b.landing_C_m[0], land_y_m=b.landing_C_m[1],
-            landing_error_m=b.landing_error_m))  # fmt: skip
+            landing_error_m=b.landing_error_m,
+            no_swing_reason=(b.no_swing_reason or ("out_of_range_or_late"
+                             if loss_class(b) == "no_swing" else ""))))  # fmt: skip
     return rows
 
 

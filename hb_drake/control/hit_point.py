@@ -7,7 +7,8 @@ standing reachable set are tried, deepest inside first, then nearest the crossin
 set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
 whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
 interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The
-map comes from the verification's disk cache; computing it when missing takes minutes, once.
+diagram builder loads it (``hb_drake.diagrams.rally_build.standing_reach_indicator``, from the
+verification's disk cache; computing it when missing takes minutes, once) and hands it in.
 """
 
 from __future__ import annotations
@@ -19,18 +20,10 @@ from hb_drake.control import strike_planning as sp
 MAX_EXTRA_CANDIDATES = 3  # points along the flight tried after the crossing (IK cost bound)
 
 
-def standing_reach_indicator(config):
-    """p_B (N, 3) -> (N,) in [0, 1]: the verification's standing reachability map (cached)."""
-    from hb_drake.verification.jump_apex import estimate_jump_apex
-    from hb_drake.verification.reachability import _standing_plant, compute_reachability
-
-    vcfg = config.verification
-    world = _standing_plant(config)
-    apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
-                              vcfg.jump_takeoff_knee_rad)  # fmt: skip
-    rmap, _ = compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
-                                   progress=False, modes=("standing",))  # fmt: skip
-    return rmap.indicator("standing")
+def hit_search_enabled(striker_cfg) -> bool:
+    """Whether ``striker.hit_search_s`` / ``hit_search_step_s`` span more than the crossing."""
+    lo, hi = striker_cfg.hit_search_s
+    return striker_cfg.hit_search_step_s > 0.0 and not lo == hi == 0.0
 
 
 class HitPointSearch:
@@ -54,13 +47,18 @@ class HitPointSearch:
         self._indicator = indicator
 
     @classmethod
-    def from_config(cls, config, plant=None, handles=None, indicator=None):
-        """The search for ``config``, or None when ``hit_search_s`` holds only the crossing."""
+    def from_config(cls, config, indicator=None):
+        """The search for ``config``, or None when ``hit_search_s`` holds only the crossing.
+
+        Raises:
+            ValueError: the search is configured but no reachability ``indicator`` is given.
+        """
         c = config.striker
-        if c.hit_search_step_s <= 0.0 or c.hit_search_s[0] == c.hit_search_s[1] == 0.0:
+        if not hit_search_enabled(c):
             return None
         if indicator is None:
-            indicator = standing_reach_indicator(config)
+            raise ValueError("striker.hit_search_s needs the standing reachability indicator "
+                             "(hb_drake.diagrams.rally_build.standing_reach_indicator)")
         return cls(c, config.robot.base_xy_m, config.robot.base_yaw_rad, indicator)
 
     def to_B(self, p_C) -> np.ndarray:

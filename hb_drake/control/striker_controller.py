@@ -12,7 +12,9 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
   ctl = StrikerController(plant, handles, config)
       ``handles`` from ``add_g1_racket``; ``config`` an ``HbConfig`` (sections striker, court,
       shuttle); the string-bed parameters come from the same config
-      (``hb_drake.models.string_bed.default_string_bed_params(config)``).
+      (``hb_drake.models.string_bed.default_string_bed_params(config)``); with
+      ``striker.hit_search_s`` set, pass ``reach_indicator=`` (p_B (N, 3) -> (N,) in [0, 1],
+      the standing reachable set).
   plan = ctl.initial_plan(t_s)              the home -> ready move starting at t_s
   plan = ctl.update_plan(plan, t_s, crossing, x_robot, shuttle_estimate=None)
       call every ``ctl.planning_period_s``; returns ``plan`` itself when nothing changes, else
@@ -83,7 +85,8 @@ class StrikerController:
     """The model-based striker's planning, command sampling and ankle loop (module docstring)."""
 
     def __init__(self, plant, handles: G1PlantHandles, config,
-                 string_bed_params: StringBedParams | None = None):  # fmt: skip
+                 string_bed_params: StringBedParams | None = None,
+                 reach_indicator=None):  # fmt: skip
         if not plant.is_finalized():
             raise ValueError("StrikerController needs a finalized plant")
         self._plant = plant
@@ -114,7 +117,7 @@ class StrikerController:
         self.command_lead_s = 0.5 * (period + h) if h > 0.0 else 0.5 * period
         self.profile = PlanningProfile()
         self._seed = int(config.seed)
-        self._search = HitPointSearch.from_config(config, plant, handles)
+        self._search = HitPointSearch.from_config(config, reach_indicator)
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,

@@ -142,7 +142,11 @@ class StrokePlanner:
             face_normal_W(plant, ctx, h, best.q, best.info["face"]) @ strike.n_W, -1.0, 1.0)))
         t_hit_cmd = t_s - c.timing_lead_s
         if best.info["position_error_m"] > c.max_ik_error_m or n_err_deg > c.max_normal_error_deg:
-            return self._rest(t, q_now, qd_now, t_hit_cmd, common, dict(best.info))
+            reason = ("reach" if best.info["position_error_m"] > c.max_ik_error_m
+                      else "face_normal")  # fmt: skip
+            return self._rest(t, q_now, qd_now, t_hit_cmd, common,
+                              dict(best.info, no_swing_reason=reason,
+                                   face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
         q_hit_full = best.q
         # Achieved face normal and the racket speed along it for the wanted exit velocity.
@@ -181,7 +185,8 @@ class StrokePlanner:
         prep_speed = float(max(np.max(np.abs(traj.derivative(tt))) for tt in ts))
         if prep_speed > c.max_prep_speed_radps:
             return self._rest(t, q_now, qd_now, t_hit_cmd, common,
-                              dict(best.info, prep_speed_radps=prep_speed))  # fmt: skip
+                              dict(best.info, prep_speed_radps=prep_speed,
+                                   no_swing_reason="prep_speed"))  # fmt: skip
         return StrikePlan(traj=traj, t_hit_s=t_hit_cmd, face=face, n_hit_W=n_ik,
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
                           ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,

@@ -157,7 +157,11 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     if low_path is None:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
-        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        from hb_drake.control.hit_point import hit_search_enabled
+
+        reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
+        striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
+                      "model_based_striker")  # fmt: skip
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
@@ -206,6 +210,22 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     diagram = builder.Build()
     diagram.set_name("rally")
     return diagram, handles
+
+
+def standing_reach_indicator(config):
+    """The analytic verification's standing reachability map as p_B (N, 3) -> (N,) in [0, 1]
+    (the striker's hit-point search reads it; from the verification's disk cache, computed
+    once when missing, which takes minutes)."""
+    from hb_drake.verification.jump_apex import estimate_jump_apex
+    from hb_drake.verification.reachability import _standing_plant, compute_reachability
+
+    vcfg = config.verification
+    world = _standing_plant(config)
+    apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
+                              vcfg.jump_takeoff_knee_rad)  # fmt: skip
+    rmap, _ = compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
+                                   modes=("standing",))  # fmt: skip
+    return rmap.indicator("standing")
 
 
 def _connect_estimator(builder, plant, robot, estimator) -> None:

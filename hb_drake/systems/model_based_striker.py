@@ -59,7 +59,8 @@ class ModelBasedStriker(LeafSystem):
     """Model-based badminton striker for the G1 (see the module docstring)."""
 
     def __init__(self, plant: MultibodyPlant, handles: G1PlantHandles, config,
-                 string_bed_params: StringBedParams | None = None):  # fmt: skip
+                 string_bed_params: StringBedParams | None = None,
+                 reach_indicator=None):  # fmt: skip
         """
         Args:
             plant: the finalized plant holding the robot (kinematics on scratch contexts; the
@@ -67,9 +68,12 @@ class ModelBasedStriker(LeafSystem):
             handles: from ``add_g1_racket``.
             config: ``HbConfig`` (sections ``striker``, ``court``, ``shuttle`` are read).
             string_bed_params: impact model parameters (default: from ``config``).
+            reach_indicator: the standing reachable set for ``striker.hit_search_s``
+                (``hb_drake.control.hit_point``).
         """
         super().__init__()
-        self.controller = ctl = StrikerController(plant, handles, config, string_bed_params)
+        self.controller = ctl = StrikerController(plant, handles, config, string_bed_params,
+                                                  reach_indicator)  # fmt: skip
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", CROSSING_SIZE)
         self._robot_state = self.DeclareVectorInputPort("robot_state", ctl.state_size)
         self._shuttle_estimate = self.DeclareVectorInputPort("shuttle_estimate",
@@ -165,7 +169,8 @@ class ModelBasedStriker(LeafSystem):
 class DecisionLog:
     """The striker's per-serve decisions, read-only: ``rows`` is a tuple with one mapping per
     serve planned for (the latest plan of that serve): serve_number, t_planned_s, t_cross_s,
-    p_cross_C_m, t_hit_s, p_hit_C_m, p_target_C_m, swing, face, planned_speed_mps."""
+    p_cross_C_m, t_hit_s, p_hit_C_m, p_target_C_m, swing, face, planned_speed_mps,
+    no_swing_reason ("reach", "face_normal", "prep_speed"; "" for a swing)."""
 
     __slots__ = ("rows",)
 
@@ -182,7 +187,8 @@ class DecisionLog:
             t_hit_s=float(plan.t_hit_s), p_hit_C_m=tuple(map(float, plan.p_hit_C_m)),
             p_target_C_m=tuple(map(float, plan.p_target_C_m)), swing=bool(plan.swing),
             face=plan.face, planned_speed_mps=float(np.linalg.norm(plan.v_racket_W_mps))
-            if plan.swing else float("nan")))  # fmt: skip
+            if plan.swing else float("nan"),
+            no_swing_reason="" if plan.swing else plan.ik_info.get("no_swing_reason", "")))
         rows = self.rows
         if rows and rows[-1]["serve_number"] == row["serve_number"]:
             rows = rows[:-1]

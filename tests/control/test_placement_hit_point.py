@@ -46,7 +46,7 @@ def test_candidates_lie_inside_the_reachable_set_and_on_the_flight():
     def indicator(p_B):
         return (np.linalg.norm(np.atleast_2d(p_B) - centre_B, axis=1) < 0.15).astype(float)
 
-    search = HitPointSearch.from_config(cfg, indicator=indicator)
+    search = HitPointSearch.from_config(cfg, indicator)
     assert sorted(np.round(search.offsets_s, 9)) == pytest.approx(
         [-0.2, -0.15, -0.1, -0.05, 0.05, 0.1, 0.15, 0.2])
     est = np.r_[p0, v0, 1.0]
@@ -59,8 +59,10 @@ def test_candidates_lie_inside_the_reachable_set_and_on_the_flight():
         np.testing.assert_allclose(p, p_fly, atol=1e-9)
         np.testing.assert_allclose(v, v_fly, atol=1e-9)
     # Nothing reachable: no candidates; too late: none either.
-    far = HitPointSearch.from_config(cfg, indicator=lambda p: np.zeros(len(np.atleast_2d(p))))
+    far = HitPointSearch.from_config(cfg, lambda p: np.zeros(len(np.atleast_2d(p))))
     assert far.candidates(t_now, t_cross, est, k) == []
     assert search.candidates(t_cross, t_cross, est, k) == []
     off = load_config()
-    assert HitPointSearch.from_config(off, indicator=indicator) is None
+    assert HitPointSearch.from_config(off, indicator) is None
+    with pytest.raises(ValueError, match="reachability"):
+        HitPointSearch.from_config(cfg)
