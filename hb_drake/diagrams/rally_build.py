@@ -180,7 +180,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
-        if config.striker.feedforward:  # added to the PD actuators' output by the plant
+        # Added to the PD actuators' output by the plant; with the balance system on its
+        # whole-body torques include the arm's inverse dynamics instead.
+        if config.striker.feedforward and not config.balance.enabled:
             builder.Connect(striker.GetOutputPort("feedforward_torque"),
                             plant.get_actuation_input_port(inst))  # fmt: skip
         desired = striker.GetOutputPort("desired_state")
@@ -191,6 +193,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
             bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
             builder.Connect(state_port, bal.GetInputPort("robot_state"))
             builder.Connect(desired, bal.GetInputPort("desired_state"))
+            builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
             builder.Connect(bal.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
             handles.balance = bal
     else:

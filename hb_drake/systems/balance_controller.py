@@ -11,9 +11,9 @@ of its PD-controlled actuators and clips the sum at the effort limit (MultibodyP
 "Actuation": u = clamp(u_ff + PD(q_d, v_d), -e, e); measured in Drake 1.51), so the PD on the
 same desired state stays as a feedback on top of the QP's torques.
 
-The plan's accelerations a_d are the finite difference of the desired velocity between ticks
-(the striker streams q_d, v_d; its cubic segments have continuous v, so the difference is their
-mean acceleration over the tick).
+The plan's accelerations a_d come from the optional "arm_plan" input (the striker's q, v, vdot)
+or else are the finite difference of the desired velocity between ticks (the striker's cubic
+segments have continuous v, so the difference is their mean acceleration over the tick).
 
 Ports:
   inputs  "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
@@ -22,6 +22,8 @@ Ports:
           > 0 is planted and the weights share the CoM's xy target between the planted feet (a
           step's weight shift); < 0: planted when on the floor (a landing); unconnected, a foot is planted when its sole is within
           ``balance.planted_height_m`` of the floor, weights equal,
+          "arm_plan" (87: q, v, vdot (29 each) of the joint plan) — optional: its vdot is the
+          plan's acceleration,
           "com_reference" (10: p (3), v (3), a (3) in W, active (> 0.5)) — optional: the CoM
           trajectory to track (a jump's crouch and push, a landing); inactive or unconnected:
           the support target at the standing height.
@@ -85,6 +87,7 @@ class BalanceController(LeafSystem):
         self._desired = self.DeclareVectorInputPort("desired_state", 2 * NUM_JOINTS)
         self._support = self.DeclareVectorInputPort("support", 2)
         self._com_ref = self.DeclareVectorInputPort("com_reference", COM_REFERENCE_SIZE)
+        self._arm_plan = self.DeclareVectorInputPort("arm_plan", 3 * NUM_JOINTS)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
         info0 = np.zeros(INFO_SIZE)
@@ -105,7 +108,12 @@ class BalanceController(LeafSystem):
         xd = self._desired.Eval(context)
         q_d, v_d = xd[:NUM_JOINTS], xd[NUM_JOINTS:]
         v_prev = context.get_discrete_state(self._vd_index).get_value()
-        a_d = (v_d - v_prev) / self._period_s if np.all(np.isfinite(v_prev)) else np.zeros_like(v_d)
+        if self._arm_plan.HasValue(context):  # the plan's own acceleration
+            a_d = np.array(self._arm_plan.Eval(context)[2 * NUM_JOINTS:], float)
+        elif np.all(np.isfinite(v_prev)):
+            a_d = (v_d - v_prev) / self._period_s
+        else:
+            a_d = np.zeros_like(v_d)
         weights = None
         detected = self._model.planted(self._scratch)
         if self._support.HasValue(context):
