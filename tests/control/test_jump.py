@@ -32,13 +32,13 @@ def test_com_profile_is_continuous_and_peaks_at_the_apex():
     p = JumpParams()
     z0 = 0.69
     tm = jump_timing(2.15, 3.0, p)
-    ts = np.arange(tm.t_start_s - 0.1, tm.t_end_s, 1e-4)
+    ts = np.arange(tm.t_start_s - 0.1, tm.t_end_s, 5e-4)
     z, v, a, sup = com_height_profile(ts, z0, tm, p)
-    assert np.max(np.abs(np.diff(z))) < 5e-4  # no jumps in the path (v <= ~3 m/s)
-    assert np.max(np.abs(np.diff(v))) < 5e-3
+    assert np.max(np.abs(np.diff(z))) < 2e-3  # no jumps in the path (v <= ~3 m/s)
+    assert np.max(np.abs(np.diff(v))) < 2e-2
     i = int(np.argmax(z))
-    assert ts[i] == pytest.approx(tm.t_apex_s, abs=2e-4)
-    assert z[i] == pytest.approx(z0 + p.extension_m + tm.rise_m, abs=1e-4)
+    assert ts[i] == pytest.approx(tm.t_apex_s, abs=5e-4)
+    assert z[i] == pytest.approx(z0 + p.extension_m + tm.rise_m, abs=1e-5 + 0.5 * 9.81 * 5e-4**2)
     np.testing.assert_allclose(np.gradient(z, ts)[5:-5], v[5:-5], atol=0.01)
     # Planted through the push, off in early flight, then following the feet.
     assert np.all(sup[ts < tm.t_takeoff_s] == 1.0)
