@@ -143,6 +143,7 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
 
 def noop_rally_rate(config, duration_s: float) -> float:
     """Sim s per wall s of the rally with every Python update handler a no-op (see module doc)."""
+    from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.model_based_striker import ModelBasedStriker
     from hb_drake.systems.racket_impact import RacketImpact
@@ -150,8 +151,6 @@ def noop_rally_rate(config, duration_s: float) -> float:
 
     def noop(self, context, state):
         return None
-
-    from hb_drake.systems.balance_controller import BalanceController
 
     handlers = [(RacketImpact, "_update"), (MocapEstimator, "_update"), (RallyReferee, "_update"),
                 (BalanceController, "_update"),

@@ -112,7 +112,6 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
 
     def add_moves(seq, t, feet):
         for foot, dy in seq:
-            other = 1 - foot
             w = np.ones(2)
             w[foot] = p.light_weight
             t += p.shift_s
@@ -123,7 +122,6 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
             t += p.swing_s
             keys.append((t, new.copy(), w, foot))
             feet = new
-            del other
         t += p.shift_s
         keys.append((t, feet.copy(), np.ones(2), -1))
         return t, feet

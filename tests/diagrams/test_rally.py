@@ -151,12 +151,14 @@ def test_bad_checkpoint_is_refused_clearly(tmp_path, capsys):
 
 
 def test_every_subsystem_is_named():
-    diagram, h = build_rally_diagram(load_config())
+    config = load_config()
+    diagram, h = build_rally_diagram(config)
     names = {s.get_name() for s in diagram.GetSystems()}
     assert names == {"plant", "scene_graph", "serve_machine", "shuttle_aerodynamics",
                      "racket_impact", "impact_gate", "mocap_estimator", "rally_referee",
                      "shuttle_forces",
                      "model_based_striker", "log_state", "log_estimate", "log_crossing",
-                     "log_desired", "log_tau"}  # fmt: skip
+                     "log_desired", "log_tau"} | ({"balance_controller"} if config.balance.enabled
+                                                  else set())  # fmt: skip
     assert h.plant.time_step() == pytest.approx(1e-3)
     assert h.plant.get_discrete_contact_approximation().name == "kSap"
