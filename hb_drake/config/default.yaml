@@ -136,8 +136,12 @@ verification:
 
 # Whole-body balance (hb_drake/systems/balance_controller.py): a QP on the centroidal dynamics
 # per tick gives the stance's torques, fed into the plant's actuation input (added to the PD).
+# On by default for the model-based player, with the stance at the robot table's own gains (1x):
+# the lowest of 100x / 10x / 1x that kept 0 falls (seed 0, 30 serves each; the configs in
+# benchmarks/configs/balance_stance_*.yaml); balance_off.yaml restores the striker's 100x
+# stance with its ankle loop.
 balance:
-  enabled: false
+  enabled: true
   rate_hz: 100.0
   mu: 0.6                 # the floor's friction is 0.8 (robot table)
   f_min_N: 1.0
