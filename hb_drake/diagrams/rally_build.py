@@ -20,6 +20,9 @@ benchmarks).
   ``rally.referee_period_s`` (5 ms).
 - policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
+  whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
+  striker's desired state; the striker's ankle-only loop is then off.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -29,16 +32,18 @@ as ``training.export`` writes, or a ``low_level`` checkpoint file.
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+from pydrake.systems.primitives import Adder, ConstantVectorSource, VectorLogSink
 
 from hb_drake.config import ConfigError
 from hb_drake.models.drake_plant import add_runtime_plant
-from hb_drake.models.robot_table import JOINT_NAMES
+from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 MODEL_BASED = "model-based"
@@ -60,6 +65,7 @@ class RallyHandles:
     referee: object
     policy_name: str
     striker: object | None = None
+    balance: object | None = None  # BalanceController (model-based player, balance.enabled)
     planner: object | None = None
     low_level: object | None = None
     loggers: dict = field(default_factory=dict)
@@ -160,18 +166,38 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         from hb_drake.control.hit_point import hit_search_enabled
 
         reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
-        striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
+        # With the balance system on it replaces the striker's ankle-only loop.
+        striker_config = (dataclasses.replace(config, striker=dataclasses.replace(
+            config.striker, balance_gain=0.0)) if config.balance.enabled else config)
+        striker = add(ModelBasedStriker(plant, robot, striker_config, reach_indicator=reach),
                       "model_based_striker")  # fmt: skip
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
-        if config.striker.feedforward:  # added to the PD actuators' output by the plant
-            builder.Connect(striker.GetOutputPort("feedforward_torque"),
-                            plant.get_actuation_input_port(inst))  # fmt: skip
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
+        # Torques into the plant's actuation input, which the plant adds to the PD output: the
+        # striker's feedforward and/or the balance controller's (summed when both run).
+        torques = []
+        if config.striker.feedforward:
+            torques.append(striker.GetOutputPort("feedforward_torque"))
+        if config.balance.enabled:
+            from hb_drake.systems.balance_controller import BalanceController
+
+            bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
+            builder.Connect(state_port, bal.GetInputPort("robot_state"))
+            builder.Connect(desired, bal.GetInputPort("desired_state"))
+            torques.append(bal.GetOutputPort("actuation"))
+            handles.balance = bal
+        if len(torques) == 2:
+            total = add(Adder(2, NUM_JOINTS), "actuation_sum")
+            for i, port in enumerate(torques):
+                builder.Connect(port, total.get_input_port(i))
+            torques = [total.get_output_port()]
+        if torques:
+            builder.Connect(torques[0], plant.get_actuation_input_port(inst))
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
