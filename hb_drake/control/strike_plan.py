@@ -41,13 +41,23 @@ class JointTrajectory:
     ``PiecewisePolynomial`` held privately (its mutating methods are not exposed).
     """
 
-    __slots__ = ("_pp", "_dpp", "_ddpp")
+    __slots__ = ("_pp", "_dpp", "_ddpp", "_knots")
 
     def __init__(self, breaks_s, q_knots, qd_knots):
+        self._knots = tuple(frozen_array(a) for a in (breaks_s, q_knots, qd_knots))
         self._pp = PiecewisePolynomial.CubicHermite(list(breaks_s), np.asarray(q_knots, float),
                                                     np.asarray(qd_knots, float))  # fmt: skip
         self._dpp = self._pp.MakeDerivative(1)
         self._ddpp = None  # the second derivative, made on first use
+
+    def __eq__(self, other) -> bool:
+        """Equal knots (bit for bit): the same spline."""
+        if not isinstance(other, JointTrajectory):
+            return NotImplemented
+        return all(a.shape == b.shape and a.tobytes() == b.tobytes()
+                   for a, b in zip(self._knots, other._knots))  # fmt: skip
+
+    __hash__ = None
 
     @classmethod
     def rest_to_rest(cls, q0, q1, t0_s: float, t1_s: float) -> JointTrajectory:

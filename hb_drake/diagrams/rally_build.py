@@ -180,13 +180,16 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
-        # Added to the PD actuators' output by the plant; with the balance system on its
-        # whole-body torques include the arm's inverse dynamics instead.
-        if config.striker.feedforward and not config.balance.enabled:
-            builder.Connect(striker.GetOutputPort("feedforward_torque"),
-                            plant.get_actuation_input_port(inst))  # fmt: skip
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
+        # Torques into the plant's actuation input, which the plant adds to the PD output: the
+        # striker's feedforward or the balance controller's. The balance QP's torques already
+        # carry the arm's inverse dynamics (the plan's accelerations through the whole-body
+        # dynamics), so with it on the striker's feedforward is not added (it would count
+        # them twice).
+        torques = []
+        if config.striker.feedforward and not config.balance.enabled:
+            torques.append(striker.GetOutputPort("feedforward_torque"))
         if config.balance.enabled:
             from hb_drake.systems.balance_controller import BalanceController
 
@@ -194,8 +197,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
             builder.Connect(state_port, bal.GetInputPort("robot_state"))
             builder.Connect(desired, bal.GetInputPort("desired_state"))
             builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
-            builder.Connect(bal.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
+            torques.append(bal.GetOutputPort("actuation"))
             handles.balance = bal
+        if torques:
+            builder.Connect(torques[0], plant.get_actuation_input_port(inst))
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy

@@ -166,6 +166,12 @@ class ModelBasedStriker(LeafSystem):
             state.get_mutable_abstract_state(self._decisions_index).set_value(log.with_plan(new))
 
 
+def _same_value(a, b) -> bool:
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    return np.array_equal(np.asarray(a, float), np.asarray(b, float), equal_nan=True)
+
+
 class DecisionLog:
     """The striker's per-serve decisions, read-only: ``rows`` is a tuple with one mapping per
     serve planned for (the latest plan of that serve): serve_number, t_planned_s, t_cross_s,
@@ -179,6 +185,16 @@ class DecisionLog:
 
     def __deepcopy__(self, memo):
         return self
+
+    def __eq__(self, other) -> bool:
+        """The same rows (NaN equal to NaN)."""
+        if not isinstance(other, DecisionLog):
+            return NotImplemented
+        return len(self.rows) == len(other.rows) and all(
+            a.keys() == b.keys() and all(_same_value(a[k], b[k]) for k in a)
+            for a, b in zip(self.rows, other.rows))
+
+    __hash__ = None
 
     def with_plan(self, plan: StrikePlan) -> DecisionLog:
         row = MappingProxyType(dict(
