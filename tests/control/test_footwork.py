@@ -84,8 +84,9 @@ def test_no_plan_without_time(robot):
 
 @pytest.mark.slow
 @pytest.mark.xfail(reason="the simulated side step does not yet land where planned: on the "
-                          "1x-gain bench a 6 cm step ends ~0.45 m off (the stance slides)",
-                   strict=False)  # fmt: skip
+                          "1x-gain bench a 6 cm step ends ~0.45 m off; the weight shift onto "
+                          "one foot needs more leg tilt than the +-0.26 rad ankle roll allows "
+                          "and the stance foot rolls", strict=False)  # fmt: skip
 def test_simulated_side_step_ends_at_its_placement():
     from benchmarks.legwork import run_side_step
     from hb_drake.config import load_config
