@@ -12,6 +12,10 @@ and swings only the arm and waist: with feet fixed, a stiff stance is a passive,
 balance controller (no per-tick Python), which the 1x real-time goal of the rally diagram needs;
 ``tests/systems/test_model_based_striker.py`` and ``benchmarks/striker.py`` measure that the
 stance stands and survives repeated swings.
+The rally's default now runs the whole-body balance system instead
+(``hb_drake.systems.balance_controller``): it holds the stance at the gains of
+``balance.*_scale`` (the table's own by default; ``balance_model.balanced_striker_config``); these
+stiff gains remain the stance of the striker alone (``balance.enabled: false``) and its benches.
 
 How: Drake 1.51's pydrake sets PD gains only on the model (``JointActuator.set_controller_gains
 (gains)``, before ``plant.Finalize()``); there is no per-context setter in the bindings. So the
