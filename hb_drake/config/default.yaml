@@ -92,6 +92,12 @@ striker:
   ready_racket_offset_m: [0.35, -0.35, 1.15]  # ready waist yaw 1.14 rad ([0.30,-0.30,1.10]: 1.78)
   ready_transition_s: 1.0
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
+  feedforward: false              # inverse-dynamics torques on the waist and arms
+  return_target_mode: fixed       # fixed: return_target_xy_m; per_serve: drawn per serve
+  return_target_x_range_m: [1.0, 5.5]   # per_serve: inside the singles region, 0.5 m margins
+  return_target_y_range_m: [-2.0, 2.0]
+  hit_search_s: [0.0, 0.0]        # hit times along the predicted flight, from the crossing
+  hit_search_step_s: 0.0
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).
@@ -132,3 +138,32 @@ verification:
   flight_dt_s: 0.001
   mocap_latency_s: 0.005            # typical optical mocap pipeline latency (~5 ms)
   sensitivity_target_scales: [0.5, 1.0, 2.0]
+
+# Whole-body balance (hb_drake/systems/balance_controller.py): a QP on the centroidal dynamics
+# per tick gives the stance's torques, fed into the plant's actuation input (added to the PD).
+# On by default for the model-based player, with the stance at the robot table's own gains (1x):
+# the lowest of 100x / 10x / 1x that kept 0 falls (seed 0, 30 serves each; the configs in
+# benchmarks/configs/balance_stance_*.yaml); balance_off.yaml restores the striker's 100x
+# stance with its ankle loop.
+balance:
+  enabled: true
+  rate_hz: 100.0
+  mu: 0.6                 # the floor's friction is 0.8 (robot table)
+  f_min_N: 1.0
+  kp_com_per_s2: 30.0
+  kd_com_per_s: 10.0
+  k_ang_per_s: 5.0
+  kp_rot_per_s2: 60.0
+  kd_rot_per_s: 12.0
+  inertia_kgm2: 2.0
+  w_ang: 1.0
+  w_post: 0.0
+  tracking_hz: 8.0
+  planted_height_m: 0.01
+  # Stance PD gains while balancing (x the robot table's; kd by the square root of kp's factor)
+  leg_kp_scale: 1.0
+  leg_kd_scale: 1.0
+  waist_kp_scale: 1.0
+  waist_kd_scale: 1.0
+  arm_kp_scale: 1.0
+  arm_kd_scale: 1.0

@@ -156,8 +156,25 @@ class StrikerConfig:
     ready_transition_s: float = param(0.1, 5.0, unit="s", doc="home -> ready at start")
     nominal_incoming_C_mps: tuple[float, float, float] = param(
         -30.0, 30.0, unit="m/s", doc="shuttle velocity at the crossing when no estimate is wired")
+    feedforward: bool = param(doc="inverse-dynamics torque feedforward on the waist and arms")
+    return_target_mode: str = param(choices=("fixed", "per_serve"),
+                                    doc="fixed: return_target_xy_m; per_serve: drawn per serve")
+    return_target_x_range_m: tuple[float, float] = param(
+        0.0, 6.7, unit="m", doc="per_serve target x range (opponent's half)")
+    return_target_y_range_m: tuple[float, float] = param(
+        -2.59, 2.59, unit="m", doc="per_serve target y range")
+    hit_search_s: tuple[float, float] = param(
+        -0.3, 0.3, unit="s", doc="hit times searched along the predicted flight, from the crossing")
+    hit_search_step_s: float = param(0.0, 0.2, unit="s",
+                                     doc="spacing of the searched hit times (0: crossing only)")
 
     def validate(self) -> None:
+        for name in ("return_target_x_range_m", "return_target_y_range_m", "hit_search_s"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name}: low end {lo} above high end {hi}")
+        if self.return_target_x_range_m[0] <= 0.0:
+            raise ValueError("return_target_x_range_m: must lie in the opponent's half (x > 0)")
         if self.return_target_xy_m[0] <= 0.0:
             raise ValueError(f"return_target_xy_m: must land in the opponent's half (x > 0), "
                              f"got x = {self.return_target_xy_m[0]}")  # fmt: skip
@@ -227,6 +244,34 @@ class SkillConfig:
 
 
 @dataclass(frozen=True)
+class BalanceConfig:
+    """The whole-body balance controller (hb_drake.systems.balance_controller; the QP in
+    hb_drake.control.balance_qp): its rate, the CoM / posture feedback, the contact model, and
+    the stance PD gains the rally uses while it runs (in place of the striker's)."""
+
+    enabled: bool = param(doc="model-based player: balance QP torques into the actuation input")
+    rate_hz: float = param(10.0, 1000.0, unit="Hz", doc="QP solves per simulated second")
+    mu: float = param(0.05, 2.0, doc="friction pyramid coefficient (below the floor's)")
+    f_min_N: float = param(0.0, 100.0, unit="N", doc="least normal force per sole corner")
+    kp_com_per_s2: float = param(0.0, 1000.0, unit="1/s^2")
+    kd_com_per_s: float = param(0.0, 200.0, unit="1/s")
+    k_ang_per_s: float = param(0.0, 200.0, unit="1/s", doc="angular momentum damping")
+    kp_rot_per_s2: float = param(0.0, 2000.0, unit="1/s^2", doc="pelvis tilt stiffness")
+    kd_rot_per_s: float = param(0.0, 200.0, unit="1/s")
+    inertia_kgm2: float = param(0.01, 100.0, unit="kg m^2", doc="body inertia about the CoM")
+    w_ang: float = param(0.0, 100.0, doc="angular vs linear momentum-rate weight")
+    w_post: float = param(0.0, 100.0, doc="planted legs' joint-acceleration tracking weight")
+    tracking_hz: float = param(0.5, 50.0, unit="Hz", doc="joint plan tracking bandwidth")
+    planted_height_m: float = param(0.0, 0.1, unit="m", doc="foot planted below this")
+    leg_kp_scale: float = param(1.0, 1000.0, doc="stance gains while balancing: x table kp, legs")
+    leg_kd_scale: float = param(0.0, 1000.0)
+    waist_kp_scale: float = param(1.0, 1000.0)
+    waist_kd_scale: float = param(0.0, 1000.0)
+    arm_kp_scale: float = param(1.0, 1000.0)
+    arm_kd_scale: float = param(0.0, 1000.0)
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -241,3 +286,4 @@ class HbConfig:
     striker: StrikerConfig = param()
     rally: RallyConfig = param()
     verification: VerificationConfig = param()
+    balance: BalanceConfig = param()

@@ -20,6 +20,10 @@ benchmarks).
   ``rally.referee_period_s`` (5 ms).
 - policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
+  whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
+  striker's desired state; the striker's ankle-only loop is then off and the stance PD gains are
+  ``balance.*_scale`` (``balanced_striker_config``) instead of ``striker.*_scale``.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -28,6 +32,8 @@ as ``training.export`` writes, or a ``low_level`` checkpoint file.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,6 +66,7 @@ class RallyHandles:
     referee: object
     policy_name: str
     striker: object | None = None
+    balance: object | None = None  # BalanceController (model-based player, balance.enabled)
     planner: object | None = None
     low_level: object | None = None
     loggers: dict = field(default_factory=dict)
@@ -119,6 +126,12 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     builder = DiagramBuilder()
     plant, scene_graph, robot = add_runtime_plant(builder, config)
     if low_path is None:
+        if config.balance.enabled:
+            from hb_drake.control.balance_model import balanced_striker_config
+
+            # The balance system replaces the striker's ankle loop and sets the stance gains.
+            config = dataclasses.replace(config, striker=balanced_striker_config(
+                config.striker, config.balance))
         apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()
     inst = robot.model_instance
@@ -159,7 +172,11 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     if low_path is None:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
-        striker = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        from hb_drake.control.hit_point import hit_search_enabled
+
+        reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
+        striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
+                      "model_based_striker")  # fmt: skip
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
@@ -167,6 +184,25 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
+        # Torques into the plant's actuation input, which the plant adds to the PD output: the
+        # striker's feedforward or the balance controller's. The balance QP's torques already
+        # carry the arm's inverse dynamics (the plan's accelerations through the whole-body
+        # dynamics), so with it on the striker's feedforward is not added (it would count
+        # them twice).
+        torques = []
+        if config.striker.feedforward and not config.balance.enabled:
+            torques.append(striker.GetOutputPort("feedforward_torque"))
+        if config.balance.enabled:
+            from hb_drake.systems.balance_controller import BalanceController
+
+            bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
+            builder.Connect(state_port, bal.GetInputPort("robot_state"))
+            builder.Connect(desired, bal.GetInputPort("desired_state"))
+            builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
+            torques.append(bal.GetOutputPort("actuation"))
+            handles.balance = bal
+        if torques:
+            builder.Connect(torques[0], plant.get_actuation_input_port(inst))
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
@@ -205,6 +241,22 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     diagram = builder.Build()
     diagram.set_name("rally")
     return diagram, handles
+
+
+def standing_reach_indicator(config):
+    """The analytic verification's standing reachability map as p_B (N, 3) -> (N,) in [0, 1]
+    (the striker's hit-point search reads it; from the verification's disk cache, computed
+    once when missing, which takes minutes)."""
+    from hb_drake.verification.jump_apex import estimate_jump_apex
+    from hb_drake.verification.reachability import _standing_plant, compute_reachability
+
+    vcfg = config.verification
+    world = _standing_plant(config)
+    apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
+                              vcfg.jump_takeoff_knee_rad)  # fmt: skip
+    rmap, _ = compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
+                                   modes=("standing",))  # fmt: skip
+    return rmap.indicator("standing")
 
 
 def _connect_estimator(builder, plant, robot, estimator) -> None:

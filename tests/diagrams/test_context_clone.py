@@ -5,6 +5,7 @@ reaches bit for bit the clone's state (no state hidden outside the Context)."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ def _frozen(value):
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return (type(value).__name__,
                 {f.name: _frozen(getattr(value, f.name)) for f in dataclasses.fields(value)})
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):  # dicts and read-only views (MappingProxyType)
         return {k: _frozen(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [_frozen(v) for v in value]
