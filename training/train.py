@@ -105,6 +105,7 @@ class Stage1Runner(OnPolicyRunner):
         self.config_dict = config_dict
         self.total_iterations = total_iterations
         self._bar = None
+        self.progress_desc = "stage 1 PPO"
         self._csv_path = Path(log_dir) / "rewards.csv" if log_dir else None
         # rsl-rl would store a git diff of the tree holding its own package (here the project
         # checkout, with everybody's uncommitted work); config.yaml records the run instead.
@@ -162,6 +163,7 @@ class Stage1Runner(OnPolicyRunner):
             row[key] = float(np.mean(vals))
         row.update({f"loss/{k}": float(v) for k, v in loss_dict.items()})
         row["action_std"] = float(stats_dict.get("Model/mean_policy_std", float("nan")))
+        row.update({k: float(v) for k, v in stats_dict.items() if k.startswith("Style/")})
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):  # rsl-rl prints a block per iteration
             self._raw_log(it=it, start_it=start_it, total_it=total_it, collect_time=collect_time,
@@ -215,7 +217,7 @@ class Stage1Runner(OnPolicyRunner):
             from tqdm import tqdm
 
             self._bar = tqdm(total=total_iterations, initial=self.next_iteration,
-                             desc="stage 1 PPO", unit="it", dynamic_ncols=True)  # fmt: skip
+                             desc=self.progress_desc, unit="it", dynamic_ncols=True)  # fmt: skip
         try:
             self.learn(remaining)
         finally:

@@ -21,3 +21,24 @@ def load_stage1_config(path: str | Path | None = None, overrides: dict | None = 
 
 
 __all__ = ["STAGE1_DEFAULT_PATH", "load_stage1_config"]
+
+STAGE2_DEFAULT_PATH = Path(__file__).with_name("stage2.yaml")
+STAGE3_DEFAULT_PATH = Path(__file__).with_name("stage3.yaml")
+
+
+def load_stage2_config(path: str | Path | None = None, overrides: dict | None = None):
+    """``stage2.yaml`` merged with an optional user file and overrides -> ``Stage2Config``."""
+    from training.config.stage2_schema import Stage2Config
+
+    return load_dataclass(Stage2Config, STAGE2_DEFAULT_PATH, path, overrides)
+
+
+def load_stage3_config(path: str | Path | None = None, overrides: dict | None = None):
+    """``stage3.yaml`` merged with an optional user file and overrides -> ``Stage3Config``."""
+    from training.config.stage3_schema import Stage3Config
+
+    return load_dataclass(Stage3Config, STAGE3_DEFAULT_PATH, path, overrides)
+
+
+__all__ += ["STAGE2_DEFAULT_PATH", "STAGE3_DEFAULT_PATH", "load_stage2_config",
+            "load_stage3_config"]  # fmt: skip
