@@ -127,7 +127,13 @@ def main(argv: list[str] | None = None) -> int:
     src = Path(args.model)
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent) / "export"
     try:
-        paths = export_stage1(src, out)
+        saved = torch.load(latest_model(src), map_location="cpu", weights_only=False)
+        if "method" in ((saved.get("infos") or {}).get("layout") or {}):
+            from training.tasks.stage2_export import export_stage2_run
+
+            paths = export_stage2_run(src, out)
+        else:
+            paths = export_stage1(src, out)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

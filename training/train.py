@@ -1,7 +1,16 @@
-"""Train Stage 1 (skill encoder + low-level policy) with rsl-rl-lib's PPO.
+"""Train the policies with rsl-rl-lib's PPO: Stage 1 (skill encoder + low-level policy), Stage 2
+(planner over the frozen low level), Stage 3 (planner + latent-style reward), the baselines.
 
     python -m training.train --stage 1 [--config FILE.yaml] [--num-envs N] [--iterations K]
                              [--device cpu|cuda] [--backend cpu|warp] [--out DIR] [--resume]
+                             [--ablation no-augmentation]
+    python -m training.train --stage 2 --low-level RUN_OR_CKPT [--ablation stage2-only] ...
+    python -m training.train --stage 2 --method direct-ppo|amp ...
+    python -m training.train --stage 2 --ablation no-staging ...
+    python -m training.train --stage 3 --init STAGE2_RUN --positives PAIRS.npz ...
+
+Stages 2 and 3 and the baselines: ``training.tasks.stage2_train`` (configs ``stage2.yaml``,
+``stage3.yaml``); ``--config`` merges over the stage's own file.
 
 ``--iterations K`` is the run's total: a resumed run continues from its newest checkpoint up to
 iteration K. The run directory holds:
@@ -48,7 +57,9 @@ from training.export import make_layout
 from training.tasks.stage1 import ACTOR_GROUPS, CRITIC_GROUPS
 
 KEEP_CHECKPOINTS = 3
-BUILT_STAGES = (1,)
+BUILT_STAGES = (1, 2, 3)
+ABLATIONS = ("no-augmentation", "stage2-only", "no-staging")
+ABLATION_STAGE = {"no-augmentation": 1, "stage2-only": 2, "no-staging": 2}
 
 
 def rsl_rl_train_cfg(cfg: Stage1Config) -> dict:
@@ -267,8 +278,20 @@ def _parse(argv):
     p = argparse.ArgumentParser(prog="python -m training.train",
                                 description="Train the badminton G1's policies with PPO.")
     p.add_argument("--stage", type=int, required=True, choices=(1, 2, 3),
-                   help="1: skill encoder + low-level policy (2, 3: not built yet)")
-    p.add_argument("--config", default=None, help="YAML merged over training/config/stage1.yaml")
+                   help="1: skill encoder + low-level policy, 2: planner, 3: planner + style")
+    p.add_argument("--config", default=None,
+                   help="YAML merged over training/config/stage<N>.yaml")
+    p.add_argument("--method", default=None, choices=("planner", "direct-ppo", "amp"),
+                   help="stage 2: the planner (default) or a baseline on the same task")
+    p.add_argument("--ablation", default=None, choices=ABLATIONS,
+                   help="no-augmentation (stage 1: reference hit targets only), stage2-only "
+                        "(stage 2, no Stage 3), no-staging (stage 2: planner + low level "
+                        "jointly from scratch)")
+    p.add_argument("--low-level", default=None,
+                   help="stage 2: Stage 1 run dir, model_*.pt or export dir (low_level.npz)")
+    p.add_argument("--init", default=None, help="stage 3: the Stage 2 run it continues")
+    p.add_argument("--positives", default=None,
+                   help="stage 3: (z, s~) pairs from python -m training.collect_latents")
     p.add_argument("--num-envs", type=int, default=None, help="parallel worlds (config default)")
     p.add_argument("--iterations", type=int, default=None,
                    help="total PPO iterations of the run (a resumed run continues up to it)")
@@ -276,7 +299,7 @@ def _parse(argv):
     p.add_argument("--backend", default=None, choices=("cpu", "warp"),
                    help="physics backend (default: cpu on --device cpu, warp on cuda)")
     p.add_argument("--threads", type=int, default=None, help="CPU rollout threads (0: all)")
-    p.add_argument("--out", default="runs/stage1", help="run directory")
+    p.add_argument("--out", default=None, help="run directory (default runs/stage<N>)")
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
     p.add_argument("--seed", type=int, default=None, help="override the config seed")
     return p.parse_args(argv)
@@ -284,11 +307,17 @@ def _parse(argv):
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
-    if args.stage not in BUILT_STAGES:
-        print(f"error: stage {args.stage} is not built yet: only Stage 1 (skill encoder + "
-              f"low-level policy) is implemented; Stage 2 (planner) and Stage 3 (style) are "
-              f"planned (issue 6)", file=sys.stderr)  # fmt: skip
+    if args.ablation and ABLATION_STAGE[args.ablation] != args.stage:
+        print(f"error: --ablation {args.ablation} is a stage {ABLATION_STAGE[args.ablation]} "
+              f"run", file=sys.stderr)  # fmt: skip
         return 2
+    if args.stage != 2 and args.method not in (None, "planner"):
+        print("error: --method picks a baseline of the stage 2 task (--stage 2)", file=sys.stderr)
+        return 2
+    if args.stage == 1 and (args.low_level or args.init or args.positives):
+        print("error: --low-level/--init/--positives are stage 2/3 options", file=sys.stderr)
+        return 2
+    args.out = args.out or f"runs/stage{args.stage}"
     overrides: dict = {"training": {}}
     if args.num_envs is not None:
         overrides["training"]["num_envs"] = args.num_envs
@@ -298,6 +327,10 @@ def main(argv: list[str] | None = None) -> int:
         overrides["training"]["env_threads"] = args.threads
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.ablation == "no-augmentation":
+        overrides["task"] = {"target_scale": 0.0}  # the reference racket state as the target
+    if args.stage in (2, 3):
+        return _main_planner_stages(args)
     try:
         cfg = load_stage1_config(args.config, overrides)
     except ConfigError as e:
@@ -341,6 +374,31 @@ def main(argv: list[str] | None = None) -> int:
           file=sys.stderr)  # fmt: skip
     runner.env.close()
     return 0
+
+
+def _main_planner_stages(args) -> int:
+    """Stages 2 and 3 and the baselines (``training.tasks.stage2_train``), on one process."""
+    from training.tasks.stage2_train import run_stage2, run_stage3
+
+    device = args.device
+    if int(os.getenv("WORLD_SIZE", "1")) > 1:
+        if not device.startswith("cuda"):
+            print("error: multi-process training (WORLD_SIZE > 1) needs --device cuda",
+                  file=sys.stderr)  # fmt: skip
+            return 2
+        device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
+        return 2
+    backend = args.backend or backend_for_device(device)
+    out = Path(args.out)
+    existing = checkpoints(out) if out.is_dir() else []
+    if existing and not args.resume:
+        print(f"error: {out} already holds checkpoints; pass --resume to continue or choose "
+              f"another --out", file=sys.stderr)  # fmt: skip
+        return 2
+    run = run_stage2 if args.stage == 2 else run_stage3
+    return run(args, device, backend, out, existing if args.resume else [])
 
 
 if __name__ == "__main__":

@@ -105,7 +105,7 @@ class AdversarialPPO(PPO):
             self.disc_optimizer.zero_grad()
             total.backward()
             self.disc_optimizer.step()
-            out = {"disc": float(loss), "disc_gp": float(gp), **parts}
+            out = {"disc": float(loss.detach()), "disc_gp": float(gp.detach()), **parts}
         return out
 
     def _sample(self, data: torch.Tensor, n: int) -> torch.Tensor:

@@ -1,0 +1,175 @@
+"""``python -m training.train --stage 2|3`` and the baselines: from arguments to a finished run.
+
+    --stage 2 --low-level RUN_OR_CKPT           the planner over a frozen Stage 1 low level
+    --stage 2 --method direct-ppo|amp           the baselines (joint actions, no motion prior /
+                                                the AMP prior on the reference clips)
+    --stage 2 --ablation no-staging             planner + low level jointly, from scratch
+    --stage 2 --ablation stage2-only            the planner as its own result (no Stage 3)
+    --stage 3 --init STAGE2_RUN --positives F   the planner with the latent-style reward
+
+A run directory is resumable (``--resume``) like Stage 1's; Stage 3 starts from the Stage 2
+run's newest checkpoint (actor and critic; a fresh optimizer and iteration counter).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import torch
+import yaml
+
+from hb_drake.config import ConfigError
+
+
+def _stage2_overrides(args) -> dict:
+    o: dict = {"training": {}, "task": {}}
+    if args.num_envs is not None:
+        o["training"]["num_envs"] = args.num_envs
+    if args.iterations is not None:
+        o["training"]["iterations"] = args.iterations
+    if args.threads is not None:
+        o["training"]["env_threads"] = args.threads
+    if args.seed is not None:
+        o["seed"] = args.seed
+    if args.low_level:
+        o["task"]["low_level"] = args.low_level
+    return o
+
+
+def style_cfg_from(st, positives: str | None = None, seed: int = 0) -> dict:
+    """The StylePPO/AmpPPO ``style_cfg`` from stage3.yaml's style or amp section."""
+    d = {"weight": st.weight, "gradient_penalty": st.gradient_penalty,
+         "hidden_dims": list(st.hidden_dims), "activation": st.activation,
+         "learning_rate": st.learning_rate, "batch_size": st.batch_size,
+         "updates_per_iteration": st.updates_per_iteration, "buffer_size": st.buffer_size,
+         "seed": seed}  # fmt: skip
+    if hasattr(st, "positive_label"):
+        d.update(positive_label=st.positive_label, max_reward=st.max_reward)
+    if positives is not None:
+        d["reference"] = str(positives)
+    return d
+
+
+def method_of(args) -> str:
+    if args.ablation == "no-staging":
+        if args.method not in (None, "planner"):
+            raise ValueError("--ablation no-staging trains the planner and low level jointly; "
+                             "it does not combine with --method")  # fmt: skip
+        return "no-staging"
+    return args.method or "planner"
+
+
+def finish(runner, out: Path, iterations: int, title: str) -> None:
+    t0 = time.time()
+    runner.learn_to(iterations)
+    if (out / "rewards.csv").exists():
+        from training.tasks.stage2_plots import plot_stage2_csv
+
+        plot_stage2_csv(out / "rewards.csv", out / "rewards.png", title)
+    print(f"done: {iterations} iterations in {out} ({time.time() - t0:.0f} s)", file=sys.stderr)
+    runner.env.close()
+
+
+def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path]) -> int:
+    from training.config import load_stage2_config, load_stage3_config
+    from training.networks.frozen_low_level import FrozenLowLevel, resolve_low_level
+    from training.tasks.stage2_runner import build_stage2_runner
+
+    try:
+        method = method_of(args)
+        cfg = load_stage2_config(args.config, _stage2_overrides(args))
+    except (ConfigError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    low_level = None
+    if method in ("planner", "style") or cfg.task.low_level:
+        try:
+            low_level = FrozenLowLevel(resolve_low_level(cfg.task.low_level))
+        except (FileNotFoundError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    style = None
+    if method == "amp":
+        s3 = load_stage3_config()
+        style = style_cfg_from(s3.amp, seed=cfg.seed)
+    seed = cfg.seed + (7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0)
+    runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
+                                 device=device, backend=backend, threads=cfg.training.env_threads,
+                                 seed=seed, low_level=low_level, style_cfg=style,
+                                 extra_config={"ablation": args.ablation or "none"})
+    if existing:
+        nxt = runner.resume_from(existing[-1])
+        print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
+    finish(runner, out, cfg.training.iterations, f"{method} ({out.name})")
+    return 0
+
+
+def load_run_config(run: Path):
+    """The Stage2Config a Stage 2 run was trained with (its config.yaml)."""
+    from training.config import load_stage2_config
+
+    data = yaml.safe_load((run / "config.yaml").read_text())
+    data = {k: v for k, v in data.items() if k in {"seed", "task", "rewards", "networks", "ppo",
+                                                   "training"}}  # fmt: skip
+    return load_stage2_config(None, data)
+
+
+def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path]) -> int:
+    import dataclasses
+
+    from training.config import load_stage3_config
+    from training.export import latest_model
+    from training.networks.frozen_low_level import FrozenLowLevel
+    from training.tasks.stage2_runner import build_stage2_runner
+
+    if not args.init:
+        print("error: --stage 3 needs --init STAGE2_RUN (the planner run it continues)",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    if not args.positives or not Path(args.positives).is_file():
+        print(f"error: --stage 3 needs --positives FILE, the Stage 1 (z, s~) pairs of "
+              f"python -m training.collect_latents (got {args.positives!r})", file=sys.stderr)
+        return 2
+    init = Path(args.init)
+    try:
+        init_model = latest_model(init)
+        cfg2 = load_run_config(init if init.is_dir() else init.parent)
+        o: dict = {"training": {}}
+        if args.num_envs is not None:
+            o["training"]["num_envs"] = args.num_envs
+        if args.iterations is not None:
+            o["training"]["iterations"] = args.iterations
+        if args.seed is not None:
+            o["seed"] = args.seed
+        cfg3 = load_stage3_config(args.config, o)
+    except (ConfigError, FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    saved = torch.load(init_model, map_location="cpu", weights_only=False)
+    lay = saved["infos"]["layout"]
+    if lay.get("method") not in ("planner", "style"):
+        print(f"error: {init_model} is a {lay.get('method')!r} run, Stage 3 continues a planner",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    cfg = dataclasses.replace(cfg2, seed=cfg3.seed, training=cfg3.training)
+    low_level = FrozenLowLevel(lay["low_level"])
+    if lay.get("low_level_sha256") and low_level.sha256 != lay["low_level_sha256"]:
+        print(f"error: {lay['low_level']} changed since {init_model} (SHA-256)", file=sys.stderr)
+        return 2
+    style = style_cfg_from(cfg3.style, args.positives, seed=cfg3.seed)
+    seed = cfg.seed + (7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0)
+    runner = build_stage2_runner(cfg, method="style", out=out, num_envs=cfg.training.num_envs,
+                                 device=device, backend=backend, threads=cfg.training.env_threads,
+                                 seed=seed, low_level=low_level, style_cfg=style,
+                                 extra_config={"init": str(init_model),
+                                               "positives": str(args.positives),
+                                               "stage3": dataclasses.asdict(cfg3)})
+    if existing:
+        nxt = runner.resume_from(existing[-1])
+        print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
+    else:
+        runner.alg.load(saved, {"actor": True, "critic": True}, strict=True)
+    finish(runner, out, cfg.training.iterations, f"stage 3 ({out.name})")
+    return 0
