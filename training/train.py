@@ -47,7 +47,7 @@ import torch
 import yaml
 
 from hb_drake.atomic_file import atomic_write
-from hb_drake.config import ConfigError
+from hb_drake.config import ConfigError, load_config
 from hb_drake.models import JOINT_NAMES
 from rsl_rl.runners import OnPolicyRunner
 from training.config import load_stage1_config
@@ -242,9 +242,11 @@ def _track_sum(row: dict) -> float:
 
 
 def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: str,
-                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None
-                 ) -> Stage1Runner:  # fmt: skip
-    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints)."""
+                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None,
+                 model_cfg=None, config_path=None) -> Stage1Runner:  # fmt: skip
+    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints). ``model_cfg``:
+    the runtime ``HbConfig`` (default.yaml when None); ``config_path``: the user file whose
+    ``training.env`` section configures the env."""
     from training.tasks.stage1_env import make_stage1_env
 
     seed = cfg.seed if seed is None else seed
@@ -255,7 +257,8 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
         # took 0.25 ms with 1 thread vs 3-7 ms with 2 threads next to busy rollout threads).
         torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=num_envs, seed=seed, device=device, backend=backend,
-                          threads=threads, clips=clips)  # fmt: skip
+                          threads=threads, clips=clips, model_cfg=model_cfg,
+                          env_config_path=config_path)  # fmt: skip
     task = env.task
     names = task.observation_names()
     layout = make_layout(actor_obs_names=names["skill"] + names["policy"],
@@ -280,7 +283,9 @@ def _parse(argv):
     p.add_argument("--stage", type=int, required=True, choices=(1, 2, 3),
                    help="1: skill encoder + low-level policy, 2: planner, 3: planner + style")
     p.add_argument("--config", default=None,
-                   help="YAML merged over training/config/stage<N>.yaml")
+                   help="YAML merged over the defaults: its top level over hb_drake's "
+                        "default.yaml, its training.env / training.stage<N> sections over "
+                        "env.yaml / stage<N>.yaml")
     p.add_argument("--method", default=None, choices=("planner", "direct-ppo", "amp"),
                    help="stage 2: the planner (default) or a baseline on the same task")
     p.add_argument("--ablation", default=None, choices=ABLATIONS,
@@ -333,6 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         return _main_planner_stages(args)
     try:
         cfg = load_stage1_config(args.config, overrides)
+        model_cfg = load_config(args.config)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -360,7 +366,8 @@ def main(argv: list[str] | None = None) -> int:
         # A resumed run draws fresh episodes (the env state is not in the checkpoint).
         seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1)
     runner = build_runner(cfg, out=out, num_envs=cfg.training.num_envs, device=device,
-                          backend=backend, threads=cfg.training.env_threads, seed=seed)
+                          backend=backend, threads=cfg.training.env_threads, seed=seed,
+                          model_cfg=model_cfg, config_path=args.config)  # fmt: skip
     if args.resume and existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)

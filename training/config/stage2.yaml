@@ -1,10 +1,11 @@
 # Stage 2: the planner (PPO: planner observation + robot state -> z in [-1, 1]^8) over the
-# frozen Stage 1 low-level policy. A user file passed with --config is merged over this one.
+# frozen Stage 1 low-level policy. A user --config file changes it in its training: {stage2: ...}
+# section. The episode length and serves are the env's (env.yaml), the fall height the runtime's
+# (robot.fall_pelvis_height_m in hb_drake/config/default.yaml).
 seed: 2
 
 task:
   low_level: ""              # Stage 1 run dir / model_*.pt / export dir with low_level.npz
-  episode_length_s: 10.0     # serves every serve.interval_range_s (hb_drake default.yaml)
   # The planner sees the runtime's mocap view (hb_drake default.yaml "mocap": rate, 1 mm noise,
   # dropouts). Negative = the runtime's value; a value in [0, 0.9] overrides it for training
   # (the runtime default is 0: training sees some lost frames so the planner tolerates them).
@@ -17,8 +18,7 @@ task:
     joint_pos_rel: 0.01
     joint_vel: 0.5
   terminations:
-    min_pelvis_height_m: 0.45
-    max_tilt_rad: 1.0
+    max_tilt_rad: 1.0          # pelvis tilt from upright (a fall; the height is the runtime's)
   opponent_target_C_m: [3.35, 0.0, 0.0]  # where returns are aimed: the opponent's court centre
   return_elevation_rad: 0.5              # the feasible hitting direction rises at this angle
 

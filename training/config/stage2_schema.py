@@ -102,14 +102,12 @@ class Rewards:
 
 @dataclass(frozen=True)
 class Terminations:
-    min_pelvis_height_m: float = param(0.0, 1.5, unit="m")
     max_tilt_rad: float = param(0.1, 3.2, unit="rad", doc="pelvis tilt from upright")
 
 
 @dataclass(frozen=True)
 class TaskConfig:
     low_level: str = param(doc="Stage 1 run dir, model_*.pt, or export dir (low_level.npz)")
-    episode_length_s: float = param(0.5, 600.0, unit="s")
     mocap_dropout_probability: float = param(
         -1.0, 0.9, doc="per-frame dropout; negative: the runtime's mocap.dropout_probability")
     base_marker_baseline_m: float = param(0.01, 2.0, unit="m")

@@ -16,9 +16,9 @@ Observation groups (rsl-rl TensorDict keys):
   - "critic": privileged terms: the true shuttle state and k, racket state, the serve's aim;
   - "style": s clean (the discriminator's s~ in Stage 3); "amp": AMP's state features.
 
-Episodes: ``task.episode_length_s`` (10 s) with serves every 1.5-2.0 s from the serve machine's
+Episodes: the env's ``episode_length_s`` (10 s) with serves every 1.5-2.0 s from the serve machine's
 distribution (the worlds' serve schedule, ``sample_serves``); terminated on a fall (pelvis low
-or tilted).
+(``robot.fall_pelvis_height_m``) or tilted).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import numpy as np
 
 from hb_drake.models import JOINT_NAMES, robot_table
 from hb_drake.policies.observation_terms import obs_names as vocabulary_names
+from hb_drake.policies.observation_terms import planner_observation as _planner_observation
 from training.config.stage2_schema import Stage2Config
 from training.tasks import stage2_rewards as R
 from training.tasks.stage2_features import amp_features, privileged_features
@@ -42,11 +43,7 @@ LATENT_DIM = 8
 
 def planner_observation(history_C_m, base_C_m, base_yaw_rad) -> np.ndarray:
     """The runtime's planner observation (one definition, imported from the Drake side)."""
-    try:
-        from hb_drake.policies.observation_terms import planner_observation as f
-    except ImportError:
-        from hb_drake.systems.mocap_estimator import planner_observation as f
-    return f(history_C_m, base_C_m, base_yaw_rad)
+    return _planner_observation(history_C_m, base_C_m, base_yaw_rad)
 
 
 class Stage2Task:
@@ -245,5 +242,6 @@ class Stage2Task:
         t = self.cfg.task.terminations
         g = robot_state_groups(worlds, self.home_q)["projected_gravity_B"]
         tilt = np.arccos(np.clip(-g[:, 2], -1.0, 1.0))
-        fell = (worlds.root_pos_m[:, 2] < t.min_pelvis_height_m) | (tilt > t.max_tilt_rad)
+        fell = ((worlds.root_pos_m[:, 2] < worlds.cfg.robot.fall_pelvis_height_m)
+                | (tilt > t.max_tilt_rad))  # fmt: skip
         return fell, np.zeros(self.num_worlds, dtype=bool)

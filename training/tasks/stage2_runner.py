@@ -113,7 +113,8 @@ def amp_reference(env_model, policy_rate_hz: float, clips=None) -> torch.Tensor:
 def build_stage2_runner(cfg: Stage2Config, *, method: str = "planner", out: Path | None,
                         num_envs: int, device: str = "cpu", backend: str = "cpu",
                         threads: int = 0, seed: int | None = None, low_level=None,
-                        style_cfg: dict | None = None, clips=None, extra_config=None):  # fmt: skip
+                        style_cfg: dict | None = None, clips=None, extra_config=None,
+                        model_cfg=None, env_cfg=None, config_path=None):  # fmt: skip
     """Env + rsl-rl runner (``training.train.Stage1Runner``: atomic checkpoints, CSV, plots).
 
     Args:
@@ -121,6 +122,8 @@ def build_stage2_runner(cfg: Stage2Config, *, method: str = "planner", out: Path
             joint action map it then provides).
         style_cfg: the discriminator's ``style_cfg`` (style, amp); for amp its "reference" is
             filled in from the clips when absent.
+        model_cfg, env_cfg, config_path: the runtime ``HbConfig``, an ``EnvConfig``, or the user
+            file whose top level / ``training.env`` section configure them (defaults when None).
     """
     from training.tasks.stage2_env import make_stage2_env
     from training.train import Stage1Runner
@@ -137,7 +140,8 @@ def build_stage2_runner(cfg: Stage2Config, *, method: str = "planner", out: Path
         scale, offset = stage1_action_map(clips)
     env = make_stage2_env(cfg, num_envs=num_envs, seed=seed, low_level=low_level,
                           action_mode=mode, action_scale=scale, action_offset=offset,
-                          device=device, backend=backend, threads=threads,
+                          device=device, backend=backend, threads=threads, model_cfg=model_cfg,
+                          env_cfg=env_cfg, env_config_path=config_path,
                           stage=method)  # fmt: skip
     task = env.task
     if method == "amp":

@@ -20,7 +20,7 @@ from pathlib import Path
 import torch
 import yaml
 
-from hb_drake.config import ConfigError
+from hb_drake.config import ConfigError, load_config
 
 
 def _stage2_overrides(args) -> dict:
@@ -80,6 +80,7 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
     try:
         method = method_of(args)
         cfg = load_stage2_config(args.config, _stage2_overrides(args))
+        model_cfg = load_config(args.config)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -98,7 +99,8 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
     runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
                                  seed=seed, low_level=low_level, style_cfg=style,
-                                 extra_config={"ablation": args.ablation or "none"})
+                                 extra_config={"ablation": args.ablation or "none"},
+                                 model_cfg=model_cfg, config_path=args.config)
     if existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
@@ -144,6 +146,7 @@ def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path])
         if args.seed is not None:
             o["seed"] = args.seed
         cfg3 = load_stage3_config(args.config, o)
+        model_cfg = load_config(args.config)
     except (ConfigError, FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -165,7 +168,8 @@ def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path])
                                  seed=seed, low_level=low_level, style_cfg=style,
                                  extra_config={"init": str(init_model),
                                                "positives": str(args.positives),
-                                               "stage3": dataclasses.asdict(cfg3)})
+                                               "stage3": dataclasses.asdict(cfg3)},
+                                 model_cfg=model_cfg, config_path=args.config)
     if existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
