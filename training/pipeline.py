@@ -122,7 +122,7 @@ def run_pipeline(preset: str, out: Path, device: str | None = None, progress: bo
 def _check_runtime_loads(policy_dir: Path) -> None:
     """Build the Drake rally diagram with the exported policy (refuses a misfit checkpoint)."""
     from hb_drake.config import load_config
-    from hb_drake.diagrams.rally import build_rally_diagram
+    from hb_drake.diagrams.rally_build import build_rally_diagram
 
     _, handles = build_rally_diagram(load_config(), str(policy_dir))
     print(f"[pipeline] the Drake rally loads {handles.policy_name}", file=sys.stderr)
