@@ -1,0 +1,92 @@
+"""Stage 2 learns (on CPU): a planner over a small fixture low level (z steers the right arm,
+``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward over 60 PPO
+iterations on 16 worlds, against the untrained planner from the same seeds.
+
+The setting keeps every episode informative on a CPU budget: the first serve comes at once
+(0-50 ms after reset) with 0.9-1.0 s flights, so the shuttle reaches the robot before the
+fixture (which holds the home posture and sags) falls; episodes are 1.4 s. The figure: the
+deterministic planner's racket_distance term exp(-d^2 / sigma) summed over 70 steps of 16 fixed
+seeded worlds. The run is seeded and repeats exactly here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pytest
+import torch
+
+from hb_drake.config import load_config
+from tests.training.stage2_fixtures import arm_low_level
+from training.config import load_stage2_config
+from training.env import load_env_config
+from training.networks.frozen_low_level import FrozenLowLevel
+from training.tasks.stage2_env import make_stage2_env
+from training.tasks.stage2_runner import build_stage2_runner
+
+ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 60, 16, 16, 70, 321
+CFG = {
+    "seed": 4,
+    "rewards": {"pre_contact": {"racket_distance": {"weight": 4.0, "sigma": 0.5}}},
+    "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [128, 128],
+                 "init_noise_std": 0.5},
+    "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,
+            "learning_rate": 1e-3},
+}  # fmt: skip
+
+
+def learning_setup():
+    model = load_config()
+    model = dataclasses.replace(model, serve=dataclasses.replace(model.serve,
+                                                                 flight_time_range_s=(0.9, 1.0)))
+    env_cfg = load_env_config(overrides={"serves_enabled": True, "episode_length_s": 1.4,
+                                         "first_serve_delay_range_s": [0.0, 0.05],
+                                         "serve_draw_period_s": 0.0})  # fmt: skip
+    return model, env_cfg
+
+
+def evaluate(actor, cfg, low_level, model, env_cfg) -> tuple[float, float]:
+    """(pre-contact racket-distance return, mean closest racket-shuttle distance (m) of the
+    serve's incoming flight) of the deterministic planner, first episode of each world."""
+    env = make_stage2_env(cfg, num_envs=EVAL_ENVS, seed=EVAL_SEED, low_level=low_level,
+                          threads=2, model_cfg=model, env_cfg=env_cfg)  # fmt: skip
+    try:
+        obs = env.get_observations()
+        alive = np.ones(EVAL_ENVS, dtype=bool)
+        total = np.zeros(EVAL_ENVS)
+        closest = np.full(EVAL_ENVS, np.inf)
+        with torch.no_grad():
+            for _ in range(EVAL_STEPS):
+                obs, _, done, _ = env.step(actor(obs))
+                raw = env.task.last_raw
+                total += np.where(alive, raw["pre_contact/racket_distance"], 0.0)
+                d = np.where(alive & raw["incoming"], raw["racket_shuttle_m"], np.inf)
+                closest = np.minimum(closest, d)
+                alive &= ~done.numpy()
+        return float(total.mean()), float(np.mean(closest[np.isfinite(closest)]))
+    finally:
+        env.close()
+
+
+@pytest.mark.slow
+def test_stage2_planner_improves_pre_contact_reward(tmp_path):
+    model, env_cfg = learning_setup()
+    cfg = load_stage2_config(overrides=CFG)
+    low_level = FrozenLowLevel(arm_low_level(tmp_path / "low_level.npz"))
+    runner = build_stage2_runner(cfg, method="planner", out=None, num_envs=NUM_ENVS, threads=2,
+                                 low_level=low_level, model_cfg=model, env_cfg=env_cfg)
+    actor = runner.alg.get_policy()
+    t0 = time.perf_counter()
+    curve = [(0, *evaluate(actor, cfg, low_level, model, env_cfg))]
+    for k in (ITERATIONS // 2, ITERATIONS):
+        runner.learn_to(k, progress=False)
+        curve.append((k, *evaluate(actor, cfg, low_level, model, env_cfg)))
+    runner.env.close()
+    print(f"\nstage 2 learning curve (iteration, pre-contact racket-distance return, closest "
+          f"racket-shuttle distance m): {[(k, round(v, 2), round(d, 3)) for k, v, d in curve]}; "
+          f"{time.perf_counter() - t0:.0f} s")
+    (_, before, d_before), (_, after, d_after) = curve[0], curve[-1]
+    assert after > 1.3 * before and after > before + 0.5
+    assert d_after < 0.8 * d_before
