@@ -193,8 +193,12 @@ class Stage1Runner(OnPolicyRunner):
         self._append_csv(row)
         if self._bar is not None:
             self._bar.update(1)
-            self._bar.set_postfix(reward=f"{row.get('mean_episode_reward', float('nan')):.2f}",
-                                  track=f"{_track_sum(row):.2f}")  # fmt: skip
+            post = {"reward": f"{row.get('mean_episode_reward', float('nan')):.2f}"}
+            if any(k.startswith("Reward/track/") for k in row):
+                post["track"] = f"{_track_sum(row):.2f}"
+            if "Style/mean_r_style" in row:
+                post["r_style"] = f"{row['Style/mean_r_style']:.3f}"
+            self._bar.set_postfix(**post)
 
     def _append_csv(self, row: dict) -> None:
         path = self._csv_path

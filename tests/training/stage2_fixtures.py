@@ -11,11 +11,11 @@ from hb_drake.policies.checkpoint import save_policy_checkpoint
 from hb_drake.policies.observation_terms import obs_names
 from training.tasks.stage1 import CONTEXT_GROUPS, action_scale_rad
 
-# z_0..z_3 drive the right shoulder pitch/roll, elbow and wrist pitch (raw action = 2 z): a
+# z_0..z_3 drive the right shoulder pitch/roll, elbow and wrist pitch (raw action = 4 z): a
 # low level whose racket position the planner can steer, everything else at the home posture.
 ARM = {0: "right_shoulder_pitch_joint", 1: "right_shoulder_roll_joint", 2: "right_elbow_joint",
        3: "right_wrist_pitch_joint"}  # fmt: skip
-ARM_GAIN = 2.0
+ARM_GAIN = 4.0
 
 
 def arm_low_level(path: Path, gain: float = ARM_GAIN) -> Path:

@@ -1,5 +1,5 @@
 """Stage 2 learns (on CPU): a planner over a small fixture low level (z steers the right arm,
-``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward over 60 PPO
+``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward over 40 PPO
 iterations on 16 worlds, against the untrained planner from the same seeds.
 
 The setting keeps every episode informative on a CPU budget: the first serve comes at once
@@ -26,10 +26,12 @@ from training.networks.frozen_low_level import FrozenLowLevel
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner
 
-ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 60, 16, 16, 70, 321
+ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 40, 16, 16, 70, 321
 CFG = {
     "seed": 4,
-    "rewards": {"pre_contact": {"racket_distance": {"weight": 4.0, "sigma": 0.5}}},
+    # the racket-distance term dominates (the fixture cannot do much else): no alive bonus
+    "rewards": {"pre_contact": {"racket_distance": {"weight": 10.0, "sigma": 0.5}},
+                "alive": 0.0},
     "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [128, 128],
                  "init_noise_std": 0.5},
     "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,
@@ -47,11 +49,11 @@ def learning_setup():
     return model, env_cfg
 
 
-def evaluate(actor, cfg, low_level, model, env_cfg) -> tuple[float, float]:
+def evaluate(actor, cfg, low_level, model, env_cfg, **env_kw) -> tuple[float, float]:
     """(pre-contact racket-distance return, mean closest racket-shuttle distance (m) of the
     serve's incoming flight) of the deterministic planner, first episode of each world."""
     env = make_stage2_env(cfg, num_envs=EVAL_ENVS, seed=EVAL_SEED, low_level=low_level,
-                          threads=2, model_cfg=model, env_cfg=env_cfg)  # fmt: skip
+                          threads=2, model_cfg=model, env_cfg=env_cfg, **env_kw)  # fmt: skip
     try:
         obs = env.get_observations()
         alive = np.ones(EVAL_ENVS, dtype=bool)
