@@ -29,9 +29,13 @@ from training.tasks.stage2_runner import build_stage2_runner
 ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 40, 16, 16, 70, 321
 CFG = {
     "seed": 4,
-    # the racket-distance term dominates (the fixture cannot do much else): no alive bonus
-    "rewards": {"pre_contact": {"racket_distance": {"weight": 10.0, "sigma": 0.5}},
-                "alive": 0.0},
+    # the objective alone: the fixture holds the home posture and sags whatever z does, so the
+    # posture penalties and the alive bonus would only add noise to the advantages
+    "rewards": {"pre_contact": {"racket_distance": {"weight": 10.0, "sigma": 1.0}},
+                "alive": 0.0, "jump": {"needless_jump": {"weight": 0.0, "sigma": 1.0}},
+                "regularization": {k: 0.0 for k in (
+                    "upright", "base_height", "prolonged_contact", "action_rate",
+                    "joint_limits", "self_collision", "rapid_stepping")}},
     "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [128, 128],
                  "init_noise_std": 0.5},
     "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,

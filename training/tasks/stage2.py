@@ -131,7 +131,7 @@ class Stage2Task:
             raw = actions
             targets = self.action_offset + self.action_scale * actions
         self.joint_action = np.array(raw, dtype=float)
-        return np.clip(targets, self.q_lower, self.q_upper)
+        return targets  # unclipped, as the runtime's LowLevelPolicy commands them
 
     def reset(self, worlds, ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         ids = np.atleast_1d(np.asarray(ids, dtype=int))

@@ -93,7 +93,7 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
             return 2
     style = None
     if method == "amp":
-        s3 = load_stage3_config()
+        s3 = load_stage3_config(args.config)
         style = style_cfg_from(s3.amp, seed=cfg.seed)
     seed = cfg.seed + (7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0)
     runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
