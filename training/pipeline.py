@@ -142,7 +142,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     total = sum(timings.values())
-    print("\n".join(f"{k:>8s}: {v:7.1f} s" for k, v in timings.items()) + f"\n   total: {total:7.1f} s")
+    for k, v in timings.items():
+        print(f"{k:>8s}: {v:7.1f} s")
+    print(f"   total: {total:7.1f} s")
     print(f"policy: {out / 'policy'} (python -m hb_drake.diagrams.rally --policy {out / 'policy'})")
     return 0
 

@@ -389,7 +389,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main_planner_stages(args) -> int:
     """Stages 2 and 3 and the baselines (``training.tasks.stage2_train``), on one process."""
-    from training.tasks.stage2_train import run_stage2, run_stage3
+    from training.tasks.stage2_train import run_stage2
+    from training.tasks.stage3_train import run_stage3
 
     device = args.device
     if int(os.getenv("WORLD_SIZE", "1")) > 1:

@@ -98,6 +98,7 @@ def test_mocap_view_frame_times_noise_and_dropouts():
     np.testing.assert_allclose(np.diff(h[-3:]), [9e-3, 9e-3], atol=1e-12)  # 18 - 9 ms per frame
 
 
+@pytest.mark.slow
 def test_frozen_low_level_is_bit_identical_after_training(low_level_path, tmp_path):
     from training.tasks.stage2_runner import build_stage2_runner
     from training.train import Stage1Runner  # noqa: F401  (the runner class used below)
@@ -128,6 +129,7 @@ def test_frozen_low_level_is_bit_identical_after_training(low_level_path, tmp_pa
     assert saved["infos"]["layout"]["low_level_sha256"] == before_file
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["planner", "no-staging", "direct-ppo"])
 def test_exports_in_the_drake_runtime(method, low_level_path, tmp_path):
     from hb_drake.config import load_config

@@ -71,7 +71,8 @@ class Stage2Task:
         self.num_actions = LATENT_DIM if action_mode == "latent" else len(JOINT_NAMES)
         self.policy_rate_hz = 1.0 / worlds.policy_dt_s
         self.physics_rate_hz = 1.0 / worlds.dt_s
-        scale = action_scale if action_scale is not None else getattr(low_level, "action_scale", None)
+        scale = (action_scale if action_scale is not None
+                 else getattr(low_level, "action_scale", None))  # fmt: skip
         offset = (action_offset if action_offset is not None
                   else getattr(low_level, "action_offset", None))  # fmt: skip
         if scale is None or offset is None:
@@ -156,8 +157,8 @@ class Stage2Task:
         terms = robot_state_groups(worlds, self.home_q)
         s = np.concatenate([terms[g] for g in PLANNER_STATE_GROUPS], axis=1)
         noisy = s + worlds.noise((s.shape[1],), self._noise_std)
-        return {"planner": self.planner_obs(), "policy": noisy, "last_action": self.joint_action.copy(),
-                "critic": privileged_features(worlds), "style": s,
+        return {"planner": self.planner_obs(), "policy": noisy,
+                "last_action": self.joint_action.copy(), "critic": privileged_features(worlds), "style": s,
                 "amp": amp_features(worlds)}  # fmt: skip
 
     def _update_mocap(self, w) -> None:

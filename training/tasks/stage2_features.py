@@ -13,7 +13,6 @@ from training.rewards.rotations import (
 )  # fmt: skip
 
 AMP_FEATURE_DIM = 29 + 29 + 1 + 3 + 3 + 3
-PRIVILEGED_DIM = 3 + 3 + 1 + 1 + 1 + 3 + 3 + 3 + 3 + 1 + 1 + 3 + 2
 
 
 def amp_state(joint_pos_rad, joint_vel_radps, pelvis_p_C_m, pelvis_quat_wxyz, racket_p_C_m,

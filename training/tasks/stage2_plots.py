@@ -35,7 +35,8 @@ def plot_stage2_csv(csv_path: str | Path, png_path: str | Path, title: str = "")
         for k in (k for k in keys if k.startswith(prefix)):
             ax.plot(it, _col(rows, k), label=k[len(prefix):])
         ax.set_title(f"{name} (weighted, mean per step)")
-        ax.legend(fontsize=7)
+        if ax.get_lines():
+            ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     ax = axes.flat[5]
     for k, label in (("mean_episode_reward", "mean episode reward / 10"),
@@ -45,7 +46,8 @@ def plot_stage2_csv(csv_path: str | Path, png_path: str | Path, title: str = "")
     for k in (k for k in keys if k.startswith("Style/")):
         ax.plot(it, _col(rows, k), label=k[len("Style/"):])
     ax.set_title("summary")
-    ax.legend(fontsize=7)
+    if ax.get_lines():
+        ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("PPO iteration")
