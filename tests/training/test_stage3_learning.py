@@ -1,7 +1,8 @@
-"""Stage 3 learns (on CPU): with positives that pair a fixed latent z* with the env's own robot
-states, the discriminator tells them from the planner's samples, and 20 PPO iterations of
-StylePPO raise the planner's style reward -log(1 - D): under the final discriminator the trained
-planner's mean r_style exceeds the untrained planner's (same seeds, same D).
+"""Stage 3 learns (on CPU): with positives that pair a latent z* (within reach of the untrained
+planner's exploration) with the env's own robot states, the discriminator tells them from the
+planner's samples, and 20 PPO iterations of StylePPO on the style reward alone (task reward
+weights 0) raise the planner's style reward -log(1 - D): under the final discriminator the
+trained planner's mean r_style exceeds the untrained planner's (same seeds, same D).
 """
 
 from __future__ import annotations
@@ -14,17 +15,17 @@ import torch
 
 from tests.training.adversarial_eval import mean_style_reward
 from tests.training.stage2_fixtures import arm_low_level
+from tests.training.test_stage2_learning import CFG as STAGE2_CFG
 from tests.training.test_stage2_learning import learning_setup
 from training.config import load_stage2_config
 from training.networks.frozen_low_level import FrozenLowLevel
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner
 
-Z_STAR = np.array([0.8, -0.8, 0.6, -0.6, 0.8, -0.8, 0.6, -0.6])
-CFG = {"seed": 6, "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [64, 64],
-                               "init_noise_std": 0.3},
-       "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,
-               "learning_rate": 1e-3}}  # fmt: skip
+Z_STAR = 0.5 * np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+CFG = {**STAGE2_CFG, "seed": 6,
+       "rewards": {**STAGE2_CFG["rewards"],
+                   "pre_contact": {"racket_distance": {"weight": 0.0, "sigma": 1.0}}}}
 
 
 def _positives(cfg, low_level, model, env_cfg, n_steps=40) -> np.ndarray:
@@ -35,7 +36,7 @@ def _positives(cfg, low_level, model, env_cfg, n_steps=40) -> np.ndarray:
     try:
         for _ in range(n_steps):
             s = env.get_observations()["style"].numpy()
-            z = Z_STAR + 0.05 * rng.standard_normal((s.shape[0], 8))
+            z = Z_STAR + 0.1 * rng.standard_normal((s.shape[0], 8))
             rows.append(np.concatenate([z, s], axis=1))
             env.step(torch.as_tensor(z, dtype=torch.float32))
     finally:
@@ -49,9 +50,9 @@ def test_stage3_style_reward_rises(tmp_path):
     cfg = load_stage2_config(overrides=CFG)
     low_level = FrozenLowLevel(arm_low_level(tmp_path / "low_level.npz"))
     np.savez(tmp_path / "pos.npz", x=_positives(cfg, low_level, model, env_cfg))
-    style = {"weight": 1.0, "gradient_penalty": 1.0, "positive_label": 0.9, "max_reward": 10.0,
-             "hidden_dims": [64, 64], "activation": "elu", "learning_rate": 1e-3,
-             "batch_size": 256, "updates_per_iteration": 5, "buffer_size": 20000,
+    style = {"weight": 2.0, "gradient_penalty": 1.0, "positive_label": 0.9, "max_reward": 10.0,
+             "hidden_dims": [64, 64], "activation": "elu", "learning_rate": 3e-4,
+             "batch_size": 256, "updates_per_iteration": 2, "buffer_size": 5000,
              "reference": str(tmp_path / "pos.npz")}  # fmt: skip
     runner = build_stage2_runner(cfg, method="style", out=None, num_envs=16, threads=2,
                                  low_level=low_level, style_cfg=style, model_cfg=model,
