@@ -7,6 +7,10 @@ joint targets = home + scale * raw) and ``skill_encoder.npz`` (kind "skill_encod
 actor's full observation, output z = tanh(...)). The Drake ``LowLevelPolicy`` loads the first;
 the planner of Stage 2 replaces the second (it outputs z from the shuttle observation).
 
+Runs of the Stage 2 task (planner, Stage 3, baselines, no-staging) are exported by
+``training.tasks.stage2_export.export_stage2_run`` (planner.npz + low_level.npz, or a
+joint-space baseline's joint_policy.npz); this command picks the right one from the checkpoint.
+
 Only the training checkpoint is read (rsl-rl's ``actor_state_dict`` plus the layout our
 ``training.train`` stores in its ``infos``): no environment is built.
 """
