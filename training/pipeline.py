@@ -68,7 +68,7 @@ def run_pipeline(preset: str, out: Path, device: str | None = None, progress: bo
     cfg_dir = out / "configs"
     cfg_dir.mkdir(exist_ok=True)
     for k in ("stage1", "stage2", "stage3"):  # the one user-file format: training: {stageN: ...}
-        user = {"training": {k: p.get(k) or {}}}
+        user = {"training": {k: p.get(k) or {}, "env": p.get("env") or {}}}
         (cfg_dir / f"{k}.yaml").write_text(yaml.safe_dump(user, sort_keys=False))
     coll = load_stage3_config(None, {"collect": p.get("collect") or {}}).collect
     timings: dict[str, float] = {}

@@ -3,6 +3,10 @@
 cpu-smoke:
   # Every stage's plumbing on a 2-core CPU in minutes: small networks, few worlds, short runs.
   device: cpu
+  # The first serve soon after reset: a few-iteration Stage 1 low level falls within ~1 s, so
+  # with the default 1.5-2.0 s delay no serve would reach the robot and the contact rewards'
+  # path would go unexercised.
+  env: {first_serve_delay_range_s: [0.1, 0.3]}
   stage1:
     task: {clips: [forehand_clear]}
     networks: {policy_hidden_dims: [128, 128], critic_hidden_dims: [128, 128],
