@@ -23,7 +23,10 @@ from training.config import load_stage2_config
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner, stage1_action_map
 
+# A fixed PPO step: with the adaptive schedule the style reward's early swings cut the learning
+# rate ~40x within 5 iterations (measured) and the policy stalls.
 CFG = {**STAGE2_CFG, "seed": 8,
+       "ppo": {**STAGE2_CFG["ppo"], "schedule": "fixed", "learning_rate": 1e-3},
        "rewards": {**STAGE2_CFG["rewards"],
                    "pre_contact": {"racket_distance": {"weight": 0.0, "sigma": 1.0}}},
        "networks": {"planner_hidden_dims": [128, 128], "critic_hidden_dims": [128, 128],

@@ -1,6 +1,6 @@
 """Stage 3 learns (on CPU): positives pair latents whose first two components sit at
 (+0.5, -0.5) (the other six spread like the untrained planner's exploration) with the env's own
-robot states; 30 PPO iterations of StylePPO on the style reward alone (task reward weights 0)
+robot states; 40 PPO iterations of StylePPO on the style reward alone (task reward weights 0)
 raise the planner's style reward -log(1 - D): under the final discriminator the trained
 planner's mean r_style exceeds the untrained planner's (same seeds, same D).
 """
@@ -24,7 +24,10 @@ from training.tasks.stage2_runner import build_stage2_runner
 
 Z_STAR = np.array([0.5, -0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 Z_SPREAD = np.array([0.1, 0.1, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3])
+# A fixed PPO step: with the adaptive schedule the style reward's early swings cut the learning
+# rate ~40x within 5 iterations (measured on the AMP test) and the policy stalls.
 CFG = {**STAGE2_CFG, "seed": 6,
+       "ppo": {**STAGE2_CFG["ppo"], "schedule": "fixed", "learning_rate": 1e-3},
        "rewards": {**STAGE2_CFG["rewards"],
                    "pre_contact": {"racket_distance": {"weight": 0.0, "sigma": 1.0}}}}
 
@@ -52,8 +55,8 @@ def test_stage3_style_reward_rises(tmp_path):
     low_level = FrozenLowLevel(arm_low_level(tmp_path / "low_level.npz"))
     np.savez(tmp_path / "pos.npz", x=_positives(cfg, low_level, model, env_cfg))
     style = {"weight": 2.0, "gradient_penalty": 1.0, "positive_label": 0.9, "max_reward": 10.0,
-             "hidden_dims": [64, 64], "activation": "elu", "learning_rate": 1e-3,
-             "batch_size": 256, "updates_per_iteration": 5, "buffer_size": 5000,
+             "hidden_dims": [64, 64], "activation": "elu", "learning_rate": 3e-4,
+             "batch_size": 256, "updates_per_iteration": 2, "buffer_size": 5000,
              "reference": str(tmp_path / "pos.npz")}  # fmt: skip
     runner = build_stage2_runner(cfg, method="style", out=None, num_envs=16, threads=2,
                                  low_level=low_level, style_cfg=style, model_cfg=model,
@@ -61,7 +64,7 @@ def test_stage3_style_reward_rises(tmp_path):
     stats = []
     runner.iteration_callbacks.append(lambda r, it, loss, st: stats.append(dict(st)))
     untrained = copy.deepcopy(runner.alg.get_policy())
-    runner.learn_to(30, progress=False)
+    runner.learn_to(40, progress=False)
     runner.env.close()
     alg = runner.alg
 
@@ -74,6 +77,7 @@ def test_stage3_style_reward_rises(tmp_path):
             env.close()
 
     before, after = evaluate(untrained), evaluate(alg.get_policy())
+
     acc_pos = max(s.get("Style/accuracy_positive", 0.0) for s in stats)
     acc_neg = max(s.get("Style/accuracy_planner", 0.0) for s in stats)
     print(f"\nstage 3: r_style under the final D {before:.3f} (untrained) -> {after:.3f}; "
