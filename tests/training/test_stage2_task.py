@@ -159,3 +159,34 @@ def test_exports_in_the_drake_runtime(method, low_level_path, tmp_path):
     assert set(paths) == {"planner", "low_level"}
     _, handles = build_rally_diagram(load_config(), str(tmp_path / "policy"))
     assert "no planner" not in handles.policy_name
+
+
+def test_frozen_low_level_matches_the_checkpoint(tmp_path):
+    """The torch inference equals the runtime checkpoint's NumPy act to float32 round-off."""
+    from hb_drake.models import JOINT_NAMES
+    from hb_drake.policies.checkpoint import build_torch_mlp, save_policy_checkpoint
+    from hb_drake.policies.observation_terms import obs_names
+    from training.tasks.stage1 import CONTEXT_GROUPS
+
+    names = [f"z/{i}" for i in range(8)] + obs_names(CONTEXT_GROUPS)
+    arch = {"input_dim": len(names), "output_dim": 29, "hidden_dims": [32, 16],
+            "activation": "elu", "output_activation": "identity"}  # fmt: skip
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    path = save_policy_checkpoint(
+        tmp_path / "low_level.npz", kind="low_level", network=build_torch_mlp(arch), arch=arch,
+        obs_names=names, obs_mean=rng.standard_normal(len(names)),
+        obs_std=rng.uniform(0.5, 2.0, len(names)), action_scale=0.3, action_offset=0.1,
+        joint_names=JOINT_NAMES, policy_rate_hz=50.0, physics_rate_hz=1000.0,
+        latent_dim=8)  # fmt: skip
+    ll = FrozenLowLevel(path)
+    groups = {"base_lin_vel_B": 3, "base_ang_vel_B": 3, "projected_gravity_B": 3,
+              "joint_pos_rel": 29, "joint_vel": 29, "last_action": 29}  # fmt: skip
+    terms = {g: rng.standard_normal((5, d)) for g, d in groups.items()}
+    z = rng.uniform(-1, 1, (5, 8))
+    raw, targets = ll.act(z, terms)
+    x = np.concatenate([z] + [terms[g] for g in CONTEXT_GROUPS], axis=1)
+    raw_np, targets_np = ll.checkpoint.act(x)
+    np.testing.assert_allclose(raw, raw_np, atol=1e-4)
+    np.testing.assert_allclose(targets, targets_np, atol=1e-4)
+    assert not any(p.requires_grad for p in ll.net.parameters())

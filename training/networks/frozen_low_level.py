@@ -2,8 +2,12 @@
 
 Loaded from what Stage 1 leaves behind: a run directory or ``model_*.pt`` (exported on the spot
 with ``training.export``, the same export the Drake runtime loads) or an export directory
-holding ``low_level.npz``. Inference is the checkpoint's NumPy network (batched), so the weights
-cannot be touched by any optimizer: Stages 2 and 3 train only the planner. The exact file the
+holding ``low_level.npz``. Inference is the checkpoint's network as a torch module with
+``requires_grad`` off, run under ``no_grad`` and never handed to an optimizer: Stages 2 and 3
+train only the planner. Torch rather than the checkpoint's own NumPy ``act``: batched over
+worlds, NumPy's BLAS took 180-190 ms per policy step for 32 worlds on the shared 2-core machine
+against 8 ms for torch on one thread (measured in one run); the outputs agree to float32
+round-off (tested). The exact file the
 weights came from is recorded (``source``) and its SHA-256 (``sha256``), so a run states which
 low-level it was trained over.
 """
@@ -14,6 +18,7 @@ import hashlib
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from hb_drake.policies.checkpoint import PolicyCheckpoint, load_policy_checkpoint
 from training.tasks.stage2_terms import BatchedAssembler
@@ -70,6 +75,11 @@ class FrozenLowLevel:
         self.assembler = BatchedAssembler(ck.obs_names, self.latent_dim)
         self.action_scale = np.asarray(ck.action_scale)
         self.action_offset = np.asarray(ck.action_offset)
+        self.net = ck.torch_module().eval()
+        for p in self.net.parameters():
+            p.requires_grad_(False)
+        self._mean = torch.as_tensor(ck.obs_mean, dtype=torch.float32)
+        self._inv_std = torch.as_tensor(1.0 / ck.obs_std, dtype=torch.float32)
 
     @property
     def groups(self) -> list[str]:
@@ -78,13 +88,19 @@ class FrozenLowLevel:
     def act(self, z: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """(raw action, joint targets) for latents ``z`` and the other groups in ``terms``."""
         obs = self.assembler.assemble({**terms, "z": np.clip(z, -1.0, 1.0)})
-        raw, targets = self.checkpoint.act(obs)
-        return raw, targets
+        with torch.no_grad():
+            x = (torch.as_tensor(obs, dtype=torch.float32) - self._mean) * self._inv_std
+            raw = self.net(x).double().numpy()
+        return raw, self.checkpoint.command(raw)
 
     def parameter_digest(self) -> str:
-        """SHA-256 of the in-memory weights (to show they never change)."""
+        """SHA-256 of the in-memory weights, the checkpoint's and the torch module's (to show
+        they never change)."""
         h = hashlib.sha256()
         for k in sorted(self.checkpoint.params):
             h.update(k.encode())
             h.update(np.ascontiguousarray(self.checkpoint.params[k]).tobytes())
+        for k, v in sorted(self.net.state_dict().items()):
+            h.update(k.encode())
+            h.update(v.detach().contiguous().numpy().tobytes())
         return h.hexdigest()
