@@ -6,7 +6,7 @@ Figures (CPU, 32 worlds, 2 rollout threads): policy steps x worlds per second of
 ``TaskVecEnv`` (planner actions z = 0 through a Stage 1-sized frozen low level), of the Stage 1
 ``TaskVecEnv`` (zero actions), and of ``mujoco.rollout`` alone stepping the env's model for the
 same 20 physics steps per policy step; the planner MLP (stage2.yaml sizes, torch, one thread)
-and the frozen low-level MLP (stage1.yaml sizes, NumPy, batched) per policy step of 32 worlds.
+and the frozen low-level MLP (stage1.yaml sizes, torch, one thread) per policy step of 32 worlds.
 A random-weight low level of Stage 1's architecture stands in for a trained one (the cost does
 not depend on the weights).
 """
@@ -78,7 +78,7 @@ def stage2_training() -> list[Figure]:
     model, decimation = worlds.model, worlds.decimation
     state = worlds.backend.states()
     stage2 = _env_rate(env2, STEPS, torch.zeros(NUM_WORLDS, 8))
-    # inference: the frozen low level (NumPy) and the planner (torch) on the same worlds
+    # inference: the frozen low level and the planner (both torch) on the same worlds
     from training.tasks.stage2_terms import robot_state_groups
 
     terms = robot_state_groups(worlds, env2.task.home_q)
@@ -120,7 +120,8 @@ def stage2_training() -> list[Figure]:
         Figure("raw mujoco.rollout, 20 physics steps per policy step", raw, "steps/s"),
         Figure("Stage 2 / Stage 1 env rate", stage2 / stage1, "x"),
         Figure("Stage 2 env / raw rollout", stage2 / raw, "x"),
-        Figure(f"frozen low level (NumPy, {NUM_WORLDS} worlds) per policy step", low_s * 1e3,
+        Figure(f"frozen low level (torch, 1 thread, {NUM_WORLDS} worlds) per policy step",
+               low_s * 1e3,
                "ms", "stage1.yaml policy_hidden_dims"),
         Figure(f"planner (torch, 1 thread, {NUM_WORLDS} worlds) per policy step",
                planner_s * 1e3, "ms", "stage2.yaml planner_hidden_dims"),
