@@ -19,7 +19,7 @@ import torch
 from tests.training.toy_envs import ToyMotionEnv
 from training.config import load_stage2_config
 from training.tasks.stage2_runner import rsl_rl_cfg
-from training.train import Stage1Runner
+from training.runner import Stage1Runner
 
 A_STAR = torch.tensor([0.6, -0.4, 0.5, 0.3])
 CFG = {"networks": {"planner_hidden_dims": [32, 32], "critic_hidden_dims": [32, 32],

@@ -101,7 +101,6 @@ def test_mocap_view_frame_times_noise_and_dropouts():
 @pytest.mark.slow
 def test_frozen_low_level_is_bit_identical_after_training(low_level_path, tmp_path):
     from training.tasks.stage2_runner import build_stage2_runner
-    from training.train import Stage1Runner  # noqa: F401  (the runner class used below)
 
     before_file = file_sha256(low_level_path)
     ll = FrozenLowLevel(low_level_path)

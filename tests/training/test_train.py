@@ -54,10 +54,10 @@ def _csv_iterations(out: Path) -> list[int]:
         return [int(r["iteration"]) for r in csv.DictReader(f)]
 
 
-@pytest.mark.parametrize("stage", [2, 3])
-def test_unbuilt_stages_refused(stage, capsys):
-    assert main(["--stage", str(stage)]) == 2
-    assert "not built yet" in capsys.readouterr().err
+@pytest.mark.parametrize("stage, message", [(2, "no low-level policy given"), (3, "--init")])
+def test_stages_2_3_refused_without_their_inputs(stage, message, tmp_path, capsys):
+    assert main(["--stage", str(stage), "--out", str(tmp_path / "r")]) == 2
+    assert message in capsys.readouterr().err
 
 
 def test_bad_config_and_existing_run_refused(tmp_path, tiny, capsys):

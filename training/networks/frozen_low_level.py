@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from hb_drake.policies.checkpoint import PolicyCheckpoint, load_policy_checkpoint
+from training.export_common import file_sha256
 from training.tasks.stage2_terms import BatchedAssembler
 
 LOW_LEVEL_FILE = "low_level.npz"
@@ -46,14 +47,6 @@ def resolve_low_level(source: str | Path, export_dir: str | Path | None = None) 
         return export_stage1(p, out)["low_level"]
     raise FileNotFoundError(f"{source}: not a low_level.npz, an export directory, a Stage 1 run "
                             f"directory or a model_*.pt")  # fmt: skip
-
-
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 class FrozenLowLevel:

@@ -20,8 +20,7 @@ import numpy as np
 import torch
 
 from hb_drake.policies.checkpoint import save_policy_checkpoint
-from training.export import EPS_KEY, _mlp_arch, _sub_state, latest_model
-from training.networks.frozen_low_level import file_sha256
+from training.export_common import EPS_KEY, _mlp_arch, _sub_state, file_sha256, latest_model
 
 
 def _normalizer(state: dict, lay: dict, prefix: str, dim: int) -> tuple[np.ndarray, np.ndarray]:

@@ -115,7 +115,7 @@ def build_stage2_runner(cfg: Stage2Config, *, method: str = "planner", out: Path
                         threads: int = 0, seed: int | None = None, low_level=None,
                         style_cfg: dict | None = None, clips=None, extra_config=None,
                         model_cfg=None, env_cfg=None, config_path=None):  # fmt: skip
-    """Env + rsl-rl runner (``training.train.Stage1Runner``: atomic checkpoints, CSV, plots).
+    """Env + rsl-rl runner (``training.runner.Stage1Runner``: atomic checkpoints, CSV, plots).
 
     Args:
         low_level: a ``FrozenLowLevel`` (planner and style; optional for direct-ppo/amp, whose
@@ -126,7 +126,7 @@ def build_stage2_runner(cfg: Stage2Config, *, method: str = "planner", out: Path
             file whose top level / ``training.env`` section configure them (defaults when None).
     """
     from training.tasks.stage2_env import make_stage2_env
-    from training.train import Stage1Runner
+    from training.runner import Stage1Runner
 
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; known: {METHODS}")
