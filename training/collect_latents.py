@@ -37,8 +37,11 @@ def pair_names() -> list[str]:
     return [f"z/{i}" for i in range(LATENT_DIM)] + obs_names(PLANNER_STATE_GROUPS)
 
 
-def load_stage1_policy(run: Path, num_envs: int, seed: int, threads: int = 0):
-    """(runner, cfg) of a Stage 1 run's newest checkpoint on a fresh Stage 1 env."""
+def load_stage1_policy(run: Path, num_envs: int, seed: int, threads: int = 0,
+                       device: str = "cpu"):  # fmt: skip
+    """(runner, cfg) of a Stage 1 run's newest checkpoint on a fresh Stage 1 env (``device``
+    cuda: the warp physics backend, as training.train picks it)."""
+    from training.env.backend import backend_for_device
     from training.config import load_stage1_config
     from training.export import latest_model
     from training.train import build_runner
@@ -47,9 +50,10 @@ def load_stage1_policy(run: Path, num_envs: int, seed: int, threads: int = 0):
     run_dir = run if run.is_dir() else run.parent
     data = yaml.safe_load((run_dir / "config.yaml").read_text())
     cfg = load_stage1_config(None, data)
-    runner = build_runner(cfg, out=None, num_envs=num_envs, device="cpu", threads=threads,
+    runner = build_runner(cfg, out=None, num_envs=num_envs, device=device,
+                          backend=backend_for_device(device), threads=threads,
                           seed=seed)  # fmt: skip
-    runner.load(str(model), map_location="cpu")
+    runner.load(str(model), map_location=device)
     return runner, cfg
 
 
@@ -62,7 +66,7 @@ def collect_chunk(runner, pairs: int, stochastic: bool) -> np.ndarray:
     obs = env.get_observations()
     with torch.no_grad():
         while have < pairs:
-            z = actor.skill_latent(obs).cpu().numpy()
+            z = actor.skill_latent(obs).cpu().numpy()  # (the worlds' arrays are NumPy)
             terms = robot_state_groups(env.worlds, home)
             s = np.concatenate([terms[g] for g in PLANNER_STATE_GROUPS], axis=1)
             rows.append(np.concatenate([z, s], axis=1).astype(np.float32))
@@ -73,7 +77,7 @@ def collect_chunk(runner, pairs: int, stochastic: bool) -> np.ndarray:
 
 def collect(run: str | Path, out: str | Path, *, pairs: int, chunk_pairs: int, num_envs: int,
             seed: int = 0, stochastic: bool = False, progress: bool = True,
-            threads: int = 0) -> Path:  # fmt: skip
+            threads: int = 0, device: str = "cpu") -> Path:  # fmt: skip
     """Collect ``pairs`` pairs into ``out`` (chunked, resumable); returns ``out``."""
     run, out = Path(run), Path(out)
     if pairs < 1 or chunk_pairs < 1:
@@ -97,7 +101,7 @@ def collect(run: str | Path, out: str | Path, *, pairs: int, chunk_pairs: int, n
                             bar.update(size)
                         continue
             if runner is None:
-                runner, _ = load_stage1_policy(run, num_envs, seed + k, threads)
+                runner, _ = load_stage1_policy(run, num_envs, seed + k, threads, device)
             x = collect_chunk(runner, size, stochastic)
             with atomic_write(path) as f:
                 np.savez(f, x=x)
@@ -128,11 +132,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--sample", action="store_true", help="PPO's Gaussian instead of the mean")
+    p.add_argument("--device", default="cpu", help="torch device: cpu | cuda (warp physics)")
     args = p.parse_args(argv)
     try:
         out = collect(args.run, args.out, pairs=args.pairs, chunk_pairs=args.chunk_pairs,
                       num_envs=args.num_envs, seed=args.seed,
-                      stochastic=args.sample or c.policy == "sample", threads=args.threads)
+                      stochastic=args.sample or c.policy == "sample", threads=args.threads,
+                      device=args.device)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -93,7 +93,7 @@ def run_pipeline(preset: str, out: Path, device: str | None = None, progress: bo
         "collect": (False, lambda: collect(out / "stage1", out / "latents.npz", pairs=coll.pairs,
                                            chunk_pairs=coll.chunk_pairs, num_envs=coll.num_envs,
                                            seed=0, stochastic=coll.policy == "sample",
-                                           progress=progress)),
+                                           progress=progress, device=device)),
         "stage3": (True, lambda: train_step(3, out / "stage3",
                                             ["--init", str(out / "stage2"),
                                              "--positives", str(out / "latents.npz")])),

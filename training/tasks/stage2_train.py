@@ -12,6 +12,7 @@ A run directory is resumable (``--resume``) like Stage 1's.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -91,7 +92,9 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
     if method == "amp":
         s3 = load_stage3_config(args.config)
         style = style_cfg_from(s3.amp, seed=cfg.seed)
-    seed = cfg.seed + (7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0)
+    # Each torchrun rank its own worlds (as Stage 1); a resumed run draws fresh episodes.
+    seed = cfg.seed + 1000 * int(os.getenv("RANK", "0"))
+    seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0
     runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
                                  seed=seed, low_level=low_level, style_cfg=style,

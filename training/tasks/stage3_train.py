@@ -9,6 +9,7 @@ frozen low level (checked by SHA-256); ``--resume`` continues a Stage 3 run.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -73,7 +74,9 @@ def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path])
         print(f"error: {lay['low_level']} changed since {init_model} (SHA-256)", file=sys.stderr)
         return 2
     style = style_cfg_from(cfg3.style, args.positives, seed=cfg3.seed)
-    seed = cfg.seed + (7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0)
+    # Each torchrun rank its own worlds (as Stage 1); a resumed run draws fresh episodes.
+    seed = cfg.seed + 1000 * int(os.getenv("RANK", "0"))
+    seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0
     runner = build_stage2_runner(cfg, method="style", out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
                                  seed=seed, low_level=low_level, style_cfg=style,
