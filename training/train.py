@@ -1,7 +1,16 @@
-"""Train Stage 1 (skill encoder + low-level policy) with rsl-rl-lib's PPO.
+"""Train the policies with rsl-rl-lib's PPO: Stage 1 (skill encoder + low-level policy), Stage 2
+(planner over the frozen low level), Stage 3 (planner + latent-style reward), the baselines.
 
     python -m training.train --stage 1 [--config FILE.yaml] [--num-envs N] [--iterations K]
                              [--device cpu|cuda] [--backend cpu|warp] [--out DIR] [--resume]
+                             [--ablation no-augmentation]
+    python -m training.train --stage 2 --low-level RUN_OR_CKPT [--ablation stage2-only] ...
+    python -m training.train --stage 2 --method direct-ppo|amp ...
+    python -m training.train --stage 2 --ablation no-staging ...
+    python -m training.train --stage 3 --init STAGE2_RUN --positives PAIRS.npz ...
+
+Stages 2 and 3 and the baselines: ``training.tasks.stage2_train`` (configs ``stage2.yaml``,
+``stage3.yaml``); ``--config`` merges over the stage's own file.
 
 ``--iterations K`` is the run's total: a resumed run continues from its newest checkpoint up to
 iteration K. The run directory holds:
@@ -24,31 +33,27 @@ Multi-GPU: launch with ``torchrun --nproc_per_node=G -m training.train --stage 1
 from __future__ import annotations
 
 import argparse
-import contextlib
-import csv
 import dataclasses
-import io
 import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 import yaml
 
-from hb_drake.atomic_file import atomic_write
 from hb_drake.config import ConfigError, load_config
 from hb_drake.models import JOINT_NAMES
-from rsl_rl.runners import OnPolicyRunner
 from training.config import load_stage1_config
 from training.config.stage1_schema import Stage1Config
 from training.env.backend import backend_for_device
 from training.export import make_layout
+from training.runner import KEEP_CHECKPOINTS, Stage1Runner, checkpoints  # noqa: F401
 from training.tasks.stage1 import ACTOR_GROUPS, CRITIC_GROUPS
 
-KEEP_CHECKPOINTS = 3
-BUILT_STAGES = (1,)
+BUILT_STAGES = (1, 2, 3)
+ABLATIONS = ("no-augmentation", "stage2-only", "no-staging")
+ABLATION_STAGE = {"no-augmentation": 1, "stage2-only": 2, "no-staging": 2}
 
 
 def rsl_rl_train_cfg(cfg: Stage1Config) -> dict:
@@ -83,149 +88,6 @@ def rsl_rl_train_cfg(cfg: Stage1Config) -> dict:
             "activation": net.activation, "obs_normalization": net.obs_normalization,
         },
     }  # fmt: skip
-
-
-def checkpoints(out: Path) -> list[Path]:
-    """``model_<it>.pt`` files in ``out``, oldest first."""
-    return sorted(out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
-
-
-class Stage1Runner(OnPolicyRunner):
-    """rsl-rl's OnPolicyRunner with atomic checkpoints, a CSV log and a progress bar.
-
-    Custom because rsl-rl's ``save`` calls ``torch.save`` on the final path (a kill
-    mid-write leaves a truncated newest checkpoint, and ``--resume`` would pick it) and its
-    logger writes TensorBoard only. Everything else is rsl-rl's.
-    """
-
-    def __init__(self, env, train_cfg: dict, log_dir: str | None, device: str, *,
-                 layout: dict, config_dict: dict, total_iterations: int):  # fmt: skip
-        super().__init__(env, train_cfg, log_dir=log_dir, device=device)
-        self.layout = layout
-        self.config_dict = config_dict
-        self.total_iterations = total_iterations
-        self._bar = None
-        self._csv_path = Path(log_dir) / "rewards.csv" if log_dir else None
-        # rsl-rl would store a git diff of the tree holding its own package (here the project
-        # checkout, with everybody's uncommitted work); config.yaml records the run instead.
-        self.logger.git_status_repos = []
-        self._raw_log = self.logger.log
-        self.logger.log = self._log  # per-iteration hook (the runner's loop has no other)
-
-    # -- checkpoints ------------------------------------------------------------------------
-    def save(self, path: str, infos: dict | None = None) -> None:
-        saved = self.alg.save()
-        saved["iter"] = self.current_learning_iteration
-        saved["infos"] = {"layout": self.layout, "config": self.config_dict, **(infos or {})}
-        path = Path(path)
-        with atomic_write(path) as f:
-            torch.save(saved, f)
-        for old in checkpoints(path.parent)[:-KEEP_CHECKPOINTS]:
-            old.unlink()
-
-    @property
-    def next_iteration(self) -> int:
-        """The iteration ``learn`` runs next (rsl-rl's counter is the last *completed* one)."""
-        it = self.current_learning_iteration
-        return 0 if it is None else it + 1
-
-    def resume_from(self, path: Path) -> int:
-        """Load a checkpoint; the next iteration is the one after it. Returns that iteration."""
-        self.load(str(path), map_location=self.device)
-        self._truncate_csv(self.next_iteration)
-        return self.next_iteration
-
-    def _truncate_csv(self, next_iteration: int) -> None:
-        """Drop CSV rows of iterations a killed run logged after its newest checkpoint (they
-        are redone now), so every iteration appears once."""
-        path = self._csv_path
-        if path is None or not path.exists():
-            return
-        with open(path) as f:
-            reader = csv.DictReader(f)
-            header, rows = reader.fieldnames or [], list(reader)
-        keep = [r for r in rows if int(r["iteration"]) < next_iteration]
-        if len(keep) != len(rows):
-            with open(path, "w", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=header)
-                w.writeheader()
-                w.writerows(keep)
-
-    # -- logging ----------------------------------------------------------------------------
-    def _log(self, it: int, start_it: int, total_it: int, collect_time: float, learn_time: float,
-             loss_dict: dict, stats_dict: dict, **kw) -> None:  # fmt: skip
-        row = {"iteration": it, "collect_time_s": collect_time, "learn_time_s": learn_time}
-        # Episode extras are read before rsl-rl's log clears them.
-        for key in dict.fromkeys(k for ep in self.logger.ep_extras for k in ep):
-            vals = [float(torch.as_tensor(ep[key]).float().mean()) for ep in self.logger.ep_extras
-                    if key in ep]  # fmt: skip
-            row[key] = float(np.mean(vals))
-        row.update({f"loss/{k}": float(v) for k, v in loss_dict.items()})
-        row["action_std"] = float(stats_dict.get("Model/mean_policy_std", float("nan")))
-        buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):  # rsl-rl prints a block per iteration
-            self._raw_log(it=it, start_it=start_it, total_it=total_it, collect_time=collect_time,
-                          learn_time=learn_time, loss_dict=loss_dict, stats_dict=stats_dict,
-                          **kw)  # fmt: skip
-        if self.logger.writer is None:
-            return
-        # rsl-rl's log has moved the finished episodes' sums into its 100-episode buffers.
-        rewards = self.logger.step_buffers.get("Training/mean_reward")
-        if rewards:
-            row["mean_episode_reward"] = float(np.mean(rewards))
-        if self.logger.length_buffer:
-            row["mean_episode_length"] = float(np.mean(self.logger.length_buffer))
-        with open(Path(self.logger.log_dir) / "rsl_rl.log", "a") as f:
-            f.write(buf.getvalue())
-        self._append_csv(row)
-        if self._bar is not None:
-            self._bar.update(1)
-            self._bar.set_postfix(reward=f"{row.get('mean_episode_reward', float('nan')):.2f}",
-                                  track=f"{_track_sum(row):.2f}")  # fmt: skip
-
-    def _append_csv(self, row: dict) -> None:
-        path = self._csv_path
-        if path.exists():
-            with open(path) as f:
-                header = next(csv.reader(f), [])
-        else:
-            header = []
-        new = [k for k in row if k not in header]
-        if new and header:  # a key appeared (e.g. the first episode ended): rewrite the file
-            with open(path) as f:
-                rows = list(csv.DictReader(f))
-            header = header + new
-            with open(path, "w", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=header)
-                w.writeheader()
-                w.writerows(rows)
-        elif new:
-            header = list(row)
-            with open(path, "w", newline="") as f:
-                csv.DictWriter(f, fieldnames=header).writeheader()
-        with open(path, "a", newline="") as f:
-            csv.DictWriter(f, fieldnames=header).writerow(row)
-
-    def learn_to(self, total_iterations: int, progress: bool = True) -> None:
-        """Run until ``total_iterations`` iterations are done (from the current counter)."""
-        remaining = total_iterations - self.next_iteration
-        if remaining <= 0:
-            return
-        if progress and self.logger.log_dir and not self.logger.disable_logs:
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=total_iterations, initial=self.next_iteration,
-                             desc="stage 1 PPO", unit="it", dynamic_ncols=True)  # fmt: skip
-        try:
-            self.learn(remaining)
-        finally:
-            if self._bar is not None:
-                self._bar.close()
-                self._bar = None
-
-
-def _track_sum(row: dict) -> float:
-    return sum(v for k, v in row.items() if k.startswith("Reward/track/"))
 
 
 def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: str,
@@ -268,11 +130,22 @@ def _parse(argv):
     p = argparse.ArgumentParser(prog="python -m training.train",
                                 description="Train the badminton G1's policies with PPO.")
     p.add_argument("--stage", type=int, required=True, choices=(1, 2, 3),
-                   help="1: skill encoder + low-level policy (2, 3: not built yet)")
+                   help="1: skill encoder + low-level policy, 2: planner, 3: planner + style")
     p.add_argument("--config", default=None,
                    help="YAML merged over the defaults: its top level over hb_drake's "
-                        "default.yaml, its training.env / training.stage1 sections over "
-                        "env.yaml / stage1.yaml")
+                        "default.yaml, its training.env / training.stage<N> sections over "
+                        "env.yaml / stage<N>.yaml")
+    p.add_argument("--method", default=None, choices=("planner", "direct-ppo", "amp"),
+                   help="stage 2: the planner (default) or a baseline on the same task")
+    p.add_argument("--ablation", default=None, choices=ABLATIONS,
+                   help="no-augmentation (stage 1: reference hit targets only), stage2-only "
+                        "(stage 2, no Stage 3), no-staging (stage 2: planner + low level "
+                        "jointly from scratch)")
+    p.add_argument("--low-level", default=None,
+                   help="stage 2: Stage 1 run dir, model_*.pt or export dir (low_level.npz)")
+    p.add_argument("--init", default=None, help="stage 3: the Stage 2 run it continues")
+    p.add_argument("--positives", default=None,
+                   help="stage 3: (z, s~) pairs from python -m training.collect_latents")
     p.add_argument("--num-envs", type=int, default=None, help="parallel worlds (config default)")
     p.add_argument("--iterations", type=int, default=None,
                    help="total PPO iterations of the run (a resumed run continues up to it)")
@@ -280,7 +153,7 @@ def _parse(argv):
     p.add_argument("--backend", default=None, choices=("cpu", "warp"),
                    help="physics backend (default: cpu on --device cpu, warp on cuda)")
     p.add_argument("--threads", type=int, default=None, help="CPU rollout threads (0: all)")
-    p.add_argument("--out", default="runs/stage1", help="run directory")
+    p.add_argument("--out", default=None, help="run directory (default runs/stage<N>)")
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
     p.add_argument("--seed", type=int, default=None, help="override the config seed")
     return p.parse_args(argv)
@@ -288,11 +161,17 @@ def _parse(argv):
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
-    if args.stage not in BUILT_STAGES:
-        print(f"error: stage {args.stage} is not built yet: only Stage 1 (skill encoder + "
-              f"low-level policy) is implemented; Stage 2 (planner) and Stage 3 (style) are "
-              f"planned (issue 6)", file=sys.stderr)  # fmt: skip
+    if args.ablation and ABLATION_STAGE[args.ablation] != args.stage:
+        print(f"error: --ablation {args.ablation} is a stage {ABLATION_STAGE[args.ablation]} "
+              f"run", file=sys.stderr)  # fmt: skip
         return 2
+    if args.stage != 2 and args.method not in (None, "planner"):
+        print("error: --method picks a baseline of the stage 2 task (--stage 2)", file=sys.stderr)
+        return 2
+    if args.stage == 1 and (args.low_level or args.init or args.positives):
+        print("error: --low-level/--init/--positives are stage 2/3 options", file=sys.stderr)
+        return 2
+    args.out = args.out or f"runs/stage{args.stage}"
     overrides: dict = {"training": {}}
     if args.num_envs is not None:
         overrides["training"]["num_envs"] = args.num_envs
@@ -302,6 +181,10 @@ def main(argv: list[str] | None = None) -> int:
         overrides["training"]["env_threads"] = args.threads
     if args.seed is not None:
         overrides["seed"] = args.seed
+    if args.ablation == "no-augmentation":
+        overrides["task"] = {"target_scale": 0.0}  # the reference racket state as the target
+    if args.stage in (2, 3):
+        return _main_planner_stages(args)
     try:
         cfg = load_stage1_config(args.config, overrides)
         model_cfg = load_config(args.config)
@@ -347,6 +230,32 @@ def main(argv: list[str] | None = None) -> int:
           file=sys.stderr)  # fmt: skip
     runner.env.close()
     return 0
+
+
+def _main_planner_stages(args) -> int:
+    """Stages 2 and 3 and the baselines (``training.tasks.stage2_train``), on one process."""
+    from training.tasks.stage2_train import run_stage2
+    from training.tasks.stage3_train import run_stage3
+
+    device = args.device
+    if int(os.getenv("WORLD_SIZE", "1")) > 1:
+        if not device.startswith("cuda"):
+            print("error: multi-process training (WORLD_SIZE > 1) needs --device cuda",
+                  file=sys.stderr)  # fmt: skip
+            return 2
+        device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
+        return 2
+    backend = args.backend or backend_for_device(device)
+    out = Path(args.out)
+    existing = checkpoints(out) if out.is_dir() else []
+    if existing and not args.resume:
+        print(f"error: {out} already holds checkpoints; pass --resume to continue or choose "
+              f"another --out", file=sys.stderr)  # fmt: skip
+        return 2
+    run = run_stage2 if args.stage == 2 else run_stage3
+    return run(args, device, backend, out, existing if args.resume else [])
 
 
 if __name__ == "__main__":
