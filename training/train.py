@@ -16,9 +16,10 @@ iteration K. The run directory holds:
   - ``rewards.png``: those curves plotted at the end of the run;
   - ``config.yaml``: the resolved configuration; ``rsl_rl.log``: rsl-rl's per-iteration print.
 
-Multi-GPU: launch with ``torchrun --nproc_per_node=G -m training.train --stage 1 --device cuda``
-(rsl-rl's runner sees WORLD_SIZE > 1, uses torch.distributed/NCCL, each rank runs
-``--num-envs`` worlds on cuda:LOCAL_RANK with its own seed; only rank 0 logs and saves).
+Multi-process: ``torchrun --nproc_per_node=P -m training.train --stage 1 --device cuda`` (one GPU
+per rank, NCCL) or ``--device cpu`` (P ranks on one machine's cores, gloo); see
+:mod:`training.distributed`. Each rank runs ``--num-envs`` worlds with its own seed (seed +
+1000 rank) on cuda:LOCAL_RANK or the CPU; only rank 0 logs and saves.
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ import yaml
 from hb_drake.atomic_file import atomic_write
 from hb_drake.config import ConfigError
 from hb_drake.models import JOINT_NAMES
-from rsl_rl.runners import OnPolicyRunner
 from training.config import load_stage1_config
 from training.config.stage1_schema import Stage1Config
+from training.distributed import DistributedOnPolicyRunner, shutdown
 from training.env.backend import backend_for_device
 from training.export import make_layout
 from training.tasks.stage1 import ACTOR_GROUPS, CRITIC_GROUPS
@@ -90,7 +91,7 @@ def checkpoints(out: Path) -> list[Path]:
     return sorted(out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
 
 
-class Stage1Runner(OnPolicyRunner):
+class Stage1Runner(DistributedOnPolicyRunner):
     """rsl-rl's OnPolicyRunner with atomic checkpoints, a CSV log and a progress bar.
 
     Custom because rsl-rl's ``save`` calls ``torch.save`` on the final path (a kill
@@ -305,11 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     device = args.device
     world_size = int(os.getenv("WORLD_SIZE", "1"))
     rank = int(os.getenv("RANK", "0"))
-    if world_size > 1:
-        if not device.startswith("cuda"):
-            print("error: multi-process training (WORLD_SIZE > 1) needs --device cuda",
-                  file=sys.stderr)  # fmt: skip
-            return 2
+    if world_size > 1 and device.startswith("cuda"):
         device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"  # rsl-rl requires cuda:LOCAL_RANK
     if device.startswith("cuda") and not torch.cuda.is_available():
         print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
@@ -324,8 +321,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume and existing:
         # A resumed run draws fresh episodes (the env state is not in the checkpoint).
         seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1)
-    runner = build_runner(cfg, out=out, num_envs=cfg.training.num_envs, device=device,
-                          backend=backend, threads=cfg.training.env_threads, seed=seed)
+    # Only rank 0 writes the run directory (config, logs, checkpoints); every rank reads it.
+    runner = build_runner(cfg, out=out if rank == 0 else None, num_envs=cfg.training.num_envs,
+                          device=device, backend=backend, threads=cfg.training.env_threads,
+                          seed=seed)  # fmt: skip
     if args.resume and existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
@@ -338,6 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"done: {cfg.training.iterations} iterations in {out} ({time.time() - t0:.0f} s)",
           file=sys.stderr)  # fmt: skip
     runner.env.close()
+    shutdown()
     return 0
 
 
