@@ -230,9 +230,10 @@ def _track_sum(row: dict) -> float:
 
 
 def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: str,
-                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None
-                 ) -> Stage1Runner:  # fmt: skip
-    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints)."""
+                 backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None,
+                 physics_device: str | None = None) -> Stage1Runner:  # fmt: skip
+    """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints;
+    ``physics_device``: the warp backend's device when not ``device``)."""
     from training.tasks.stage1_env import make_stage1_env
 
     seed = cfg.seed if seed is None else seed
@@ -243,7 +244,7 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
         # took 0.25 ms with 1 thread vs 3-7 ms with 2 threads next to busy rollout threads).
         torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=num_envs, seed=seed, device=device, backend=backend,
-                          threads=threads, clips=clips)  # fmt: skip
+                          threads=threads, clips=clips, physics_device=physics_device)  # fmt: skip
     task = env.task
     names = task.observation_names()
     layout = make_layout(actor_obs_names=names["skill"] + names["policy"],

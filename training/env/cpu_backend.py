@@ -87,6 +87,20 @@ class RolloutBackend:
             for row, i in enumerate(ids):
                 getattr(self.models[i], name)[...] = values[row]
 
+    def forward_sensors(self, ids: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
+        """Sensor values (len(ids), nsensordata) of the current states of worlds ``ids`` with
+        ``ctrl`` (len(ids), nu) applied, each with its own model (``mj_forward``; no state
+        changes)."""
+        d = self._datas[0]
+        out = np.empty((len(ids), self.model.nsensordata))
+        for row, i in enumerate(ids):
+            m = self.models[i]
+            mujoco.mj_setState(m, d, self._state[i], FULL_PHYSICS)
+            d.ctrl[:] = ctrl[row]
+            mujoco.mj_forward(m, d)
+            out[row] = d.sensordata
+        return out
+
     def world_model(self, i: int) -> mujoco.MjModel:
         return self.models[i]
 

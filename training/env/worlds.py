@@ -48,11 +48,11 @@ class BatchedWorlds:
             config when None.
         num_worlds: N.
         seed: root seed of the per-world generators.
-        backend: "cpu" (mujoco.rollout) or "warp" (mujoco_warp, GPU).
+        backend: "cpu" (mujoco.rollout) or "warp" (mujoco_warp on a GPU or Warp's CPU device).
         threads: CPU rollout threads.
         env_cfg: an ``EnvConfig`` (``env.yaml`` when None).
-        device: the GPU of the warp backend ("cuda:N"; default cuda:LOCAL_RANK under torchrun,
-            else warp's default device); ignored by the CPU backend.
+        device: the Warp device of the warp backend ("cpu" or "cuda:N"; default cuda:LOCAL_RANK
+            under torchrun, else Warp's default device); ignored by the CPU backend.
 
     State accessors (arrays over worlds, court frame, SI units) after :meth:`reset`/:meth:`step`:
     ``qpos`` (N, 36), ``qvel`` (N, 35), ``joint_pos_rad``/``joint_vel_radps`` (N, 29),
@@ -88,7 +88,7 @@ class BatchedWorlds:
         self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(n)]
         dr = self.env_cfg.randomization
         self.backend = make_backend(backend, self.model, n, threads, per_world_models=dr.enabled,
-                                    device=device)
+                                    device=device)  # fmt: skip
         court = self.cfg.court
         self.shuttle = ShuttleBatch(n, string_bed_params(self.cfg),
                                     NetGeometry(court.net_bottom_m, court.net_height_m,
@@ -170,15 +170,12 @@ class BatchedWorlds:
         if params:
             self.backend.set_model_params(ids, {k: np.stack(v) for k, v in params.items()})
         self.backend.set_states(ids, states)
-        # Kinematics of the new states (sensor values) with each world's (randomized) model.
-        for row, i in enumerate(ids):
-            m = self.backend.world_model(i)
-            mujoco.mj_setState(m, d, states[row], FULL_PHYSICS)
-            d.ctrl[:] = states[row, 1 + NUM_BASE_QPOS:1 + self.model.nq]
-            mujoco.mj_forward(m, d)
-            self._sensors[i] = d.sensordata
-            self.torque_Nm[i] = d.actuator_force
-        self.joint_targets_rad[ids] = states[:, 1 + NUM_BASE_QPOS:1 + self.model.nq]
+        # Kinematics of the new states (sensor values) with each world's (randomized) model,
+        # the targets at the joint angles.
+        targets = states[:, 1 + NUM_BASE_QPOS:1 + self.model.nq]
+        self._sensors[ids] = self.backend.forward_sensors(ids, targets)
+        self.torque_Nm[ids] = self._sensors[ids][:, self.layout.actuator_force]
+        self.joint_targets_rad[ids] = targets
         self.physics_steps[ids] = 0
         self.shuttle.park(ids)
         self.serve_count[ids] = 0
