@@ -8,15 +8,14 @@ substeps per call, with zero control as the issue specifies, and a second raw ro
 home-posture targets the env runs with (zero control lets the robot collapse, which changes the
 contact load). The variants are timed call by call in one interleaved loop, so load from other
 processes on the shared machine falls on all of them alike; rates and ratios are medians over the rounds (a load burst spoils a round, not the figure).
-The mujoco_warp (GPU) backend is not measured here: no GPU and no mujoco_warp on this machine.
-On a machine with both, ``HB_ENV_BACKEND=warp [HB_ENV_WORLDS=4096] python -m benchmarks.run
-env_throughput`` adds the GPU figure (issue goal: >= 500K physics steps/s on one H100); that
-path has never been run.
+``--backend warp`` (``python -m benchmarks.run env_throughput --backend warp``) measures the
+mujoco_warp backend on Warp's CPU device instead: kernel compile cost (first use and cached) and
+physics steps/s against mujoco.rollout (benchmarks/env_throughput_warp.py). GPU sizes are
+measured by benchmarks/gpu_check.sh.
 """
 
 from __future__ import annotations
 
-import os
 import time
 
 import mujoco
@@ -57,7 +56,7 @@ class _RawRollout:
         self.pool.close()
 
 
-def _worlds(n_worlds: int, threads: int, serves: bool) -> BatchedWorlds:
+def _worlds(n_worlds: int, threads: int, serves: bool, backend: str = "cpu") -> BatchedWorlds:
     """Worlds with every shuttle in flight from the start (serves=False: launched by hand, no
     serve sampling) or with the serve schedule in steady state (first serves staggered over one
     serve interval, so serve sampling runs at its average rate)."""
@@ -65,7 +64,8 @@ def _worlds(n_worlds: int, threads: int, serves: bool) -> BatchedWorlds:
     lo, hi = cfg.serve.interval_range_s
     overrides = ({"first_serve_delay_range_s": [0.0, 0.5 * (lo + hi)]} if serves
                  else {"serves_enabled": False})  # fmt: skip
-    return BatchedWorlds(cfg, n_worlds, seed=0, threads=threads,
+    return BatchedWorlds(cfg, n_worlds, seed=0, threads=threads, backend=backend,
+                         device="cpu" if backend == "warp" else None,
                          env_cfg=load_env_config(overrides=overrides))  # fmt: skip
 
 
@@ -97,26 +97,15 @@ def _serve_cost_s(count: int = 5) -> float:
     return (time.perf_counter() - t0) / count
 
 
-def _warp_figures(substeps: int) -> list[Figure]:
-    """BatchedWorlds on the mujoco_warp backend (only when HB_ENV_BACKEND=warp)."""
-    n = int(os.environ.get("HB_ENV_WORLDS", "4096"))
-    worlds = BatchedWorlds(num_worlds=n, backend="warp",
-                           env_cfg=load_env_config(overrides={"serves_enabled": False}))
-    _launch_by_hand(worlds)
-    targets = np.tile(worlds.home_q_rad, (n, 1))
-    worlds.step(targets)  # graph capture
-    calls = 20
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        worlds.step(targets)
-    rate = n * substeps * calls / (time.perf_counter() - t0)
-    worlds.close()
-    return [Figure("BatchedWorlds.step, warp backend", rate, "phys steps/s",
-                   f"{n} worlds; goal >= 5e5")]  # fmt: skip
-
-
 @benchmark("env_throughput")
-def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
+def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "cpu"
+        ) -> list[Figure]:  # fmt: skip
+    if backend == "warp":
+        from benchmarks.env_throughput_warp import warp_figures
+
+        return warp_figures(threads=threads)
+    if backend != "cpu":
+        raise ValueError(f"unknown backend {backend!r}; expected 'cpu' or 'warp'")
     substeps = load_config().sim.decimation
     home = BatchedWorlds(num_worlds=1)
     home_targets = home.home_q_rad
@@ -154,8 +143,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
     loop = _python_loop_rate(min(n_worlds, 16), substeps, max(2, calls // 8))
     serve_s = _serve_cost_s()
     note = f"{n_worlds} worlds, {substeps} substeps, {threads} threads"
-    gpu = _warp_figures(substeps) if os.environ.get("HB_ENV_BACKEND") == "warp" else []
-    return gpu + [
+    return [
         Figure("raw mujoco.rollout, zero control", rate["raw_zero"], "phys steps/s", note),
         Figure("raw mujoco.rollout, home targets", rate["raw_home"], "phys steps/s", note),
         Figure("BatchedWorlds.step, shuttles in flight", rate["worlds"], "phys steps/s", note),

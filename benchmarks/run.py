@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import pkgutil
 import platform
 import sys
@@ -23,6 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     _load_all()
     parser = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__)
     parser.add_argument("names", nargs="*", help=f"benchmarks to run: {sorted(BENCHMARKS)}")
+    parser.add_argument("--backend", choices=("cpu", "warp"), default=None,
+                        help="physics backend, for the benchmarks that take one (env_throughput)")
     args = parser.parse_args(argv)
     names = args.names or sorted(BENCHMARKS)
     unknown = [n for n in names if n not in BENCHMARKS]
@@ -32,7 +35,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{platform.processor() or 'cpu'}, python {platform.python_version()}")  # fmt: skip
     for name in names:
         t0 = time.perf_counter()
-        figures = BENCHMARKS[name]()
+        fn = BENCHMARKS[name]
+        kwargs = {}
+        if args.backend is not None:
+            if "backend" not in inspect.signature(fn).parameters:
+                parser.error(f"benchmark {name!r} takes no --backend")
+            kwargs["backend"] = args.backend
+        figures = fn(**kwargs)
         print(f"[{name}] ({time.perf_counter() - t0:.1f} s)")
         for f in figures:
             print(f.line())
