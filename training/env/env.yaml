@@ -6,7 +6,10 @@ first_serve_delay_range_s: [1.5, 2.0]   # reset -> first serve (robot settles fi
 # Every serve_draw_period_s all serves due before the next draw are drawn in one batched launch
 # solve (hb_drake.physics.serves.sample_serves), aimed at the pelvis position at the draw:
 # the aim is at most this stale. 0 = draw each serve in the policy step of its launch.
-serve_draw_period_s: 0.25
+# One batched solve costs ~100 ms whatever the batch size (its RK4 loop is the cost), so the
+# period sets the solver's share of a policy step: at 64 worlds 0.25 s cost ~11 ms per policy
+# step (~11% of the physics), 0.5 s half that (benchmarks env_throughput, profiled).
+serve_draw_period_s: 0.5
 # Bodies whose pose/velocity are sensed every physics step (policy-rate accessors + racket).
 tracked_bodies: [pelvis, torso_link, left_wrist_yaw_link, right_wrist_yaw_link,
                  left_ankle_roll_link, right_ankle_roll_link, racket]
