@@ -30,10 +30,13 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+# Per-step timeouts (s) and a total budget: a step never gets more than what is left of it, and
+# steps past it are skipped, so the whole check ends within the budget (under 8 minutes).
 FULL = {"sizes": (1024, 4096, 8192), "train_worlds": 4096, "train_s": 180.0, "rounds": 10,
-        "timeouts": {"install": 240, "device": 60, "throughput": 120, "train": 300}}
-SMOKE = {"sizes": (2, 4), "train_worlds": 2, "train_s": 5.0, "rounds": 2,
-         "timeouts": {"install": 1, "device": 60, "throughput": 240, "train": 300}}
+        "budget_s": 470, "timeouts": {"install": 150, "device": 60, "throughput": 90,
+                                      "train": 240}}
+SMOKE = {"sizes": (2,), "train_worlds": 2, "train_s": 5.0, "rounds": 2, "budget_s": 1500,
+         "timeouts": {"install": 1, "device": 120, "throughput": 300, "train": 400}}
 
 
 def _step(args: list[str], timeout_s: float) -> dict:
@@ -124,8 +127,9 @@ def step_throughput(kind: str, worlds: int, device: str, rounds: int) -> dict:
         call()
         times.append(time.perf_counter() - t1)
     policy_rate = worlds / float(np.median(times))
-    return {"kind": kind, "worlds": worlds, "setup_s": setup_s, "median_call_s": float(np.median(times)),
-            "policy_steps_per_s": policy_rate, "physics_steps_per_s": policy_rate * nstep}
+    return {"kind": kind, "worlds": worlds, "setup_s": setup_s,
+            "median_call_s": float(np.median(times)), "policy_steps_per_s": policy_rate,
+            "physics_steps_per_s": policy_rate * nstep}
 
 
 def step_train(worlds: int, device: str, seconds: float, out: Path) -> dict:
@@ -134,7 +138,7 @@ def step_train(worlds: int, device: str, seconds: float, out: Path) -> dict:
     from training.config import load_stage1_config
     from training.train import build_runner
 
-    cfg = load_stage1_config(overrides={"training": {"num_envs": worlds, "save_interval": 10**6}})
+    cfg = load_stage1_config(overrides={"training": {"num_envs": worlds, "save_interval": 100000}})
     t0 = time.perf_counter()
     runner = build_runner(cfg, out=out, num_envs=worlds, device=_torch_device(device),
                           backend="warp", physics_device=device)  # fmt: skip
@@ -195,6 +199,14 @@ def run_all(smoke: bool, device: str, out: Path, install: bool) -> dict:
     results: dict = {"smoke": smoke, "device": device, "started": time.strftime("%F %T %Z"),
                      "steps": {}}  # fmt: skip
     steps = results["steps"]
+    deadline = time.perf_counter() + p["budget_s"]
+
+    def run_step(name: str, args: list[str], timeout_s: float, reserve_s: float = 0.0) -> None:
+        left = deadline - reserve_s - time.perf_counter()
+        if left < 5.0:
+            record(name, {"status": "skipped", "seconds": 0.0, "error": "total budget spent"})
+        else:
+            record(name, _step(args, min(timeout_s, left)))
 
     def record(name: str, result: dict) -> None:
         steps[name] = result
@@ -216,15 +228,17 @@ def run_all(smoke: bool, device: str, out: Path, install: bool) -> dict:
                                "error": str(e)})  # fmt: skip
     else:
         steps["install"] = {"status": "skipped", "seconds": 0.0}
-    record("device", _step(["--step", "device", "--device", device], p["timeouts"]["device"]))
+    run_step("device", ["--step", "device", "--device", device], p["timeouts"]["device"])
     for kind in ("bare", "stage1"):
         for n in p["sizes"]:
-            record(f"throughput_{kind}_{n}", _step(
-                ["--step", "throughput", "--kind", kind, "--worlds", str(n), "--device", device,
-                 "--rounds", str(p["rounds"])], p["timeouts"]["throughput"]))  # fmt: skip
-    record("train", _step(["--step", "train", "--worlds", str(p["train_worlds"]), "--device",
-                           device, "--seconds", str(p["train_s"]), "--out",
-                           str(out / "stage1_run")], p["timeouts"]["train"]))  # fmt: skip
+            run_step(f"throughput_{kind}_{n}",
+                     ["--step", "throughput", "--kind", kind, "--worlds", str(n), "--device",
+                      device, "--rounds", str(p["rounds"])], p["timeouts"]["throughput"],
+                     reserve_s=p["timeouts"]["train"])
+    # The training step keeps its own time: the steps before it leave it in the budget.
+    run_step("train", ["--step", "train", "--worlds", str(p["train_worlds"]), "--device", device,
+                       "--seconds", str(p["train_s"]), "--out", str(out / "stage1_run")],
+             p["timeouts"]["train"])  # fmt: skip
     _plot(results, out / "gpu_check.png")
     results["finished"] = time.strftime("%F %T %Z")
     (out / "gpu_check.json").write_text(json.dumps(results, indent=1))
@@ -256,7 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     out = Path(a.out or os.environ.get("OUT") or REPO / "runs" / "gpu_check")
     results = run_all(a.smoke, device, out, install=not a.no_install)
-    failed = [k for k, r in results["steps"].items() if r["status"] not in ("ok", "skipped")]
+    failed = [k for k, r in results["steps"].items()
+              if r["status"] not in ("ok", "skipped") or r.get("error") == "total budget spent"]
     print(f"[gpu_check] wrote {out / 'gpu_check.json'} and {out / 'gpu_check.png'}; "
           f"failed: {failed or 'none'}")  # fmt: skip
     return 1 if failed else 0

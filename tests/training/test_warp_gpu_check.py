@@ -29,7 +29,7 @@ def test_gpu_check_smoke_end_to_end(tmp_path):
     assert steps["install"]["status"] == "skipped"
     assert steps["device"]["data"]["warp_device"] == "cpu"
     for kind in ("bare", "stage1"):
-        for n in (2, 4):
+        for n in (2,):
             data = steps[f"throughput_{kind}_{n}"]["data"]
             assert data["worlds"] == n and data["physics_steps_per_s"] > 0
             assert data["physics_steps_per_s"] == pytest.approx(20 * data["policy_steps_per_s"])

@@ -20,6 +20,7 @@ rank takes cuda:LOCAL_RANK.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 CACHE_ENV = "HB_WARP_KERNEL_CACHE"
@@ -50,8 +51,15 @@ def import_warp():
     cache.mkdir(parents=True, exist_ok=True)
     # Modules read the config at build time, so this holds even if Warp was initialized before.
     wp.config.kernel_cache_dir = str(cache)
-    wp.config.quiet = True
+    if hasattr(wp, "LOG_WARNING"):  # Warp's greeting and per-module load lines are INFO
+        wp.config.log_level = wp.LOG_WARNING
+    else:
+        wp.config.quiet = True
     wp.init()
+    versioned = cache / str(wp.config.version)
+    if not versioned.is_dir() or not any(versioned.iterdir()):
+        print(f"mujoco_warp: empty kernel cache {versioned}: the first step compiles the "
+              f"kernels (about a minute on a CPU)", file=sys.stderr)  # fmt: skip
     try:
         import mujoco_warp as mjw
     except ImportError as e:  # depends on the environment
