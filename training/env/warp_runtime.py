@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 
 CACHE_ENV = "HB_WARP_KERNEL_CACHE"
+_configured = False
 
 
 def kernel_cache_dir() -> Path:
@@ -33,6 +34,28 @@ def kernel_cache_dir() -> Path:
         return Path(explicit).expanduser()
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "hb_drake" / "warp-kernels"
+
+
+def _configure(wp) -> None:
+    """Point Warp at the project's kernel cache and initialize it (once per process: Warp
+    resolves the directory to its versioned sub-directory at init, and modules read the config
+    when they build, so setting the base directory again later would move the cache)."""
+    cache = kernel_cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    versioned = Path(os.path.realpath(cache)) / str(wp.config.version)
+    wp.config.kernel_cache_dir = str(cache)
+    if hasattr(wp, "LOG_WARNING"):  # Warp's greeting and per-module load lines are INFO
+        wp.config.log_level = wp.LOG_WARNING
+    else:
+        wp.config.quiet = True
+    wp.init()
+    if Path(os.path.realpath(wp.config.kernel_cache_dir)) != versioned:
+        # Warp was initialized before (by other code): its init did not see the setting.
+        versioned.mkdir(parents=True, exist_ok=True)
+        wp.config.kernel_cache_dir = str(versioned)
+    if not any(versioned.iterdir()):
+        print(f"mujoco_warp: empty kernel cache {versioned}: the first step compiles the "
+              f"kernels (about a minute on a CPU)", file=sys.stderr)  # fmt: skip
 
 
 def import_warp():
@@ -47,19 +70,10 @@ def import_warp():
         raise RuntimeError(
             "backend 'warp' needs the optional extra 'gpu' (mujoco-warp, warp-lang): install "
             "requirements-gpu.lock, or use backend='cpu'") from e  # fmt: skip
-    cache = kernel_cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
-    # Modules read the config at build time, so this holds even if Warp was initialized before.
-    wp.config.kernel_cache_dir = str(cache)
-    if hasattr(wp, "LOG_WARNING"):  # Warp's greeting and per-module load lines are INFO
-        wp.config.log_level = wp.LOG_WARNING
-    else:
-        wp.config.quiet = True
-    wp.init()
-    versioned = cache / str(wp.config.version)
-    if not versioned.is_dir() or not any(versioned.iterdir()):
-        print(f"mujoco_warp: empty kernel cache {versioned}: the first step compiles the "
-              f"kernels (about a minute on a CPU)", file=sys.stderr)  # fmt: skip
+    global _configured
+    if not _configured:
+        _configure(wp)
+        _configured = True
     try:
         import mujoco_warp as mjw
     except ImportError as e:  # depends on the environment
