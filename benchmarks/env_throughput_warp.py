@@ -116,7 +116,8 @@ def throughput_figures(sizes=(16, 64), rounds: int = 4, threads: int = 2) -> lis
             Figure(f"warp on CPU / mujoco.rollout, {n} worlds",
                    float(np.median(t["rollout"] / t["warp"])), "x", "same rounds"),
             Figure(f"warp: device->host copy of the samples, {n} worlds",
-                   float(np.median(t["copy"])) * 1e3, "ms", "per policy step"),
+                   float(np.median(t["copy"])) * 1e3, "ms",
+                   "per policy step; on the CPU device a view, not a copy"),
         ]  # fmt: skip
         cpu.close(), warp.close()
     return figures
