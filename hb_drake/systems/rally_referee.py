@@ -18,8 +18,8 @@ Definitions (each serve is judged once; ``serves`` counts judged serves):
     than the feet (and the racket); counted once per onset. A fall after contact does not change
     the serve's outcome (the record's ``fell`` flag says so).
   - a return still in flight when the next serve is launched (serves come every 1.5-2.0 s, one
-    shuttle body) is finished by the drag model from the state one referee period before the
-    launch (``hb_drake.physics.drag``); its record has ``predicted = 1``.
+    shuttle body) is finished by the step law's fast model from the state one referee period
+    before the launch (``hb_drake.physics.flight``); its record has ``predicted = 1``.
 Metrics (``metrics`` port, ``compute_metrics``):
   sr = successes / serves; sr_f, sr_b, sr_j = successes whose first contact was F, B, J
   / serves (so sr = sr_f + sr_b + sr_j); hits = serves with a racket contact; falls = fall
@@ -42,10 +42,11 @@ from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.physics.flight import fast_step_xyz
+from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
+from hb_drake.systems.plain_scalars import plain_scalars
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
-from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
 
 STREAK_CAP = 10
 
@@ -90,7 +91,7 @@ _TrackView = namedview("RefereeTrack", [
     "prev_valid", "prev_t_s", "prev_px", "prev_py", "prev_pz", "prev_vx", "prev_vy", "prev_vz",
     "k_per_m", "n_outcomes",
 ])  # fmt: skip
-_TRACK_FIELDS = tuple(_TrackView.get_fields())
+_Track = plain_scalars(_TrackView)  # the update's working copy (~50 field reads/writes)
 # Phases of the current serve.
 _IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
 _OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
@@ -168,18 +169,6 @@ def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_i
     return feet, other
 
 
-class _Track:
-    """The ``_TrackView`` fields as plain Python floats for the update (a namedview attribute
-    is a property over a NumPy element: ~0.5 us a read, ~2 us a write, ~50 per update)."""
-
-    def __init__(self, values):
-        self.__dict__.update(zip(_TRACK_FIELDS, np.asarray(values, dtype=float).tolist()))
-
-    def array(self) -> np.ndarray:
-        d = self.__dict__
-        return np.array([d[f] for f in _TRACK_FIELDS], dtype=float)
-
-
 class RallyReferee(LeafSystem):
     """Per-serve judging and running metrics (see the module docstring for the definitions).
 
@@ -212,14 +201,15 @@ class RallyReferee(LeafSystem):
     """
 
     def __init__(self, plant, handles, court, shuttle_radius_m: float, *,
-                 period_s: float = 1e-3, pelvis_min_height_m: float = 0.45,
+                 pelvis_min_height_m: float, period_s: float = 1e-3,
                  floor_contact_height_m: float = 0.05, landing_tolerance_m: float = 0.005,
                  max_serves: int = 2000):  # fmt: skip
         """Args:
             plant: the finalized MultibodyPlant; handles: ``G1PlantHandles``.
             court: ``CourtGeometry``; shuttle_radius_m: the shuttle's contact radius (m).
+            pelvis_min_height_m: pelvis origin below this is a fall (standing: ~0.78 m);
+                ``config.robot.fall_pelvis_height_m``.
             period_s: judging period (s).
-            pelvis_min_height_m: pelvis origin below this is a fall (standing: ~0.78 m).
             floor_contact_height_m: contacts with the world below this height are the floor's.
             landing_tolerance_m: landed when z <= shuttle radius + this.
             max_serves: capacity of the outcome table (more raises a clear error).
@@ -310,9 +300,9 @@ class RallyReferee(LeafSystem):
         p = (s.prev_px, s.prev_py, s.prev_pz)
         v = (s.prev_vx, s.prev_vy, s.prev_vz)
         k = max(float(s.k_per_m), 0.0)
-        # Plain-float steps (bit-identical to rk4_step, ~5x faster on one 3-vector).
-        for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms RK4 steps
-            p1, v1 = rk4_step_xyz(p, v, k, 0.005)
+        # Plain-float steps (~5x faster than NumPy on one 3-vector).
+        for _ in range(int(5.0 / 0.005)):  # at most 5 s of flight, 5 ms fast-model steps
+            p1, v1 = fast_step_xyz(p, v, k, 0.005)
             self._check_net(s, p, p1)
             if p1[2] <= self._land_z:
                 a = (p[2] - self._land_z) / max(p[2] - p1[2], 1e-12)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.flight import law_flight
-from hb_drake.physics.impact import StringBedParams
 from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
 DT = 1e-3
