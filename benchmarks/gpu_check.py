@@ -127,9 +127,17 @@ def step_throughput(kind: str, worlds: int, device: str, rounds: int) -> dict:
         call()
         times.append(time.perf_counter() - t1)
     policy_rate = worlds / float(np.median(times))
-    return {"kind": kind, "worlds": worlds, "setup_s": setup_s,
-            "median_call_s": float(np.median(times)), "policy_steps_per_s": policy_rate,
-            "physics_steps_per_s": policy_rate * nstep}
+    result = {"kind": kind, "worlds": worlds, "setup_s": setup_s,
+              "median_call_s": float(np.median(times)), "policy_steps_per_s": policy_rate,
+              "physics_steps_per_s": policy_rate * nstep}
+    if kind == "bare":  # the per-policy-step device->host copy of the sensor samples
+        copies = []
+        for _ in range(rounds):
+            t1 = time.perf_counter()
+            backend._samples[nstep].numpy()
+            copies.append(time.perf_counter() - t1)
+        result["samples_copy_s"] = float(np.median(copies))
+    return result
 
 
 def step_train(worlds: int, device: str, seconds: float, out: Path) -> dict:
