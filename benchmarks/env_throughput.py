@@ -97,13 +97,35 @@ def _serve_cost_s(count: int = 5) -> float:
     return (time.perf_counter() - t0) / count
 
 
+def _warp_env_ratio(n_worlds: int = 64, rounds: int = 3, threads: int = 2) -> list[Figure]:
+    """TaskVecEnv (StandTask, serves in steady state) on the warp backend vs raw rollout."""
+    nstep = load_config().sim.decimation
+    worlds = _worlds(n_worlds, threads, serves=True, backend="warp")
+    env = TaskVecEnv(worlds, StandTask(n_worlds))
+    raw = _RawRollout(n_worlds, nstep, threads, worlds.home_q_rad)
+    zeros = torch.zeros(n_worlds, 29)
+    env.step(zeros), raw()
+    t_env, t_raw = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        env.step(zeros)
+        t_env.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        raw()
+        t_raw.append(time.perf_counter() - t0)
+    env.close(), raw.close()
+    return [Figure("TaskVecEnv with serves on warp(CPU) / raw rollout",
+                   float(np.sum(t_raw) / np.sum(t_env)), "x",
+                   f"{n_worlds} worlds, summed over {rounds} rounds")]  # fmt: skip
+
+
 @benchmark("env_throughput")
 def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "cpu"
         ) -> list[Figure]:  # fmt: skip
     if backend == "warp":
         from benchmarks.env_throughput_warp import warp_figures
 
-        return warp_figures(threads=threads)
+        return warp_figures(threads=threads) + _warp_env_ratio(n_worlds, threads=threads)
     if backend != "cpu":
         raise ValueError(f"unknown backend {backend!r}; expected 'cpu' or 'warp'")
     substeps = load_config().sim.decimation

@@ -8,8 +8,9 @@
     targets, at 16 and 64 worlds: ``RolloutBackend.advance`` (mujoco.rollout) against
     ``WarpBackend.advance`` on the CPU device, timed call by call in one interleaved loop so
     load from other processes falls on both alike (ratios are medians over the rounds).
-  - The device-to-host copy of one policy step's sensor samples, and TaskVecEnv with serves on
-    the warp backend against raw mujoco.rollout (the ratio the CPU env is measured by).
+  - The device-to-host copy of one policy step's sensor samples (on the CPU device a view).
+TaskVecEnv with serves on the warp backend against raw mujoco.rollout (the ratio the CPU env is
+measured by) is in benchmarks/env_throughput.py.
 """
 
 from __future__ import annotations
@@ -123,33 +124,5 @@ def throughput_figures(sizes=(16, 64), rounds: int = 4, threads: int = 2) -> lis
     return figures
 
 
-def env_ratio_figures(n_worlds: int = 64, rounds: int = 3, threads: int = 2) -> list[Figure]:
-    """TaskVecEnv (StandTask, serves in steady state) on the warp backend vs raw rollout."""
-    import torch
-
-    from benchmarks.env_throughput import _RawRollout, _worlds
-    from training.env import StandTask, TaskVecEnv
-
-    nstep = load_config().sim.decimation
-    worlds = _worlds(n_worlds, threads, serves=True, backend="warp")
-    env = TaskVecEnv(worlds, StandTask(n_worlds))
-    raw = _RawRollout(n_worlds, nstep, threads, worlds.home_q_rad)
-    zeros = torch.zeros(n_worlds, 29)
-    env.step(zeros), raw()
-    t_env, t_raw = [], []
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        env.step(zeros)
-        t_env.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        raw()
-        t_raw.append(time.perf_counter() - t0)
-    env.close(), raw.close()
-    return [Figure("TaskVecEnv with serves on warp(CPU) / raw rollout",
-                   float(np.sum(t_raw) / np.sum(t_env)), "x",
-                   f"{n_worlds} worlds, summed over {rounds} rounds")]  # fmt: skip
-
-
 def warp_figures(threads: int = 2) -> list[Figure]:
-    return compile_figures() + throughput_figures(threads=threads) + env_ratio_figures(
-        threads=threads)
+    return compile_figures() + throughput_figures(threads=threads)
