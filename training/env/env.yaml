@@ -7,10 +7,11 @@ first_serve_delay_range_s: [1.5, 2.0]   # reset -> first serve (robot settles fi
 # Every serve_draw_period_s all serves due before the next draw are drawn in one batched launch
 # solve (hb_drake.physics.serves.sample_serves), aimed at the pelvis position at the draw:
 # the aim is at most this stale. 0 = draw each serve in the policy step of its launch.
-# One batched solve costs ~100 ms whatever the batch size (its RK4 loop is the cost), so the
-# period sets the solver's share of a policy step: at 64 worlds 0.25 s cost ~11 ms per policy
-# step (~11% of the physics), 0.5 s half that (benchmarks env_throughput, profiled).
-serve_draw_period_s: 0.5
+# A batched solve's cost is mostly fixed per call (its flight loops), so fewer, larger draws
+# would be cheaper; but a world reset between draws whose first serve is due before the next
+# draw is drawn alone in its launch step, and with longer periods those single draws dominate
+# (measured at 64 worlds, StandTask, serves staggered: 0.25 s fastest of 0.25 / 0.5 / 1.0).
+serve_draw_period_s: 0.25
 # Bodies whose pose/velocity are sensed every physics step (policy-rate accessors, the racket's
 # swept contact, and the Stage 1 tracking rewards, which track each of them in this order).
 tracked_bodies: [pelvis, torso_link, left_hip_roll_link, right_hip_roll_link,
