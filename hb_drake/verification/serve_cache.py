@@ -25,9 +25,9 @@ def serve_key(config, num_serves: int) -> str:
     import hb_drake.physics.flight as flight
     import hb_drake.physics.serve_solver as solver
     import hb_drake.physics.serves as serves
-    import hb_drake.systems.serve_machine as machine
 
-    src = "".join(Path(m.__file__).read_text() for m in (drag, flight, solver, serves, machine))
+    # The key covers the code that draws and solves the serves, so an edit there is a miss.
+    src = "".join(Path(m.__file__).read_text() for m in (drag, flight, solver, serves))
     payload = json.dumps(dict(serve=dataclasses.asdict(config.serve),
                               shuttle=dataclasses.asdict(config.shuttle),
                               robot=dataclasses.asdict(config.robot), seed=config.seed,

@@ -13,6 +13,8 @@ from hb_drake.models.string_bed import default_string_bed_params
 from rigs.parity.scenarios import free_flight
 from training.env.shuttle_flight import NetGeometry, RacketSamples, ShuttleBatch
 
+pytestmark = pytest.mark.slow  # full flights in both engines
+
 SAME_PATH_M = 1e-9  # the engines and the env agree with the law to rounding over 1.5 s
 
 
