@@ -119,6 +119,27 @@ def _warp_env_ratio(n_worlds: int = 64, rounds: int = 3, threads: int = 2) -> li
                    f"{n_worlds} worlds, summed over {rounds} rounds")]  # fmt: skip
 
 
+def _time_parts(worlds: BatchedWorlds) -> dict[str, float]:
+    """Accumulated seconds of the parts of ``worlds.step``: the backend's physics (with
+    sensors), the serve draws (launch solves) and the shuttle's per-physics-step update
+    (wrapping the instance's callables; the totals fill in as the worlds step)."""
+    totals = {"physics": 0.0, "serve draws": 0.0, "shuttle": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*args):
+            t0 = time.perf_counter()
+            out = fn(*args)
+            totals[name] += time.perf_counter() - t0
+            return out
+
+        return wrapper
+
+    worlds.backend.advance = timed("physics", worlds.backend.advance)
+    worlds._draw_due_serves = timed("serve draws", worlds._draw_due_serves)
+    worlds.shuttle.physics_step = timed("shuttle", worlds.shuttle.physics_step)
+    return totals
+
+
 @benchmark("env_throughput")
 def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "cpu"
         ) -> list[Figure]:  # fmt: skip
@@ -139,6 +160,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "c
     env = TaskVecEnv(_worlds(n_worlds, threads, serves=False), StandTask(n_worlds))
     _launch_by_hand(env.worlds)
     env_serves = TaskVecEnv(_worlds(n_worlds, threads, serves=True), StandTask(n_worlds))
+    parts = _time_parts(env_serves.worlds)
     targets = np.tile(home_targets, (n_worlds, 1))
     zeros = torch.zeros(n_worlds, 29)
     variants = {
@@ -153,6 +175,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "c
             t0 = time.perf_counter()
             fn()
             times[name].append(time.perf_counter() - t0)
+    breakdown = {k: 1e3 * v / (calls + 1) for k, v in parts.items()}  # + the warm-up call
     for closable in (raw_zero, raw_home, worlds, env, env_serves):
         closable.close()
     # Medians over rounds: a load burst from another process spoils a round, not the figure.
@@ -189,6 +212,8 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "c
                "goal >= 0.8; summed times"),  # fmt: skip
         Figure("TaskVecEnv / raw (home targets), summed times",
                float(t["raw_home"].sum() / t["env"].sum()), "x", "same rounds, for comparison"),
+        *[Figure(f"TaskVecEnv with serves, per policy step: {k}", v, "ms", "mean")
+          for k, v in breakdown.items()],
         Figure("BatchedWorlds / raw rollout (home targets)", ratio("worlds", "raw_home"), "x"),
         Figure("TaskVecEnv / naive Python loop", rate["env"] / loop, "x"),
     ]
