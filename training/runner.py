@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from hb_drake.atomic_file import atomic_write
-from rsl_rl.runners import OnPolicyRunner
+from training.distributed import DistributedOnPolicyRunner
 
 KEEP_CHECKPOINTS = 3
 
@@ -22,7 +22,7 @@ def checkpoints(out: Path) -> list[Path]:
     return sorted(out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
 
 
-class Stage1Runner(OnPolicyRunner):
+class Stage1Runner(DistributedOnPolicyRunner):
     """rsl-rl's OnPolicyRunner with atomic checkpoints, a CSV log and a progress bar.
 
     Custom because rsl-rl's ``save`` calls ``torch.save`` on the final path (a kill

@@ -25,9 +25,10 @@ iteration K. The run directory holds:
   - ``rewards.png``: those curves plotted at the end of the run;
   - ``config.yaml``: the resolved configuration; ``rsl_rl.log``: rsl-rl's per-iteration print.
 
-Multi-GPU: launch with ``torchrun --nproc_per_node=G -m training.train --stage 1 --device cuda``
-(rsl-rl's runner sees WORLD_SIZE > 1, uses torch.distributed/NCCL, each rank runs
-``--num-envs`` worlds on cuda:LOCAL_RANK with its own seed; only rank 0 logs and saves).
+Multi-process: ``torchrun --nproc_per_node=P -m training.train --stage 1 --device cuda`` (one GPU
+per rank, NCCL) or ``--device cpu`` (P ranks on one machine's cores, gloo); see
+:mod:`training.distributed`. Each rank runs ``--num-envs`` worlds with its own seed (seed +
+1000 rank) on cuda:LOCAL_RANK or the CPU; only rank 0 logs and saves.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from hb_drake.config import ConfigError, load_config
 from hb_drake.models import JOINT_NAMES
 from training.config import load_stage1_config
 from training.config.stage1_schema import Stage1Config
+from training.distributed import shutdown
 from training.env.backend import backend_for_device
 from training.export import make_layout
 from training.runner import KEEP_CHECKPOINTS, Stage1Runner, checkpoints  # noqa: F401
@@ -92,10 +94,12 @@ def rsl_rl_train_cfg(cfg: Stage1Config) -> dict:
 
 def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: str,
                  backend: str = "cpu", threads: int = 0, clips=None, seed: int | None = None,
-                 model_cfg=None, config_path=None) -> Stage1Runner:  # fmt: skip
+                 model_cfg=None, config_path=None, physics_device: str | None = None
+                 ) -> Stage1Runner:  # fmt: skip
     """Env + rsl-rl runner for Stage 1 (``out`` None: no logging or checkpoints). ``model_cfg``:
     the runtime ``HbConfig`` (default.yaml when None); ``config_path``: the user file whose
-    ``training.env`` section configures the env."""
+    ``training.env`` section configures the env; ``physics_device``: the warp backend's device
+    when not ``device``."""
     from training.tasks.stage1_env import make_stage1_env
 
     seed = cfg.seed if seed is None else seed
@@ -107,7 +111,7 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
         torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=num_envs, seed=seed, device=device, backend=backend,
                           threads=threads, clips=clips, model_cfg=model_cfg,
-                          env_config_path=config_path)  # fmt: skip
+                          env_config_path=config_path, physics_device=physics_device)  # fmt: skip
     task = env.task
     names = task.observation_names()
     layout = make_layout(actor_obs_names=names["skill"] + names["policy"],
@@ -195,11 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     device = args.device
     world_size = int(os.getenv("WORLD_SIZE", "1"))
     rank = int(os.getenv("RANK", "0"))
-    if world_size > 1:
-        if not device.startswith("cuda"):
-            print("error: multi-process training (WORLD_SIZE > 1) needs --device cuda",
-                  file=sys.stderr)  # fmt: skip
-            return 2
+    if world_size > 1 and device.startswith("cuda"):
         device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"  # rsl-rl requires cuda:LOCAL_RANK
     if device.startswith("cuda") and not torch.cuda.is_available():
         print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
@@ -214,9 +214,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume and existing:
         # A resumed run draws fresh episodes (the env state is not in the checkpoint).
         seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1)
-    runner = build_runner(cfg, out=out, num_envs=cfg.training.num_envs, device=device,
-                          backend=backend, threads=cfg.training.env_threads, seed=seed,
-                          model_cfg=model_cfg, config_path=args.config)  # fmt: skip
+    # Only rank 0 writes the run directory (config, logs, checkpoints); every rank reads it.
+    runner = build_runner(cfg, out=out if rank == 0 else None, num_envs=cfg.training.num_envs,
+                          device=device, backend=backend, threads=cfg.training.env_threads,
+                          seed=seed, model_cfg=model_cfg, config_path=args.config)  # fmt: skip
     if args.resume and existing:
         nxt = runner.resume_from(existing[-1])
         print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
@@ -229,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"done: {cfg.training.iterations} iterations in {out} ({time.time() - t0:.0f} s)",
           file=sys.stderr)  # fmt: skip
     runner.env.close()
+    shutdown()
     return 0
 
 
