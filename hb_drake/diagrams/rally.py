@@ -119,12 +119,13 @@ def _check_rates(config) -> None:
                               f"of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
 
 
-def build_rally_diagram(config, policy: str = MODEL_BASED):
+def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | None = None):
     """Build the rally Diagram.
 
     Args:
         config: ``HbConfig``.
         policy: ``"model-based"`` (the embedded default) or a checkpoint path (see module doc).
+        mocap_seed: the mocap noise seed (default ``config.seed``, which also seeds the serves).
 
     Returns:
         (diagram, :class:`RallyHandles`).
@@ -165,6 +166,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         "drag_k_per_m"), config=config, check_period_s=config.rally.impact_check_period_s)
     aero, impact = shuttle.aerodynamics, shuttle.impact
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index(),
+                                   seed=mocap_seed,
                                    instance_state_layout=(layout.state_size, layout.shuttle_p_W,
                                                           layout.quat_wxyz, layout.p_WB)),
                     "mocap_estimator")  # fmt: skip
@@ -370,23 +372,25 @@ class RallySimulation:
     machine_context: object  # the ServeMachine's context (serve timing, launches)
 
 
-def launch_serve(rs: RallySimulation):
-    """Draw the next serve at the context's time, put the shuttle at its launch state and
-    disarm RacketImpact (a force armed from the old shuttle must not act on the new one).
-    Returns the ServeRecord. Call it when the simulation reaches the machine's next serve time."""
+def launch_serve(rs: RallySimulation, serve_index: int | None = None):
+    """Draw the next serve (or serve ``serve_index``) at the context's time, put the shuttle at
+    its launch state and disarm RacketImpact (a force armed from the old shuttle must not act on
+    the new one). Returns the ServeRecord. Call it when the simulation reaches the machine's
+    next serve time."""
     from hb_drake.systems.serve_machine import launch_shuttle
 
     h = rs.handles
-    record = h.serve_machine.serve(rs.machine_context)
+    record = h.serve_machine.serve(rs.machine_context, serve_index=serve_index)
     launch_shuttle(h.plant, rs.plant_context, h.robot.shuttle, record)
     h.impact.disarm(h.impact.GetMyMutableContextFromRoot(rs.root))
     return record
 
 
-def start_rally(config, policy: str = MODEL_BASED) -> RallySimulation:
+def start_rally(config, policy: str = MODEL_BASED, *,
+                mocap_seed: int | None = None) -> RallySimulation:  # fmt: skip
     """Build the rally diagram and a Simulator, and stand the robot in its home posture at
     ``config.robot``'s placement (what ``run_rally`` and the RTF benchmark both start from)."""
-    diagram, h = build_rally_diagram(config, policy)
+    diagram, h = build_rally_diagram(config, policy, mocap_seed=mocap_seed)
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant_ctx = h.plant.GetMyMutableContextFromRoot(root)

@@ -391,6 +391,10 @@ class RallyReferee(LeafSystem):
 
     # ---- outputs ----------------------------------------------------------------------------
 
+    def fallen(self, context) -> bool:
+        """Whether the robot was down at the last judging tick (a runner resets it)."""
+        return bool(_TrackView(context.get_discrete_state(self._track).get_value()).fallen > 0.5)
+
     def outcomes(self, context) -> list[ServeOutcome]:
         """The judged serves so far (same as the ``outcomes`` port)."""
         s = _TrackView(context.get_discrete_state(self._track).get_value())

@@ -257,14 +257,15 @@ class ServeMachine(LeafSystem):
         v = self._view(context)
         return None if v.serve_index < 0 else ServeRecord.from_vector(v[1:])
 
-    def serve(self, context, base_xy_m=None) -> ServeRecord:
-        """Draw the next serve at the context's time, store it and schedule the one after.
+    def serve(self, context, base_xy_m=None, serve_index: int | None = None) -> ServeRecord:
+        """Draw the next serve (or serve ``serve_index``: an evaluation block starting at serve
+        j) at the context's time, store it and schedule the one after.
 
         Call it when the simulation reaches ``next_serve_time_s`` (see the class docstring),
         then put the shuttle at the record's launch state with ``launch_shuttle``.
         """
         view = self._view(context)
-        j = round(view.serve_index) + 1
+        j = round(view.serve_index) + 1 if serve_index is None else int(serve_index)
         aim = self._base_xy_m if base_xy_m is None else np.asarray(base_xy_m, dtype=float)
         record = sample_serve(serve_rng(self._seed, j), self._serve_cfg, self._shuttle_cfg, aim,
                               context.get_time(), serve_index=j)  # fmt: skip

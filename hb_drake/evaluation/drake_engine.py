@@ -1,0 +1,166 @@
+"""The Drake engine of the evaluation: the rally diagram played block by block.
+
+Each block (``hb_drake.evaluation.protocol``) builds the rally diagram for the player, stands the
+robot at home at t = 0 and launches serves ``first .. stop-1`` at the protocol's drawn times
+(serve j is the serve machine's draw j). The rally referee judges every serve. A fall (the
+referee's: pelvis below 0.45 m or a non-foot body on the floor) fails the serve and resets the
+robot to its ready stance: the robot's joints and base back to the home posture at rest at
+``config.robot``'s placement (the shuttle keeps flying), the player's state back to start-up
+(the striker's home -> ready move; a learned policy's initial command), and the samples after
+the reset start a new segment. The block ends with the launch of serve ``stop`` (not recorded),
+so the block's last serve is judged exactly like the others: at its landing or at the next
+launch.
+
+Joint samples come from the diagram's loggers at ``config.rally.log_rate_hz`` (the policy rate).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from hb_drake.evaluation.metrics import motion_sums
+from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
+from hb_drake.evaluation.records import ServeResult, serve_row
+
+_CHECK_S = 0.05  # simulated time between fall checks (s)
+
+
+def judged_from_outcome(o) -> dict:
+    """The record fields of a ``RallyReferee`` ``ServeOutcome``."""
+    land = (np.nan, np.nan) if tuple(o.landing_xy_m) == (0.0, 0.0) else tuple(o.landing_xy_m)
+    return {"contact_t_s": float(o.contact_t_s) if o.contact_t_s >= 0.0 else np.nan,
+            "stroke": "none" if o.stroke.name == "NONE" else o.stroke.name,
+            "outcome": o.outcome.name.lower(), "landing_x_m": land[0], "landing_y_m": land[1],
+            "fell": bool(o.fell), "predicted": bool(o.predicted)}  # fmt: skip
+
+
+class DrakeEngine:
+    """Plays evaluation blocks in the Drake rally diagram.
+
+    Args:
+        config: ``HbConfig`` with the protocol applied (``apply_protocol``); its seed seeds the
+            serves.
+        player: ``"model-based"`` or a checkpoint directory (``build_rally_diagram``'s policy).
+    """
+
+    name = "drake"
+
+    def __init__(self, config, player: str):
+        self.config = config
+        self.player = player
+        self.sample_rate_hz = float(config.rally.log_rate_hz)
+
+    def check_player(self) -> None:
+        """Build the diagram once: a checkpoint the runtime refuses raises here."""
+        from hb_drake.diagrams.rally import build_rally_diagram
+
+        build_rally_diagram(self.config, self.player)
+
+    def play_block(self, block_index: int, first: int, stop: int,
+                   on_serve: Callable[[ServeResult], None]) -> None:  # fmt: skip
+        from hb_drake.diagrams.rally import launch_serve, start_rally
+
+        cfg = self.config
+        rs = start_rally(cfg, self.player, mocap_seed=mocap_seed(cfg.seed, block_index))
+        h, sim, root = rs.handles, rs.simulator, rs.root
+        sim.Initialize()
+        referee_ctx = h.referee.GetMyContextFromRoot(root)
+        times = block_launch_times_s(cfg.seed, first, stop, cfg.serve)
+        samples = _Samples(h)
+        pending: dict[int, tuple] = {}  # serve index -> (record, window start, window end)
+        emitted: set[int] = set()
+        records = {}
+
+        def emit_judged():
+            for o in h.referee.outcomes(referee_ctx):
+                j = int(o.serve_index)
+                if j in pending and j not in emitted and pending[j][2] is not None:
+                    rec, t0, t1 = pending[j]
+                    motion = samples.window(t0, t1)
+                    sums = motion_sums(motion["v_radps"], motion["tau_Nm"],
+                                       1.0 / self.sample_rate_hz, motion["segment"])
+                    row = serve_row(rec, block_index, cfg.robot.base_xy_m,
+                                    judged_from_outcome(o), sums)  # fmt: skip
+                    emitted.add(j)
+                    on_serve(ServeResult(row, motion))
+
+        def advance(t_target):
+            while root.get_time() < t_target - 1e-12:
+                sim.AdvanceTo(min(t_target, root.get_time() + _CHECK_S))
+                samples.drain(root)
+                if h.referee.fallen(referee_ctx):
+                    self._reset_robot(rs)
+                    samples.segment += 1
+                emit_judged()
+
+        for i, j in enumerate(range(first, stop + 1)):
+            advance(float(times[i]))
+            t = float(root.get_time())
+            if j - 1 in pending:
+                rec, t0, _ = pending[j - 1]
+                pending[j - 1] = (rec, t0, t)
+            record = launch_serve(rs, serve_index=j)
+            if j < stop:
+                pending[j] = (record, t, None)
+                records[j] = record
+        # The launch of serve ``stop`` ends serve stop-1; the referee judges it at its next tick.
+        advance(float(root.get_time()) + 2.0 * cfg.rally.referee_period_s)
+        missing = [j for j in range(first, stop) if j not in emitted]
+        if missing:
+            raise RuntimeError(f"serves {missing} were not judged by the end of block "
+                               f"{block_index}")  # fmt: skip
+
+    def _reset_robot(self, rs) -> None:
+        """Back to the ready stance after a fall (module docstring); the shuttle is kept."""
+        from hb_drake.models.drake_plant import set_home_state
+
+        h, cfg = rs.handles, self.config
+        plant, pc = h.plant, rs.plant_context
+        X_S = plant.GetFreeBodyPose(pc, h.robot.shuttle)
+        V_S = plant.EvalBodySpatialVelocityInWorld(pc, h.robot.shuttle)
+        set_home_state(plant, pc, h.robot, cfg.robot.base_xy_m, cfg.robot.base_yaw_rad)
+        plant.SetFreeBodyPose(pc, h.robot.shuttle, X_S)
+        plant.SetFreeBodySpatialVelocity(pc, h.robot.shuttle, V_S)
+        if h.striker is not None:
+            h.striker.restart(h.striker.GetMyMutableContextFromRoot(rs.root))
+        for system in (h.low_level, h.planner):
+            if system is not None:
+                ctx = system.GetMyMutableContextFromRoot(rs.root)
+                ctx.get_mutable_state().SetFrom(system.CreateDefaultContext().get_state())
+
+
+class _Samples:
+    """The loggers' joint samples (q, q̇ from the state log, τ = net actuation), with the
+    segment counter (incremented by a reset)."""
+
+    def __init__(self, handles):
+        self.h = handles
+        self.segment = 0
+        L = handles.layout
+        self._q, self._v = np.asarray(L.joint_q), np.asarray(L.joint_v)
+        self._parts = {k: [] for k in ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")}
+
+    def drain(self, root) -> None:
+        logs = {n: self.h.loggers[n].FindMutableLog(root) for n in ("state", "tau")}
+        t = logs["state"].sample_times().copy()
+        x, tau = logs["state"].data().T.copy(), logs["tau"].data().T.copy()
+        for lg in logs.values():
+            lg.Clear()
+        n = min(len(t), len(tau))
+        if n == 0:
+            return
+        self._parts["t_s"].append(t[:n])
+        self._parts["q_rad"].append(x[:n, self._q])
+        self._parts["v_radps"].append(x[:n, self._v])
+        self._parts["tau_Nm"].append(tau[:n])
+        self._parts["segment"].append(np.full(n, self.segment))
+
+    def window(self, t0: float, t1: float) -> dict:
+        """Samples with t0 <= t < t1 (s)."""
+        cat = {k: np.concatenate(v) if v else np.zeros((0,)) for k, v in self._parts.items()}
+        self._parts = {k: [v] for k, v in cat.items()}
+        m = (cat["t_s"] >= t0 - 1e-9) & (cat["t_s"] < t1 - 1e-9)
+        return {k: v[m] for k, v in cat.items()}
