@@ -55,13 +55,13 @@ class DrakeEngine:
 
     def check_player(self) -> None:
         """Build the diagram once: a checkpoint the runtime refuses raises here."""
-        from hb_drake.diagrams.rally import build_rally_diagram
+        from hb_drake.diagrams.rally_build import build_rally_diagram
 
         build_rally_diagram(self.config, self.player)
 
     def play_block(self, block_index: int, first: int, stop: int,
                    on_serve: Callable[[ServeResult], None]) -> None:  # fmt: skip
-        from hb_drake.diagrams.rally import launch_serve, start_rally
+        from hb_drake.diagrams.rally_run import launch_serve, start_rally
 
         cfg = self.config
         rs = start_rally(cfg, self.player, mocap_seed=mocap_seed(cfg.seed, block_index))

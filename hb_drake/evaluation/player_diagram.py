@@ -44,9 +44,9 @@ class PlayerHandles:
 
 def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int | None = None):
     """(diagram, PlayerHandles) for ``player`` (``model-based`` or a checkpoint, as
-    ``hb_drake.diagrams.rally.resolve_policy`` reads it; a refused checkpoint raises)."""
+    ``hb_drake.diagrams.rally_build.resolve_policy`` reads it; a refused checkpoint raises)."""
     from hb_drake.control.stance_gains import apply_stance_gains
-    from hb_drake.diagrams.rally import resolve_policy
+    from hb_drake.diagrams.rally_build import resolve_policy
     from hb_drake.systems.mocap_estimator import MocapEstimator
 
     planner_path, low_path = resolve_policy(player)

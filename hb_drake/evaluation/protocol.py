@@ -86,7 +86,7 @@ def block_launch_times_s(seed: int, first: int, stop: int, serve_cfg) -> np.ndar
     """Launch times (s, block clock from 0) of serves ``first .. stop`` inclusive: serve j
     launches ``serve_wait_s(seed, j)`` after the previous one (after t = 0 for the block's
     first). The extra entry (serve ``stop``) is the block's end: the last serve's time limit."""
-    from hb_drake.systems.serve_machine import serve_wait_s
+    from hb_drake.physics.serves import serve_wait_s
 
     waits = [serve_wait_s(seed, j, serve_cfg) for j in range(first, stop + 1)]
     return np.cumsum(waits)

@@ -37,8 +37,9 @@ from hb_drake.models.mjcf_writer import FLOOR_GEOM_NAME, SHUTTLE_BODY_NAME, SHUT
 from hb_drake.models.robot_table import RACKET_BODY_NAME
 from hb_drake.models.state_mapping import StateMap
 from hb_drake.physics.drag import drag_force_N
-from hb_drake.physics.impact import default_string_bed_params, impact_force_N, predict_step_hit
-from hb_drake.systems.serve_machine import sample_serve, serve_rng
+from hb_drake.models.string_bed import default_string_bed_params
+from hb_drake.physics.impact import impact_force_N, predict_step_hit
+from hb_drake.physics.serves import sample_serve, serve_rng
 
 _FALL_CHECK_STEPS = 50
 _BROAD_PHASE_M = 0.6  # racket-shuttle distance beyond which no hit is possible within a step
