@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.systems.rally_referee import classify_return
 
 _IDLE, _INCOMING, _RETURNED = 0, 1, 2
 
@@ -87,11 +88,9 @@ class ServeJudge:
     def _judge_landing(self, x, y, predicted=False) -> None:
         if self._phase == _INCOMING:
             self._record("miss", (x, y), predicted)
-        elif self._net_cleared:
-            ok = bool(self._court.in_landing_region(x, y))
-            self._record("success" if ok else "out", (x, y), predicted)
         else:
-            self._record("net", (x, y), predicted)
+            outcome = classify_return(self._net_cleared, (x, y), self._court)
+            self._record(outcome.name.lower(), (x, y), predicted)
 
     def _check_net(self, p_prev, p) -> None:
         if self._net_checked or not (p_prev[0] < 0.0 <= p[0]):
