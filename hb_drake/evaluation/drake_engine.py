@@ -129,7 +129,8 @@ class DrakeEngine:
         for system in (h.low_level, h.planner):
             if system is not None:
                 ctx = system.GetMyMutableContextFromRoot(rs.root)
-                ctx.get_mutable_state().SetFrom(system.CreateDefaultContext().get_state())
+                ctx.get_mutable_discrete_state().SetFrom(
+                system.CreateDefaultContext().get_discrete_state())
 
 
 class _Samples:

@@ -38,6 +38,8 @@ class ServeJudge:
         self._serve = -1
         self._hits_seen = 0
         self._prev = None  # (p, v) at the last tick
+        self._k, self._contact_t, self._stroke = 0.0, math.nan, "none"
+        self._net_cleared = self._net_checked = self._fell = False
 
     # ---- events -------------------------------------------------------------------------------
     def new_serve(self, serve_index: int, k_per_m: float) -> None:

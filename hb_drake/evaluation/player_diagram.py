@@ -117,7 +117,8 @@ def reset_player(h: PlayerHandles, root_context) -> None:
     for system in (h.low_level, h.planner):
         if system is not None:
             ctx = system.GetMyMutableContextFromRoot(root_context)
-            ctx.get_mutable_state().SetFrom(system.CreateDefaultContext().get_state())
+            ctx.get_mutable_discrete_state().SetFrom(
+                system.CreateDefaultContext().get_discrete_state())
 
 
 def player_simulator(diagram) -> Simulator:

@@ -1,0 +1,86 @@
+"""The evaluator end to end: a refused checkpoint, fall -> reset -> next serve, worker-count
+invariance, the same seed twice, Ctrl-C keeping the finished serves."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hb_drake.config import load_config
+from hb_drake.evaluation.protocol import apply_protocol, get_protocol
+from hb_drake.evaluation.records import read_csv
+from hb_drake.policies.checkpoint import CheckpointError
+from training.evaluate import evaluate, main
+from training.report import report
+
+_SAME = ("sr", "sr_f", "sr_b", "sr_j", "ac", "joint_acc_radps2", "jerk_radps3", "torque_Nm",
+         "jfid", "serves", "hits", "falls", "jfid_windows")  # fmt: skip
+
+
+def test_refused_checkpoint_is_refused_before_anything_runs(refused_policy, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(CheckpointError):
+        evaluate(player=refused_policy, engine="mujoco", serves=1, out=out, progress=False)
+    assert not out.exists()
+    assert main(["--player", refused_policy, "--serves", "1", "--out", str(out)]) == 2
+    assert main(["--player", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("engine", ["mujoco", pytest.param("drake", marks=pytest.mark.slow)])
+def test_fall_resets_and_the_next_serve_is_played(engine, standing_policy):
+    from training.evaluation.runner import make_engine
+
+    cfg = apply_protocol(load_config(), get_protocol("paper"), seed=0)
+    rows = []
+    make_engine(engine, cfg, standing_policy).play_block(0, 0, 2, lambda r: rows.append(r))
+    assert [r.row["serve_index"] for r in rows] == [0, 1]
+    segments = {int(s) for r in rows for s in r.motion["segment"]}
+    assert len(segments) >= 2, "the fallen robot was never reset"
+    # after the reset the robot stands again: the second serve has samples from a new segment
+    assert rows[1].row["outcome"] in ("fall", "miss")
+    assert any(r.row["outcome"] == "fall" or r.row["fell"] for r in rows)
+
+
+@pytest.mark.slow
+def test_worker_count_invariance_and_same_seed(tmp_path):
+    kw = dict(player="model-based", engine="mujoco", serves=3, block_serves=1, seed=4,
+              progress=False)  # fmt: skip
+    one = evaluate(workers=1, out=tmp_path / "w1", **kw)
+    two = evaluate(workers=2, out=tmp_path / "w2", **kw)
+    again = evaluate(workers=1, out=tmp_path / "w1b", **kw)
+    for d in (two, again):
+        assert {k: d[k] for k in _SAME} == {k: one[k] for k in _SAME}
+    rows = [read_csv(tmp_path / n / "serves.csv") for n in ("w1", "w2", "w1b")]
+    assert rows[0] == rows[1] == rows[2]
+    files = report([tmp_path / "w1", tmp_path / "w2"], tmp_path / "rep")
+    text = files["md"].read_text()
+    assert "PUBLISHED (reference design): Ours" in text and "mujoco" in text
+    assert files["png"].stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_interrupt_keeps_finished_serves(tmp_path, monkeypatch):
+    import training.evaluation.runner as runner
+
+    real = runner.write_serve
+    calls = []
+
+    def write_then_stop(out_dir, result):
+        real(out_dir, result)
+        calls.append(result.row["serve_index"])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "write_serve", write_then_stop)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(player="model-based", engine="mujoco", serves=5, block_serves=5, out=out,
+                 progress=False)  # fmt: skip
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["serves"] == 2 and m["serves_planned"] == 5 and not m["complete"]
+    assert m["stopped_by"] == "KeyboardInterrupt"
+    assert len(read_csv(out / "serves.csv")) == 2
+    text = report([out], tmp_path / "rep")["md"].read_text()
+    assert "2 of 5 planned serves finished" in text
