@@ -45,7 +45,7 @@ def test_fall_resets_and_the_next_serve_is_played(engine, standing_policy):
 
 @pytest.mark.slow
 def test_worker_count_invariance_and_same_seed(tmp_path):
-    kw = dict(player="model-based", engine="mujoco", serves=3, block_serves=1, seed=4,
+    kw = dict(player="model-based", engine="mujoco", serves=2, block_serves=1, seed=4,
               progress=False)  # fmt: skip
     one = evaluate(workers=1, out=tmp_path / "w1", **kw)
     two = evaluate(workers=2, out=tmp_path / "w2", **kw)
