@@ -55,7 +55,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
     from hb_drake.config import load_config
     from training.evaluation.reference import load_reference
     from training.evaluation.runner import BlockTask, make_engine, pending_blocks, run_blocks
-    from training.evaluation.summary import write_outputs
+    from training.evaluation.summary import code_version, write_outputs
 
     proto = get_protocol(protocol)
     if workers < 1:
@@ -74,7 +74,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
             "player": player, "seed": int(config.seed), "serves_planned": int(serves),
             "block_serves": int(block_serves), "workers": int(workers),
             "config": _config_dict(config), "complete": False, "stopped_by": "running",
-            "wall_time_s": 0.0}  # fmt: skip
+            "wall_time_s": 0.0, "code_version": code_version()}  # fmt: skip
     todo = pending_blocks(out, serves, block_serves)
     tasks = [BlockTask(engine, config, player, str(out), b, a, z) for b, a, z in todo]
     from hb_drake.evaluation.records import load_rows

@@ -120,7 +120,8 @@ def plot(run_dirs: list[Path], metas: list[dict], path: Path) -> None:
     ax[0].legend()
     for d, label in zip(run_dirs, labels):
         rows = read_csv(d / "serves.csv")
-        for a, key, edges in ((ax[1], "incoming_z_m", _BINS_Z), (ax[2], "lateral_offset_m", _BINS_Y)):
+        for a, key, edges in ((ax[1], "incoming_z_m", _BINS_Z),
+                              (ax[2], "lateral_offset_m", _BINS_Y)):  # fmt: skip
             c, sr = _binned_sr(rows, key, edges)
             a.plot(c, sr, marker="o", label=label.replace("\n", " "))
     ax[1].set_xlabel("incoming height at the hitting plane (m)")

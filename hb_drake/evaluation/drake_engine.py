@@ -16,7 +16,6 @@ Joint samples come from the diagram's loggers at ``config.rally.log_rate_hz`` (t
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np

@@ -38,7 +38,8 @@ EPS = 1e-6
 IMAG_TOL = 1e-3
 
 
-def frame_features(q_rad: np.ndarray, v_radps: np.ndarray, q_home_rad: np.ndarray) -> np.ndarray:
+def frame_features(q_rad: np.ndarray, v_radps: np.ndarray,
+                   q_home_rad: np.ndarray) -> np.ndarray:  # fmt: skip
     """(T, 58) features [q - q_home, q̇] of (T, 29) joint positions and velocities."""
     q = np.asarray(q_rad, dtype=float)
     v = np.asarray(v_radps, dtype=float)

@@ -11,9 +11,9 @@ Success metrics (over the N served shuttles, in serve order):
 Motion metrics, from joint velocities q̇_k and torques τ_k sampled every dt = 1 / rate (s), by
 finite differences inside one continuous segment (a reset starts a new segment; no difference
 spans one):
-  - joint acceleration  a_k = (q̇_{k+1} - q̇_k) / dt;            metric = mean_{k,i} |a_{k,i}|  (rad/s²)
-  - joint jerk          j_k = (q̇_{k+2} - 2 q̇_{k+1} + q̇_k) / dt²; metric = mean_{k,i} |j_{k,i}|  (rad/s³)
-  - torque              metric = mean_{k,i} |τ_{k,i}|                                  (N·m)
+  - joint acceleration  a_k = (q̇_{k+1} - q̇_k) / dt,             mean_{k,i} |a_{k,i}| (rad/s²)
+  - joint jerk          j_k = (q̇_{k+2} - 2 q̇_{k+1} + q̇_k) / dt², mean_{k,i} |j_{k,i}| (rad/s³)
+  - torque              mean_{k,i} |τ_{k,i}| (N·m)
   the means run over the 29 joints i and every difference / sample k of every serve. Velocities
   are the engines' own (not differenced positions), so a cubic q(t) gives the exact constant jerk
   6 c3 and the acceleration is the interval's mean.

@@ -70,8 +70,8 @@ def write_outputs(out_dir: str | Path, run_info: dict, reference, sample_rate_hz
     rows = load_rows(out)
     write_csv(out / "serves.csv", rows)
     metrics = compute_metrics(out, reference, sample_rate_hz)
-    doc = {**metrics, "jfid_reference": reference.describe(), **run_info,
-           "serves_finished": len(rows), "code_version": code_version()}  # fmt: skip
+    doc = {**metrics, "jfid_reference": reference.describe(), "code_version": code_version(),
+           **run_info, "serves_finished": len(rows)}  # fmt: skip
     with atomic_write(out / "metrics.json", "w") as f:
         json.dump(doc, f, indent=2, default=_json_default, allow_nan=True)
     return doc
