@@ -21,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from hb_drake.evaluation.metrics import motion_sums
+from hb_drake.evaluation.player_diagram import reset_player
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
 
@@ -71,7 +72,6 @@ class DrakeEngine:
         samples = _Samples(h)
         pending: dict[int, tuple] = {}  # serve index -> (record, window start, window end)
         emitted: set[int] = set()
-        records = {}
 
         def emit_judged():
             for o in h.referee.outcomes(referee_ctx):
@@ -104,7 +104,6 @@ class DrakeEngine:
             record = launch_serve(rs, serve_index=j)
             if j < stop:
                 pending[j] = (record, t, None)
-                records[j] = record
         # The launch of serve ``stop`` ends serve stop-1; the referee judges it at its next tick.
         advance(float(root.get_time()) + 2.0 * cfg.rally.referee_period_s)
         missing = [j for j in range(first, stop) if j not in emitted]
@@ -123,13 +122,7 @@ class DrakeEngine:
         set_home_state(plant, pc, h.robot, cfg.robot.base_xy_m, cfg.robot.base_yaw_rad)
         plant.SetFreeBodyPose(pc, h.robot.shuttle, X_S)
         plant.SetFreeBodySpatialVelocity(pc, h.robot.shuttle, V_S)
-        if h.striker is not None:
-            h.striker.restart(h.striker.GetMyMutableContextFromRoot(rs.root))
-        for system in (h.low_level, h.planner):
-            if system is not None:
-                ctx = system.GetMyMutableContextFromRoot(rs.root)
-                ctx.get_mutable_discrete_state().SetFrom(
-                system.CreateDefaultContext().get_discrete_state())
+        reset_player(h, rs.root)
 
 
 class _Samples:

@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -109,9 +108,10 @@ def home_instance_state(h: PlayerHandles, config) -> np.ndarray:
     return h.plant.GetPositionsAndVelocities(ctx, h.robot.model_instance).copy()
 
 
-def reset_player(h: PlayerHandles, root_context) -> None:
+def reset_player(h, root_context) -> None:
     """The player's state back to start-up (after a fall): the striker's home -> ready move, a
-    policy's initial command."""
+    policy's initial command. ``h``: :class:`PlayerHandles` or the rally's ``RallyHandles``
+    (both name the player systems ``striker``, ``low_level``, ``planner``)."""
     if h.striker is not None:
         h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
     for system in (h.low_level, h.planner):
@@ -120,7 +120,3 @@ def reset_player(h: PlayerHandles, root_context) -> None:
             ctx.get_mutable_discrete_state().SetFrom(
                 system.CreateDefaultContext().get_discrete_state())
 
-
-def player_simulator(diagram) -> Simulator:
-    sim = Simulator(diagram)
-    return sim
