@@ -80,3 +80,20 @@ def test_judge_outcomes():
     assert o[2]["stroke"] == "J"
     assert o[3]["outcome"] == "fall" and o[3]["fell"]
     assert o[4]["outcome"] == "success" and j.falls == 1
+
+
+def test_serve_j_is_the_machines_draw_in_any_order():
+    from hb_drake.physics.serves import sample_serve, serve_rng
+    from hb_drake.systems.serve_machine import ServeMachine
+
+    cfg = apply_protocol(load_config(), get_protocol("bwf"), seed=11)
+    machine = ServeMachine(cfg)
+    ctx = machine.CreateDefaultContext()
+    for j in (7, 3, 12):  # a block's first serve, out of order
+        ctx.SetTime(1.5 * j)
+        got = machine.serve(ctx, serve_index=j)
+        want = sample_serve(serve_rng(11, j), cfg.serve, cfg.shuttle, cfg.robot.base_xy_m,
+                            1.5 * j, serve_index=j)  # fmt: skip
+        assert got.serve_index == j
+        np.testing.assert_array_equal(got.v0_C_mps, want.v0_C_mps)
+        np.testing.assert_array_equal(got.target_p_C_m, want.target_p_C_m)
