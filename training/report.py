@@ -116,8 +116,9 @@ def plot(run_dirs: list[Path], metas: list[dict], path: Path) -> None:
         ax[0].bar(labels, vals, bottom=bottom, label=name)
         bottom += vals
     ax[0].set_ylabel("SR (%)")
-    ax[0].set_title("SR by stroke")
-    ax[0].legend()
+    ax[0].set_title("SR by stroke (first contact)")
+    ax[0].set_ylim(0, max(1.0, 1.4 * float(bottom.max())))
+    ax[0].legend(loc="upper right", fontsize=8, ncol=3)
     for d, label in zip(run_dirs, labels):
         rows = read_csv(d / "serves.csv")
         for a, key, edges in ((ax[1], "incoming_z_m", _BINS_Z),
