@@ -45,6 +45,27 @@ def check_player(player: str) -> None:
                                 f"directory")  # fmt: skip
 
 
+_RESUME_KEYS = ("protocol", "engine", "player", "seed", "block_serves")
+
+
+def _check_resume(out: Path, info: dict) -> float:
+    """A run directory that already holds serves must be the same evaluation (protocol, engine,
+    player, seed, blocks); returns its wall time so far (0 for a new run)."""
+    import json
+
+    path = out / "metrics.json"
+    if not path.is_file():
+        if any((out / "serves").glob("serve_*.json")):
+            raise ValueError(f"{out}: serve records without metrics.json; use a new --out")
+        return 0.0
+    prior = json.loads(path.read_text())
+    diff = [k for k in _RESUME_KEYS if prior.get(k) != info[k]]
+    if diff:
+        raise ValueError(f"{out} holds another evaluation (differs in {', '.join(diff)}); "
+                         f"use a new --out")  # fmt: skip
+    return float(prior.get("wall_time_s") or 0.0)
+
+
 def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: int | None = None,
              protocol: str = "paper", workers: int = 1, out: str | Path | None = None,
              block_serves: int = DEFAULT_BLOCK_SERVES, stage1_run: str | None = None,
@@ -75,6 +96,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
             "block_serves": int(block_serves), "workers": int(workers),
             "config": _config_dict(config), "complete": False, "stopped_by": "running",
             "wall_time_s": 0.0, "code_version": code_version()}  # fmt: skip
+    prior_wall_s = _check_resume(out, info)
     todo = pending_blocks(out, serves, block_serves)
     tasks = [BlockTask(engine, config, player, str(out), b, a, z) for b, a, z in todo]
     from hb_drake.evaluation.records import load_rows
@@ -92,7 +114,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
         bar.set_postfix_str(f"SR {tally['ok'] / tally['n']:.3f}")
 
     def on_block_done():
-        info["wall_time_s"] = time.perf_counter() - t0
+        info["wall_time_s"] = prior_wall_s + time.perf_counter() - t0
         write_outputs(out, info, reference, eng.sample_rate_hz)
 
     try:
@@ -104,7 +126,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
         raise
     finally:
         bar.close()
-        info["wall_time_s"] = time.perf_counter() - t0
+        info["wall_time_s"] = prior_wall_s + time.perf_counter() - t0
         doc = write_outputs(out, info, reference, eng.sample_rate_hz)
         doc["out_dir"] = str(out)
     return doc

@@ -84,3 +84,14 @@ def test_interrupt_keeps_finished_serves(tmp_path, monkeypatch):
     assert len(read_csv(out / "serves.csv")) == 2
     text = report([out], tmp_path / "rep")["md"].read_text()
     assert "2 of 5 planned serves finished" in text
+
+
+def test_resume_refuses_another_evaluation(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "metrics.json").write_text(json.dumps(
+        {"protocol": "bwf", "engine": "mujoco", "player": "model-based", "seed": 0,
+         "block_serves": 10, "wall_time_s": 5.0}))  # fmt: skip
+    with pytest.raises(ValueError, match="differs in protocol"):
+        evaluate(player="model-based", engine="mujoco", serves=1, seed=0, protocol="paper",
+                 out=out, progress=False)  # fmt: skip
