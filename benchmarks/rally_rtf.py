@@ -77,6 +77,7 @@ class _Timers:
 
 
 def _python_system_classes():
+    from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.low_level_policy import LowLevelPolicy
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.model_based_striker import ModelBasedStriker
@@ -89,7 +90,7 @@ def _python_system_classes():
     # wall (as in run_rally), so it is not in the split either.
     return {"racket_impact": RacketImpact,
             "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
-            "model_based_striker": ModelBasedStriker,
+            "model_based_striker": ModelBasedStriker, "balance_controller": BalanceController,
             "planner_policy": PlannerPolicy, "low_level_policy": LowLevelPolicy}  # fmt: skip
 
 
@@ -142,6 +143,7 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
 
 def noop_rally_rate(config, duration_s: float) -> float:
     """Sim s per wall s of the rally with every Python update handler a no-op (see module doc)."""
+    from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.model_based_striker import ModelBasedStriker
     from hb_drake.systems.racket_impact import RacketImpact
@@ -151,6 +153,7 @@ def noop_rally_rate(config, duration_s: float) -> float:
         return None
 
     handlers = [(RacketImpact, "_update"), (MocapEstimator, "_update"), (RallyReferee, "_update"),
+                (BalanceController, "_update"),
                 (ModelBasedStriker, "_update_command"), (ModelBasedStriker, "_update_plan")]
     saved = [(cls, name, getattr(cls, name)) for cls, name in handlers]
     try:

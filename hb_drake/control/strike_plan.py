@@ -41,13 +41,23 @@ class JointTrajectory:
     ``PiecewisePolynomial`` held privately (its mutating methods are not exposed).
     """
 
-    __slots__ = ("_pp", "_dpp", "_ddpp")
+    __slots__ = ("_pp", "_dpp", "_ddpp", "_knots")
 
     def __init__(self, breaks_s, q_knots, qd_knots):
+        self._knots = tuple(frozen_array(a) for a in (breaks_s, q_knots, qd_knots))
         self._pp = PiecewisePolynomial.CubicHermite(list(breaks_s), np.asarray(q_knots, float),
                                                     np.asarray(qd_knots, float))  # fmt: skip
         self._dpp = self._pp.MakeDerivative(1)
         self._ddpp = None  # the second derivative, made on first use
+
+    def __eq__(self, other) -> bool:
+        """Equal knots (bit for bit): the same spline."""
+        if not isinstance(other, JointTrajectory):
+            return NotImplemented
+        return all(a.shape == b.shape and a.tobytes() == b.tobytes()
+                   for a, b in zip(self._knots, other._knots))  # fmt: skip
+
+    __hash__ = None
 
     @classmethod
     def rest_to_rest(cls, q0, q1, t0_s: float, t1_s: float) -> JointTrajectory:
@@ -139,8 +149,9 @@ class StrikePlan:
         t_planned_s: when the plan was made.
         table: the command ticks (``StrikerController.with_table``).
         swing: whether the plan swings at the shuttle (else it rests at the ready posture).
-        p_hit_C_m: the chosen hit point (3,) (nan when resting).
-        p_target_C_m: the return's landing target (3,) (nan when resting).
+        p_hit_C_m: the chosen hit point (3,) (nan before the first plan).
+        p_target_C_m: the return's landing target (3,) (nan before the first plan).
+        serve_number: serves planned for so far in this run, this one included (0: none).
     """
 
     traj: JointTrajectory
@@ -159,6 +170,7 @@ class StrikePlan:
     swing: bool = False
     p_hit_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
     p_target_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
+    serve_number: int = 0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -19,7 +19,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from hb_drake.control.stance_gains import stance_gains
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, robot_table
 from hb_drake.models.state_mapping import StateMap
-from hb_drake.physics.drag import propagate
+from hb_drake.physics.flight import law_flight
 from hb_drake.physics.impact import impact_velocity
 from rigs.parity.engines import (
     MujocoRig, build_drake, drake_home_state, drake_simulator, set_drake_shuttle, sole_centre_F,
@@ -32,7 +32,11 @@ def _pair(config, gains: str = "stance", **kw):
     """(DrakeRig, MujocoRig, StateMap) with the stance gains (or the table's, ``gains="table"``)
     and the same home initial state."""
     kp, kd = stance_gains(config.striker) if gains == "stance" else (None, None)
-    dk = build_drake(config, kp=kp, kd=kd, **kw)
+    feedforward = kw.pop("feedforward", None)  # Drake: the actuation input
+    mj_targets = kw.pop("mj_targets", None)  # MuJoCo: its control (feedforward folded in)
+    dk = build_drake(config, kp=kp, kd=kd, feedforward=feedforward, **kw)
+    if mj_targets is not None:
+        kw["targets"] = mj_targets
     mj = MujocoRig(config, kp=kp, kd=kd, **kw)
     smap = StateMap.build(mj.model, dk.plant, dk.handles.model_instance)
     drake_home_state(dk, BASE_XY_M)
@@ -75,17 +79,22 @@ class FlightResult:
     speed_mps: float
     k_per_m: float
     max_engine_gap_m: float      # max_t |p_drake - p_mujoco|
-    max_drake_vs_rk4_m: float    # max_t |p_drake - p_analytic| (RK4 reference, same dt)
-    max_mujoco_vs_rk4_m: float
+    max_drake_vs_law_m: float    # max_t |p_drake - p_law| (the step law, hb_drake.physics.flight)
+    max_mujoco_vs_law_m: float
+    v0_C_mps: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False)
+    p_drake_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    p_mujoco_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
 
 
 def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.5,
                 p0_C_m=(-4.0, 2.0, 2.5), elevation_deg: float = 50.0) -> FlightResult:  # fmt: skip
-    """The shuttle launched away from the net (toward -x) at ``speed_mps``, ``elevation_deg``."""
+    """The shuttle launched away from the net (toward -x) at ``speed_mps``, ``elevation_deg``:
+    both engines' paths (one sample per physics step, the launch first) and their distances
+    from the step law."""
     e = np.radians(elevation_deg)
     v0 = speed_mps * np.array([-np.cos(e), 0.0, np.sin(e)])
     dt = config.sim.time_step_s
-    t_ref, p_ref, _ = propagate(np.asarray(p0_C_m), v0, k_per_m, duration_s, dt)
+    p_ref, _ = law_flight(np.asarray(p0_C_m), v0, k_per_m, round(duration_s / dt), dt)
     if p_ref[:, 2].min() < 0.05:
         raise ValueError(f"flight at {speed_mps} m/s, k {k_per_m} reaches the floor in "
                          f"{duration_s} s: choose another launch")  # fmt: skip
@@ -93,7 +102,7 @@ def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.
     set_drake_shuttle(dk, p0_C_m, v0)
     _sync(dk, mj, smap)
     sim = drake_simulator(dk)
-    n = len(t_ref) - 1
+    n = len(p_ref) - 1
     p_dk, p_mj = np.empty((n + 1, 3)), np.empty((n + 1, 3))
     p_dk[0] = p_mj[0] = p0_C_m
     for i in range(1, n + 1):
@@ -104,7 +113,7 @@ def free_flight(config, speed_mps: float, k_per_m: float, duration_s: float = 1.
     return FlightResult(
         speed_mps, k_per_m, float(np.linalg.norm(p_dk - p_mj, axis=1).max()),
         float(np.linalg.norm(p_dk - p_ref, axis=1).max()),
-        float(np.linalg.norm(p_mj - p_ref, axis=1).max()))  # fmt: skip
+        float(np.linalg.norm(p_mj - p_ref, axis=1).max()), v0, p_dk, p_mj)  # fmt: skip
 
 
 # -- impacts ---------------------------------------------------------------------------------
@@ -216,12 +225,54 @@ class StanceSwingResult:
     times_s: np.ndarray = field(repr=False)
     q_drake: np.ndarray = field(repr=False)
     q_mujoco: np.ndarray = field(repr=False)
+    tracking_rms_mujoco_rad: float = float("nan")
+    feedforward: bool = False
 
 
-def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10) -> StanceSwingResult:
-    """The G1 standing under PD for ``stance_s``, then the scripted forehand (2 s)."""
-    targets, _, (t0, t1) = forehand_targets(stance_s)
-    dk, mj, smap = _pair(config, targets=targets)
+def swing_feedforward(config, traj, t_end_s: float):
+    """tau_ff(t) (29, N·m) of the scripted swing ``traj``: the inverse dynamics of (q_d, q̇_d,
+    q̈_d) on the waist and arms at the home base pose (``hb_drake.control.feedforward``), the
+    same function of time for both engines."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.control.feedforward import InverseDynamicsFeedforward
+    from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.sim.time_step_s), builder)
+    handles = add_g1_racket(plant, sg, config)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, handles, base_xy_m=BASE_XY_M)
+    x_home = plant.GetPositionsAndVelocities(ctx, handles.model_instance)
+    ff = InverseDynamicsFeedforward(plant, handles)
+    dtraj, ddtraj = traj.MakeDerivative(1), traj.MakeDerivative(2)
+
+    def torques(t: float) -> np.ndarray:
+        tt = min(max(t, 0.0), t_end_s)
+        inside = 0.0 < t < t_end_s
+        v = dtraj.value(tt)[:, 0] if inside else np.zeros(29)
+        a = ddtraj.value(tt)[:, 0] if inside else np.zeros(29)
+        return ff.torque(x_home, traj.value(tt)[:, 0], v, a)
+
+    return torques
+
+
+def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10,
+                 feedforward: bool = False) -> StanceSwingResult:  # fmt: skip
+    """The G1 standing under PD for ``stance_s``, then the scripted forehand (2 s); with
+    ``feedforward`` both engines add the swing's inverse-dynamics torques (Drake on the
+    actuation input, MuJoCo folded into the position actuators' control, ctrl = q_d + tau/kp,
+    the same PD + feedforward law clipped at the same effort limits)."""
+    targets, traj, (t0, t1) = forehand_targets(stance_s)
+    if feedforward:
+        tau = swing_feedforward(config, traj, t1)
+        kp, _ = stance_gains(config.striker)
+        dk, mj, smap = _pair(config, targets=targets, feedforward=tau,
+                             mj_targets=lambda t: targets(t) + tau(t) / kp)  # fmt: skip
+    else:
+        dk, mj, smap = _pair(config, targets=targets)
     _sync(dk, mj, smap)
     sim = drake_simulator(dk)
     dt = config.sim.time_step_s
@@ -257,7 +308,9 @@ def stance_swing(config, stance_s: float = 5.0, sample_every: int = 10) -> Stanc
         pelvis_z_drake_m=float(bd[j_end, 2]), pelvis_z_mujoco_m=float(bm[j_end, 2]),
         tracking_rms_drake_rad=float(np.sqrt(np.mean((qd[w] - qdes[w]) ** 2))),
         fell=bool(min(bd[:, 2].min(), bm[:, 2].min()) < 0.6),
-        times_s=times, q_drake=qd, q_mujoco=qm)  # fmt: skip
+        times_s=times, q_drake=qd, q_mujoco=qm,
+        tracking_rms_mujoco_rad=float(np.sqrt(np.mean((qm[w] - qdes[w]) ** 2))),
+        feedforward=feedforward)  # fmt: skip
 
 
 # -- foot-floor friction ---------------------------------------------------------------------
