@@ -3,7 +3,7 @@
 Each block (``hb_drake.evaluation.protocol``) builds the rally diagram for the player, stands the
 robot at home at t = 0 and launches serves ``first .. stop-1`` at the protocol's drawn times
 (serve j is the serve machine's draw j). The rally referee judges every serve. A fall (the
-referee's: pelvis below 0.45 m or a non-foot body on the floor) fails the serve and resets the
+referee's: pelvis below ``robot.fall_pelvis_height_m`` or a non-foot body on the floor) fails the serve and resets the
 robot to its ready stance: the robot's joints and base back to the home posture at rest at
 ``config.robot``'s placement (the shuttle keeps flying), the player's state back to start-up
 (the striker's home -> ready move; a learned policy's initial command), and the samples after
@@ -24,6 +24,7 @@ from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.player_diagram import reset_player
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
+from hb_drake.physics.flight import launch_time_s
 
 _CHECK_S = 0.05  # simulated time between fall checks (s)
 
@@ -95,8 +96,9 @@ class DrakeEngine:
                     samples.segment += 1
                 emit_judged()
 
+        h_s = float(cfg.sim.time_step_s)
         for i, j in enumerate(range(first, stop + 1)):
-            advance(float(times[i]))
+            advance(launch_time_s(float(times[i]), h_s))  # launches on a step boundary
             t = float(root.get_time())
             if j - 1 in pending:
                 rec, t0, _ = pending[j - 1]

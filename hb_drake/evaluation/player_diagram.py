@@ -3,9 +3,11 @@ robot's instance state from outside, so another physics engine (MuJoCo) can driv
 systems the Drake runtime runs, with the same periodic events at the same times.
 
 :func:`build_player_diagram` returns the diagram (input port ``instance_state``: the robot model
-instance's [q, v] in Drake's layout; output port ``desired_state``: q_d (29), v_d (29) for the
-joint PD) and :class:`PlayerHandles`. The plant lives in its own, never-simulated diagram: the
-striker and the policies use it only for kinematics and state layouts.
+instance's [q, v] in Drake's layout; output ports ``desired_state``: q_d (29), v_d (29) for the
+joint PD, and ``actuation`` (29, N·m): the torques the rally adds to the PD output, the balance
+controller's or the striker's feedforward, zeros for the policies) and :class:`PlayerHandles`.
+The plant lives in its own, never-simulated diagram: the striker and the policies use it only
+for kinematics and state layouts.
 
 Lockstep with an engine stepping at the plant's period h (what the Drake rally's discrete plant
 does): at step k, read ``desired_state`` (the command from the events before t_k, which is what
@@ -15,6 +17,7 @@ Drake's plant step at t_k sees), fix ``instance_state`` to the state at t_k, the
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +25,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
+from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 MODEL_BASED = "model-based"
@@ -36,7 +40,9 @@ class PlayerHandles:
     layout: RobotStateLayout
     model_diagram: object  # owns the plant
     estimator: object
+    config: object  # the HbConfig the player was built with (balance's striker gains applied)
     striker: object | None = None
+    balance: object | None = None
     planner: object | None = None
     low_level: object | None = None
 
@@ -52,6 +58,13 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
     mb = DiagramBuilder()
     plant, _, robot = add_runtime_plant(mb, config)
     if low_path is None:
+        if config.balance.enabled:
+            from hb_drake.control.balance_model import balanced_striker_config
+
+            # As the rally builds it: the balance system replaces the striker's ankle loop and
+            # sets the stance gains.
+            config = dataclasses.replace(config, striker=balanced_striker_config(
+                config.striker, config.balance))  # fmt: skip
         apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()
     model_diagram = mb.Build()
@@ -68,15 +81,32 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
                                                     layout.quat_wxyz, layout.p_WB)),
               "mocap_estimator")  # fmt: skip
     b.ExportInput(est.GetInputPort("instance_state"), "instance_state")
-    h = PlayerHandles(plant, robot, layout, model_diagram, est)
+    h = PlayerHandles(plant, robot, layout, model_diagram, est, config)
+    actuation = None
     if low_path is None:
+        from hb_drake.control.hit_point import hit_search_enabled
+        from hb_drake.diagrams.rally_build import standing_reach_indicator
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
-        s = add(ModelBasedStriker(plant, robot, config), "model_based_striker")
+        reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
+        s = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
+                "model_based_striker")  # fmt: skip
         b.Connect(est.GetOutputPort("predicted_crossing"), s.GetInputPort("predicted_crossing"))
         b.Connect(est.GetOutputPort("shuttle_estimate"), s.GetInputPort("shuttle_estimate"))
         b.ConnectInput("instance_state", s.GetInputPort("robot_state"))
         desired, h.striker = s.GetOutputPort("desired_state"), s
+        # The torques the rally adds to the PD (rally_build): the balance controller's, or the
+        # striker's feedforward without it.
+        if config.balance.enabled:
+            from hb_drake.systems.balance_controller import BalanceController
+
+            bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
+            b.ConnectInput("instance_state", bal.GetInputPort("robot_state"))
+            b.Connect(desired, bal.GetInputPort("desired_state"))
+            b.Connect(s.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
+            actuation, h.balance = bal.GetOutputPort("actuation"), bal
+        elif config.striker.feedforward:
+            actuation = s.GetOutputPort("feedforward_torque")
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
@@ -95,6 +125,9 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
             b.Connect(zero.get_output_port(), low.GetInputPort("z"))
         desired, h.low_level = low.GetOutputPort("desired_state"), low
     b.ExportOutput(desired, "desired_state")
+    if actuation is None:
+        actuation = add(ConstantVectorSource(np.zeros(NUM_JOINTS)), "no_actuation").get_output_port()
+    b.ExportOutput(actuation, "actuation")
     diagram = b.Build()
     diagram.set_name("player")
     return diagram, h
@@ -114,7 +147,7 @@ def reset_player(h, root_context) -> None:
     (both name the player systems ``striker``, ``low_level``, ``planner``)."""
     if h.striker is not None:
         h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
-    for system in (h.low_level, h.planner):
+    for system in (getattr(h, "balance", None), h.low_level, h.planner):
         if system is not None:
             ctx = system.GetMyMutableContextFromRoot(root_context)
             ctx.get_mutable_discrete_state().SetFrom(

@@ -83,9 +83,11 @@ def blocks(serves: int, block_serves: int = DEFAULT_BLOCK_SERVES) -> list[tuple[
 
 
 def block_launch_times_s(seed: int, first: int, stop: int, serve_cfg) -> np.ndarray:
-    """Launch times (s, block clock from 0) of serves ``first .. stop`` inclusive: serve j
-    launches ``serve_wait_s(seed, j)`` after the previous one (after t = 0 for the block's
-    first). The extra entry (serve ``stop``) is the block's end: the last serve's time limit."""
+    """Scheduled times (s, block clock from 0) of serves ``first .. stop`` inclusive: serve j is
+    scheduled ``serve_wait_s(seed, j)`` after the previous one (after t = 0 for the block's
+    first) and launches on the first physics step boundary at or after it
+    (``hb_drake.physics.flight.launch_time_s``). The extra entry (serve ``stop``) is the block's
+    end: the last serve's time limit."""
     from hb_drake.physics.serves import serve_wait_s
 
     waits = [serve_wait_s(seed, j, serve_cfg) for j in range(first, stop + 1)]

@@ -5,13 +5,16 @@ driven in lockstep by MuJoCo physics of the same MJCF at the same 1 kHz step.
 Physics per step (as ``hb_drake.diagrams`` wires Drake, from the step-start state): the joint PD
 of the MJCF's position actuators with the player's gains (the striker's stance gains for the
 model-based player, set in the model as the parity rig sets them; the table's for policies), the
-target ``ctrl = q_d + (kd / kp) v_d`` so that the actuator force kp (ctrl - q) - kd q̇ equals
-Drake's PD kp (q_d - q) + kd (v_d - q̇), clipped at the same effort limit; the shuttle's drag
+target ``ctrl = q_d + (kd / kp) v_d + τ / kp`` so that the actuator force kp (ctrl - q) - kd q̇
+equals Drake's PD kp (q_d - q) + kd (v_d - q̇) plus the player's actuation torques τ (the balance
+controller's or the striker's feedforward, which the rally adds to the PD), clipped at the same
+effort limit; the shuttle's drag
 (``drag_force_N``, k of the current serve) and the string-bed impact (``predict_step_hit`` /
 ``impact_force_N``) applied on the shuttle body for that step.
 
-Serves: serve j is the serve machine's draw (``sample_serve(serve_rng(seed, j))``), launched at
-the first physics step at or after its time in the block (the protocol's schedule). Judging:
+Serves: serve j is the serve machine's draw (``sample_serve(serve_rng(seed, j))``), launched on
+the first physics step boundary at or after its scheduled time in the block
+(``hb_drake.physics.flight.launch_time_s``, as the serve machine launches) and stamped with it. Judging:
 :class:`hb_drake.evaluation.judge.ServeJudge` (the rally referee's definitions) every
 ``rally.referee_period_s``; a fall resets the robot to its ready stance (home posture at rest at
 ``config.robot``'s placement, the shuttle kept) and the player to start-up. Joint samples
@@ -37,6 +40,7 @@ from hb_drake.models.mjcf_writer import FLOOR_GEOM_NAME, SHUTTLE_BODY_NAME, SHUT
 from hb_drake.models.robot_table import RACKET_BODY_NAME
 from hb_drake.models.state_mapping import StateMap
 from hb_drake.physics.drag import drag_force_N
+from hb_drake.physics.flight import launch_time_s
 from hb_drake.models.string_bed import default_string_bed_params
 from hb_drake.physics.impact import impact_force_N, predict_step_hit
 from hb_drake.physics.serves import sample_serve, serve_rng
@@ -67,13 +71,13 @@ class MujocoEngine:
         if h.striker is not None:
             from hb_drake.control.stance_gains import stance_gains
 
-            kp, kd = stance_gains(self.config.striker)
+            kp, kd = stance_gains(h.config.striker)
             m.actuator_gainprm[act, 0] = kp
             m.actuator_biasprm[act, 1] = -kp
             m.actuator_biasprm[act, 2] = -kd
         kp = m.actuator_gainprm[act, 0].copy()
         kd = -m.actuator_biasprm[act, 2].copy()
-        return m, act, kd / kp
+        return m, act, kd / kp, 1.0 / kp
 
     def play_block(self, block_index: int, first: int, stop: int,
                    on_serve: Callable[[ServeResult], None]) -> None:  # fmt: skip
@@ -86,7 +90,8 @@ class MujocoEngine:
         root = sim.get_mutable_context()
         in_port = diagram.GetInputPort("instance_state")
         out_port = diagram.GetOutputPort("desired_state")
-        m, act, kd_over_kp = self._model(h)
+        m, act, kd_over_kp, inv_kp = self._model(h)
+        tau_port = diagram.GetOutputPort("actuation")
         d = mujoco.MjData(m)
         smap = StateMap.build(m, h.plant, h.robot.model_instance)
         inst = h.robot.model_instance
@@ -118,12 +123,13 @@ class MujocoEngine:
         params = default_string_bed_params(cfg)
         reach = float(params.net_radius_m) + float(params.shuttle_radius_m) + _BROAD_PHASE_M
 
-        judge = ServeJudge(cfg.court, cfg.shuttle.contact_radius_m)
+        judge = ServeJudge(cfg.court, cfg.shuttle.contact_radius_m,
+                           pelvis_min_height_m=cfg.robot.fall_pelvis_height_m)
         dt = float(m.opt.timestep)
         ref_steps = round(cfg.rally.referee_period_s / dt)
         log_steps = round(1.0 / (self.sample_rate_hz * dt))
         times = block_launch_times_s(cfg.seed, first, stop, cfg.serve)
-        launch_steps = [int(np.ceil(t / dt - 1e-9)) for t in times]
+        launch_steps = [round(launch_time_s(float(t), dt) / dt) for t in times]
         n_steps = launch_steps[-1] + 2 * ref_steps + 1
         vel6 = np.zeros(6)
         k_drag = 0.5 * sum(cfg.shuttle.drag_k_range_per_m)
@@ -156,7 +162,7 @@ class MujocoEngine:
             if next_launch < len(launch_steps) and k == launch_steps[next_launch]:
                 j = first + next_launch
                 rec = sample_serve(serve_rng(cfg.seed, j), cfg.serve, cfg.shuttle,
-                                   cfg.robot.base_xy_m, float(times[next_launch]), serve_index=j)
+                                   cfg.robot.base_xy_m, t, serve_index=j)  # stamped at launch
                 d.qpos[s_qa:s_qa + 3] = rec.p0_C_m
                 d.qpos[s_qa + 3:s_qa + 7] = (1.0, 0.0, 0.0, 0.0)
                 d.qvel[s_da:s_da + 3] = rec.v0_C_mps
@@ -171,6 +177,7 @@ class MujocoEngine:
                 next_launch += 1
             # Player: the command from the events before t, then the events at t on this state.
             desired = out_port.Eval(root)
+            tau_ff = tau_port.Eval(root)
             in_port.FixValue(root, instance_state())
             sim.AdvanceTo(t + dt)
             if k % log_steps == 0:
@@ -180,7 +187,7 @@ class MujocoEngine:
                 samples["segment"].append(segment)
             # Physics step with the forces from the step-start state.
             mujoco.mj_step1(m, d)
-            d.ctrl[act] = desired[:29] + kd_over_kp * desired[29:]
+            d.ctrl[act] = desired[:29] + kd_over_kp * desired[29:] + inv_kp * tau_ff
             p_S, v_S = d.qpos[s_qa:s_qa + 3].copy(), d.qvel[s_da:s_da + 3].copy()
             f = drag_force_N(v_S, k_drag, mass)
             if np.linalg.norm(p_S - d.xpos[racket_body]) < reach:
