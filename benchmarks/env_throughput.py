@@ -8,15 +8,14 @@ substeps per call, with zero control (the machine's limit), and a second raw row
 home-posture targets the env runs with (zero control lets the robot collapse, which changes the
 contact load). The variants are timed call by call in one interleaved loop, so load from other
 processes on the shared machine falls on all of them alike; rates and ratios are medians over the rounds (a load burst spoils a round, not the figure).
-The mujoco_warp (GPU) backend is not measured here: no GPU and no mujoco_warp on this machine.
-On a machine with both, ``HB_ENV_BACKEND=warp [HB_ENV_WORLDS=4096] python -m benchmarks.run
-env_throughput`` adds the GPU figure (issue goal: >= 500K physics steps/s on one H100); that
-path has never been run.
+``--backend warp`` (``python -m benchmarks.run env_throughput --backend warp``) measures the
+mujoco_warp backend on Warp's CPU device instead: kernel compile cost (first use and cached) and
+physics steps/s against mujoco.rollout (benchmarks/env_throughput_warp.py). GPU sizes are
+measured by benchmarks/gpu_check.sh.
 """
 
 from __future__ import annotations
 
-import os
 import time
 
 import mujoco
@@ -57,7 +56,7 @@ class _RawRollout:
         self.pool.close()
 
 
-def _worlds(n_worlds: int, threads: int, serves: bool) -> BatchedWorlds:
+def _worlds(n_worlds: int, threads: int, serves: bool, backend: str = "cpu") -> BatchedWorlds:
     """Worlds with every shuttle in flight from the start (serves=False: launched by hand, no
     serve sampling) or with the serve schedule in steady state (first serves staggered over one
     serve interval, so serve sampling runs at its average rate)."""
@@ -65,7 +64,8 @@ def _worlds(n_worlds: int, threads: int, serves: bool) -> BatchedWorlds:
     lo, hi = cfg.serve.interval_range_s
     overrides = ({"first_serve_delay_range_s": [0.0, 0.5 * (lo + hi)]} if serves
                  else {"serves_enabled": False})  # fmt: skip
-    return BatchedWorlds(cfg, n_worlds, seed=0, threads=threads,
+    return BatchedWorlds(cfg, n_worlds, seed=0, threads=threads, backend=backend,
+                         device="cpu" if backend == "warp" else None,
                          env_cfg=load_env_config(overrides=overrides))  # fmt: skip
 
 
@@ -97,26 +97,58 @@ def _serve_cost_s(count: int = 5) -> float:
     return (time.perf_counter() - t0) / count
 
 
-def _warp_figures(substeps: int) -> list[Figure]:
-    """BatchedWorlds on the mujoco_warp backend (only when HB_ENV_BACKEND=warp)."""
-    n = int(os.environ.get("HB_ENV_WORLDS", "4096"))
-    worlds = BatchedWorlds(num_worlds=n, backend="warp",
-                           env_cfg=load_env_config(overrides={"serves_enabled": False}))
-    _launch_by_hand(worlds)
-    targets = np.tile(worlds.home_q_rad, (n, 1))
-    worlds.step(targets)  # graph capture
-    calls = 20
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        worlds.step(targets)
-    rate = n * substeps * calls / (time.perf_counter() - t0)
-    worlds.close()
-    return [Figure("BatchedWorlds.step, warp backend", rate, "phys steps/s",
-                   f"{n} worlds; goal >= 5e5")]  # fmt: skip
+def _warp_env_ratio(n_worlds: int = 64, rounds: int = 3, threads: int = 2) -> list[Figure]:
+    """TaskVecEnv (StandTask, serves in steady state) on the warp backend vs raw rollout."""
+    nstep = load_config().sim.decimation
+    worlds = _worlds(n_worlds, threads, serves=True, backend="warp")
+    env = TaskVecEnv(worlds, StandTask(n_worlds))
+    raw = _RawRollout(n_worlds, nstep, threads, worlds.home_q_rad)
+    zeros = torch.zeros(n_worlds, 29)
+    env.step(zeros), raw()
+    t_env, t_raw = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        env.step(zeros)
+        t_env.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        raw()
+        t_raw.append(time.perf_counter() - t0)
+    env.close(), raw.close()
+    return [Figure("TaskVecEnv with serves on warp(CPU) / raw rollout",
+                   float(np.sum(t_raw) / np.sum(t_env)), "x",
+                   f"{n_worlds} worlds, summed over {rounds} rounds")]  # fmt: skip
+
+
+def _time_parts(worlds: BatchedWorlds) -> dict[str, float]:
+    """Accumulated seconds of the parts of ``worlds.step``: the backend's physics (with
+    sensors), the serve draws (launch solves) and the shuttle's per-physics-step update
+    (wrapping the instance's callables; the totals fill in as the worlds step)."""
+    totals = {"physics": 0.0, "serve draws": 0.0, "shuttle": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*args):
+            t0 = time.perf_counter()
+            out = fn(*args)
+            totals[name] += time.perf_counter() - t0
+            return out
+
+        return wrapper
+
+    worlds.backend.advance = timed("physics", worlds.backend.advance)
+    worlds._draw_due_serves = timed("serve draws", worlds._draw_due_serves)
+    worlds.shuttle.physics_step = timed("shuttle", worlds.shuttle.physics_step)
+    return totals
 
 
 @benchmark("env_throughput")
-def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
+def run(n_worlds: int = 64, calls: int = 60, threads: int = 2, backend: str = "cpu"
+        ) -> list[Figure]:  # fmt: skip
+    if backend == "warp":
+        from benchmarks.env_throughput_warp import warp_figures
+
+        return warp_figures(threads=threads) + _warp_env_ratio(n_worlds, threads=threads)
+    if backend != "cpu":
+        raise ValueError(f"unknown backend {backend!r}; expected 'cpu' or 'warp'")
     substeps = load_config().sim.decimation
     home = BatchedWorlds(num_worlds=1)
     home_targets = home.home_q_rad
@@ -128,6 +160,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
     env = TaskVecEnv(_worlds(n_worlds, threads, serves=False), StandTask(n_worlds))
     _launch_by_hand(env.worlds)
     env_serves = TaskVecEnv(_worlds(n_worlds, threads, serves=True), StandTask(n_worlds))
+    parts = _time_parts(env_serves.worlds)
     targets = np.tile(home_targets, (n_worlds, 1))
     zeros = torch.zeros(n_worlds, 29)
     variants = {
@@ -142,6 +175,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
             t0 = time.perf_counter()
             fn()
             times[name].append(time.perf_counter() - t0)
+    breakdown = {k: 1e3 * v / (calls + 1) for k, v in parts.items()}  # + the warm-up call
     for closable in (raw_zero, raw_home, worlds, env, env_serves):
         closable.close()
     # Medians over rounds: a load burst from another process spoils a round, not the figure.
@@ -154,8 +188,7 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
     loop = _python_loop_rate(min(n_worlds, 16), substeps, max(2, calls // 8))
     serve_s = _serve_cost_s()
     note = f"{n_worlds} worlds, {substeps} substeps, {threads} threads"
-    gpu = _warp_figures(substeps) if os.environ.get("HB_ENV_BACKEND") == "warp" else []
-    return gpu + [
+    return [
         Figure("raw mujoco.rollout, zero control", rate["raw_zero"], "phys steps/s", note),
         Figure("raw mujoco.rollout, home targets", rate["raw_home"], "phys steps/s", note),
         Figure("BatchedWorlds.step, shuttles in flight", rate["worlds"], "phys steps/s", note),
@@ -179,6 +212,8 @@ def run(n_worlds: int = 64, calls: int = 60, threads: int = 2) -> list[Figure]:
                "goal >= 0.8; summed times"),  # fmt: skip
         Figure("TaskVecEnv / raw (home targets), summed times",
                float(t["raw_home"].sum() / t["env"].sum()), "x", "same rounds, for comparison"),
+        *[Figure(f"TaskVecEnv with serves, per policy step: {k}", v, "ms", "mean")
+          for k, v in breakdown.items()],
         Figure("BatchedWorlds / raw rollout (home targets)", ratio("worlds", "raw_home"), "x"),
         Figure("TaskVecEnv / naive Python loop", rate["env"] / loop, "x"),
     ]

@@ -7,6 +7,10 @@ first_serve_delay_range_s: [1.5, 2.0]   # reset -> first serve (robot settles fi
 # Every serve_draw_period_s all serves due before the next draw are drawn in one batched launch
 # solve (hb_drake.physics.serves.sample_serves), aimed at the pelvis position at the draw:
 # the aim is at most this stale. 0 = draw each serve in the policy step of its launch.
+# A batched solve's cost is mostly fixed per call (its flight loops), so fewer, larger draws
+# would be cheaper; but a world reset between draws whose first serve is due before the next
+# draw is drawn alone in its launch step, and with longer periods those single draws dominate
+# (measured at 64 worlds, StandTask, serves staggered: 0.25 s fastest of 0.25 / 0.5 / 1.0).
 serve_draw_period_s: 0.25
 # Bodies whose pose/velocity are sensed every physics step (policy-rate accessors, the racket's
 # swept contact, and the Stage 1 tracking rewards, which track each of them in this order).
