@@ -102,11 +102,12 @@ def _check_rates(config) -> None:
                               f"of sim.time_step_s ({config.sim.time_step_s})")  # fmt: skip
 
 
-def build_rally_diagram(config, policy: str = MODEL_BASED):
+def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | None = None):
     """Build the rally Diagram.
 
     Args:
         config: ``HbConfig``.
+        mocap_seed: the mocap noise seed (default ``config.seed``, which also seeds the serves).
         policy: ``"model-based"`` (the embedded default) or a checkpoint path (see module doc).
 
     Returns:
@@ -154,6 +155,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         "drag_k_per_m"), config=config, check_period_s=config.rally.impact_check_period_s)
     aero, impact = shuttle.aerodynamics, shuttle.impact
     estimator = add(MocapEstimator(config, robot.shuttle.index(), robot.pelvis.index(),
+                                   seed=mocap_seed,
                                    instance_state_layout=(layout.state_size, layout.shuttle_p_W,
                                                           layout.quat_wxyz, layout.p_WB)),
                     "mocap_estimator")  # fmt: skip

@@ -149,23 +149,25 @@ class RallySimulation:
     machine_context: object  # the ServeMachine's context (serve timing, launches)
 
 
-def launch_serve(rs: RallySimulation):
-    """Draw the next serve at the context's time, put the shuttle at its launch state and
-    disarm RacketImpact (a force armed from the old shuttle must not act on the new one).
-    Returns the ServeRecord. Call it when the simulation reaches the machine's next serve time."""
+def launch_serve(rs: RallySimulation, serve_index: int | None = None):
+    """Draw the next serve (or serve ``serve_index``) at the context's time, put the shuttle at
+    its launch state and disarm RacketImpact (a force armed from the old shuttle must not act on
+    the new one). Returns the ServeRecord. Call it when the simulation reaches the machine's
+    next serve time."""
     from hb_drake.systems.serve_machine import launch_shuttle
 
     h = rs.handles
-    record = h.serve_machine.serve(rs.machine_context)
+    record = h.serve_machine.serve(rs.machine_context, serve_index=serve_index)
     launch_shuttle(h.plant, rs.plant_context, h.robot.shuttle, record)
     h.impact.disarm(h.impact.GetMyMutableContextFromRoot(rs.root))
     return record
 
 
-def start_rally(config, policy: str = MODEL_BASED) -> RallySimulation:
+def start_rally(config, policy: str = MODEL_BASED, *,
+                mocap_seed: int | None = None) -> RallySimulation:  # fmt: skip
     """Build the rally diagram and a Simulator, and stand the robot in its home posture at
     ``config.robot``'s placement (what ``run_rally`` and the RTF benchmark both start from)."""
-    diagram, h = build_rally_diagram(config, policy)
+    diagram, h = build_rally_diagram(config, policy, mocap_seed=mocap_seed)
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant_ctx = h.plant.GetMyMutableContextFromRoot(root)
