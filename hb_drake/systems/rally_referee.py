@@ -25,7 +25,10 @@ Metrics (``metrics`` port, ``compute_metrics``):
   / serves (so sr = sr_f + sr_b + sr_j); hits = serves with a racket contact; falls = fall
   onsets; ac = average consecutive hits: successive successful returns form a streak, a streak
   ends at a failed serve or when it reaches 10 (the cap; the next success starts a new one);
-  ac = mean streak length over ended streaks plus the open one if it is non-empty (0 if none).
+  ac = mean length of the streaks, each holding at least one success (0 if there is none).
+  A failure after a failure opens no streak: with successes i.i.d. at rate p this gives
+  ac = (1 - p^10) / (1 - p), e.g. 6.08 at the reference design's SR 0.883 against its published
+  AC 5.98 (counting empty streaks would give 0.88 x that).
 """
 
 from __future__ import annotations
@@ -137,7 +140,8 @@ def average_consecutive_hits(successes, cap: int = STREAK_CAP) -> float:
                 streaks.append(current)
                 current = 0
         else:
-            streaks.append(current)
+            if current > 0:
+                streaks.append(current)
             current = 0
     if current > 0:
         streaks.append(current)

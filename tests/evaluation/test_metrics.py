@@ -62,6 +62,6 @@ def test_success_metrics():
     assert m["sr"] == pytest.approx(0.5)
     assert (m["sr_f"], m["sr_b"], m["sr_j"]) == pytest.approx((2 / 8, 1 / 8, 1 / 8))
     assert m["sr_f"] + m["sr_b"] + m["sr_j"] == pytest.approx(m["sr"])
-    # the referee's streaks: 3 (ended by net), 0, 0, 0, then the open 1 -> 4 / 5
-    assert m["ac"] == pytest.approx(4 / 5)
+    # the referee's streaks: 3 (ended by net), then the open 1 (failures open none) -> 2
+    assert m["ac"] == pytest.approx(2.0)
     assert success_metrics(["success"] * 12, ["F"] * 12)["ac"] == pytest.approx(6.0)  # 10, 2

@@ -230,8 +230,10 @@ def test_metric_definitions_hand_computed():
     m = MetricsView(compute_metrics(seq, falls=1))
     assert (m.serves, m.hits, m.successes, m.falls) == (6, 5, 3, 1)
     assert m.sr == pytest.approx(0.5) and m.sr_f == m.sr_b == m.sr_j == pytest.approx(1 / 6)
-    # streaks: 3 (ended by the NET), 0 (OUT), 0 (MISS) -> 1.0
-    assert m.ac == pytest.approx(1.0)
+    # one streak of 3 (ended by the NET); the OUT and the MISS open none -> 3.0
+    assert m.ac == pytest.approx(3.0)
     # capped at 10: 12 successes, a failure, 2 successes -> streaks 10, 2, 2 -> 14 / 3
     assert average_consecutive_hits([True] * 12 + [False] + [True] * 2) == pytest.approx(14 / 3)
     assert average_consecutive_hits([]) == 0.0
+    assert average_consecutive_hits([False, False]) == 0.0
+    assert average_consecutive_hits([False, True, False, False, True, True]) == pytest.approx(1.5)
