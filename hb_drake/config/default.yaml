@@ -65,7 +65,7 @@ striker:
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.3
   net_clearance_m: 0.2
-  max_racket_speed_mps: 3.5
+  max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
   ik_max_iterations: 200
   ik_normal_tol_deg: 10.0
@@ -76,9 +76,9 @@ striker:
   commit_before_hit_s: 0.12
   replan_min_interval_s: 0.1
   hit_height_range_m: [0.7, 1.9]
-  max_ik_error_m: 0.06
-  max_prep_speed_radps: 6.0
-  max_normal_error_deg: 35.0
+  max_ik_error_m: 0.08
+  max_prep_speed_radps: 10.0
+  max_normal_error_deg: 60.0
   backhand_y_offset_m: 0.10
   command_rate_hz: 200.0         # joint targets + ankle balance; held between updates
   balance_gain: 0.2
@@ -86,7 +86,7 @@ striker:
   ready_racket_offset_m: [0.35, -0.35, 1.15]  # ready waist yaw 1.14 rad ([0.30,-0.30,1.10]: 1.78)
   ready_transition_s: 1.0
   nominal_incoming_C_mps: [-5.0, 0.0, -2.0]
-  feedforward: false              # inverse-dynamics torques on the waist and arms
+  feedforward: true               # inverse-dynamics torques on the waist and arms
   return_target_mode: fixed       # fixed: return_target_xy_m; per_serve: drawn per serve
   return_target_x_range_m: [1.0, 5.5]   # per_serve: inside the singles region, 0.5 m margins
   return_target_y_range_m: [-2.0, 2.0]
