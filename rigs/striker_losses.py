@@ -1,5 +1,9 @@
 """Where the model-based striker loses serves: per-serve rows and the loss table.
 
+``python -m rigs.striker_losses RUN_DIR [--config YAML]`` writes ``losses.md`` / ``losses.json``
+for a rally run directory (``rally_log.npz``; there the classes are the referee's outcomes, and
+``miss`` covers both no swing and a swing that missed: the log has no plan).
+
 Each serve of the striker bench (``rigs.striker_harness``) is put in one class: ``success``,
 ``no_swing`` (no stroke was planned for it: out of the hitting height range, unreachable, or
 too late), ``miss`` (a stroke was planned, no contact), ``net``, ``out``, ``fall``; and binned by
@@ -93,3 +97,51 @@ def write_run(out_dir: Path, rows: list[dict], summary: dict) -> None:
             w.writerows(rows)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     (out_dir / "losses.md").write_text(loss_table_markdown(summary["losses"]))
+
+
+def rally_rows(log: dict, config) -> list[dict]:
+    """Per-serve rows of a rally log: the referee's outcome as the class, the crossing from the
+    serve's own draw (``rigs.striker_harness.make_serves``, checked against the logged launch)."""
+    from rigs.striker_harness import make_serves
+
+    n = len(log["serve_t"])
+    serves = make_serves(config, n, seed=int(config.seed))
+    base_y = config.robot.base_xy_m[1]
+    rows = []
+    for j, rec in enumerate(serves):
+        if not np.allclose(rec.p0_C_m, log["serve_p0"][j], atol=1e-9):
+            raise ValueError(f"serve {j}: the log's launch differs from the seed's draw "
+                             "(another seed or config?)")  # fmt: skip
+        outcome = str(log["outcome"][j])
+        p = np.asarray(rec.target_p_C_m, float)
+        rows.append(dict(serve_index=j, cross_z_m=p[2], lateral_m=p[1] - base_y,
+                         loss_class=outcome if outcome in CLASSES else "pending",
+                         stroke=str(log["stroke"][j])))  # fmt: skip
+    return rows
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    from hb_drake.config import load_config
+    from hb_drake.diagrams.rally_log import load_rally_log
+
+    ap = argparse.ArgumentParser(prog="python -m rigs.striker_losses", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--config", default=None, help="the YAML the rally ran with")
+    args = ap.parse_args(argv)
+    run = Path(args.run_dir)
+    summary = json.loads((run / "summary.json").read_text())
+    cfg = load_config(args.config, overrides={"seed": int(summary["seed"])})
+    rows = [r for r in rally_rows(load_rally_log(run / "rally_log.npz"), cfg)
+            if r["loss_class"] != "pending"]
+    table = loss_table(rows)
+    (run / "losses.json").write_text(json.dumps(table, indent=2))
+    (run / "losses.md").write_text(loss_table_markdown(table))
+    print(loss_table_markdown(table))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
