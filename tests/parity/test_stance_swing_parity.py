@@ -25,6 +25,21 @@ def test_stance_then_forehand_agree():
     assert r.tracking_rms_drake_rad > 1e-3
 
 
+def test_stance_then_forehand_with_feedforward_agree_and_track_better():
+    """The same swing with the inverse-dynamics feedforward in both engines (Drake: actuation
+    input; MuJoCo: folded into the position control): the engines still agree, and each tracks
+    the targets better than with PD alone (measured 1 s stance: RMS 0.0100 -> 0.0092 rad in
+    Drake, 0.0095 -> 0.0086 in MuJoCo; engine gap 0.0008 rad)."""
+    cfg = load_config()
+    pd = stance_swing(cfg, stance_s=1.0)
+    ff = stance_swing(cfg, stance_s=1.0, feedforward=True)
+    assert not ff.fell and ff.feedforward
+    assert ff.joint_rms_rad < JOINT_RMS_RAD and ff.worst_joint_rms_rad < JOINT_RMS_RAD
+    assert ff.base_max_gap_m < BASE_GAP_M
+    assert ff.tracking_rms_drake_rad < 0.97 * pd.tracking_rms_drake_rad
+    assert ff.tracking_rms_mujoco_rad < 0.97 * pd.tracking_rms_mujoco_rad
+
+
 def test_table_gains_fall_alike_in_both_engines():
     """Reported difference: with the table's own 10 Hz gains the PD-only stance falls in both
     engines (measured 1.25 / 1.24 s); until the fall they agree (2 mrad over the first second),
