@@ -130,12 +130,18 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
     ap.add_argument("--config", default=None, help="the YAML the rally ran with")
+    ap.add_argument("--until-fall", action="store_true",
+                    help="only the serves up to the first fall (the rally does not stand the "
+                         "robot up again)")
     args = ap.parse_args(argv)
     run = Path(args.run_dir)
     summary = json.loads((run / "summary.json").read_text())
     cfg = load_config(args.config, overrides={"seed": int(summary["seed"])})
     rows = [r for r in rally_rows(load_rally_log(run / "rally_log.npz"), cfg)
             if r["loss_class"] != "pending"]
+    if args.until_fall:
+        falls = [i for i, r in enumerate(rows) if r["loss_class"] == "fall"]
+        rows = rows[:falls[0] + 1] if falls else rows
     table = loss_table(rows)
     (run / "losses.json").write_text(json.dumps(table, indent=2))
     (run / "losses.md").write_text(loss_table_markdown(table))
