@@ -141,8 +141,12 @@ verification:
 
 # Whole-body balance (hb_drake/systems/balance_controller.py): a QP on the centroidal dynamics
 # per tick gives the stance's torques, fed into the plant's actuation input (added to the PD).
+# On by default for the model-based player, with the stance at the robot table's own gains (1x):
+# the lowest of 100x / 10x / 1x that kept 0 falls (seed 0, 30 serves each; the configs in
+# benchmarks/configs/balance_stance_*.yaml); balance_off.yaml restores the striker's 100x
+# stance with its ankle loop.
 balance:
-  enabled: false
+  enabled: true
   rate_hz: 100.0
   mu: 0.6                 # the floor's friction is 0.8 (robot table)
   f_min_N: 1.0
@@ -153,5 +157,13 @@ balance:
   kd_rot_per_s: 12.0
   inertia_kgm2: 2.0
   w_ang: 1.0
+  w_post: 0.0
   tracking_hz: 8.0
   planted_height_m: 0.01
+  # Stance PD gains while balancing (x the robot table's; kd by the square root of kp's factor)
+  leg_kp_scale: 1.0
+  leg_kd_scale: 1.0
+  waist_kp_scale: 1.0
+  waist_kd_scale: 1.0
+  arm_kp_scale: 1.0
+  arm_kd_scale: 1.0

@@ -22,7 +22,8 @@ benchmarks).
   (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
 - ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
   whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
-  striker's desired state; the striker's ankle-only loop is then off.
+  striker's desired state; the striker's ankle-only loop is then off and the stance PD gains are
+  ``balance.*_scale`` (``balanced_striker_config``) instead of ``striker.*_scale``.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -39,11 +40,11 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, VectorLogSink
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from hb_drake.config import ConfigError
 from hb_drake.models.drake_plant import add_runtime_plant
-from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
+from hb_drake.models.robot_table import JOINT_NAMES
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 MODEL_BASED = "model-based"
@@ -125,6 +126,12 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
     builder = DiagramBuilder()
     plant, scene_graph, robot = add_runtime_plant(builder, config)
     if low_path is None:
+        if config.balance.enabled:
+            from hb_drake.control.balance_model import balanced_striker_config
+
+            # The balance system replaces the striker's ankle loop and sets the stance gains.
+            config = dataclasses.replace(config, striker=balanced_striker_config(
+                config.striker, config.balance))
         apply_stance_gains(plant, robot, config.striker)
     plant.Finalize()
     inst = robot.model_instance
@@ -168,10 +175,7 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         from hb_drake.control.hit_point import hit_search_enabled
 
         reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
-        # With the balance system on it replaces the striker's ankle-only loop.
-        striker_config = (dataclasses.replace(config, striker=dataclasses.replace(
-            config.striker, balance_gain=0.0)) if config.balance.enabled else config)
-        striker = add(ModelBasedStriker(plant, robot, striker_config, reach_indicator=reach),
+        striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
                       "model_based_striker")  # fmt: skip
         builder.Connect(estimator.GetOutputPort("predicted_crossing"),
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
@@ -181,9 +185,12 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
         # Torques into the plant's actuation input, which the plant adds to the PD output: the
-        # striker's feedforward and/or the balance controller's (summed when both run).
+        # striker's feedforward or the balance controller's. The balance QP's torques already
+        # carry the arm's inverse dynamics (the plan's accelerations through the whole-body
+        # dynamics), so with it on the striker's feedforward is not added (it would count
+        # them twice).
         torques = []
-        if config.striker.feedforward:
+        if config.striker.feedforward and not config.balance.enabled:
             torques.append(striker.GetOutputPort("feedforward_torque"))
         if config.balance.enabled:
             from hb_drake.systems.balance_controller import BalanceController
@@ -191,13 +198,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED):
             bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
             builder.Connect(state_port, bal.GetInputPort("robot_state"))
             builder.Connect(desired, bal.GetInputPort("desired_state"))
+            builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
             torques.append(bal.GetOutputPort("actuation"))
             handles.balance = bal
-        if len(torques) == 2:
-            total = add(Adder(2, NUM_JOINTS), "actuation_sum")
-            for i, port in enumerate(torques):
-                builder.Connect(port, total.get_input_port(i))
-            torques = [total.get_output_port()]
         if torques:
             builder.Connect(torques[0], plant.get_actuation_input_port(inst))
     else:
