@@ -180,10 +180,10 @@ def qp_tick_us(config, n: int = 200) -> dict[str, float]:
 
 
 @benchmark("balance")
-def run() -> list[Figure]:
+def run(config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config
 
-    config = load_config()
+    config = load_config(config_path)
     figs = []
     for name, us in qp_tick_us(config).items():
         figs.append(Figure(f"balance tick: {name}", us, "us/tick",

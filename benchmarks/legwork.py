@@ -167,10 +167,10 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
 
 
 @benchmark("legwork")
-def run() -> list[Figure]:
+def run(config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config
 
-    config = load_config()
+    config = load_config(config_path)
     config = dataclasses.replace(config, balance=dataclasses.replace(config.balance, enabled=True))
     figs = []
     for z in (2.05, 2.2):

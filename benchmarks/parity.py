@@ -16,8 +16,8 @@ from rigs.parity import scenarios
 
 
 @benchmark("parity")
-def run() -> list[Figure]:
-    cfg = load_config()
+def run(config_path: str | None = None) -> list[Figure]:
+    cfg = load_config(config_path)
     figs: list[Figure] = []
     flights = [(8.0, 75.0), (18.0, 50.0), (30.0, 50.0)]
     for (speed, elev), k in tqdm(list(itertools.product(flights, (0.15, 0.30))), desc="flight"):

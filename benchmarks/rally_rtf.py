@@ -237,10 +237,10 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
 
 
 @benchmark("rally_rtf")
-def run(duration_s: float = 6.0, repeats: int = 2) -> list[Figure]:
+def run(duration_s: float = 6.0, repeats: int = 2, config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config
 
-    config = load_config()
+    config = load_config(config_path)
     # Interleaved repeats, the best of each: a load spike on a shared machine slows one run,
     # and the ratios compare runs made moments apart.
     bare = full = floor = 0.0

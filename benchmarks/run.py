@@ -26,7 +26,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("names", nargs="*", help=f"benchmarks to run: {sorted(BENCHMARKS)}")
     parser.add_argument("--backend", choices=("cpu", "warp"), default=None,
                         help="physics backend, for the benchmarks that take one (env_throughput)")
+    parser.add_argument("--config", default=None,
+                        help="YAML merged over hb_drake's default.yaml, for the benchmarks of the "
+                             "runtime (balance, legwork, parity, rally_rtf, striker, systems, "
+                             "verification); the others measure the defaults")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.config is not None:
+        from hb_drake.config import ConfigError, load_config
+
+        try:
+            load_config(args.config)  # refuse a bad file before anything runs
+        except ConfigError as e:
+            parser.error(str(e))
     names = args.names or sorted(BENCHMARKS)
     unknown = [n for n in names if n not in BENCHMARKS]
     if unknown:
@@ -41,6 +52,11 @@ def main(argv: list[str] | None = None) -> int:
             if "backend" not in inspect.signature(fn).parameters:
                 parser.error(f"benchmark {name!r} takes no --backend")
             kwargs["backend"] = args.backend
+        if args.config is not None:
+            if "config_path" not in inspect.signature(fn).parameters:
+                parser.error(f"benchmark {name!r} measures the default configuration and takes "
+                             "no --config")  # fmt: skip
+            kwargs["config_path"] = args.config
         figures = fn(**kwargs)
         print(f"[{name}] ({time.perf_counter() - t0:.1f} s)")
         for f in figures:

@@ -38,16 +38,17 @@ def _stance_height(config, seconds: float) -> float:
 
 
 @benchmark("striker")
-def run() -> list[Figure]:
+def run(config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config
     from rigs.striker_harness import build_bench, make_serves, run_bench
 
-    cfg = load_config()
+    cfg = load_config(config_path)
     figs = []
     figs.append(Figure("stance: pelvis z after 10 s, stance gains", _stance_height(cfg, 10.0), "m",
                        "standing: 0.784 m"))  # fmt: skip
-    soft = load_config(overrides={"striker": {"leg_kp_scale": 1.0, "leg_kd_scale": 1.0,
-                                              "waist_kp_scale": 1.0, "waist_kd_scale": 1.0}})
+    soft = load_config(config_path, overrides={
+        "striker": {"leg_kp_scale": 1.0, "leg_kd_scale": 1.0,
+                    "waist_kp_scale": 1.0, "waist_kd_scale": 1.0}})
     figs.append(Figure("stance: pelvis z after 10 s, table 10 Hz PD gains",
                        _stance_height(soft, 10.0), "m", "control case"))  # fmt: skip
 

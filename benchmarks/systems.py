@@ -215,8 +215,8 @@ def _referee_cost(cfg):
 
 
 @benchmark("systems")
-def run(n_serves: int = 20, leads_s=(0.3, 0.5)) -> list[Figure]:
-    cfg = load_config()
+def run(n_serves: int = 20, leads_s=(0.3, 0.5), config_path: str | None = None) -> list[Figure]:
+    cfg = load_config(config_path)
     figures = []
     errors = _prediction_errors(cfg, n_serves, leads_s)
     for lead in leads_s:

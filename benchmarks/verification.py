@@ -79,11 +79,11 @@ def _false_negative_probe(config, summary_dir: Path, n: int, rng) -> list[Figure
 
 
 @benchmark("verification")
-def run(ik_queries: int = 30, probe_points: int = 15) -> list[Figure]:
+def run(ik_queries: int = 30, probe_points: int = 15, config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config
     from hb_drake.diagrams.verification import run_verification
 
-    config = load_config()
+    config = load_config(config_path)
     rng = np.random.default_rng(0)
     figs = _ik_query_times(config, ik_queries, rng)
     with tempfile.TemporaryDirectory() as tmp:
