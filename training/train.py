@@ -106,7 +106,7 @@ def build_runner(cfg: Stage1Config, *, out: Path | None, num_envs: int, device: 
     torch.manual_seed(seed)
     if device == "cpu":
         # The networks are small: one intra-op thread is fastest, and it leaves the cores to
-        # the physics pool (measured on the 2-core dev box: a 96x348 @ 348x128 linear layer
+        # the physics pool (measured on a 2-core x86_64 machine: a 96x348 @ 348x128 linear layer
         # took 0.25 ms with 1 thread vs 3-7 ms with 2 threads next to busy rollout threads).
         torch.set_num_threads(1)
     env = make_stage1_env(cfg, num_envs=num_envs, seed=seed, device=device, backend=backend,

@@ -242,7 +242,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             "build_time_s": build_time_s,
         }  # fmt: skip
         with atomic_write(summary_path, "w") as f:
-            f.write(json.dumps(summary, indent=2, default=_json_default))
+            f.write(json.dumps(summary, indent=2, default=json_default))
         io["write_s"], io["last_write"] = time.perf_counter() - now, time.perf_counter()
         return summary
 
@@ -293,7 +293,8 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     return result
 
 
-def _json_default(x):
+def json_default(x):
+    """``json.dump`` default for NumPy scalars and arrays (anything else as its str)."""
     if isinstance(x, np.generic):
         return x.item()
     if isinstance(x, np.ndarray):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hb_drake.atomic_file import atomic_write
+from hb_drake.diagrams.rally_run import json_default
 from hb_drake.evaluation.jfid import WindowStats, frame_features, jfid, window_vectors
 from hb_drake.evaluation.metrics import MotionSums, success_metrics
 from hb_drake.evaluation.records import load_motion, load_rows, write_csv
@@ -73,13 +74,5 @@ def write_outputs(out_dir: str | Path, run_info: dict, reference, sample_rate_hz
     doc = {**metrics, "jfid_reference": reference.describe(), "code_version": code_version(),
            **run_info, "serves_finished": len(rows)}  # fmt: skip
     with atomic_write(out / "metrics.json", "w") as f:
-        json.dump(doc, f, indent=2, default=_json_default, allow_nan=True)
+        json.dump(doc, f, indent=2, default=json_default, allow_nan=True)
     return doc
-
-
-def _json_default(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return str(x)
