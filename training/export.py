@@ -7,9 +7,11 @@ joint targets = home + scale * raw) and ``skill_encoder.npz`` (kind "skill_encod
 actor's full observation, output z = tanh(...)). The Drake ``LowLevelPolicy`` loads the first;
 the planner of Stage 2 replaces the second (it outputs z from the shuttle observation).
 
-Runs of the Stage 2 task (planner, Stage 3, baselines, no-staging) are exported by
-``training.tasks.stage2_export.export_stage2_run`` (planner.npz + low_level.npz, or a
-joint-space baseline's joint_policy.npz); this command picks the right one from the checkpoint.
+Runs of the Stage 2 task are exported by method: the planner, Stage 3 and no-staging runs by
+``training.tasks.stage2_export.export_stage2_run`` (planner.npz + low_level.npz); the joint-space
+baselines (direct-ppo, amp) by :func:`export_joint_policy` (joint_policy.npz, kind
+"joint_policy", which the Drake ``JointPolicy`` runs). This command picks the right one from the
+checkpoint. Every file records its ``method``.
 
 Only the training checkpoint is read (rsl-rl's ``actor_state_dict`` plus the layout our
 ``training.train`` stores in its ``infos``): no environment is built.
@@ -25,6 +27,8 @@ import numpy as np
 import torch
 
 from hb_drake.policies.checkpoint import save_policy_checkpoint
+from hb_drake.policies.checkpoint_expected import sequence_difference
+from hb_drake.policies.observation_layouts import JOINT_METHODS, joint_policy_obs_names
 
 from training.export_common import (  # noqa: F401  (re-exported names)
     EPS_KEY, _mlp_arch, _sub_state, latest_model, make_layout,
@@ -65,7 +69,8 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
         raise ValueError(f"{model_path}: {len(actor_names)} observation names for an encoder "
                          f"input of {obs_dim}")  # fmt: skip
     common = dict(joint_names=lay["joint_names"], policy_rate_hz=lay["policy_rate_hz"],
-                  physics_rate_hz=lay["physics_rate_hz"], latent_dim=latent_dim)  # fmt: skip
+                  physics_rate_hz=lay["physics_rate_hz"], latent_dim=latent_dim,
+                  method="stage1")  # fmt: skip
     extra = {"source": str(model_path), "iteration": int(saved.get("iter", -1)),
              "stage": 1, "config": infos.get("config", {})}  # fmt: skip
     out_dir = Path(out_dir)
@@ -87,6 +92,60 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
     return {"low_level": low, "skill_encoder": enc}
 
 
+def export_joint_policy(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``joint_policy.npz`` (kind "joint_policy") from a direct-ppo or amp run.
+
+    The actor's input names must be the joint policy layout
+    (``hb_drake.policies.observation_layouts.JOINT_POLICY_GROUPS``, what the runtime's
+    ``JointPolicy`` builds); a run trained on any other is refused with the difference named.
+
+    Returns:
+        {"joint_policy": path}.
+    """
+    from training.tasks.stage2_export import _normalizer
+
+    model_path = latest_model(Path(model_path))
+    saved = torch.load(model_path, map_location="cpu", weights_only=False)
+    lay = (saved.get("infos") or {}).get("layout") or {}
+    method = lay.get("method")
+    if method not in JOINT_METHODS:
+        raise ValueError(f"{model_path}: method {method!r} is not a joint-space baseline "
+                         f"{JOINT_METHODS}")  # fmt: skip
+    names = list(lay["actor_obs_names"])
+    diff = sequence_difference("observation layout", names, joint_policy_obs_names())
+    if diff:
+        raise ValueError(f"{model_path}: the actor's observation is not the runtime's joint "
+                         f"policy layout: {diff}")  # fmt: skip
+    state = saved["actor_state_dict"]
+    sd = _sub_state(state, "mlp.")
+    mean, std = _normalizer(state, lay, "obs_normalizer.", len(names))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = save_policy_checkpoint(
+        out / "joint_policy.npz", kind="joint_policy", method=method,
+        network={"arch": _mlp_arch(sd, lay["activation"], "identity"), "state_dict": sd},
+        obs_names=names, obs_mean=mean, obs_std=std,
+        action_scale=np.asarray(lay["action_scale"]),
+        action_offset=np.asarray(lay["action_offset"]), joint_names=lay["joint_names"],
+        policy_rate_hz=lay["policy_rate_hz"], physics_rate_hz=lay["physics_rate_hz"],
+        latent_dim=0, extra={"source": str(model_path), "iteration": int(saved.get("iter", -1)),
+                             "method": method})  # fmt: skip
+    return {"joint_policy": path}
+
+
+def export_run(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
+    """Export any training run (Stage 1, the Stage 2 task's methods) by the method it records."""
+    saved = torch.load(latest_model(Path(model_path)), map_location="cpu", weights_only=False)
+    method = ((saved.get("infos") or {}).get("layout") or {}).get("method")
+    if method is None:
+        return export_stage1(model_path, out_dir)
+    if method in JOINT_METHODS:
+        return export_joint_policy(model_path, out_dir)
+    from training.tasks.stage2_export import export_stage2_run
+
+    return export_stage2_run(model_path, out_dir)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.export",
                                 description=__doc__.split("\n")[0])
@@ -96,13 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     src = Path(args.model)
     out = Path(args.out) if args.out else (src if src.is_dir() else src.parent) / "export"
     try:
-        saved = torch.load(latest_model(src), map_location="cpu", weights_only=False)
-        if "method" in ((saved.get("infos") or {}).get("layout") or {}):
-            from training.tasks.stage2_export import export_stage2_run
-
-            paths = export_stage2_run(src, out)
-        else:
-            paths = export_stage1(src, out)
+        paths = export_run(src, out)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -18,8 +18,10 @@ benchmarks).
 - ``mocap_estimator`` (MocapEstimator): planner observation, shuttle estimate, predicted crossing.
 - ``rally_referee`` (RallyReferee): per-serve outcomes and metrics, judged every
   ``rally.referee_period_s`` (5 ms).
-- policy stack: ``model_based_striker`` (default) or ``planner_policy`` -> ``low_level_policy``
-  (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``).
+- policy stack: ``model_based_striker`` (default), ``planner_policy`` -> ``low_level_policy``
+  (learned, from checkpoints; without a planner checkpoint z is held at 0 by ``z_zero``), or
+  ``joint_policy`` (a joint-space baseline: the estimator's planner observation and the robot
+  state in, joint targets out, at the 50 Hz policy rate like the low level).
 - ``balance_controller`` (BalanceController, model-based player with ``balance.enabled``): the
   whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
   striker's desired state; the striker's ankle-only loop is then off and the stance PD gains are
@@ -27,8 +29,9 @@ benchmarks).
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
-A checkpoint ``policy``: a directory holding ``low_level.npz`` (and optionally ``planner.npz``),
-as ``training.export`` writes, or a ``low_level`` checkpoint file.
+A checkpoint ``policy``: a directory holding ``low_level.npz`` (and optionally ``planner.npz``)
+or ``joint_policy.npz``, as ``training.export`` writes, or one ``low_level`` or ``joint_policy``
+checkpoint file.
 """
 
 from __future__ import annotations
@@ -36,18 +39,18 @@ from __future__ import annotations
 import dataclasses
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from hb_drake.config import ConfigError
+from hb_drake.diagrams.policy_files import (  # noqa: F401  (resolve_policy: the callers' name)
+    MODEL_BASED, PolicyFiles, resolve_policy, resolve_policy_files,
+)
 from hb_drake.models.drake_plant import add_runtime_plant
 from hb_drake.models.robot_table import JOINT_NAMES
 from hb_drake.systems.robot_state_layout import RobotStateLayout
-
-MODEL_BASED = "model-based"
 
 
 @dataclass
@@ -69,25 +72,8 @@ class RallyHandles:
     balance: object | None = None  # BalanceController (model-based player, balance.enabled)
     planner: object | None = None
     low_level: object | None = None
+    joint_policy: object | None = None  # JointPolicy (direct-ppo / AMP exports)
     loggers: dict = field(default_factory=dict)
-
-
-def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
-    """(planner path or None, low-level path) for ``--policy``; (None, None) for model-based."""
-    if policy in (None, MODEL_BASED):
-        return None, None
-    p = Path(policy)
-    if p.is_dir():
-        low = p / "low_level.npz"
-        if not low.is_file():
-            raise FileNotFoundError(f"{p}: policy directory without low_level.npz "
-                                    f"(expected training.export's output)")  # fmt: skip
-        planner = p / "planner.npz"
-        return (planner if planner.is_file() else None), low
-    if p.is_file():
-        return None, p
-    raise FileNotFoundError(f"--policy {policy}: neither '{MODEL_BASED}' nor an existing "
-                            f"checkpoint file or directory")  # fmt: skip
 
 
 def _check_rates(config) -> None:
@@ -123,10 +109,11 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
     from hb_drake.systems.serve_machine import ServeMachine
 
     _check_rates(config)
-    planner_path, low_path = resolve_policy(policy)
+    files = resolve_policy_files(policy)
+    learned = files.low_level is not None or files.joint_policy is not None
     builder = DiagramBuilder()
     plant, scene_graph, robot = add_runtime_plant(builder, config)
-    if low_path is None:
+    if not learned:
         if config.balance.enabled:
             from hb_drake.control.balance_model import balanced_striker_config
 
@@ -169,9 +156,9 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
     handles = RallyHandles(config=config, plant=plant, scene_graph=scene_graph, robot=robot,
                            layout=layout, serve_machine=serve_machine, aerodynamics=aero,
                            impact=impact, estimator=estimator, referee=referee,
-                           policy_name=MODEL_BASED if low_path is None
+                           policy_name=MODEL_BASED if not learned
                            else str(policy))  # fmt: skip
-    if low_path is None:
+    if not learned:
         from hb_drake.systems.model_based_striker import ModelBasedStriker
 
         from hb_drake.control.hit_point import hit_search_enabled
@@ -205,14 +192,24 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
             handles.balance = bal
         if torques:
             builder.Connect(torques[0], plant.get_actuation_input_port(inst))
+    elif files.joint_policy is not None:
+        from hb_drake.systems.joint_policy import JointPolicy
+
+        joint = add(JointPolicy(plant, robot, files.joint_policy, config.sim), "joint_policy")
+        builder.Connect(estimator.GetOutputPort("planner_observation"),
+                        joint.GetInputPort("planner_observation"))  # fmt: skip
+        builder.Connect(state_port, joint.GetInputPort("robot_state"))
+        desired = joint.GetOutputPort("desired_state")
+        handles.joint_policy = joint
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
 
-        low = add(LowLevelPolicy(plant, robot, low_path, config.sim), "low_level_policy")
+        low = add(LowLevelPolicy(plant, robot, files.low_level, config.sim), "low_level_policy")
         builder.Connect(state_port, low.GetInputPort("robot_state"))
-        if planner_path is not None:
-            planner = add(PlannerPolicy(plant, robot, planner_path, config.sim), "planner_policy")
+        if files.planner is not None:
+            planner = add(PlannerPolicy(plant, robot, files.planner, config.sim),
+                          "planner_policy")  # fmt: skip
             builder.Connect(estimator.GetOutputPort("planner_observation"),
                             planner.GetInputPort("planner_observation"))  # fmt: skip
             builder.Connect(state_port, planner.GetInputPort("robot_state"))

@@ -4,19 +4,35 @@ A checkpoint is one ``.npz`` file (a zip of arrays, read with ``allow_pickle=Fal
 runs no code and needs no torch) holding:
 
 - ``meta.json`` (a 0-d string array): ``format`` (= ``"hb_drake.policy_checkpoint"``),
-  ``format_version``, ``kind`` (``"low_level"`` | ``"planner"`` | ``"skill_encoder"``), ``arch``
+  ``format_version``, ``kind`` (``"low_level"`` | ``"planner"`` | ``"skill_encoder"`` |
+  ``"joint_policy"``), ``method`` (the training method that wrote it, a key of
+  :data:`METHOD_KINDS`, or ``""``), ``arch``
   (``input_dim``, ``output_dim``, ``hidden_dims``, ``activation``, ``output_activation``; the
   activation names of ``rsl_rl.utils.resolve_nn_activation``), ``obs_names`` (one name per input
   element, see :mod:`hb_drake.policies.observation_terms`), ``joint_names``, ``policy_rate_hz``,
-  ``physics_rate_hz``, ``latent_dim``, ``param_names`` and ``extra`` (any JSON mapping);
+  ``physics_rate_hz``, ``latent_dim`` (0 for a joint policy, which reads no z), ``param_names``
+  and ``extra`` (any JSON mapping);
 - ``obs_mean``, ``obs_std`` (input_dim,): the network sees ``(obs - obs_mean) / obs_std``
   (export rsl-rl's ``EmpiricalNormalization`` as ``std + eps``);
 - ``action_scale``, ``action_offset`` (output_dim,): the command is
   ``action_offset + action_scale * network(obs_normalized)`` (joint targets in rad for a
-  low-level policy, with the offset usually the home posture; z for a planner, scale 1 offset 0);
+  low-level or joint policy, with the offset usually the home posture; z for a planner, scale 1
+  offset 0);
 - ``param/<name>``: the MLP's state_dict laid out as ``rsl_rl.modules.MLP`` (an
   ``nn.Sequential`` of Linear, activation, ..., Linear[, output activation]; keys ``0.weight``,
   ``0.bias``, ``2.weight``, ...). A common prefix (``actor.``, ``mlp.``) is stripped on save.
+
+Kinds: ``low_level`` (z + robot context -> joint targets), ``planner`` (planner observation +
+robot state -> z), ``skill_encoder`` (Stage 1's encoder, not run by the Drake runtime) and
+``joint_policy`` (the joint-space baselines direct-ppo and AMP: planner observation + robot state
++ last action -> joint targets, in the layout of
+:data:`hb_drake.policies.observation_layouts.JOINT_POLICY_GROUPS`). Version 1 files (no
+``joint_policy`` kind, no top-level ``method``) are read with the method of ``extra["method"]``.
+
+The pieces live in :mod:`~hb_drake.policies.mlp` (the network), :mod:`~hb_drake.policies.
+policy_checkpoint` (the loaded object), :mod:`~hb_drake.policies.checkpoint_expected` (the
+runtime's expectations) and :mod:`~hb_drake.policies.checkpoint_errors`; this module reads and
+writes the file and re-exports their public names.
 
 Files are written atomically (a temporary file in the same directory, then ``os.replace``), so a
 reader never sees half a checkpoint. :func:`load_policy_checkpoint` checks the file's own
@@ -32,207 +48,33 @@ import math
 import os
 import zipfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hb_drake.atomic_file import atomic_write
+from hb_drake.policies.checkpoint_errors import CheckpointError, CheckpointMismatch
+from hb_drake.policies.checkpoint_expected import ExpectedCheckpoint, check_expected
+from hb_drake.policies.mlp import ACTIVATIONS, MlpArch, build_torch_mlp
+from hb_drake.policies.policy_checkpoint import PolicyCheckpoint
+
+__all__ = ["ACTIVATIONS", "FORMAT_NAME", "FORMAT_VERSION", "KINDS", "METHODS", "METHOD_KINDS",
+           "SUPPORTED_VERSIONS", "CheckpointError", "CheckpointMismatch", "ExpectedCheckpoint",
+           "MlpArch", "PolicyCheckpoint", "build_torch_mlp", "check_expected",
+           "load_policy_checkpoint", "save_policy_checkpoint"]  # fmt: skip
 
 FORMAT_NAME = "hb_drake.policy_checkpoint"
-FORMAT_VERSION = 1
-SUPPORTED_VERSIONS = (1,)
-KINDS = ("low_level", "planner", "skill_encoder")
-ACTIVATIONS = ("elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu",
-               "swish", "mish", "identity")  # fmt: skip
-
-
-class CheckpointError(ValueError):
-    """The file is not a readable, self-consistent hb_drake policy checkpoint."""
-
-
-class CheckpointMismatch(CheckpointError):
-    """The checkpoint is valid but does not fit what the caller runs (see ``differences``)."""
-
-    def __init__(self, path: str | Path, differences: Sequence[str]):
-        self.path = str(path)
-        self.differences = tuple(differences)
-        lines = "\n  - ".join(self.differences)
-        super().__init__(f"{path}: checkpoint refused, it does not match this runtime:"
-                         f"\n  - {lines}")
-
-
-@dataclass(frozen=True)
-class MlpArch:
-    """Architecture of an ``rsl_rl.modules.MLP``-shaped network."""
-
-    input_dim: int
-    output_dim: int
-    hidden_dims: tuple[int, ...]
-    activation: str = "elu"
-    output_activation: str = "identity"
-
-    def as_dict(self) -> dict:
-        return {"input_dim": self.input_dim, "output_dim": self.output_dim,
-                "hidden_dims": list(self.hidden_dims), "activation": self.activation,
-                "output_activation": self.output_activation}  # fmt: skip
-
-    @staticmethod
-    def from_dict(d: Mapping) -> MlpArch:
-        allowed = {"input_dim", "output_dim", "hidden_dims", "activation", "output_activation"}
-        unknown = sorted(set(d) - allowed)
-        if unknown:
-            raise CheckpointError(f"arch: unknown key(s) {unknown}; allowed {sorted(allowed)}")
-        missing = sorted({"input_dim", "output_dim", "hidden_dims"} - set(d))
-        if missing:
-            raise CheckpointError(f"arch: missing key(s) {missing}")
-        out_act = d.get("output_activation") or "identity"  # None (rsl-rl's default) = linear
-        arch = MlpArch(int(d["input_dim"]), int(d["output_dim"]),
-                       tuple(int(h) for h in d["hidden_dims"]), str(d.get("activation", "elu")),
-                       str(out_act))  # fmt: skip
-        arch.validate()
-        return arch
-
-    def validate(self) -> None:
-        if self.input_dim < 1 or self.output_dim < 1 or any(h < 1 for h in self.hidden_dims):
-            raise CheckpointError(f"arch: dimensions must be >= 1, got {self.as_dict()}")
-        if not self.hidden_dims:
-            raise CheckpointError("arch: at least one hidden layer (as rsl_rl.modules.MLP)")
-        for name in (self.activation, self.output_activation):
-            if name.lower() not in ACTIVATIONS:
-                raise CheckpointError(f"arch: unknown activation {name!r}; allowed {ACTIVATIONS}")
-
-    def layer_shapes(self) -> list[tuple[str, tuple[int, ...]]]:
-        """(state_dict key, shape) of every parameter, in rsl_rl.modules.MLP's layout."""
-        dims = [self.input_dim, *self.hidden_dims, self.output_dim]
-        out = []
-        for i in range(len(dims) - 1):
-            idx = 2 * i  # Linear layers sit at even indices, activations between them
-            out.append((f"{idx}.weight", (dims[i + 1], dims[i])))
-            out.append((f"{idx}.bias", (dims[i + 1],)))
-        return out
-
-
-def _np_activation(name: str):
-    """NumPy versions of rsl-rl's activations (same definitions as torch's modules)."""
-    name = name.lower()
-    if name in ("elu", "crelu"):  # CELU with alpha=1 equals ELU
-        return lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))
-    if name == "selu":
-        a, s = 1.6732632423543772, 1.0507009873554805
-        return lambda x: s * np.where(x > 0, x, a * np.expm1(np.minimum(x, 0.0)))
-    if name == "relu":
-        return lambda x: np.maximum(x, 0.0)
-    if name == "lrelu":
-        return lambda x: np.where(x > 0, x, 0.01 * x)
-    if name == "tanh":
-        return np.tanh
-    if name == "sigmoid":
-        return lambda x: 0.5 * (1.0 + np.tanh(0.5 * x))
-    if name == "softplus":
-        return lambda x: np.logaddexp(0.0, x)
-    if name == "gelu":
-        from scipy.special import erf
-
-        return lambda x: 0.5 * x * (1.0 + erf(x / math.sqrt(2.0)))
-    if name == "swish":
-        return lambda x: x * 0.5 * (1.0 + np.tanh(0.5 * x))
-    if name == "mish":
-        return lambda x: x * np.tanh(np.logaddexp(0.0, x))
-    if name == "identity":
-        return lambda x: x
-    raise CheckpointError(f"unknown activation {name!r}")
-
-
-@dataclass(frozen=True)
-class PolicyCheckpoint:
-    """A loaded checkpoint: metadata, normalization, action map and the MLP weights (NumPy).
-
-    Inference is plain NumPy (a few small matrix-vector products: tens of microseconds on CPU,
-    no torch import, no thread pool), see :meth:`act`.
-    """
-
-    kind: str
-    arch: MlpArch
-    params: Mapping[str, np.ndarray]
-    obs_names: tuple[str, ...]
-    obs_mean: np.ndarray
-    obs_std: np.ndarray
-    action_scale: np.ndarray
-    action_offset: np.ndarray
-    joint_names: tuple[str, ...]
-    policy_rate_hz: float
-    physics_rate_hz: float
-    latent_dim: int
-    extra: Mapping[str, Any] = field(default_factory=dict)
-    format_version: int = FORMAT_VERSION
-    path: str = ""
-
-    def __post_init__(self):
-        n = len(self.arch.layer_shapes()) // 2
-        layers = [(np.ascontiguousarray(self.params[f"{2 * i}.weight"]),
-                   self.params[f"{2 * i}.bias"]) for i in range(n)]  # fmt: skip
-        object.__setattr__(self, "_layers", layers)
-        object.__setattr__(self, "_act", _np_activation(self.arch.activation))
-        object.__setattr__(self, "_out_act", _np_activation(self.arch.output_activation))
-        object.__setattr__(self, "_inv_std", 1.0 / self.obs_std)
-
-    def network(self, obs_normalized: np.ndarray) -> np.ndarray:
-        """The raw network output for an already normalized input ((..., input_dim))."""
-        x = np.asarray(obs_normalized, dtype=np.float64)
-        layers = self._layers
-        if x.ndim == 1:  # one observation (the runtime's case): matrix-vector products
-            for W, b in layers[:-1]:
-                x = self._act(W @ x + b)
-            W, b = layers[-1]
-            return self._out_act(W @ x + b)
-        for W, b in layers[:-1]:
-            x = self._act(x @ W.T + b)
-        W, b = layers[-1]
-        return self._out_act(x @ W.T + b)
-
-    def raw_action(self, obs: np.ndarray) -> np.ndarray:
-        """Network output for a raw observation (normalization applied here)."""
-        return self.network((np.asarray(obs, dtype=np.float64) - self.obs_mean) * self._inv_std)
-
-    def command(self, raw_action: np.ndarray) -> np.ndarray:
-        """``action_offset + action_scale * raw_action`` (joint targets rad, or z)."""
-        return self.action_offset + self.action_scale * raw_action
-
-    def act(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(raw action, command) for a raw observation."""
-        a = self.raw_action(obs)
-        return a, self.command(a)
-
-    def torch_module(self):
-        """The network as a torch ``nn.Sequential`` with these weights (for training/tests)."""
-        import torch
-
-        net = build_torch_mlp(self.arch)
-        net.load_state_dict({k: torch.as_tensor(v, dtype=torch.float32)
-                             for k, v in self.params.items()})  # fmt: skip
-        return net
-
-
-def build_torch_mlp(arch: MlpArch | Mapping):
-    """A torch ``nn.Sequential`` with rsl_rl.modules.MLP's layout (same state_dict keys)."""
-    import torch.nn as nn
-
-    arch = arch if isinstance(arch, MlpArch) else MlpArch.from_dict(arch)
-    acts = {"elu": nn.ELU, "selu": nn.SELU, "relu": nn.ReLU, "crelu": nn.CELU,
-            "lrelu": nn.LeakyReLU, "tanh": nn.Tanh, "sigmoid": nn.Sigmoid,
-            "softplus": nn.Softplus, "gelu": nn.GELU, "swish": nn.SiLU, "mish": nn.Mish,
-            "identity": nn.Identity}  # fmt: skip
-    dims = [arch.input_dim, *arch.hidden_dims, arch.output_dim]
-    layers = []
-    for i in range(len(dims) - 1):
-        layers.append(nn.Linear(dims[i], dims[i + 1]))
-        if i < len(dims) - 2:
-            layers.append(acts[arch.activation.lower()]())
-    if arch.output_activation.lower() != "identity":
-        layers.append(acts[arch.output_activation.lower()]())
-    return nn.Sequential(*layers)
+FORMAT_VERSION = 2
+SUPPORTED_VERSIONS = (1, 2)  # 1: no kind "joint_policy", no top-level method
+KINDS = ("low_level", "planner", "skill_encoder", "joint_policy")
+# The training method that wrote a checkpoint, and the kinds that method exports.
+METHOD_KINDS = {
+    "stage1": ("low_level", "skill_encoder"), "planner": ("planner", "low_level"),
+    "style": ("planner", "low_level"), "no-staging": ("planner", "low_level"),
+    "direct-ppo": ("joint_policy",), "amp": ("joint_policy",),
+}  # fmt: skip
+METHODS = tuple(METHOD_KINDS)
 
 
 def _to_numpy(x) -> np.ndarray:
@@ -267,6 +109,12 @@ def _check_consistency(ck: dict) -> None:
     arch: MlpArch = ck["arch"]
     if ck["kind"] not in KINDS:
         raise CheckpointError(f"kind {ck['kind']!r} is not one of {KINDS}")
+    method = ck["method"]
+    if method and method not in METHOD_KINDS:
+        raise CheckpointError(f"method {method!r} is not one of {METHODS}")
+    if method and ck["kind"] not in METHOD_KINDS[method]:
+        raise CheckpointError(f"method {method!r} exports kinds {METHOD_KINDS[method]}, not "
+                              f"{ck['kind']!r}")  # fmt: skip
     expected = dict(arch.layer_shapes())
     params = ck["params"]
     missing = sorted(set(expected) - set(params))
@@ -296,21 +144,25 @@ def _check_consistency(ck: dict) -> None:
     if ck["kind"] == "planner" and arch.output_dim != ck["latent_dim"]:
         raise CheckpointError(f"planner: output_dim {arch.output_dim} != latent_dim "
                               f"{ck['latent_dim']}")  # fmt: skip
-    if ck["kind"] == "low_level" and arch.output_dim != len(ck["joint_names"]):
-        raise CheckpointError(f"low_level: output_dim {arch.output_dim} != "
+    if ck["kind"] in ("low_level", "joint_policy") and arch.output_dim != len(ck["joint_names"]):
+        raise CheckpointError(f"{ck['kind']}: output_dim {arch.output_dim} != "
                               f"{len(ck['joint_names'])} joints")  # fmt: skip
+    if ck["kind"] == "joint_policy" and ck["latent_dim"] != 0:
+        raise CheckpointError(f"joint_policy: latent_dim must be 0 (it reads no z), got "
+                              f"{ck['latent_dim']}")  # fmt: skip
 
 
 def save_policy_checkpoint(path: str | Path, *, kind: str, network, obs_names: Sequence[str],
                            obs_mean, obs_std, action_scale, action_offset,
                            joint_names: Sequence[str], policy_rate_hz: float,
                            physics_rate_hz: float, latent_dim: int, arch=None,
+                           method: str = "",
                            extra: Mapping | None = None) -> Path:  # fmt: skip
     """Write a policy checkpoint atomically; returns the path.
 
     Args:
         path: destination file (conventionally ``*.npz``; the name is used as given).
-        kind: ``"low_level"``, ``"planner"`` or ``"skill_encoder"``.
+        kind: ``"low_level"``, ``"planner"``, ``"skill_encoder"`` or ``"joint_policy"``.
         network: a mapping ``{"arch": {...}, "state_dict": {...}}``, or a torch ``nn.Module``
             (rsl_rl.modules.MLP layout) together with ``arch=``.
         obs_names: one name per network input (:mod:`hb_drake.policies.observation_terms`).
@@ -318,8 +170,9 @@ def save_policy_checkpoint(path: str | Path, *, kind: str, network, obs_names: S
         action_scale, action_offset: command = offset + scale * output; scalars broadcast.
         joint_names: the joint order of every 29-vector (``hb_drake.models.JOINT_NAMES``).
         policy_rate_hz, physics_rate_hz: the rates the policy was trained at (Hz).
-        latent_dim: dimension of the skill latent z.
+        latent_dim: dimension of the skill latent z (0 for a joint policy).
         arch: the architecture mapping when ``network`` is a module.
+        method: the training method (a key of :data:`METHOD_KINDS`), or ``""`` (not recorded).
         extra: any JSON-serializable mapping (training config, git hash, ...).
     """
     if isinstance(network, Mapping):
@@ -344,13 +197,14 @@ def save_policy_checkpoint(path: str | Path, *, kind: str, network, obs_names: S
         "joint_names": [str(n) for n in joint_names],
         "policy_rate_hz": float(policy_rate_hz), "physics_rate_hz": float(physics_rate_hz),
         "latent_dim": int(latent_dim),
+        "method": str(method),
     }  # fmt: skip
     _check_consistency(ck)
     meta = {
         "format": FORMAT_NAME, "format_version": FORMAT_VERSION, "kind": ck["kind"],
         "arch": arch.as_dict(), "obs_names": ck["obs_names"], "joint_names": ck["joint_names"],
         "policy_rate_hz": ck["policy_rate_hz"], "physics_rate_hz": ck["physics_rate_hz"],
-        "latent_dim": ck["latent_dim"], "param_names": sorted(params),
+        "latent_dim": ck["latent_dim"], "method": ck["method"], "param_names": sorted(params),
         "extra": dict(extra or {}),
     }  # fmt: skip
     try:
@@ -364,65 +218,6 @@ def save_policy_checkpoint(path: str | Path, *, kind: str, network, obs_names: S
     with atomic_write(path) as f:
         np.savez(f, **arrays)
     return path
-
-
-@dataclass(frozen=True)
-class ExpectedCheckpoint:
-    """What a runtime needs from a checkpoint; ``None`` fields are not checked."""
-
-    kind: str | None = None
-    joint_names: Sequence[str] | None = None
-    policy_rate_hz: float | None = None
-    physics_rate_hz: float | None = None
-    obs_names: Sequence[str] | None = None
-    input_dim: int | None = None
-    output_dim: int | None = None
-    latent_dim: int | None = None
-
-
-def _sequence_difference(what: str, got: Sequence[str], want: Sequence[str]) -> str | None:
-    got, want = list(got), list(want)
-    if got == want:
-        return None
-    missing = [n for n in want if n not in got]
-    extra = [n for n in got if n not in want]
-    parts = [f"{what} differs: checkpoint has {len(got)} entries, runtime expects {len(want)}"]
-    if missing:
-        parts.append(f"missing from checkpoint {missing[:6]}{' ...' if len(missing) > 6 else ''}")
-    if extra:
-        parts.append(f"not in runtime {extra[:6]}{' ...' if len(extra) > 6 else ''}")
-    if not missing and not extra:
-        i = next(i for i, (a, b) in enumerate(zip(got, want)) if a != b)
-        parts.append(f"same names, different order: first difference at index {i} "
-                     f"(checkpoint {got[i]!r}, runtime {want[i]!r})")  # fmt: skip
-    return "; ".join(parts)
-
-
-def check_expected(ck: PolicyCheckpoint, expected: ExpectedCheckpoint | Mapping) -> list[str]:
-    """Every way ``ck`` differs from ``expected`` (empty list when it fits)."""
-    if isinstance(expected, Mapping):
-        expected = ExpectedCheckpoint(**expected)
-    diffs = []
-    if expected.kind is not None and ck.kind != expected.kind:
-        diffs.append(f"kind: checkpoint is {ck.kind!r}, runtime needs {expected.kind!r}")
-    for name in ("policy_rate_hz", "physics_rate_hz"):
-        want = getattr(expected, name)
-        if want is not None and not math.isclose(getattr(ck, name), want, rel_tol=1e-9):
-            diffs.append(f"{name}: checkpoint {getattr(ck, name)} Hz, runtime {want} Hz")
-    for name, got in (("input_dim", ck.arch.input_dim), ("output_dim", ck.arch.output_dim),
-                      ("latent_dim", ck.latent_dim)):  # fmt: skip
-        want = getattr(expected, name)
-        if want is not None and got != want:
-            diffs.append(f"{name}: checkpoint {got}, runtime {want}")
-    if expected.joint_names is not None:
-        d = _sequence_difference("joint order", ck.joint_names, expected.joint_names)
-        if d:
-            diffs.append(d)
-    if expected.obs_names is not None:
-        d = _sequence_difference("observation layout", ck.obs_names, expected.obs_names)
-        if d:
-            diffs.append(d)
-    return diffs
 
 
 def load_policy_checkpoint(path: str | Path,
@@ -468,6 +263,9 @@ def load_policy_checkpoint(path: str | Path,
             "policy_rate_hz": float(meta["policy_rate_hz"]),
             "physics_rate_hz": float(meta["physics_rate_hz"]),
             "latent_dim": int(meta["latent_dim"]),
+            # version 1 recorded the method only in extra
+            "method": str(meta["method"] if version >= 2
+                          else (meta.get("extra") or {}).get("method", "")),
         }  # fmt: skip
         _check_consistency(ck)
     except KeyError as e:
@@ -479,8 +277,8 @@ def load_policy_checkpoint(path: str | Path,
         obs_mean=ck["obs_mean"], obs_std=ck["obs_std"], action_scale=ck["action_scale"],
         action_offset=ck["action_offset"], joint_names=tuple(ck["joint_names"]),
         policy_rate_hz=ck["policy_rate_hz"], physics_rate_hz=ck["physics_rate_hz"],
-        latent_dim=ck["latent_dim"], extra=meta.get("extra", {}), format_version=version,
-        path=str(path))  # fmt: skip
+        latent_dim=ck["latent_dim"], format_version=version, method=ck["method"],
+        extra=meta.get("extra", {}), path=str(path))  # fmt: skip
     if expected is not None:
         diffs = check_expected(out, expected)
         if diffs:

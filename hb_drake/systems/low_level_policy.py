@@ -18,18 +18,20 @@ command for action 0 (the checkpoint's offset), z 0.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.policies.checkpoint import PolicyCheckpoint
 from hb_drake.policies.observation_terms import ROBOT_STATE_GROUPS, ObservationAssembler
-from hb_drake.systems.policy_io import RobotTerms, load_for_runtime
+from hb_drake.systems.policy_io import (
+    JOINT_TARGETS as _Q, LAST_ACTION as _A, RobotTerms, declare_joint_target_outputs,
+    load_for_runtime,
+)  # fmt: skip
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
 LOW_LEVEL_GROUPS = ("z", "last_action", *ROBOT_STATE_GROUPS)
-# Discrete state layout: last raw action, joint targets q_d, the z used (the checkpoint's size).
-_A = slice(0, NUM_JOINTS)
-_Q = slice(NUM_JOINTS, 2 * NUM_JOINTS)
+# Discrete state layout: last raw action, joint targets q_d (policy_io), then the z used (the
+# checkpoint's size).
 
 
 class LowLevelPolicy(LeafSystem):
@@ -58,14 +60,8 @@ class LowLevelPolicy(LeafSystem):
         x0[_Q] = self.checkpoint.command(np.zeros(NUM_JOINTS))
         self._state = self.DeclareDiscreteState(x0)
         self.DeclarePeriodicDiscreteUpdateEvent(sim_cfg.policy_period_s, 0.0, self._tick)
-        self.desired_state_output = self.DeclareVectorOutputPort(
-            "desired_state", 2 * NUM_JOINTS, self._calc_desired_state,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
-        self.joint_targets_output = self.DeclareVectorOutputPort(
-            "joint_targets", NUM_JOINTS,
-            lambda ctx, out: out.SetFromVector(ctx.get_discrete_state(self._state).value()[_Q]),
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
-        self.latent_output = self.DeclareVectorOutputPort(
+        declare_joint_target_outputs(self, self._state)
+        self.DeclareVectorOutputPort(
             "latent", nz,
             lambda ctx, out: out.SetFromVector(
                 ctx.get_discrete_state(self._state).value()[self._z]),
@@ -84,7 +80,3 @@ class LowLevelPolicy(LeafSystem):
         x = np.empty(self._z.stop)
         x[_A], x[_Q], x[self._z] = a, q_d, z
         discrete_state.set_value(self._state, x)
-
-    def _calc_desired_state(self, context, output: BasicVector) -> None:
-        q_d = context.get_discrete_state(self._state).value()[_Q]
-        output.SetFromVector(np.concatenate([q_d, np.zeros(NUM_JOINTS)]))

@@ -165,3 +165,51 @@ def test_assembler_orders_by_name_and_refuses_unknown():
     np.testing.assert_array_equal(out, [JOINT_NAMES.index("left_knee_joint"), 2.0, -0.9])
     with pytest.raises(ValueError, match="not in the vocabulary"):
         ObservationAssembler(["joint_vel/no_such_joint"])
+
+
+def _rewrite_meta(p, **changes):
+    import json
+
+    with np.load(p) as z:
+        data = {k: z[k] for k in z.files}
+    meta = json.loads(str(data["meta.json"]))
+    for k, v in changes.items():
+        if v is None:
+            meta.pop(k, None)
+        else:
+            meta[k] = v
+    data["meta.json"] = np.array(json.dumps(meta))
+    np.savez(p, **data)
+
+
+def test_method_is_recorded_and_must_fit_the_kind(tmp_path):
+    p = tmp_path / "jp.npz"
+    _save(p, kind="joint_policy", in_groups=("planner_obs", "joint_vel", "last_action"),
+          latent_dim=0, method="amp")  # fmt: skip
+    ck = load_policy_checkpoint(p)
+    assert ck.kind == "joint_policy" and ck.method == "amp" and ck.format_version == 2
+    _save(tmp_path / "ll.npz")
+    assert load_policy_checkpoint(tmp_path / "ll.npz").method == ""
+    with pytest.raises(CheckpointError, match=r"method 'amp' exports kinds \('joint_policy',\), "
+                                              r"not 'low_level'"):
+        _save(tmp_path / "bad.npz", method="amp")
+    with pytest.raises(CheckpointError, match="method 'ppo' is not one of"):
+        _save(tmp_path / "bad.npz", method="ppo")
+    with pytest.raises(CheckpointError, match="joint_policy: latent_dim must be 0"):
+        _save(tmp_path / "bad.npz", kind="joint_policy", in_groups=("joint_vel",))
+    # a corrupted method in the file is refused on load, naming it
+    _rewrite_meta(p, method="direct-ppo", kind="low_level")
+    with pytest.raises(CheckpointError, match="method 'direct-ppo' exports kinds"):
+        load_policy_checkpoint(p)
+
+
+def test_version_1_files_read_their_method_from_extra(tmp_path):
+    p = tmp_path / "ll.npz"
+    _save(p, extra={"method": "planner"})
+    _rewrite_meta(p, format_version=1, method=None)
+    ck = load_policy_checkpoint(p)
+    assert ck.format_version == 1 and ck.method == "planner"
+    _save(p)
+    _rewrite_meta(p, method=None)  # version 2 must say its method
+    with pytest.raises(CheckpointError, match="lacks entry 'method'"):
+        load_policy_checkpoint(p)
