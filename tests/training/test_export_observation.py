@@ -84,15 +84,45 @@ def _estimator_planner_observation(estimator, mocap, i):
     return estimator.GetOutputPort("planner_observation").Eval(ctx)
 
 
+def _drake_contexts(h, env, held_last_action):
+    """One JointPolicy context per world: inputs FixValue'd from the world's state and mocap
+    view, the held last action set to ``held_last_action[i]``."""
+    pol, out = h.joint_policy, []
+    for i in range(env.num_envs):
+        ctx = pol.CreateDefaultContext()
+        pol.GetInputPort("planner_observation").FixValue(
+            ctx, _estimator_planner_observation(h.estimator, env.task.mocap, i))
+        pol.GetInputPort("robot_state").FixValue(
+            ctx, _drake_robot_state(h.layout, env.worlds, i))
+        x = ctx.get_discrete_state(0).get_value().copy()
+        x[:29] = held_last_action[i]
+        ctx.SetDiscreteState(0, x)
+        out.append(ctx)
+    return out
+
+
+def _assert_same_observation(h, env, contexts) -> np.ndarray:
+    groups = env.task.observations(env.worlds)  # the training env's observation function
+    train = np.concatenate([groups[g] for g in actor_groups("direct-ppo")], axis=-1)
+    names = joint_policy_obs_names()
+    for i, ctx in enumerate(contexts):
+        drake = h.joint_policy.GetOutputPort("observation").Eval(ctx)
+        assert drake.shape == train[i].shape == (len(names),)
+        for k, name in enumerate(names):
+            assert abs(drake[k] - train[i, k]) <= 1e-6, (name, drake[k], train[i, k])
+    return train
+
+
 @pytest.mark.parametrize("steps", [0, 7])
 def test_joint_policy_observation_equals_training(tmp_path, steps):
     """Term by term, in training's order, the last action included (0 steps: the reset state,
-    no shuttle frame yet; 7 steps: a filled mocap history and a non-zero last action)."""
+    no shuttle frame yet; 7 steps: a filled mocap history and a non-zero last action). Then the
+    Drake policy's own tick drives one env step: the raw action it holds as its last action is
+    the one the env's next observation holds."""
     from hb_drake.diagrams.rally_build import build_rally_diagram
 
     _joint_checkpoint(tmp_path / "policy" / "joint_policy.npz")
     _, h = build_rally_diagram(load_config(), str(tmp_path / "policy"))
-    pol = h.joint_policy
     cfg = load_stage2_config(overrides={**SMALL_STAGE2, **NOISE_FREE})
     env = make_stage2_env(cfg, num_envs=2, seed=4, action_mode="joint", action_scale=0.25,
                           action_offset=robot_table().home_q_rad(), threads=1)  # fmt: skip
@@ -100,22 +130,17 @@ def test_joint_policy_observation_equals_training(tmp_path, steps):
     try:
         for _ in range(steps):
             env.step(torch.as_tensor(rng.normal(size=(2, 29)) * 0.3))
-        task, worlds = env.task, env.worlds
-        groups = task.observations(worlds)  # the training env's observation function (float64)
-        train = np.concatenate([groups[g] for g in actor_groups("direct-ppo")], axis=-1)
-        for i in range(2):
-            ctx = pol.CreateDefaultContext()
-            p_obs = _estimator_planner_observation(h.estimator, task.mocap, i)
-            pol.GetInputPort("planner_observation").FixValue(ctx, p_obs)
-            pol.GetInputPort("robot_state").FixValue(ctx, _drake_robot_state(h.layout, worlds, i))
-            x = ctx.get_discrete_state(0).get_value().copy()
-            x[:29] = task.joint_action[i]  # the held last raw action
-            ctx.SetDiscreteState(0, x)
-            drake = pol.GetOutputPort("observation").Eval(ctx)
-            assert drake.shape == train[i].shape == (len(joint_policy_obs_names()),)
-            for k, name in enumerate(joint_policy_obs_names()):
-                assert abs(drake[k] - train[i, k]) <= 1e-6, (name, drake[k], train[i, k])
+        contexts = _drake_contexts(h, env, env.task.joint_action)
+        train = _assert_same_observation(h, env, contexts)
         if steps:
-            assert task.mocap.filled.all() and np.any(train[:, -29:] != 0.0)
+            assert env.task.mocap.filled.all() and np.any(train[:, -29:] != 0.0)
+        held = []
+        for ctx in contexts:  # the Drake tick: network on the observation, raw action held
+            ctx.SetDiscreteState(h.joint_policy.EvalUniquePeriodicDiscreteUpdate(ctx))
+            held.append(ctx.get_discrete_state(0).get_value()[:29].copy())
+        env.step(torch.as_tensor(np.stack(held)))
+        train = _assert_same_observation(h, env, _drake_contexts(h, env, held))
+        np.testing.assert_array_equal(train[:, -29:], np.stack(held))
+        assert np.any(np.stack(held) != 0.0)
     finally:
         env.close()
