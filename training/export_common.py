@@ -1,12 +1,14 @@
 """What the export commands share: the layout a training checkpoint stores for export, the
-rsl-rl MLP state-dict helpers, the newest checkpoint of a run, file digests."""
+rsl-rl MLP state-dict helpers, the newest checkpoint of a run, file digests (the runtime's
+``file_sha256``)."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
+
+from hb_drake.policies.checkpoint import file_sha256  # noqa: F401  (the exporters' name)
 
 EPS_KEY = "normalizer_eps"
 
@@ -46,12 +48,3 @@ def latest_model(path: Path) -> Path:
     if not models:
         raise FileNotFoundError(f"{path}: no model_*.pt checkpoints in this directory")
     return models[-1]
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 (hex) of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()

@@ -38,7 +38,9 @@ def resolve_policy_files(policy: str) -> PolicyFiles:
         if not low.is_file():
             raise FileNotFoundError(f"{p}: policy directory without low_level.npz or "
                                     f"joint_policy.npz (expected training.export's output)")
-        return PolicyFiles(planner=planner if planner.is_file() else None, low_level=low)
+        files = PolicyFiles(planner=planner if planner.is_file() else None, low_level=low)
+        check_stack(files)
+        return files
     if p.is_file():
         from hb_drake.policies.checkpoint import load_policy_checkpoint
 
@@ -57,3 +59,21 @@ def resolve_policy(policy: str) -> tuple[str | None, Path | None]:
         raise FileNotFoundError(f"--policy {policy}: a joint-space policy "
                                 f"({files.joint_policy.name}), not a planner + low level stack")
     return files.planner, files.low_level
+
+
+def check_stack(files: PolicyFiles) -> None:
+    """Refuse a planner next to a low level other than the one it was trained over (the
+    planner's ``extra["low_level_sha256"]``, which Stage 2/3 record, against the file's)."""
+    if files.planner is None or files.low_level is None:
+        return
+    from hb_drake.policies.checkpoint import (
+        CheckpointMismatch, file_sha256, load_policy_checkpoint,
+    )  # fmt: skip
+
+    want = str(load_policy_checkpoint(files.planner).extra.get("low_level_sha256") or "")
+    got = file_sha256(files.low_level)
+    if want and got != want:
+        raise CheckpointMismatch(files.planner, [
+            f"low level: the planner was trained over a low level with SHA-256 {want[:16]}..., "
+            f"{files.low_level.name} here is {got[:16]}... (export the planner together with "
+            f"the low level it was trained over)"])

@@ -43,6 +43,7 @@ differ, with a :class:`CheckpointMismatch` that lists every difference.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -61,7 +62,7 @@ from hb_drake.policies.policy_checkpoint import PolicyCheckpoint
 
 __all__ = ["ACTIVATIONS", "FORMAT_NAME", "FORMAT_VERSION", "KINDS", "METHODS", "METHOD_KINDS",
            "SUPPORTED_VERSIONS", "CheckpointError", "CheckpointMismatch", "ExpectedCheckpoint",
-           "MlpArch", "PolicyCheckpoint", "build_torch_mlp", "check_expected",
+           "MlpArch", "PolicyCheckpoint", "build_torch_mlp", "check_expected", "file_sha256",
            "load_policy_checkpoint", "save_policy_checkpoint"]  # fmt: skip
 
 FORMAT_NAME = "hb_drake.policy_checkpoint"
@@ -75,6 +76,15 @@ METHOD_KINDS = {
     "direct-ppo": ("joint_policy",), "amp": ("joint_policy",),
 }  # fmt: skip
 METHODS = tuple(METHOD_KINDS)
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 (hex) of a file's bytes (how a planner names the low level it was trained over)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def _to_numpy(x) -> np.ndarray:

@@ -13,7 +13,9 @@ import pytest
 import yaml
 
 from hb_drake.config import load_config
-from hb_drake.policies.checkpoint import CheckpointError, CheckpointMismatch, load_policy_checkpoint
+from hb_drake.policies.checkpoint import (
+    CheckpointError, CheckpointMismatch, load_policy_checkpoint, save_policy_checkpoint,
+)  # fmt: skip
 
 pytestmark = pytest.mark.slow  # five 1-iteration trainings and five 1-serve rallies
 
@@ -108,11 +110,26 @@ def test_corrupted_or_mismatched_exports_are_refused(exports, tmp_path, capsys):
         build_rally_diagram(cfg, str(bad))
     # a joint policy where the stack's low level belongs: the kind that differs is named
     swapped = tmp_path / "swapped"
-    shutil.copytree(exports["planner"], swapped)
+    shutil.copytree(exports["stage1"], swapped)
     shutil.copyfile(exports["amp"] / "joint_policy.npz", swapped / "low_level.npz")
     with pytest.raises(CheckpointMismatch,
                        match="kind: checkpoint is 'joint_policy', runtime needs 'low_level'"):
         build_rally_diagram(cfg, str(swapped))
+    # a planner next to a low level other than the one it was trained over
+    other = tmp_path / "other_low_level"
+    shutil.copytree(exports["planner"], other)
+    low = load_policy_checkpoint(other / "low_level.npz")
+    save_policy_checkpoint(
+        other / "low_level.npz", kind="low_level", method=low.method,
+        network={"arch": low.arch.as_dict(),
+                 "state_dict": {k: 1.01 * v for k, v in low.params.items()}},
+        obs_names=low.obs_names, obs_mean=low.obs_mean, obs_std=low.obs_std,
+        action_scale=low.action_scale, action_offset=low.action_offset,
+        joint_names=low.joint_names, policy_rate_hz=low.policy_rate_hz,
+        physics_rate_hz=low.physics_rate_hz, latent_dim=low.latent_dim)  # fmt: skip
+    with pytest.raises(CheckpointMismatch, match="low level: the planner was trained over a low "
+                                                 "level with SHA-256"):
+        build_rally_diagram(cfg, str(other))
     # a policy directory with both a stack and a joint policy is ambiguous
     both = tmp_path / "both"
     shutil.copytree(exports["planner"], both)
