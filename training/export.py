@@ -33,6 +33,7 @@ from hb_drake.policies.observation_layouts import JOINT_METHODS, joint_policy_ob
 from training.export_common import (  # noqa: F401  (re-exported names)
     EPS_KEY, _mlp_arch, _sub_state, latest_model, make_layout,
 )
+from training.tasks.stage2_export import _normalizer
 
 
 def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
@@ -57,13 +58,8 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
     enc_arch = _mlp_arch(enc_sd, act, "tanh")
     pol_arch = _mlp_arch(pol_sd, act, "identity")
     obs_dim = enc_arch["input_dim"]
-    if "obs_normalizer._mean" in state:
-        mean = state["obs_normalizer._mean"].reshape(-1).cpu().numpy().astype(np.float64)
-        # rsl-rl's EmpiricalNormalization divides by (std + eps): export that as the std.
-        std = state["obs_normalizer._std"].reshape(-1).cpu().numpy().astype(np.float64)
-        std = std + float(lay[EPS_KEY])
-    else:
-        mean, std = np.zeros(obs_dim), np.ones(obs_dim)
+    # rsl-rl's EmpiricalNormalization divides by (std + eps): exported as the std.
+    mean, std = _normalizer(state, lay, "obs_normalizer.", obs_dim)
     actor_names = list(lay["actor_obs_names"])
     if len(actor_names) != obs_dim:
         raise ValueError(f"{model_path}: {len(actor_names)} observation names for an encoder "
@@ -102,8 +98,6 @@ def export_joint_policy(model_path: str | Path, out_dir: str | Path) -> dict[str
     Returns:
         {"joint_policy": path}.
     """
-    from training.tasks.stage2_export import _normalizer
-
     model_path = latest_model(Path(model_path))
     saved = torch.load(model_path, map_location="cpu", weights_only=False)
     lay = (saved.get("infos") or {}).get("layout") or {}
