@@ -9,7 +9,7 @@ the planner of Stage 2 replaces the second (it outputs z from the shuttle observ
 
 Runs of the Stage 2 task are exported by method: the planner, Stage 3 and no-staging runs by
 ``training.tasks.stage2_export.export_stage2_run`` (planner.npz + low_level.npz); the joint-space
-baselines (direct-ppo, amp) by :func:`export_joint_policy` (joint_policy.npz, kind
+baselines (direct-ppo, amp) by ``export_joint_policy`` there (joint_policy.npz, kind
 "joint_policy", which the Drake ``JointPolicy`` runs). This command picks the right one from the
 checkpoint. Every file records its ``method``.
 
@@ -27,13 +27,12 @@ import numpy as np
 import torch
 
 from hb_drake.policies.checkpoint import save_policy_checkpoint
-from hb_drake.policies.checkpoint_expected import sequence_difference
-from hb_drake.policies.observation_layouts import JOINT_METHODS, joint_policy_obs_names
+from hb_drake.policies.observation_layouts import JOINT_METHODS
 
 from training.export_common import (  # noqa: F401  (re-exported names)
     EPS_KEY, _mlp_arch, _sub_state, latest_model, make_layout,
 )
-from training.tasks.stage2_export import _normalizer
+from training.tasks.stage2_export import _normalizer, export_joint_policy  # noqa: F401
 
 
 def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
@@ -86,45 +85,6 @@ def export_stage1(model_path: str | Path, out_dir: str | Path) -> dict[str, Path
         obs_mean=mean, obs_std=std, action_scale=1.0, action_offset=0.0, extra=extra,
         **common)  # fmt: skip
     return {"low_level": low, "skill_encoder": enc}
-
-
-def export_joint_policy(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``joint_policy.npz`` (kind "joint_policy") from a direct-ppo or amp run.
-
-    The actor's input names must be the joint policy layout
-    (``hb_drake.policies.observation_layouts.JOINT_POLICY_GROUPS``, what the runtime's
-    ``JointPolicy`` builds); a run trained on any other is refused with the difference named.
-
-    Returns:
-        {"joint_policy": path}.
-    """
-    model_path = latest_model(Path(model_path))
-    saved = torch.load(model_path, map_location="cpu", weights_only=False)
-    lay = (saved.get("infos") or {}).get("layout") or {}
-    method = lay.get("method")
-    if method not in JOINT_METHODS:
-        raise ValueError(f"{model_path}: method {method!r} is not a joint-space baseline "
-                         f"{JOINT_METHODS}")  # fmt: skip
-    names = list(lay["actor_obs_names"])
-    diff = sequence_difference("observation layout", names, joint_policy_obs_names())
-    if diff:
-        raise ValueError(f"{model_path}: the actor's observation is not the runtime's joint "
-                         f"policy layout: {diff}")  # fmt: skip
-    state = saved["actor_state_dict"]
-    sd = _sub_state(state, "mlp.")
-    mean, std = _normalizer(state, lay, "obs_normalizer.", len(names))
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = save_policy_checkpoint(
-        out / "joint_policy.npz", kind="joint_policy", method=method,
-        network={"arch": _mlp_arch(sd, lay["activation"], "identity"), "state_dict": sd},
-        obs_names=names, obs_mean=mean, obs_std=std,
-        action_scale=np.asarray(lay["action_scale"]),
-        action_offset=np.asarray(lay["action_offset"]), joint_names=lay["joint_names"],
-        policy_rate_hz=lay["policy_rate_hz"], physics_rate_hz=lay["physics_rate_hz"],
-        latent_dim=0, extra={"source": str(model_path), "iteration": int(saved.get("iter", -1)),
-                             "method": method})  # fmt: skip
-    return {"joint_policy": path}
 
 
 def export_run(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:

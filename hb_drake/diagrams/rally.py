@@ -6,7 +6,8 @@
 The diagram is built by :mod:`hb_drake.diagrams.rally_build`, run and logged by
 :mod:`hb_drake.diagrams.rally_run` (``rally_log.npz`` and ``summary.json`` in ``--out``, then the
 replay). ``--policy CHECKPOINT``: a directory holding ``low_level.npz`` (and optionally
-``planner.npz``), as ``training.export`` writes, or a ``low_level`` checkpoint file.
+``planner.npz``) or ``joint_policy.npz``, as ``training.export`` writes, or one ``low_level`` or
+``joint_policy`` checkpoint file.
 """
 
 from __future__ import annotations

@@ -45,19 +45,21 @@ class PlayerHandles:
     balance: object | None = None
     planner: object | None = None
     low_level: object | None = None
+    joint_policy: object | None = None
 
 
 def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int | None = None):
     """(diagram, PlayerHandles) for ``player`` (``model-based`` or a checkpoint, as
     ``hb_drake.diagrams.rally_build.resolve_policy`` reads it; a refused checkpoint raises)."""
     from hb_drake.control.stance_gains import apply_stance_gains
-    from hb_drake.diagrams.rally_build import resolve_policy
+    from hb_drake.diagrams.rally_build import resolve_policy_files
     from hb_drake.systems.mocap_estimator import MocapEstimator
 
-    planner_path, low_path = resolve_policy(player)
+    files = resolve_policy_files(player)
+    model_based = files.low_level is None and files.joint_policy is None
     mb = DiagramBuilder()
     plant, _, robot = add_runtime_plant(mb, config)
-    if low_path is None:
+    if model_based:
         if config.balance.enabled:
             from hb_drake.control.balance_model import balanced_striker_config
 
@@ -83,7 +85,7 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
     b.ExportInput(est.GetInputPort("instance_state"), "instance_state")
     h = PlayerHandles(plant, robot, layout, model_diagram, est, config)
     actuation = None
-    if low_path is None:
+    if model_based:
         from hb_drake.control.hit_point import hit_search_enabled
         from hb_drake.diagrams.rally_build import standing_reach_indicator
         from hb_drake.systems.model_based_striker import ModelBasedStriker
@@ -107,14 +109,22 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
             actuation, h.balance = bal.GetOutputPort("actuation"), bal
         elif config.striker.feedforward:
             actuation = s.GetOutputPort("feedforward_torque")
+    elif files.joint_policy is not None:
+        from hb_drake.systems.joint_policy import JointPolicy
+
+        joint = add(JointPolicy(plant, robot, files.joint_policy, config.sim), "joint_policy")
+        b.Connect(est.GetOutputPort("planner_observation"),
+                  joint.GetInputPort("planner_observation"))  # fmt: skip
+        b.ConnectInput("instance_state", joint.GetInputPort("robot_state"))
+        desired, h.joint_policy = joint.GetOutputPort("desired_state"), joint
     else:
         from hb_drake.systems.low_level_policy import LowLevelPolicy
         from hb_drake.systems.planner_policy import PlannerPolicy
 
-        low = add(LowLevelPolicy(plant, robot, low_path, config.sim), "low_level_policy")
+        low = add(LowLevelPolicy(plant, robot, files.low_level, config.sim), "low_level_policy")
         b.ConnectInput("instance_state", low.GetInputPort("robot_state"))
-        if planner_path is not None:
-            pl = add(PlannerPolicy(plant, robot, planner_path, config.sim), "planner_policy")
+        if files.planner is not None:
+            pl = add(PlannerPolicy(plant, robot, files.planner, config.sim), "planner_policy")
             b.Connect(est.GetOutputPort("planner_observation"),
                       pl.GetInputPort("planner_observation"))  # fmt: skip
             b.ConnectInput("instance_state", pl.GetInputPort("robot_state"))
@@ -144,10 +154,11 @@ def home_instance_state(h: PlayerHandles, config) -> np.ndarray:
 def reset_player(h, root_context) -> None:
     """The player's state back to start-up (after a fall): the striker's home -> ready move, a
     policy's initial command. ``h``: :class:`PlayerHandles` or the rally's ``RallyHandles``
-    (both name the player systems ``striker``, ``low_level``, ``planner``)."""
+    (both name the player systems ``striker``, ``low_level``, ``planner``, ``joint_policy``)."""
     if h.striker is not None:
         h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
-    for system in (getattr(h, "balance", None), h.low_level, h.planner):
+    for system in (getattr(h, "balance", None), h.low_level, h.planner,
+                   getattr(h, "joint_policy", None)):
         if system is not None:
             ctx = system.GetMyMutableContextFromRoot(root_context)
             ctx.get_mutable_discrete_state().SetFrom(

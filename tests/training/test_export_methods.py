@@ -142,3 +142,17 @@ def test_corrupted_or_mismatched_exports_are_refused(exports, tmp_path, capsys):
     with pytest.raises(CheckpointMismatch, match=r"policy_rate_hz: checkpoint 50.0 Hz, runtime "
                                                  r"100.0 Hz"):
         build_rally_diagram(fast, str(exports["direct-ppo"]))
+
+
+@pytest.mark.parametrize("engine", ["drake", "mujoco"])
+@pytest.mark.parametrize("method", ["planner", "direct-ppo"])
+def test_the_evaluator_runs_every_method_in_both_engines(method, engine, exports, tmp_path):
+    """The evaluator's player diagram builds each method's systems (a planner + low level, a
+    joint policy) and judges its serves in either engine."""
+    from training.evaluate import evaluate
+
+    doc = evaluate(player=str(exports[method]), engine=engine, serves=1, seed=0,
+                   out=tmp_path / "eval", block_serves=1, progress=False)  # fmt: skip
+    assert doc["complete"] and doc["serves_planned"] == 1
+    rows = (tmp_path / "eval" / "serves.csv").read_text().splitlines()
+    assert len(rows) == 2  # the header and the one serve

@@ -133,7 +133,6 @@ def test_frozen_low_level_is_bit_identical_after_training(low_level_path, tmp_pa
 def test_exports_in_the_drake_runtime(method, low_level_path, tmp_path):
     from hb_drake.config import load_config
     from hb_drake.diagrams.rally_build import build_rally_diagram
-    from hb_drake.policies.checkpoint import CheckpointMismatch
     from training.tasks.stage2_export import export_stage2_run
     from training.tasks.stage2_runner import build_stage2_runner
 
@@ -145,17 +144,18 @@ def test_exports_in_the_drake_runtime(method, low_level_path, tmp_path):
     runner.env.close()
     paths = export_stage2_run(tmp_path / "run", tmp_path / "policy")
     if method == "direct-ppo":
-        # joint-space baselines read the shuttle: the runtime's LowLevelPolicy cannot, and says so
+        # joint-space baselines run in the runtime's JointPolicy, with their method recorded
         assert set(paths) == {"joint_policy"}
-        from hb_drake.systems.low_level_policy import LOW_LEVEL_GROUPS
-        from hb_drake.systems.policy_io import load_for_runtime
+        from hb_drake.policies.checkpoint import load_policy_checkpoint
 
-        with pytest.raises(CheckpointMismatch, match="planner_obs"):
-            load_for_runtime(str(paths["joint_policy"]), kind="low_level",
-                             sim_cfg=load_config().sim,
-                             allowed_groups=LOW_LEVEL_GROUPS, output_dim=29)  # fmt: skip
+        assert load_policy_checkpoint(paths["joint_policy"]).method == "direct-ppo"
+        _, handles = build_rally_diagram(load_config(), str(tmp_path / "policy"))
+        assert handles.joint_policy is not None
         return
     assert set(paths) == {"planner", "low_level"}
+    from hb_drake.policies.checkpoint import load_policy_checkpoint
+
+    assert load_policy_checkpoint(paths["planner"]).method == method
     _, handles = build_rally_diagram(load_config(), str(tmp_path / "policy"))
     assert "no planner" not in handles.policy_name
 

@@ -4,9 +4,8 @@
                      the frozen low_level.npz it was trained over (checked by SHA-256);
     no-staging:      planner.npz from the jointly trained encoder (tanh output) and
                      low_level.npz from its low-level half;
-    direct-ppo, amp: joint_policy.npz (kind "low_level": planner_obs + robot state + last action
-                     -> joint targets). The runtime's LowLevelPolicy has no planner_obs input, so
-                     ``hb_drake.diagrams.rally --policy`` refuses this file (it lists why).
+    direct-ppo, amp: joint_policy.npz (kind "joint_policy": planner observation + robot state +
+                     last action -> joint targets), which the runtime's ``JointPolicy`` runs.
 
 ``python -m training.export RUN_DIR`` calls :func:`export_stage2_run` for these runs.
 """
@@ -20,6 +19,8 @@ import numpy as np
 import torch
 
 from hb_drake.policies.checkpoint import save_policy_checkpoint
+from hb_drake.policies.checkpoint_expected import sequence_difference
+from hb_drake.policies.observation_layouts import JOINT_METHODS, joint_policy_obs_names
 from training.export_common import EPS_KEY, _mlp_arch, _sub_state, file_sha256, latest_model
 
 
@@ -53,7 +54,7 @@ def export_stage2_run(model_path: str | Path, out_dir: str | Path) -> dict[str, 
     if method in ("planner", "style"):
         sd = _sub_state(state, "mlp.")
         paths["planner"] = save_policy_checkpoint(
-            out / "planner.npz", kind="planner",
+            out / "planner.npz", kind="planner", method=method,
             network={"arch": _mlp_arch(sd, act, "identity"), "state_dict": sd},
             obs_names=names, obs_mean=mean, obs_std=std, action_scale=1.0, action_offset=0.0,
             extra=extra, **common)  # fmt: skip
@@ -71,12 +72,12 @@ def export_stage2_run(model_path: str | Path, out_dir: str | Path) -> dict[str, 
         enc, pol = _sub_state(state, "encoder."), _sub_state(state, "mlp.")
         z_names = [f"z/{i}" for i in range(common["latent_dim"])]
         paths["planner"] = save_policy_checkpoint(
-            out / "planner.npz", kind="planner",
+            out / "planner.npz", kind="planner", method=method,
             network={"arch": _mlp_arch(enc, act, "tanh"), "state_dict": enc}, obs_names=names,
             obs_mean=mean, obs_std=std, action_scale=1.0, action_offset=0.0, extra=extra,
             **common)  # fmt: skip
         paths["low_level"] = save_policy_checkpoint(
-            out / "low_level.npz", kind="low_level",
+            out / "low_level.npz", kind="low_level", method=method,
             network={"arch": _mlp_arch(pol, act, "identity"), "state_dict": pol},
             obs_names=z_names + [names[i] for i in ctx],
             obs_mean=np.concatenate([np.zeros(len(z_names)), mean[ctx]]),
@@ -84,10 +85,44 @@ def export_stage2_run(model_path: str | Path, out_dir: str | Path) -> dict[str, 
             action_scale=np.asarray(lay["action_scale"]),
             action_offset=np.asarray(lay["action_offset"]), extra=extra, **common)  # fmt: skip
     else:
-        sd = _sub_state(state, "mlp.")
-        paths["joint_policy"] = save_policy_checkpoint(
-            out / "joint_policy.npz", kind="low_level",
-            network={"arch": _mlp_arch(sd, act, "identity"), "state_dict": sd}, obs_names=names,
-            obs_mean=mean, obs_std=std, action_scale=np.asarray(lay["action_scale"]),
-            action_offset=np.asarray(lay["action_offset"]), extra=extra, **common)  # fmt: skip
+        paths.update(export_joint_policy(model_path, out))
     return paths
+
+
+def export_joint_policy(model_path: str | Path, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``joint_policy.npz`` (kind "joint_policy") from a direct-ppo or amp run.
+
+    The actor's input names must be the joint policy layout
+    (``hb_drake.policies.observation_layouts.JOINT_POLICY_GROUPS``, what the runtime's
+    ``JointPolicy`` builds); a run trained on any other is refused with the difference named.
+
+    Returns:
+        {"joint_policy": path}.
+    """
+    model_path = latest_model(Path(model_path))
+    saved = torch.load(model_path, map_location="cpu", weights_only=False)
+    lay = (saved.get("infos") or {}).get("layout") or {}
+    method = lay.get("method")
+    if method not in JOINT_METHODS:
+        raise ValueError(f"{model_path}: method {method!r} is not a joint-space baseline "
+                         f"{JOINT_METHODS}")  # fmt: skip
+    names = list(lay["actor_obs_names"])
+    diff = sequence_difference("observation layout", names, joint_policy_obs_names())
+    if diff:
+        raise ValueError(f"{model_path}: the actor's observation is not the runtime's joint "
+                         f"policy layout: {diff}")  # fmt: skip
+    state = saved["actor_state_dict"]
+    sd = _sub_state(state, "mlp.")
+    mean, std = _normalizer(state, lay, "obs_normalizer.", len(names))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = save_policy_checkpoint(
+        out / "joint_policy.npz", kind="joint_policy", method=method,
+        network={"arch": _mlp_arch(sd, lay["activation"], "identity"), "state_dict": sd},
+        obs_names=names, obs_mean=mean, obs_std=std,
+        action_scale=np.asarray(lay["action_scale"]),
+        action_offset=np.asarray(lay["action_offset"]), joint_names=lay["joint_names"],
+        policy_rate_hz=lay["policy_rate_hz"], physics_rate_hz=lay["physics_rate_hz"],
+        latent_dim=0, extra={"source": str(model_path), "iteration": int(saved.get("iter", -1)),
+                             "method": method})  # fmt: skip
+    return {"joint_policy": path}

@@ -11,12 +11,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from hb_drake.policies.observation_layouts import PLANNER_STATE_GROUPS  # noqa: F401  (re-exported)
 from hb_drake.policies.observation_terms import group_elements
 from training.rewards.rotations import gravity_in_frame, quat_rotate, quat_rotate_inverse
 
-# The planner's robot state s (the runtime's PlannerPolicy reads these and planner_obs).
-PLANNER_STATE_GROUPS = ("base_lin_vel_B", "base_ang_vel_B", "projected_gravity_B",
-                        "joint_pos_rel", "joint_vel")  # fmt: skip
 
 
 def robot_state_groups(worlds, home_q_rad: np.ndarray) -> dict[str, np.ndarray]:
