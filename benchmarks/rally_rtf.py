@@ -12,7 +12,9 @@ Runs 1, 2 and 4 are repeated twice, interleaved, and the best of each is reporte
 3. the same rally again with every Python system's methods wrapped by a timer (exclusive time:
    a call's time minus the wrapped calls it makes into other systems), giving the cost split
    between the plant step (everything not in a Python system: Drake's C++ step, contact, the
-   framework) and each Python system, in ms per simulated second and as a share of the wall time.
+   framework) and each Python system, in CPU ms per simulated second and as a share of the run's
+   CPU time; the balance controller's line is split into its model inputs (the plant's
+   kinematics and dynamics) and its QP.
 4. the same rally with every Python system's update handler replaced by a no-op (the robot
    stands, the shuttles fly and are not hit): the framework floor, what the diagram costs with
    its Python systems doing no work at all (their event dispatch, the C++ drag and gate, the
@@ -33,9 +35,14 @@ import numpy as np
 
 from benchmarks.registry import Figure, benchmark
 
+# CPU time of this process, not wall time: on a shared machine the other jobs' load inflates
+# wall time, while the CPU seconds a simulated second costs are what the rally's real-time
+# factor is made of on a machine of its own.
+_cpu_s = time.process_time
+
 
 class _Timers:
-    """Exclusive wall time per class of wrapped methods (a stack subtracts nested calls)."""
+    """Exclusive CPU time per class of wrapped methods (a stack subtracts nested calls)."""
 
     def __init__(self):
         self.total_s = defaultdict(float)
@@ -57,11 +64,11 @@ class _Timers:
         @functools.wraps(fn)
         def wrapper(*args, **kwargs):
             timers._stack.append([0.0])
-            t0 = time.perf_counter()
+            t0 = _cpu_s()
             try:
                 return fn(*args, **kwargs)
             finally:
-                dt = time.perf_counter() - t0
+                dt = _cpu_s() - t0
                 child = timers._stack.pop()[0]
                 timers.total_s[label] += dt - child
                 timers.calls[label] += 1
@@ -77,6 +84,8 @@ class _Timers:
 
 
 def _python_system_classes():
+    from hb_drake.control.balance_model import DrakeBalanceModel
+    from hb_drake.control.balance_qp import BalanceQp
     from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.low_level_policy import LowLevelPolicy
     from hb_drake.systems.mocap_estimator import MocapEstimator
@@ -87,15 +96,17 @@ def _python_system_classes():
 
     # ShuttleAerodynamics and the impact gate are C++ (SymbolicVectorSystem): their cost is in
     # the plant's line. ServeMachine.serve() runs between AdvanceTo calls, outside the timed
-    # wall (as in run_rally), so it is not in the split either.
+    # span (as in run_rally), so it is not in the split either.
     return {"racket_impact": RacketImpact,
             "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
             "model_based_striker": ModelBasedStriker, "balance_controller": BalanceController,
+            "balance_controller: model inputs": DrakeBalanceModel,
+            "balance_controller: qp": BalanceQp,
             "planner_policy": PlannerPolicy, "low_level_policy": LowLevelPolicy}  # fmt: skip
 
 
 def bare_plant_rate(config, duration_s: float) -> float:
-    """Simulated seconds per wall second of the plant alone (no Python systems)."""
+    """Simulated seconds per CPU second of the plant alone (no Python systems)."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
@@ -116,13 +127,13 @@ def bare_plant_rate(config, duration_s: float) -> float:
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     set_home_state(plant, ctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     sim.Initialize()
-    t0 = time.perf_counter()
+    t0 = _cpu_s()
     sim.AdvanceTo(duration_s)
-    return duration_s / (time.perf_counter() - t0)
+    return duration_s / (_cpu_s() - t0)
 
 
 def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[float, float]:
-    """(sim s per wall s, wall s) of the full rally diagram with the runner's serve loop."""
+    """(sim s per CPU s, CPU s) of the full rally diagram with the runner's serve loop."""
 
     from hb_drake.diagrams.rally_run import launch_serve, start_rally
 
@@ -132,9 +143,9 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
     wall = 0.0
     while True:
         t_next = min(h.serve_machine.next_serve_time_s(machine_ctx), duration_s)
-        t0 = time.perf_counter()
+        t0 = _cpu_s()
         sim.AdvanceTo(t_next)
-        wall += time.perf_counter() - t0
+        wall += _cpu_s() - t0
         if t_next >= duration_s:
             break
         launch_serve(rs)
@@ -142,7 +153,7 @@ def rally_rate(config, duration_s: float, policy: str = "model-based") -> tuple[
 
 
 def noop_rally_rate(config, duration_s: float) -> float:
-    """Sim s per wall s of the rally with every Python update handler a no-op (see module doc)."""
+    """Sim s per CPU s of the rally with every Python update handler a no-op (see module doc)."""
     from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.model_based_striker import ModelBasedStriker
@@ -167,7 +178,7 @@ def noop_rally_rate(config, duration_s: float) -> float:
 
 
 def policy_tick_us(config, n: int = 300) -> dict[str, float]:
-    """Per-tick wall time (us) of LowLevelPolicy and PlannerPolicy with production-size MLPs."""
+    """Per-tick CPU time (us) of LowLevelPolicy and PlannerPolicy with production-size MLPs."""
     import tempfile
     from pathlib import Path
 
@@ -221,18 +232,18 @@ def policy_tick_us(config, n: int = 300) -> dict[str, float]:
     states = [x0 + rng.normal(size=x0.shape) * 1e-3 for _ in range(2)]
     ctx = low.CreateDefaultContext()
     low.GetInputPort("z").FixValue(ctx, np.zeros(nz))
-    t0 = time.perf_counter()
+    t0 = _cpu_s()
     for i in range(n):  # a new input value each tick invalidates the cached update
         low.GetInputPort("robot_state").FixValue(ctx, states[i % 2])
         ctx.SetDiscreteState(low.EvalUniquePeriodicDiscreteUpdate(ctx))
-    out["low_level"] = 1e6 * (time.perf_counter() - t0) / n
+    out["low_level"] = 1e6 * (_cpu_s() - t0) / n
     pc = planner.CreateDefaultContext()
     planner.GetInputPort("planner_observation").FixValue(pc, rng.normal(size=35))
-    t0 = time.perf_counter()
+    t0 = _cpu_s()
     for i in range(n):
         planner.GetInputPort("robot_state").FixValue(pc, states[i % 2])
         planner.GetOutputPort("z").Eval(pc)
-    out["planner"] = 1e6 * (time.perf_counter() - t0) / n
+    out["planner"] = 1e6 * (_cpu_s() - t0) / n
     return out
 
 
@@ -256,9 +267,9 @@ def run(duration_s: float = 6.0, repeats: int = 2, config_path: str | None = Non
     finally:
         timers.restore()
     figs = [
-        Figure("bare plant (no Python systems), sim s / wall s", bare, "x real time",
+        Figure("bare plant (no Python systems), sim s / CPU s", bare, "x real time",
                f"{duration_s:.0f} s standing, 1 kHz SAP"),
-        Figure("full rally diagram, sim s / wall s", full, "x real time",
+        Figure("full rally diagram, sim s / CPU s", full, "x real time",
                f"model-based, {duration_s:.0f} s with serves"),
         Figure("full rally / bare plant", full / bare, "ratio", "goal >= 0.7; >= 1.0x real time"),
         Figure("same diagram, Python handlers no-ops (framework floor) / bare plant", floor / bare,
@@ -268,13 +279,13 @@ def run(duration_s: float = 6.0, repeats: int = 2, config_path: str | None = Non
     python_s = sum(timers.total_s.values())
     rest_ms = 1e3 * (wall - python_s) / duration_s
     figs.append(Figure("split: plant step + framework (not Python)", rest_ms, "ms/sim s",
-                       f"{100 * (wall - python_s) / wall:.0f}% of wall (timed run)"))
+                       f"{100 * (wall - python_s) / wall:.0f}% of CPU (timed run)"))
     figs.append(Figure("  of which beyond the bare plant's step", rest_ms - 1e3 / bare, "ms/sim s",
                        "callback dispatch, force lists, contact results, harder SAP solves "
                        "while swinging"))  # fmt: skip
     for label, s in sorted(timers.total_s.items(), key=lambda kv: -kv[1]):
         figs.append(Figure(f"split: {label}", 1e3 * s / duration_s, "ms/sim s",
-                           f"{100 * s / wall:.0f}% of wall, {timers.calls[label] / duration_s:.0f} "
+                           f"{100 * s / wall:.0f}% of CPU, {timers.calls[label] / duration_s:.0f} "
                            f"calls/sim s"))  # fmt: skip
     for name, us in policy_tick_us(config).items():
         figs.append(Figure(f"{name} policy tick (isolated)", us, "us/tick",
