@@ -7,7 +7,7 @@ The swing (:func:`arm_disturbance`) throws the right arm and the waist through a
 forehand-like arc and back (the striker's racket speeds, ~3-4 m/s), the legs held at home.
 Outcome per run: fell (pelvis below 0.5 m), the worst centre of pressure margin inside the
 support polygon (from the plant's contact results, m; negative = outside), the largest sole
-corner lift (m) and the pelvis height range.
+corner lift (m), the pelvis height range (m) and the pelvis's largest tilt from upright (rad).
 """
 
 from __future__ import annotations
@@ -99,14 +99,17 @@ def run_stance(bench: StanceBench, config, dt_s: float = 0.005) -> dict:
     set_home_state(plant, pctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     model = DrakeBalanceModel(plant, robot)
     sim.Initialize()
-    worst_margin, max_lift, zs, fell = np.inf, 0.0, [], False
+    worst_margin, max_lift, max_tilt, zs, fell = np.inf, 0.0, 0.0, [], False
     wall0 = time.perf_counter()
     t = 0.0
     while t < bench.duration_s - 1e-9:
         t = min(bench.duration_s, t + dt_s)
         sim.AdvanceTo(t)
-        z = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2]
+        X_WP = plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
+        z = X_WP.translation()[2]
         zs.append(z)
+        # Tilt: the angle between the pelvis z axis and the world's.
+        max_tilt = max(max_tilt, float(np.arccos(np.clip(X_WP.rotation().matrix()[2, 2], -1, 1))))
         if z < FALL_PELVIS_Z_M:
             fell = True
             break
@@ -120,6 +123,7 @@ def run_stance(bench: StanceBench, config, dt_s: float = 0.005) -> dict:
         worst_margin = min(worst_margin, margin)
     return {"fell": fell, "worst_cop_margin_m": float(worst_margin),
             "max_corner_lift_m": max_lift, "pelvis_z_range_m": float(np.ptp(zs)),
+            "max_pelvis_tilt_rad": max_tilt,
             "wall_s": time.perf_counter() - wall0, "sim_s": float(root.get_time())}  # fmt: skip
 
 
@@ -196,6 +200,7 @@ def run(config_path: str | None = None) -> list[Figure]:
             figs.append(Figure(f"{label}: fell", float(r["fell"]), "bool",
                                f"worst CoP margin {r['worst_cop_margin_m']:.3f} m, corner lift "
                                f"{r['max_corner_lift_m']:.3f} m, pelvis z range "
-                               f"{r['pelvis_z_range_m']:.3f} m, {r['sim_s'] / r['wall_s']:.2f}x "
-                               f"real time"))  # fmt: skip
+                               f"{r['pelvis_z_range_m']:.3f} m, pelvis tilt "
+                               f"{r['max_pelvis_tilt_rad']:.3f} rad, "
+                               f"{r['sim_s'] / r['wall_s']:.2f}x real time"))  # fmt: skip
     return figs

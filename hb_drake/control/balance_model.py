@@ -8,9 +8,12 @@ of the floor; its four sole corners (the sphere bottoms) are then contact points
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control.balance_qp import NUM_BASE_V, BalanceInputs
@@ -83,9 +86,12 @@ class DrakeBalanceModel:
             out.append(p)
         return out
 
-    def planted(self, ctx) -> tuple[bool, bool]:
-        """(left, right): whether each foot's lowest corner is within planted_height_m of z=0."""
-        return tuple(bool(c[:, 2].min() < self.planted_height_m) for c in self.corners_W(ctx))
+    def planted(self, ctx, corners: list[np.ndarray] | None = None) -> tuple[bool, bool]:
+        """(left, right): whether each foot's lowest corner is within planted_height_m of z=0
+        (``corners``: :meth:`corners_W` at ``ctx``, when the caller has them already)."""
+        if corners is None:
+            corners = self.corners_W(ctx)
+        return tuple(bool(c[:, 2].min() < self.planted_height_m) for c in corners)
 
     def com_state(self, ctx) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The robot's CoM p (3,), v (3,) and angular momentum about it L (3,) in W, without
@@ -99,38 +105,40 @@ class DrakeBalanceModel:
         cd = (m_tot * plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx, mi)
               - self.m_shuttle * V_s) / self.mass_kg  # fmt: skip
         L = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, mi, c).rotational()
-        L = L - np.cross(X_s - c, self.m_shuttle * V_s)
+        # r x p written out (np.cross's own formula; its generic path costs ~30 us per call).
+        r, p = X_s - c, self.m_shuttle * V_s
+        L = L - np.array([r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2],
+                          r[0] * p[1] - r[1] * p[0]])  # fmt: skip
         return c, cd, L
 
     def pelvis_rotation_error(self, ctx) -> np.ndarray:
         """Rotation vector (3,) from the reference pelvis orientation to the pelvis's: upright,
         yawed as the mean heading of the two feet (the stance the legs hold)."""
-        from pydrake.math import RollPitchYaw, RotationMatrix
-        from pydrake.common.eigen_geometry import AngleAxis
-
         plant = self.plant
-        heading = sum(plant.EvalBodyPoseInWorld(ctx, b).rotation().matrix()[:2, 0]
-                      for b in self.handles.feet)  # fmt: skip
-        R_ref = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
+        (hx, hy), (gx, gy) = (plant.EvalBodyPoseInWorld(ctx, b).rotation().matrix()[:2, 0]
+                              for b in self.handles.feet)  # fmt: skip
+        R_ref = RotationMatrix.MakeZRotation(math.atan2(hy + gy, hx + gx))
         R_WP = plant.EvalBodyPoseInWorld(ctx, self.handles.pelvis).rotation()
         aa = AngleAxis((R_WP @ R_ref.inverse()).matrix())
         return aa.axis() * aa.angle()
 
     def inputs(self, ctx, q_d, v_d, a_d, c_ref_z_m: float,
                planted: tuple[bool, bool] | None = None, weights=None,
-               com_reference=None) -> BalanceInputs:  # fmt: skip
+               com_reference=None, corners: list[np.ndarray] | None = None) -> BalanceInputs:  # fmt: skip
         """The QP's inputs at ``ctx`` for the joint plan (q_d, v_d, a_d) (29 each, JOINT_NAMES
         order) and a CoM height target; ``planted`` defaults to :meth:`planted`.
 
         ``weights`` (2,): each planted foot's share of the CoM's xy target (the weighted mean of
         the planted feet's corner centroids; default equal). ``com_reference``: (p, v, a) (3,
         each, W) replacing the default target (support centroid, ``c_ref_z_m``) and zero v, a.
+        ``corners``: :meth:`corners_W` at ``ctx``, when the caller has them already.
         """
         plant, W = self.plant, self.plant.world_frame()
         vi = self.v_idx
         M = plant.CalcMassMatrix(ctx)[np.ix_(vi, vi)]
         h = (plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))[vi]
-        corners = self.corners_W(ctx)
+        if corners is None:
+            corners = self.corners_W(ctx)
         if planted is None:
             planted = tuple(bool(c[:, 2].min() < self.planted_height_m) for c in corners)
         Jf, af, Jc, pts, cols = [], [], [], [], []

@@ -35,8 +35,11 @@ took ~2 ms per solve on this machine; eliminating vdot leaves 24 and the same ph
 price of the joint plan being followed exactly (its torques are clipped at their limits).
 
 The program is built once per contact count with Drake's MathematicalProgram and only its
-coefficients change per tick (``UpdateCoefficients``); OSQP (Drake's OsqpSolver) solves it. The
-MuJoCo side can fill :class:`BalanceInputs` from its own model and call the same solver.
+coefficients change per tick (``UpdateCoefficients``); OSQP (Drake's OsqpSolver) solves it,
+started at the previous tick's forces when the caller passes them. With them, the tick is first
+tried on their active set (:mod:`hb_drake.control.qp_active_set`: one KKT solve whose optimality
+is checked); OSQP runs only when that check fails. The MuJoCo side can fill
+:class:`BalanceInputs` from its own model and call the same solver.
 """
 
 from __future__ import annotations
@@ -46,8 +49,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
+from hb_drake.control.qp_active_set import active_guess, solve_on_active_set
+
 GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
 NUM_BASE_V = 6
+# BalanceSolution.status of a tick answered on the last tick's active set (exact optimum).
+ACTIVE_SET_STATUS = "optimal on the previous active set"
 
 
 @dataclass(frozen=True)
@@ -131,11 +138,6 @@ class BalanceSolution:
     status: str
 
 
-def skew(r: np.ndarray) -> np.ndarray:
-    """[r]x such that skew(r) @ f = r x f."""
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
 def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
     """The CoP of point forces on the floor: sum p_i f_zi / sum f_zi (nan if unloaded)."""
     fz = f_W_N[:, 2] if len(f_W_N) else np.zeros(0)
@@ -147,7 +149,9 @@ def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
 class BalanceQp:
     """The balance QP for a robot with n generalized velocities; :meth:`solve` per tick."""
 
-    def __init__(self, n_v: int, params: BalanceQpParams | None = None):
+    def __init__(self, n_v: int, params: BalanceQpParams | None = None, osqp_eps: float = 1e-4):
+        """``osqp_eps``: OSQP's absolute and relative tolerance (the default gives the forces
+        to ~0.5 N along the QP's flat directions, the leg torques to ~0.1 N m)."""
         if n_v <= NUM_BASE_V:
             raise ValueError(f"n_v must exceed the {NUM_BASE_V} floating-base velocities")
         self.n_v = n_v
@@ -155,26 +159,33 @@ class BalanceQp:
         self._progs: dict[tuple[int, int], tuple] = {}
         self._solver = OsqpSolver()
         self._options = SolverOptions()
-        for key, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("max_iter", 2000),
-                           ("polishing", 0), ("verbose", 0)):  # fmt: skip
+        for key, value in (("eps_abs", osqp_eps), ("eps_rel", osqp_eps),
+                           ("max_iter", 2000 if osqp_eps >= 1e-4 else 200000), ("polishing", 0),
+                           ("verbose", 0)):  # fmt: skip
             self._options.SetOption(self._solver.id(), key, value)
 
     def _program(self, k: int, n_tau: int):
-        """(prog, f, cost, torque binding) for k corners and n_tau limited torques, built once."""
+        """(prog, f, cost, torque binding, A_lin^T A_lin, G_f, h_f) for k corners and n_tau
+        limited torques, built once; G_f f <= h_f are the force constraints (the pyramid, then
+        f_z <= f_max, then -f_z <= -f_min) in the form :mod:`qp_active_set` takes."""
         key = (k, n_tau)
         if key not in self._progs:
             p = self.params
             prog = MathematicalProgram()
             f = prog.NewContinuousVariables(3 * k, "f")
             cost = prog.AddQuadraticCost(np.eye(3 * k), np.zeros(3 * k), f, is_convex=True)
-            cone = np.array([[1.0, 0.0, -p.mu], [-1.0, 0.0, -p.mu],
-                             [0.0, 1.0, -p.mu], [0.0, -1.0, -p.mu]])  # fmt: skip
-            prog.AddLinearConstraint(np.kron(np.eye(k), cone), np.full(4 * k, -np.inf),
-                                     np.zeros(4 * k), f)  # fmt: skip
+            cone = np.kron(np.eye(k), np.array([[1.0, 0.0, -p.mu], [-1.0, 0.0, -p.mu],
+                                                [0.0, 1.0, -p.mu], [0.0, -1.0, -p.mu]]))
+            prog.AddLinearConstraint(cone, np.full(4 * k, -np.inf), np.zeros(4 * k), f)
             prog.AddBoundingBoxConstraint(p.f_min_N, p.f_max_N, f[2::3])
             torque = prog.AddLinearConstraint(np.zeros((n_tau, 3 * k)), -np.ones(n_tau),
                                               np.ones(n_tau), f)  # fmt: skip
-            self._progs[key] = (prog, f, cost, torque)
+            S = np.kron(np.eye(k), [[0.0, 0.0, 1.0]])  # picks each f_z
+            G_f = np.vstack([cone, S, -S])
+            h_f = np.concatenate([np.zeros(4 * k), np.full(k, p.f_max_N), np.full(k, -p.f_min_N)])
+            # The linear-momentum rows A_lin = [I I ... I] (3, 3k): A_lin^T A_lin = 1 (x) I.
+            self._progs[key] = (prog, f, cost, torque, np.kron(np.ones((k, k)), np.eye(3)), G_f,
+                                h_f)  # fmt: skip
         return self._progs[key]
 
     def affine_dynamics(self, d: BalanceInputs):
@@ -206,8 +217,11 @@ class BalanceQp:
         t0 = Ma @ g0 + ha
         return G, g0, T, t0
 
-    def solve(self, d: BalanceInputs) -> BalanceSolution:
-        """Solve one tick. Raises ValueError on inconsistent sizes."""
+    def solve(self, d: BalanceInputs, f_guess: np.ndarray | None = None) -> BalanceSolution:
+        """Solve one tick. ``f_guess`` (3k,): OSQP's starting point (the previous tick's forces
+        when the contact count is unchanged; the solver then needs a fraction of its cold-start
+        iterations); ignored when None or of another size. Raises ValueError on inconsistent
+        sizes."""
         n, p = self.n_v, self.params
         na = n - NUM_BASE_V
         k = len(d.p_c_W)
@@ -226,34 +240,50 @@ class BalanceQp:
         c = d.p_com_W
         a_des = (d.a_ref_W + p.kp_com_per_s2 * (d.c_ref_W - c)
                  + p.kd_com_per_s * (d.v_ref_W - d.v_com_W))  # fmt: skip
-        A_lin = np.tile(np.eye(3), k)
         r_lin = d.mass_kg * (a_des - GRAVITY_W_MPS2)
-        A_ang = np.hstack([skew(pi - c) for pi in d.p_c_W])
+        # A_ang = [skew(p_1 - c) ... skew(p_k - c)] (3, 3k), filled at once.
+        r = d.p_c_W - c
+        A_ang = np.zeros((3, k, 3))
+        A_ang[0, :, 1], A_ang[0, :, 2] = -r[:, 2], r[:, 1]
+        A_ang[1, :, 0], A_ang[1, :, 2] = r[:, 2], -r[:, 0]
+        A_ang[2, :, 0], A_ang[2, :, 1] = -r[:, 1], r[:, 0]
+        A_ang = A_ang.reshape(3, 3 * k)
         r_ang = -p.k_ang_per_s * d.L_com_W - p.inertia_kgm2 * (
             p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
         lim = np.asarray(d.planted_cols, int)
         T_l, t_l = T[lim], t0[lim]
         G_l = G[NUM_BASE_V + lim]
         e_l = g0[NUM_BASE_V + lim] - d.vdot_ref[lim]
-        Q = 2.0 * (p.w_com * A_lin.T @ A_lin + p.w_ang * A_ang.T @ A_ang
-                   + p.w_tau * T_l.T @ T_l + p.w_post * G_l.T @ G_l
-                   + p.w_reg * np.eye(3 * k))  # fmt: skip
-        b = -2.0 * (p.w_com * A_lin.T @ r_lin + p.w_ang * A_ang.T @ r_ang
+        prog, f, cost, torque, AtA_lin, G_f, h_f = self._program(k, len(lim))
+        Q = 2.0 * (p.w_com * AtA_lin + p.w_ang * A_ang.T @ A_ang + p.w_tau * T_l.T @ T_l)
+        if p.w_post:
+            Q += 2.0 * p.w_post * G_l.T @ G_l
+        Q.flat[:: 3 * k + 1] += 2.0 * p.w_reg
+        b = -2.0 * (p.w_com * np.tile(r_lin, k) + p.w_ang * A_ang.T @ r_ang
                     - p.w_tau * T_l.T @ t_l - p.w_post * G_l.T @ e_l)  # fmt: skip
-        prog, f, cost, torque = self._program(k, len(lim))
-        cost.evaluator().UpdateCoefficients(Q, b)
-        torque.evaluator().UpdateCoefficients(T[lim], -tau_max[lim] - t0[lim],
-                                              tau_max[lim] - t0[lim])  # fmt: skip
-        result = self._solver.Solve(prog, None, self._options)
-        fs = result.GetSolution(f)
-        ok = bool(result.is_success() and np.all(np.isfinite(fs)))
+        tau_l = tau_max[lim]
+        guess = f_guess if f_guess is not None and len(f_guess) == 3 * k else None
+        fs = None
+        if guess is not None:  # the last tick's active set, checked (see qp_active_set)
+            G_in = np.vstack([G_f, T_l, -T_l])
+            h_in = np.concatenate([h_f, tau_l - t_l, tau_l + t_l])
+            fs = solve_on_active_set(Q, b, G_in, h_in, active_guess(G_in, h_in, guess))
+        if fs is not None:
+            ok, status = True, ACTIVE_SET_STATUS
+        else:
+            cost.evaluator().UpdateCoefficients(Q, b)
+            torque.evaluator().UpdateCoefficients(T_l, -tau_l - t_l, tau_l - t_l)
+            result = self._solver.Solve(prog, guess, self._options)
+            fs = result.GetSolution(f)
+            ok = bool(result.is_success() and np.all(np.isfinite(fs)))
+            status = str(result.get_solution_result())
         if not ok:  # keep the torques finite: the weight shared evenly, as standing
             fs = np.tile([0.0, 0.0, -d.mass_kg * GRAVITY_W_MPS2[2] / k], k)
         tau = np.clip(T @ fs + t0, -tau_max, tau_max)
         F = fs.reshape(k, 3)
         return BalanceSolution(tau_Nm=tau, vdot=G @ fs + g0, f_W_N=F,
                                p_cop_W=centre_of_pressure(d.p_c_W, F), success=ok,
-                               status=str(result.get_solution_result()))  # fmt: skip
+                               status=status)  # fmt: skip
 
 
 def point_in_convex_polygon(p_xy: np.ndarray, vertices_xy: np.ndarray,

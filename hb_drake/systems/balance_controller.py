@@ -4,7 +4,9 @@ Each tick (``balance.rate_hz``) it reads the robot's state and the player's join
 striker's desired state: the arm swing, the legs' posture), forms the QP on the centroidal
 dynamics (:class:`hb_drake.control.balance_model.DrakeBalanceModel`: CoM and angular momentum
 from the plant, the support polygon from the planted feet, torque and friction limits), solves
-it and holds the joint torques until the next tick.
+it and holds the joint torques until the next tick. The tick's contact forces are kept in the
+Context as the next tick's starting point (``BalanceQp.solve``'s ``f_guess``: the next tick is
+first tried on their active set, exactly, and OSQP runs only when that check fails).
 
 The torques go into the plant's actuation input. Drake adds the actuation input to the output
 of its PD-controlled actuators and clips the sum at the effort limit (MultibodyPlant docs,
@@ -93,6 +95,10 @@ class BalanceController(LeafSystem):
         info0 = np.zeros(INFO_SIZE)
         info0[:2] = np.nan
         self._info_index = self.DeclareDiscreteState(info0)
+        # The last tick's contact forces (3 per planted corner, zero-padded) and their count:
+        # the next solve's starting point.
+        self._n_f_max = 3 * sum(len(p_F.T) for p_F in self._model.p_F)
+        self._f_index = self.DeclareDiscreteState(np.zeros(1 + self._n_f_max))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)  # one tick on demand (tests)
         self.DeclareStateOutputPort("actuation", self._tau_index)
@@ -115,7 +121,8 @@ class BalanceController(LeafSystem):
         else:
             a_d = np.zeros_like(v_d)
         weights = None
-        detected = self._model.planted(self._scratch)
+        corners = self._model.corners_W(self._scratch)
+        detected = self._model.planted(self._scratch, corners)
         if self._support.HasValue(context):
             # A negative weight: that foot is planted when it is on the floor, weight 1.
             weights = [1.0 if w < 0.0 else float(w) for w in self._support.Eval(context)]
@@ -129,8 +136,14 @@ class BalanceController(LeafSystem):
             if r[9] > 0.5:
                 com_ref = (r[0:3], r[3:6], r[6:9])
         d = self._model.inputs(self._scratch, q_d, v_d, a_d, self._c_ref_z_m, planted, weights,
-                               com_ref)  # fmt: skip
-        sol = self._qp.solve(d)
+                               com_ref, corners)  # fmt: skip
+        f_prev = context.get_discrete_state(self._f_index).get_value()
+        n_f = 3 * len(d.p_c_W)
+        sol = self._qp.solve(d, f_prev[1:1 + n_f] if int(f_prev[0]) == n_f > 0 else None)
+        f_next = np.zeros(1 + self._n_f_max)
+        if sol.success:
+            f_next[0], f_next[1:1 + n_f] = n_f, sol.f_W_N.ravel()
+        discrete_state.get_mutable_vector(self._f_index).SetFromVector(f_next)
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(sol.tau_Nm)
         discrete_state.get_mutable_vector(self._vd_index).SetFromVector(v_d)
         info = [sol.p_cop_W[0], sol.p_cop_W[1], float(planted[0]), float(planted[1]),

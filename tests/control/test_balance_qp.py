@@ -122,3 +122,43 @@ def test_flight_has_no_forces_and_bad_sizes_raise(standing):
 
     with pytest.raises(ValueError):
         BalanceQp(model.v_idx.size).solve(dataclasses.replace(d, vdot_ref=np.zeros(3)))
+
+
+def test_a_warm_tick_on_the_last_active_set_is_the_exact_optimum(standing):
+    """Started at the last tick's forces, the throw's tick is answered on their active set
+    (no OSQP run), and it is the optimum: OSQP run to a tight tolerance agrees with it, closer
+    than OSQP at its default tolerance does."""
+    from hb_drake.control.balance_qp import ACTIVE_SET_STATUS
+
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    qp = BalanceQp(model.v_idx.size)
+    cold = qp.solve(d)
+    assert cold.success and cold.status != ACTIVE_SET_STATUS
+    warm = qp.solve(d, cold.f_W_N.ravel())
+    assert warm.success and warm.status == ACTIVE_SET_STATUS, warm.status
+    tight = BalanceQp(model.v_idx.size, osqp_eps=1e-10).solve(d)
+    assert tight.success and tight.status != ACTIVE_SET_STATUS
+    np.testing.assert_allclose(warm.f_W_N, tight.f_W_N, atol=1e-2)
+    np.testing.assert_allclose(warm.tau_Nm, tight.tau_Nm, atol=1e-3)
+    assert np.abs(cold.f_W_N - tight.f_W_N).max() > 10 * np.abs(warm.f_W_N - tight.f_W_N).max()
+    # Load at the minimum (the active corners) and the torques follow the same affine map.
+    p = qp.params
+    f = warm.f_W_N
+    assert np.all(f[:, 2] >= p.f_min_N - 1e-9)
+    assert np.all(np.abs(f[:, :2]) <= p.mu * f[:, 2:3] + 1e-9)
+    # A guess of another size (a contact change) is not used: OSQP runs.
+    assert qp.solve(d, cold.f_W_N.ravel()[:-3]).status != ACTIVE_SET_STATUS
+
+
+def test_a_wrong_active_set_is_refused():
+    """solve_on_active_set returns None when the guessed set is not the optimum's: a multiplier
+    of the wrong sign, or a violated constraint left out of the set."""
+    from hb_drake.control.qp_active_set import active_guess, solve_on_active_set
+
+    Q, b = np.eye(2), np.array([-2.0, 0.0])  # unconstrained optimum (2, 0)
+    G, h = np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([1.0, 5.0])  # x0 <= 1, x0 >= -5
+    np.testing.assert_allclose(solve_on_active_set(Q, b, G, h, np.array([0])), [1.0, 0.0])
+    assert solve_on_active_set(Q, b, G, h, np.array([], int)) is None  # x0 = 2 violates row 0
+    assert solve_on_active_set(Q, b, G, h, np.array([1])) is None  # pushed to -5: lambda < 0
+    np.testing.assert_array_equal(active_guess(G, h, np.array([1.0, 0.0])), [0])
