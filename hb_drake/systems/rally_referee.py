@@ -10,32 +10,20 @@ Definitions (each serve is judged once; ``serves`` counts judged serves):
     or above ``court.net_height_m`` and |y| <= ``court.net_half_width_m``.
   - landing: the shuttle centre within ``landing_tolerance_m`` of its contact radius above the
     floor; in the region when ``CourtGeometry.in_landing_region(x, y)`` (singles, 6.7 x 5.18 m).
-  - outcome codes (``Outcome``): SUCCESS = contact, net cleared and landed in the region; MISS =
-    no contact before the shuttle landed (or before the next serve); NET = contact but the return
-    did not clear the net (into the net, under it, or landed short on our side); OUT = cleared
-    the net, landed outside the region; FALL = the robot fell before making contact.
+  - outcome codes (``Outcome``) and strokes: ``hb_drake.systems.rally_outcomes``.
   - fall: the pelvis below ``pelvis_min_height_m`` or a floor contact of any robot body other
     than the feet (and the racket); counted once per onset. A fall after contact does not change
     the serve's outcome (the record's ``fell`` flag says so).
   - a return still in flight when the next serve is launched (serves come every 1.5-2.0 s, one
     shuttle body) is finished by the step law's fast model from the state one referee period
     before the launch (``hb_drake.physics.flight``); its record has ``predicted = 1``.
-Metrics (``metrics`` port, ``compute_metrics``):
-  sr = successes / serves; sr_f, sr_b, sr_j = successes whose first contact was F, B, J
-  / serves (so sr = sr_f + sr_b + sr_j); hits = serves with a racket contact; falls = fall
-  onsets; ac = average consecutive hits: successive successful returns form a streak, a streak
-  ends at a failed serve or when it reaches 10 (the cap; the next success starts a new one);
-  ac = mean length of the streaks, each holding at least one success (0 if there is none).
-  A failure after a failure opens no streak: with successes i.i.d. at rate p this gives
-  ac = (1 - p^10) / (1 - p), e.g. 6.08 at the reference design's SR 0.883 against its published
-  AC 5.98 (counting empty streaks would give 0.88 x that).
+Metrics (``metrics`` port): ``hb_drake.systems.rally_outcomes`` (``compute_metrics``; sr,
+  hits, falls, ac and their definitions).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from enum import IntEnum
 
 import numpy as np
 from pydrake.common.containers import namedview
@@ -47,46 +35,20 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.physics.serves import SERVE_RECORD_SIZE, ServeRecordView
+from hb_drake.systems.floor_contacts import floor_contacts
 from hb_drake.systems.plain_scalars import plain_scalars
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS
+from hb_drake.systems.rally_outcomes import (
+    METRICS_SIZE, STREAK_CAP, MetricsView, Outcome, ServeOutcome, Stroke,
+    average_consecutive_hits, classify_return, compute_metrics,
+)  # fmt: skip
 from hb_drake.systems.robot_state_layout import RobotStateLayout
 
-STREAK_CAP = 10
-
-
-class Outcome(IntEnum):
-    PENDING = 0
-    SUCCESS = 1
-    MISS = 2
-    NET = 3
-    OUT = 4
-    FALL = 5
-
-
-class Stroke(IntEnum):
-    NONE = 0
-    F = 1
-    B = 2
-    J = 3
-
-
-@dataclass(frozen=True)
-class ServeOutcome:
-    """One judged serve (times in s, positions in m, court frame C)."""
-
-    serve_index: int
-    serve_t_s: float
-    contact_t_s: float  # NaN-free: -1 when there was no contact
-    outcome: Outcome
-    stroke: Stroke
-    landing_xy_m: tuple[float, float]  # (0, 0) when it never landed (e.g. MISS by next serve)
-    fell: bool
-    predicted: bool  # finished by the drag model (the next serve came first)
-
-
-MetricsView = namedview("RefereeMetrics", ["serves", "hits", "successes", "sr", "sr_f", "sr_b",
-                                           "sr_j", "ac", "falls"])  # fmt: skip
-METRICS_SIZE = len(MetricsView.get_fields())
+# The judging vocabulary lives in rally_outcomes (and floor_contacts); its names stay importable
+# from here, where the rally's callers have always found them.
+__all__ = ["METRICS_SIZE", "STREAK_CAP", "MetricsView", "Outcome", "RallyReferee", "ServeOutcome",
+           "Stroke", "average_consecutive_hits", "classify_return", "compute_metrics",
+           "floor_contacts"]  # fmt: skip
 
 _TrackView = namedview("RefereeTrack", [
     "serve_index", "serve_t_s", "phase", "hit_count_seen", "contact_t_s", "stroke",
@@ -100,85 +62,6 @@ _IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
 _OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
                    "land_y", "fell", "predicted")  # fmt: skip
 _NO = len(_OUTCOME_FIELDS)
-
-
-def compute_metrics(outcomes, falls: int = 0) -> np.ndarray:
-    """The ``metrics`` vector (``MetricsView`` layout) of judged outcomes (in serve order)."""
-    judged = [o for o in outcomes if o.outcome != Outcome.PENDING]
-    m = MetricsView(np.zeros(METRICS_SIZE))
-    n = len(judged)
-    m.serves = n
-    m.hits = sum(o.contact_t_s >= 0.0 for o in judged)
-    ok = [o for o in judged if o.outcome == Outcome.SUCCESS]
-    m.successes = len(ok)
-    if n:
-        m.sr = len(ok) / n
-        m.sr_f = sum(o.stroke == Stroke.F for o in ok) / n
-        m.sr_b = sum(o.stroke == Stroke.B for o in ok) / n
-        m.sr_j = sum(o.stroke == Stroke.J for o in ok) / n
-    m.ac = average_consecutive_hits([o.outcome == Outcome.SUCCESS for o in judged])
-    m.falls = falls
-    return m[:].copy()
-
-
-def classify_return(net_cleared: bool, landing_xy_m, court) -> Outcome:
-    """The outcome of a serve that was hit: NET if the return did not clear the net, else
-    SUCCESS if it landed in the singles region (``court.in_landing_region``), else OUT."""
-    if not net_cleared:
-        return Outcome.NET
-    return Outcome.SUCCESS if bool(court.in_landing_region(*landing_xy_m)) else Outcome.OUT
-
-
-def average_consecutive_hits(successes, cap: int = STREAK_CAP) -> float:
-    """Mean streak length of consecutive successes (see the module docstring), streaks capped
-    at ``cap``."""
-    streaks, current = [], 0
-    for s in successes:
-        if s:
-            current += 1
-            if current == cap:
-                streaks.append(current)
-                current = 0
-        else:
-            if current > 0:
-                streaks.append(current)
-            current = 0
-    if current > 0:
-        streaks.append(current)
-    return float(np.mean(streaks)) if streaks else 0.0
-
-
-def floor_contacts(contact_results: ContactResults, geometry_body: dict, world_index: int,
-                   foot_indices, robot_indices, max_height_m: float):  # fmt: skip
-    """Which robot bodies touch the floor (contacts with the world body below ``max_height_m``,
-    which excludes the net, whose mesh starts 0.76 m up).
-
-    Returns:
-        (feet_on_floor (2,) bool in ``foot_indices`` order, other_body_on_floor bool).
-    """
-    touching = set()
-    info_at = contact_results.point_pair_contact_info
-    for i in range(contact_results.num_point_pair_contacts()):
-        info = info_at(i)
-        a, b = int(info.bodyA_index()), int(info.bodyB_index())
-        if a == world_index:
-            other = b
-        elif b == world_index:
-            other = a
-        else:
-            continue
-        # A body already found touching needs no second height check (a standing robot has
-        # several point contacts per foot; each contact_point() is a pybind call and an array).
-        if other not in touching and info.contact_point()[2] <= max_height_m:
-            touching.add(other)
-    for i in range(contact_results.num_hydroelastic_contacts()):
-        surface = contact_results.hydroelastic_contact_info(i).contact_surface()
-        a, b = geometry_body.get(surface.id_M()), geometry_body.get(surface.id_N())
-        if world_index in (a, b) and surface.centroid()[2] <= max_height_m:
-            touching.add(b if a == world_index else a)
-    feet = np.array([f in touching for f in foot_indices])
-    other = any(t in robot_indices and t not in foot_indices for t in touching)
-    return feet, other
 
 
 class RallyReferee(LeafSystem):

@@ -11,9 +11,10 @@ from pydrake.multibody.math import SpatialVelocity
 
 from hb_drake.config import load_config
 from hb_drake.systems.racket_impact import RACKET_HIT_FIELDS, RacketHit
-from hb_drake.systems.rally_referee import (
-    Outcome, RallyReferee, Stroke, average_consecutive_hits, compute_metrics, MetricsView,
+from hb_drake.systems.rally_outcomes import (
+    MetricsView, Outcome, Stroke, average_consecutive_hits, compute_metrics,
 )  # fmt: skip
+from hb_drake.systems.rally_referee import RallyReferee
 from hb_drake.physics.serves import ServeRecord
 
 G = np.array([0.0, 0.0, -9.81])
@@ -218,7 +219,7 @@ def test_non_finite_shuttle_state_raises(world):
 
 
 def test_metric_definitions_hand_computed():
-    from hb_drake.systems.rally_referee import ServeOutcome
+    from hb_drake.systems.rally_outcomes import ServeOutcome
 
     def o(outcome, stroke):
         return ServeOutcome(0, 0.0, 0.5 if stroke != Stroke.NONE else -1.0, outcome, stroke,
@@ -237,3 +238,15 @@ def test_metric_definitions_hand_computed():
     assert average_consecutive_hits([]) == 0.0
     assert average_consecutive_hits([False, False]) == 0.0
     assert average_consecutive_hits([False, True, False, False, True, True]) == pytest.approx(1.5)
+
+
+def test_the_judging_names_stay_importable_from_the_referee():
+    """Callers import the outcome vocabulary from rally_referee: the same objects as in
+    rally_outcomes / floor_contacts."""
+    from hb_drake.systems import floor_contacts as fc
+    from hb_drake.systems import rally_outcomes as ro
+    from hb_drake.systems import rally_referee as rr
+
+    for name in rr.__all__:
+        if name != "RallyReferee":
+            assert getattr(rr, name) is getattr(ro, name, getattr(fc, name, None)), name
