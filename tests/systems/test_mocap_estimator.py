@@ -258,7 +258,7 @@ def test_shuttle_on_the_floor_is_not_fitted_and_the_serve_after_it_is(cfg, monke
     """Frames of a shuttle on the floor (resting or sliding): after FLOOR_FRAMES of them no fit
     runs and there is no flight estimate or crossing (valid = 0, segment empty); the serve
     launched from there is estimated as usual, the launch counted as one segment break."""
-    import hb_drake.systems.mocap_estimator as me
+    import hb_drake.systems.mocap_tracking as me
 
     fits = []
 
@@ -376,8 +376,8 @@ def test_fit_every_n_frames_refits_on_every_nth_measured_frame_only(cfg):
         c = dataclasses.replace(cfg, mocap=dataclasses.replace(cfg.mocap, fit_every_frames=n))
         est = MocapEstimator(c, 0, 1, plant_time_step_s=0.0, seed=5)
         fits = []
-        refit = est._refit
-        est._refit = lambda *a, _f=refit, _n=fits: (_n.append(1), _f(*a))[1]
+        refit = est._tracker._refit
+        est._tracker._refit = lambda *a, _f=refit, _n=fits: (_n.append(1), _f(*a))[1]
         rows = _run(est, truth, t_cross - 0.2)
         results[n] = rows[-1]["cross"]
         flight_frames = sum(r["t"] >= T_LAUNCH_S for r in rows)
