@@ -22,6 +22,7 @@ from hb_drake.models.robot_table import FOOT_BODY_NAMES, NUM_JOINTS, robot_table
 
 # Joint columns (JOINT_NAMES order) of each leg, in the order of handles.feet (left, right).
 LEG_COLS = (np.arange(0, 6), np.arange(6, 12))
+_ORIGIN = np.zeros(3)  # a body frame's origin, in that frame
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,8 @@ class DrakeBalanceModel:
         self.v_idx = np.concatenate([np.arange(s0, s0 + NUM_BASE_V),
                                      handles.joint_velocity_indices(plant)])  # fmt: skip
         self.q_idx = handles.joint_position_indices(plant)
+        self._ix_vv = np.ix_(self.v_idx, self.v_idx)  # the mass matrix's robot block
+        self._foot_frames = [b.body_frame() for b in handles.feet]
         table = robot_table()
         self.tau_max_Nm = table.effort_limits_Nm().astype(float)
         self.radius_m = min(g.size[0] for b in table.bodies if b.name in FOOT_BODY_NAMES
@@ -135,22 +138,20 @@ class DrakeBalanceModel:
         """
         plant, W = self.plant, self.plant.world_frame()
         vi = self.v_idx
-        M = plant.CalcMassMatrix(ctx)[np.ix_(vi, vi)]
+        M = plant.CalcMassMatrix(ctx)[self._ix_vv]
         h = (plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))[vi]
         if corners is None:
             corners = self.corners_W(ctx)
         if planted is None:
             planted = tuple(bool(c[:, 2].min() < self.planted_height_m) for c in corners)
         Jf, af, Jc, pts, cols = [], [], [], [], []
-        for i, (on, body, p_F, p_W) in enumerate(zip(planted, self.handles.feet, self.p_F,
-                                                     corners)):  # fmt: skip
+        for i, (on, body, F, p_W) in enumerate(zip(planted, self.handles.feet, self._foot_frames,
+                                                   corners)):  # fmt: skip
             if not on:
                 continue
-            F = body.body_frame()
-            Jf.append(plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, F,
-                                                        np.zeros(3), W, W)[:, vi])  # fmt: skip
-            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, np.zeros(3),
-                                                  W, W)  # fmt: skip
+            Jf.append(plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, F, _ORIGIN,
+                                                        W, W)[:, vi])  # fmt: skip
+            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, _ORIGIN, W, W)
             af.append(np.concatenate([a.rotational(), a.translational()]))
             # At the corners on the floor (the sphere bottoms, where the QP's moments act),
             # fixed in the foot at this instant.

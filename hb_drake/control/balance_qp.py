@@ -157,6 +157,7 @@ class BalanceQp:
         self.n_v = n_v
         self.params = params or BalanceQpParams()
         self._progs: dict[tuple[int, int], tuple] = {}
+        self._splits: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self._solver = OsqpSolver()
         self._options = SolverOptions()
         for key, value in (("eps_abs", osqp_eps), ("eps_rel", osqp_eps),
@@ -188,13 +189,21 @@ class BalanceQp:
                                 h_f)  # fmt: skip
         return self._progs[key]
 
+    def _split(self, planted_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(U, K): the unknown velocities (base, planted legs) and the planned ones, per
+        planted-leg set (a handful of sets recur every tick)."""
+        key = planted_cols.tobytes()
+        if key not in self._splits:
+            U = np.concatenate([np.arange(NUM_BASE_V), NUM_BASE_V + planted_cols])
+            self._splits[key] = (U, np.setdiff1d(np.arange(self.n_v), U))
+        return self._splits[key]
+
     def affine_dynamics(self, d: BalanceInputs):
         """(G, g0, T, t0): vdot = G f + g0 and tau = T f + t0 (see the module docstring)."""
         n = self.n_v
         na = n - NUM_BASE_V
         k = len(d.p_c_W)
-        U = np.concatenate([np.arange(NUM_BASE_V), NUM_BASE_V + np.asarray(d.planted_cols, int)])
-        K = np.setdiff1d(np.arange(n), U)
+        U, K = self._split(np.asarray(d.planted_cols, int))
         vdot_K = d.vdot_ref[K - NUM_BASE_V]
         p6 = len(d.planted_cols)
         A = np.vstack([d.J_feet[:, U], d.M[:NUM_BASE_V][:, U]]) if p6 else d.M[:NUM_BASE_V][:, U]
@@ -252,15 +261,15 @@ class BalanceQp:
             p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
         lim = np.asarray(d.planted_cols, int)
         T_l, t_l = T[lim], t0[lim]
-        G_l = G[NUM_BASE_V + lim]
-        e_l = g0[NUM_BASE_V + lim] - d.vdot_ref[lim]
         prog, f, cost, torque, AtA_lin, G_f, h_f = self._program(k, len(lim))
         Q = 2.0 * (p.w_com * AtA_lin + p.w_ang * A_ang.T @ A_ang + p.w_tau * T_l.T @ T_l)
-        if p.w_post:
-            Q += 2.0 * p.w_post * G_l.T @ G_l
         Q.flat[:: 3 * k + 1] += 2.0 * p.w_reg
         b = -2.0 * (p.w_com * np.tile(r_lin, k) + p.w_ang * A_ang.T @ r_ang
-                    - p.w_tau * T_l.T @ t_l - p.w_post * G_l.T @ e_l)  # fmt: skip
+                    - p.w_tau * T_l.T @ t_l)  # fmt: skip
+        if p.w_post:  # the planted legs' posture (off by default)
+            G_l = G[NUM_BASE_V + lim]
+            Q += 2.0 * p.w_post * G_l.T @ G_l
+            b += 2.0 * p.w_post * G_l.T @ (g0[NUM_BASE_V + lim] - d.vdot_ref[lim])
         tau_l = tau_max[lim]
         guess = f_guess if f_guess is not None and len(f_guess) == 3 * k else None
         fs = None
@@ -285,12 +294,3 @@ class BalanceQp:
                                p_cop_W=centre_of_pressure(d.p_c_W, F), success=ok,
                                status=status)  # fmt: skip
 
-
-def point_in_convex_polygon(p_xy: np.ndarray, vertices_xy: np.ndarray,
-                            margin_m: float = 0.0) -> bool:  # fmt: skip
-    """Whether ``p_xy`` lies inside the convex hull of ``vertices_xy`` (m, n >= 3) by at least
-    ``margin_m`` (scipy's hull; its facets are oriented outward: a.x + b <= 0 inside)."""
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(np.asarray(vertices_xy, float))
-    return bool(np.all(hull.equations[:, :2] @ p_xy + hull.equations[:, 2] <= -margin_m))
