@@ -14,7 +14,8 @@ Runs 1, 2 and 4 are repeated twice, interleaved, and the best of each is reporte
    between the plant step (everything not in a Python system: Drake's C++ step, contact, the
    framework) and each Python system, in CPU ms per simulated second and as a share of the run's
    CPU time; the balance controller's line is split into its model inputs (the plant's
-   kinematics and dynamics) and its QP.
+   kinematics and dynamics) and its QP, the estimator's into its port reads and its frame
+   logic with the drag fit (``MocapTracker``).
 4. the same rally with every Python system's update handler replaced by a no-op (the robot
    stands, the shuttles fly and are not hit): the framework floor, what the diagram costs with
    its Python systems doing no work at all (their event dispatch, the C++ drag and gate, the
@@ -89,6 +90,7 @@ def _python_system_classes():
     from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.low_level_policy import LowLevelPolicy
     from hb_drake.systems.mocap_estimator import MocapEstimator
+    from hb_drake.systems.mocap_tracking import MocapTracker
     from hb_drake.systems.model_based_striker import ModelBasedStriker
     from hb_drake.systems.planner_policy import PlannerPolicy
     from hb_drake.systems.racket_impact import RacketImpact
@@ -98,7 +100,8 @@ def _python_system_classes():
     # the plant's line. ServeMachine.serve() runs between AdvanceTo calls, outside the timed
     # span (as in run_rally), so it is not in the split either.
     return {"racket_impact": RacketImpact,
-            "mocap_estimator": MocapEstimator, "rally_referee": RallyReferee,
+            "mocap_estimator": MocapEstimator,
+            "mocap_estimator: frame logic and fit": MocapTracker, "rally_referee": RallyReferee,
             "model_based_striker": ModelBasedStriker, "balance_controller": BalanceController,
             "balance_controller: model inputs": DrakeBalanceModel,
             "balance_controller: qp": BalanceQp,
