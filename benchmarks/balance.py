@@ -152,7 +152,8 @@ def polygon_margin(p_xy: np.ndarray, vertices_xy: np.ndarray) -> float:
 
 
 def qp_tick_us(config, n: int = 200) -> dict[str, float]:
-    """Microseconds per BalanceController tick parts on the standing robot (inputs, QP)."""
+    """Microseconds per BalanceController tick parts on the standing robot (inputs, QP cold and
+    warm-started)."""
     from pydrake.multibody.plant import MultibodyPlant
 
     from hb_drake.control.balance_model import DrakeBalanceModel
@@ -180,7 +181,13 @@ def qp_tick_us(config, n: int = 200) -> dict[str, float]:
     for _ in range(n):
         qp.solve(d)
     t2 = time.perf_counter()
-    return {"inputs": 1e6 * (t1 - t0) / n, "qp": 1e6 * (t2 - t1) / n}
+    f = qp.solve(d).f_W_N.ravel()
+    t3 = time.perf_counter()
+    for _ in range(n):  # as the controller runs it: started at the last tick's forces
+        f = qp.solve(d, f).f_W_N.ravel()
+    t4 = time.perf_counter()
+    return {"inputs": 1e6 * (t1 - t0) / n, "qp (cold: OSQP)": 1e6 * (t2 - t1) / n,
+            "qp (warm: last tick's forces)": 1e6 * (t4 - t3) / n}
 
 
 @benchmark("balance")
