@@ -151,6 +151,30 @@ def test_a_warm_tick_on_the_last_active_set_is_the_exact_optimum(standing):
     assert qp.solve(d, cold.f_W_N.ravel()[:-3]).status != ACTIVE_SET_STATUS
 
 
+def test_a_warm_tick_with_active_constraints(standing):
+    """With the CoM target 5 cm ahead four heel corners sit at f_min. Started at the optimum's
+    forces (tight OSQP) the tick is answered on that non-empty active set and equals it; started
+    at default-tolerance OSQP forces (~4 N off, their active set not recognisable) the check
+    refuses and OSQP answers, within the constraints to its tolerance."""
+    import dataclasses
+
+    from hb_drake.control.balance_qp import ACTIVE_SET_STATUS
+
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    d = dataclasses.replace(d, c_ref_W=d.p_com_W + np.array([0.05, 0.0, 0.0]))
+    qp = BalanceQp(model.v_idx.size)
+    tight = BalanceQp(model.v_idx.size, osqp_eps=1e-10).solve(d)
+    assert int(np.sum(tight.f_W_N[:, 2] < qp.params.f_min_N + 1e-3)) == 4
+    warm = qp.solve(d, tight.f_W_N.ravel())
+    assert warm.status == ACTIVE_SET_STATUS
+    np.testing.assert_allclose(warm.f_W_N, tight.f_W_N, atol=1e-2)
+    cold = qp.solve(d)
+    again = qp.solve(d, cold.f_W_N.ravel())
+    assert again.success and again.status != ACTIVE_SET_STATUS
+    assert np.all(again.f_W_N[:, 2] >= qp.params.f_min_N - 1e-2)  # OSQP's tolerance
+
+
 def test_a_wrong_active_set_is_refused():
     """solve_on_active_set returns None when the guessed set is not the optimum's: a multiplier
     of the wrong sign, or a violated constraint left out of the set."""
