@@ -7,7 +7,7 @@ The swing (:func:`arm_disturbance`) throws the right arm and the waist through a
 forehand-like arc and back (the striker's racket speeds, ~3-4 m/s), the legs held at home.
 Outcome per run: fell (pelvis below 0.5 m), the worst centre of pressure margin inside the
 support polygon (from the plant's contact results, m; negative = outside), the largest sole
-corner lift (m) and the pelvis height range.
+corner lift (m), the pelvis height range (m) and the pelvis's largest tilt from upright (rad).
 """
 
 from __future__ import annotations
@@ -99,14 +99,17 @@ def run_stance(bench: StanceBench, config, dt_s: float = 0.005) -> dict:
     set_home_state(plant, pctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     model = DrakeBalanceModel(plant, robot)
     sim.Initialize()
-    worst_margin, max_lift, zs, fell = np.inf, 0.0, [], False
+    worst_margin, max_lift, max_tilt, zs, fell = np.inf, 0.0, 0.0, [], False
     wall0 = time.perf_counter()
     t = 0.0
     while t < bench.duration_s - 1e-9:
         t = min(bench.duration_s, t + dt_s)
         sim.AdvanceTo(t)
-        z = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2]
+        X_WP = plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
+        z = X_WP.translation()[2]
         zs.append(z)
+        # Tilt: the angle between the pelvis z axis and the world's.
+        max_tilt = max(max_tilt, float(np.arccos(np.clip(X_WP.rotation().matrix()[2, 2], -1, 1))))
         if z < FALL_PELVIS_Z_M:
             fell = True
             break
@@ -120,6 +123,7 @@ def run_stance(bench: StanceBench, config, dt_s: float = 0.005) -> dict:
         worst_margin = min(worst_margin, margin)
     return {"fell": fell, "worst_cop_margin_m": float(worst_margin),
             "max_corner_lift_m": max_lift, "pelvis_z_range_m": float(np.ptp(zs)),
+            "max_pelvis_tilt_rad": max_tilt,
             "wall_s": time.perf_counter() - wall0, "sim_s": float(root.get_time())}  # fmt: skip
 
 
@@ -148,7 +152,8 @@ def polygon_margin(p_xy: np.ndarray, vertices_xy: np.ndarray) -> float:
 
 
 def qp_tick_us(config, n: int = 200) -> dict[str, float]:
-    """Microseconds per BalanceController tick parts on the standing robot (inputs, QP)."""
+    """Microseconds per BalanceController tick parts on the standing robot (inputs, QP cold and
+    warm-started)."""
     from pydrake.multibody.plant import MultibodyPlant
 
     from hb_drake.control.balance_model import DrakeBalanceModel
@@ -176,7 +181,13 @@ def qp_tick_us(config, n: int = 200) -> dict[str, float]:
     for _ in range(n):
         qp.solve(d)
     t2 = time.perf_counter()
-    return {"inputs": 1e6 * (t1 - t0) / n, "qp": 1e6 * (t2 - t1) / n}
+    f = qp.solve(d).f_W_N.ravel()
+    t3 = time.perf_counter()
+    for _ in range(n):  # as the controller runs it: started at the last tick's forces
+        f = qp.solve(d, f).f_W_N.ravel()
+    t4 = time.perf_counter()
+    return {"inputs": 1e6 * (t1 - t0) / n, "qp (cold: OSQP)": 1e6 * (t2 - t1) / n,
+            "qp (warm: last tick's forces)": 1e6 * (t4 - t3) / n}
 
 
 @benchmark("balance")
@@ -196,6 +207,7 @@ def run(config_path: str | None = None) -> list[Figure]:
             figs.append(Figure(f"{label}: fell", float(r["fell"]), "bool",
                                f"worst CoP margin {r['worst_cop_margin_m']:.3f} m, corner lift "
                                f"{r['max_corner_lift_m']:.3f} m, pelvis z range "
-                               f"{r['pelvis_z_range_m']:.3f} m, {r['sim_s'] / r['wall_s']:.2f}x "
-                               f"real time"))  # fmt: skip
+                               f"{r['pelvis_z_range_m']:.3f} m, pelvis tilt "
+                               f"{r['max_pelvis_tilt_rad']:.3f} rad, "
+                               f"{r['sim_s'] / r['wall_s']:.2f}x real time"))  # fmt: skip
     return figs
