@@ -31,6 +31,14 @@ def landing_error_m(landing_xy_m, target_xy_m) -> float:
     return float(np.hypot(d[0], d[1]))
 
 
+def landing_errors_m(outcomes, landing_xy_m, target_xy_m) -> np.ndarray:
+    """(S,) :func:`landing_error_m` of each serve whose outcome is ``success`` (NaN for any
+    other outcome, or without a landing point or target)."""
+    d = (np.asarray(landing_xy_m, float).reshape(-1, 2)
+         - np.asarray(target_xy_m, float).reshape(-1, 2))  # fmt: skip
+    return np.where(np.asarray(outcomes) == "success", np.hypot(d[:, 0], d[:, 1]), np.nan)
+
+
 def landing_error_summary(errors_m) -> dict:
     """``landing_error_mean_m``, ``landing_error_p90_m`` (NaN without returns) and the count
     ``landing_error_n`` of the successful returns' landing errors."""

@@ -35,6 +35,18 @@ stroke          (S,)       "F" (forehand) / "B" (backhand) / "J" (jump) / "none"
 q_names         (nq,)      names of the columns of q
 =============== ========== =================================================================
 
+Per serve, the model-based striker's decision and where the return went (NaN where the striker
+made no plan for the serve, or for a learned policy; logs written before these keys existed
+load without them):
+
+=============== ========== =================================================================
+hit_t           (S,)       planned hit time (s) of the serve's last plan
+hit_p           (S, 3)     planned hit point (m, C)
+return_target   (S, 2)     the return's target on the floor (m, C)
+landing_p       (S, 2)     where the return (or the unreturned shuttle) landed (m, C)
+landing_error   (S,)       |landing_p - return_target| (m) of a successful return, else NaN
+=============== ========== =================================================================
+
 The writer rewrites the whole file atomically (temporary file + ``os.replace``) each time it is
 flushed, so a reader or a crash never sees half a file: the rally runner flushes after every
 serve and on every exit path.
@@ -50,14 +62,16 @@ from pathlib import Path
 import numpy as np
 
 from hb_drake.atomic_file import atomic_write
+from hb_drake.control.placement import landing_errors_m
 
 SERIES_KEYS = ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p", "estimate_v",
                "pred_cross_t", "pred_cross_p", "pred_valid", "racket_p", "racket_R",
                "joint_targets", "tau")  # fmt: skip
 OPTIONAL_SERIES_KEYS = ("z",)
 SERVE_KEYS = ("serve_t", "serve_p0", "serve_v0", "serve_k", "contact_t", "outcome", "stroke")
+STRIKER_SERVE_KEYS = ("hit_t", "hit_p", "return_target", "landing_p", "landing_error")
 NAME_KEYS = ("q_names",)
-ALL_KEYS = SERIES_KEYS + OPTIONAL_SERIES_KEYS + SERVE_KEYS + NAME_KEYS
+ALL_KEYS = SERIES_KEYS + OPTIONAL_SERIES_KEYS + SERVE_KEYS + STRIKER_SERVE_KEYS + NAME_KEYS
 
 # Trailing shape of each key (None = the robot's nq / nv, checked against q_names).
 TRAILING_SHAPES = {
@@ -65,7 +79,8 @@ TRAILING_SHAPES = {
     "pred_cross_t": (), "pred_cross_p": (3,), "pred_valid": (), "racket_p": (3,),
     "racket_R": (3, 3), "z": (8,), "joint_targets": (29,), "tau": (29,),
     "serve_t": (), "serve_p0": (3,), "serve_v0": (3,), "serve_k": (), "contact_t": (),
-    "outcome": (), "stroke": (),
+    "outcome": (), "stroke": (), "hit_t": (), "hit_p": (3,), "return_target": (2,),
+    "landing_p": (2,), "landing_error": (),
 }  # fmt: skip
 PENDING = "pending"
 
@@ -126,6 +141,15 @@ class RallyLogWriter:
         out["contact_t"] = np.array([r.get("contact_t", np.nan) for r in s], dtype=float)
         out["outcome"] = np.array([r.get("outcome", PENDING) for r in s], dtype=np.str_)
         out["stroke"] = np.array([r.get("stroke", "none") for r in s], dtype=np.str_)
+        nan2, nan3 = (np.nan,) * 2, (np.nan,) * 3
+        out["hit_t"] = np.array([r.get("hit_t_s", np.nan) for r in s], dtype=float)
+        out["hit_p"] = np.array([r.get("hit_p_C_m", nan3) for r in s], dtype=float).reshape(-1, 3)
+        out["return_target"] = np.array([r.get("return_target_xy_m", nan2) for r in s],
+                                        dtype=float).reshape(-1, 2)  # fmt: skip
+        out["landing_p"] = np.array([r.get("landing_xy_m", nan2) for r in s],
+                                    dtype=float).reshape(-1, 2)  # fmt: skip
+        out["landing_error"] = landing_errors_m(out["outcome"], out["landing_p"],
+                                                out["return_target"])  # fmt: skip
         out["q_names"] = np.array(self.q_names, dtype=np.str_)
         return out
 
@@ -137,7 +161,7 @@ class RallyLogWriter:
         table and the first rows of every series (:func:`read_rally_log`).
         """
         arrays = self.arrays()
-        order = [*SERVE_KEYS, *NAME_KEYS, *self.series_keys]
+        order = [*SERVE_KEYS, *STRIKER_SERVE_KEYS, *NAME_KEYS, *self.series_keys]
         _atomic_savez(self.path, {k: arrays[k] for k in order})
         return self.path
 
@@ -252,7 +276,7 @@ def check_log(log: Mapping[str, np.ndarray], where: str = "rally log") -> None:
     if missing or unknown:
         raise RallyLogError(f"{where}: missing keys {missing}, unknown keys {unknown}")
     T, S, nq = len(log["t"]), len(log["serve_t"]), len(log["q_names"])
-    for k in (*SERIES_KEYS, *OPTIONAL_SERIES_KEYS, *SERVE_KEYS):
+    for k in (*SERIES_KEYS, *OPTIONAL_SERIES_KEYS, *SERVE_KEYS, *STRIKER_SERVE_KEYS):
         if k not in log:
             continue
         a = log[k]

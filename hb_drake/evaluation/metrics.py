@@ -18,6 +18,10 @@ spans one):
   are the engines' own (not differenced positions), so a cubic q(t) gives the exact constant jerk
   6 c3 and the acceleration is the interval's mean.
 
+Placement (successful returns of the model-based striker, which logs its target per serve):
+  - landing_error_mean_m, landing_error_p90_m: mean and 90th percentile of the floor-plane
+    distance between landing point and return target; landing_error_n their count.
+
 Per serve the sums and counts are kept (:class:`MotionSums`), so the means over any set of serves
 are exact whatever process played which serve.
 """
@@ -29,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hb_drake.control.placement import landing_error_summary
 from hb_drake.systems.rally_referee import STREAK_CAP, average_consecutive_hits
 
 STROKES = ("F", "B", "J")
@@ -117,3 +122,10 @@ def success_metrics(outcomes: Sequence[str], strokes: Sequence[str]) -> dict:
         out[f"sr_{s.lower()}"] = hits / n if n else float("nan")
     out["ac"] = average_consecutive_hits(ok, cap=STREAK_CAP)
     return out
+
+
+def landing_error_metrics(rows: Sequence[dict]) -> dict:
+    """landing_error_mean_m / _p90_m / _n over per-serve records (``landing_error_m``; NaN
+    where the serve was not a successful return with a target; records without the column,
+    written before it existed, count as NaN)."""
+    return landing_error_summary([float(r.get("landing_error_m", float("nan"))) for r in rows])

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from hb_drake.atomic_file import atomic_write
+from hb_drake.control.placement import landing_errors_m
 
 CSV_COLUMNS = (
     "serve_index", "block", "t_s",
@@ -32,7 +33,8 @@ CSV_COLUMNS = (
     "contact", "contact_t_s", "stroke", "outcome", "landing_x_m", "landing_y_m", "fell",
     "predicted",
     "acc_abs_sum", "acc_count", "jerk_abs_sum", "jerk_count", "torque_abs_sum", "torque_count",
-    "samples",
+    "samples", "hit_t_s", "hit_x_m", "hit_y_m", "hit_z_m", "return_target_x_m",
+    "return_target_y_m", "landing_error_m",
 )  # fmt: skip
 MOTION_KEYS = ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")
 OUTCOMES = ("success", "miss", "net", "out", "fall")
@@ -46,11 +48,16 @@ class ServeResult:
     motion: dict
 
 
-def serve_row(record, block: int, base_xy_m, judged: dict, sums) -> dict:
+def serve_row(record, block: int, base_xy_m, judged: dict, sums,
+              decision: dict | None = None) -> dict:  # fmt: skip
     """A record's row from the serve (``ServeRecord``), the judged outcome and motion sums.
 
     ``judged``: contact_t_s (NaN without contact), stroke (F/B/J/none), outcome (one of
     :data:`OUTCOMES`), landing_x_m / landing_y_m (NaN when it never landed), fell, predicted.
+    ``decision``: the model-based striker's plan for the serve (hit_t_s, hit_p_C_m (3),
+    return_target_xy_m (2); ``hb_drake.diagrams.serve_decisions``), None or {} without one:
+    the hit and target columns are then NaN, and so is ``landing_error_m``, the floor-plane
+    distance between landing point and target of a successful return.
     """
     p0, v0, tgt = (np.asarray(a, float) for a in (record.p0_C_m, record.v0_C_mps,
                                                   record.target_p_C_m))  # fmt: skip
@@ -72,6 +79,14 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums) -> dict:
            "jerk_abs_sum": sums.jerk_abs_sum, "jerk_count": int(sums.jerk_count),
            "torque_abs_sum": sums.torque_abs_sum, "torque_count": int(sums.torque_count),
            "samples": 0}  # fmt: skip
+    d = decision or {}
+    hit = np.asarray(d.get("hit_p_C_m", (np.nan,) * 3), float)
+    tgt_r = np.asarray(d.get("return_target_xy_m", (np.nan,) * 2), float)
+    row.update(hit_t_s=float(d.get("hit_t_s", np.nan)), hit_x_m=hit[0], hit_y_m=hit[1],
+               hit_z_m=hit[2], return_target_x_m=tgt_r[0], return_target_y_m=tgt_r[1],
+               landing_error_m=float(landing_errors_m(
+                   [judged["outcome"]], [judged["landing_x_m"], judged["landing_y_m"]],
+                   tgt_r)[0]))  # fmt: skip
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
 
 

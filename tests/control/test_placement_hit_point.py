@@ -66,3 +66,43 @@ def test_candidates_lie_inside_the_reachable_set_and_on_the_flight():
     assert HitPointSearch.from_config(off, indicator) is None
     with pytest.raises(ValueError, match="reachability"):
         HitPointSearch.from_config(cfg)
+
+
+def test_landing_errors_count_only_successful_returns():
+    from hb_drake.control.placement import landing_errors_m
+
+    err = landing_errors_m(["success", "out", "success", "net"],
+                           [[1.5, 0.3], [7.0, 0.0], [np.nan, np.nan], [1.0, 0.0]],
+                           [[1.5, 0.0], [1.5, 0.0], [1.5, 0.0], [1.5, 0.0]])
+    assert err[0] == pytest.approx(0.3)
+    assert np.isnan(err[1]) and np.isnan(err[2]) and np.isnan(err[3])
+
+
+def test_decisions_go_to_the_serve_they_were_planned_in():
+    from hb_drake.diagrams.serve_decisions import decision_for_serves
+
+    rows = [dict(t_planned_s=t, t_hit_s=t + 0.5, p_hit_C_m=(-2.0, y, 1.2),
+                 p_target_C_m=(1.5, y, 0.0)) for t, y in ((0.2, 0.1), (1.1, 0.2), (1.3, 0.3))]
+    out = decision_for_serves([0.0, 1.0, 2.0], rows)
+    assert out[0]["hit_t_s"] == pytest.approx(0.7)
+    assert out[1]["hit_p_C_m"] == [-2.0, 0.3, 1.2]  # the serve's latest plan wins
+    assert out[1]["return_target_xy_m"] == [1.5, 0.3]
+    assert out[2] == {}
+
+
+def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
+    from hb_drake.diagrams.rally_log import RallyLogWriter, load_rally_log
+
+    w = RallyLogWriter(tmp_path / "log.npz", ["a"], with_z=False)
+    base = dict(p0_C_m=[0, 0, 1], v0_C_mps=[-1, 0, 0], k_per_m=0.2)
+    w.serves = [dict(base, t_s=0.0, outcome="success", landing_xy_m=[2.0, 0.4],
+                     return_target_xy_m=[1.5, 0.0], hit_t_s=0.8, hit_p_C_m=[-2.1, 0.0, 1.3]),
+                dict(base, t_s=3.0, outcome="net", landing_xy_m=[-0.1, 0.0],
+                     return_target_xy_m=[1.5, 0.0], hit_t_s=3.7, hit_p_C_m=[-2.1, 0.1, 1.2]),
+                dict(base, t_s=6.0)]
+    log = load_rally_log(w.flush())
+    assert log["landing_error"][0] == pytest.approx(np.hypot(0.5, 0.4))
+    assert np.isnan(log["landing_error"][1]) and np.isnan(log["landing_error"][2])
+    np.testing.assert_allclose(log["hit_p"][1], [-2.1, 0.1, 1.2])
+    np.testing.assert_allclose(log["return_target"][:2], [[1.5, 0.0], [1.5, 0.0]])
+    assert np.isnan(log["hit_t"][2]) and np.all(np.isnan(log["landing_p"][2]))

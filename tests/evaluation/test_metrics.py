@@ -65,3 +65,32 @@ def test_success_metrics():
     # the referee's streaks: 3 (ended by net), then the open 1 (failures open none) -> 2
     assert m["ac"] == pytest.approx(2.0)
     assert success_metrics(["success"] * 12, ["F"] * 12)["ac"] == pytest.approx(6.0)  # 10, 2
+
+
+def test_landing_error_columns_and_metrics():
+    from types import SimpleNamespace
+
+    from hb_drake.evaluation.metrics import landing_error_metrics
+    from hb_drake.evaluation.records import CSV_COLUMNS, serve_row
+
+    rec = SimpleNamespace(serve_index=3, t_s=1.0, p0_C_m=[5, 0, 1], v0_C_mps=[-8, 0, 2],
+                          target_p_C_m=[-2.2, 0.1, 1.3], k_per_m=0.2, flight_time_s=0.9,
+                          needs_jump=False)
+
+    def judged(outcome, land):
+        return dict(contact_t_s=1.8, stroke="F", outcome=outcome, landing_x_m=land[0],
+                    landing_y_m=land[1], fell=False, predicted=True)
+
+    decision = dict(hit_t_s=1.9, hit_p_C_m=[-2.1, 0.1, 1.3], return_target_xy_m=[1.5, 0.0])
+    rows = [serve_row(rec, 0, (-2.5, 0.0), judged("success", (2.1, 0.8)), MotionSums(), decision),
+            serve_row(rec, 0, (-2.5, 0.0), judged("success", (1.5, 0.2)), MotionSums(), decision),
+            serve_row(rec, 0, (-2.5, 0.0), judged("out", (8.0, 0.0)), MotionSums(), decision),
+            serve_row(rec, 0, (-2.5, 0.0), judged("success", (1.5, 0.2)), MotionSums())]
+    assert set(rows[0]) == set(CSV_COLUMNS)
+    assert rows[0]["landing_error_m"] == pytest.approx(1.0)
+    assert rows[0]["hit_z_m"] == pytest.approx(1.3) and rows[0]["return_target_x_m"] == 1.5
+    assert np.isnan(rows[2]["landing_error_m"]) and np.isnan(rows[3]["landing_error_m"])
+    m = landing_error_metrics(rows + [{}])  # a record written before the column: NaN
+    assert m["landing_error_n"] == 2
+    assert m["landing_error_mean_m"] == pytest.approx(0.6)
+    assert m["landing_error_p90_m"] == pytest.approx(np.percentile([1.0, 0.2], 90))

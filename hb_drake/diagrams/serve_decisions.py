@@ -1,0 +1,32 @@
+"""The model-based striker's per-serve decisions matched to the serves of a rally.
+
+``ModelBasedStriker.decisions`` holds one row per serve the striker planned for, counted by the
+striker itself (it never sees the serve machine); the rally log and the evaluator's records
+are per launched serve. A decision belongs to the last serve launched at or before the time it
+was planned: a serve's plans are made between its launch and the next launch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
+    """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
+    decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2); {} for a serve without one."""
+    t = np.asarray(t_launch_s, dtype=float)
+    out: list[dict] = [{} for _ in range(len(t))]
+    for row in decision_rows:
+        j = int(np.searchsorted(t, row["t_planned_s"], side="right")) - 1
+        if 0 <= j < len(t):
+            out[j] = dict(hit_t_s=float(row["t_hit_s"]),
+                          hit_p_C_m=[float(x) for x in row["p_hit_C_m"]],
+                          return_target_xy_m=[float(x) for x in row["p_target_C_m"][:2]])
+    return out
+
+
+def assign_decisions(serves: list[dict], decision_rows) -> None:
+    """Copy :func:`decision_for_serves` into the rally log's serve records (``t_s`` each)."""
+    for rec, fields in zip(serves, decision_for_serves([r["t_s"] for r in serves],
+                                                        decision_rows)):  # fmt: skip
+        rec.update(fields)
