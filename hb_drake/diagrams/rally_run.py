@@ -22,7 +22,9 @@ from pydrake.systems.analysis import Simulator
 
 from hb_drake.atomic_file import atomic_write
 from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
+from hb_drake.control.placement import landing_error_summary
 from hb_drake.diagrams.rally_log import RallyLogWriter
+from hb_drake.diagrams.serve_decisions import assign_decisions
 from hb_drake.models.drake_plant import set_home_state
 from hb_drake.models.robot_table import NUM_JOINTS
 
@@ -135,6 +137,8 @@ def _merge_outcomes(serves: list[dict], outcomes: list) -> None:
             serves[j]["contact_t"] = float(rec.contact_t_s) if rec.contact_t_s >= 0 else np.nan
             serves[j]["outcome"] = rec.outcome.name.lower()
             serves[j]["stroke"] = "none" if rec.stroke.name == "NONE" else rec.stroke.name
+            land = tuple(rec.landing_xy_m)  # (0, 0): it never landed
+            serves[j]["landing_xy_m"] = [np.nan, np.nan] if land == (0.0, 0.0) else list(land)
 
 
 @dataclasses.dataclass
@@ -222,6 +226,9 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
         if chunk is not None:
             writer.append_series(chunk)
         _merge_outcomes(writer.serves, _outcomes(h, root))
+        if h.striker is not None:
+            s_ctx = h.striker.GetMyContextFromRoot(root)
+            assign_decisions(writer.serves, h.striker.decisions(s_ctx))
         # Every serve boundary writes, unless writing would cost more than ~10% of the wall time
         # (a long rally's log is rewritten whole each time); exit paths always write.
         now = time.perf_counter()
@@ -240,6 +247,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             "serves_launched": len(writer.serves), "complete": state["complete"],
             "stopped_by": state["stopped_by"], "log_rate_hz": config.rally.log_rate_hz,
             "build_time_s": build_time_s,
+            **landing_error_summary(writer.arrays()["landing_error"]),
         }  # fmt: skip
         with atomic_write(summary_path, "w") as f:
             f.write(json.dumps(summary, indent=2, default=json_default))

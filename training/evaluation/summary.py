@@ -16,12 +16,13 @@ import numpy as np
 from hb_drake.atomic_file import atomic_write
 from hb_drake.diagrams.rally_run import json_default
 from hb_drake.evaluation.jfid import WindowStats, frame_features, jfid, window_vectors
-from hb_drake.evaluation.metrics import MotionSums, success_metrics
+from hb_drake.evaluation.metrics import MotionSums, landing_error_metrics, success_metrics
 from hb_drake.evaluation.records import load_motion, load_rows, write_csv
 from hb_drake.models.robot_table import robot_table
 
 METRIC_KEYS = ("sr", "sr_f", "sr_b", "sr_j", "ac", "joint_acc_radps2", "jerk_radps3",
-               "torque_Nm", "jfid", "serves", "hits", "falls")  # fmt: skip
+               "torque_Nm", "jfid", "serves", "hits", "falls", "landing_error_mean_m",
+               "landing_error_p90_m")  # fmt: skip
 
 
 def code_version() -> str:
@@ -54,6 +55,7 @@ def compute_metrics(out_dir: str | Path, reference, sample_rate_hz: float) -> di
             s = WindowStats.of(x)
             stats = s if stats is None else stats + s
     m.update(sums.means())
+    m.update(landing_error_metrics(rows))
     m["hits"] = int(sum(int(r["contact"]) for r in rows))
     # A fall resets the robot (a new sample segment); a fall in a serve's window counts once.
     m["falls"] = resets
