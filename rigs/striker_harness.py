@@ -60,7 +60,8 @@ class OracleCrossing(LeafSystem):
     """Predicted crossing and shuttle estimate from the true serves (a perfect estimator).
 
     Output ports: "predicted_crossing" (5: t_s, p_C_m (3), valid), "shuttle_estimate"
-    (7: p_C_m, v_C_mps, valid). The serves are construction data (constant), not state.
+    (7: p_C_m, v_C_mps, valid), "estimator_status" (``MocapEstimator``'s layout: the serve's
+    true drag k as the fit's). The serves are construction data (constant), not state.
     """
 
     def __init__(self, serves: list[ServeRecord], delay_s: float = 0.1, dt_s: float = 1e-3):
@@ -72,6 +73,8 @@ class OracleCrossing(LeafSystem):
         self.DeclareVectorOutputPort("predicted_crossing", BasicVector(5), self._calc_crossing,
                                      prerequisites_of_calc={self.time_ticket()})  # fmt: skip
         self.DeclareVectorOutputPort("shuttle_estimate", BasicVector(7), self._calc_estimate,
+                                     prerequisites_of_calc={self.time_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort("estimator_status", BasicVector(7), self._calc_status,
                                      prerequisites_of_calc={self.time_ticket()})  # fmt: skip
 
     def _current(self, t: float) -> int | None:
@@ -88,6 +91,12 @@ class OracleCrossing(LeafSystem):
             return
         r = self._serves[j]
         output.SetFromVector([r.t_s + r.flight_time_s, *r.target_p_C_m, 1.0])
+
+    def _calc_status(self, context, output) -> None:
+        j = self._current(context.get_time())
+        k, n = (self._serves[j].k_per_m, 60.0) if j is not None else (0.0, 0.0)
+        # EstimatorStatusView: coasting, missing, segment_samples, fit_rms_m, k_per_m, t, breaks
+        output.SetFromVector([0.0, 0.0, n, 0.0, k, context.get_time(), 0.0])
 
     def _calc_estimate(self, context, output) -> None:
         t = context.get_time()
@@ -144,6 +153,8 @@ def build_bench(config, serves: list[ServeRecord], oracle_delay_s: float = 0.1) 
                     striker.GetInputPort("predicted_crossing"))  # fmt: skip
     builder.Connect(oracle.GetOutputPort("shuttle_estimate"),
                     striker.GetInputPort("shuttle_estimate"))  # fmt: skip
+    builder.Connect(oracle.GetOutputPort("estimator_status"),
+                    striker.GetInputPort("estimator_status"))  # fmt: skip
     builder.Connect(striker.GetOutputPort("desired_state"), plant.get_desired_state_input_port(mi))
     if config.striker.feedforward:  # added to the PD actuators' output by the plant
         builder.Connect(striker.GetOutputPort("feedforward_torque"),
@@ -227,7 +238,7 @@ def _plan_fields(rec: ServeRecord, plan: StrikePlan | None) -> dict:
 
 def _tracking_at_hit(bench: StrikerBench, plan: StrikePlan, t_log, x_log, ctx) -> dict:
     """Joint tracking error of the swing joints and racket-centre error at the planned hit."""
-    from hb_drake.control.arm_ik import SWING_JOINT_NAMES
+    from hb_drake.kinematics.racket_arm_ik import SWING_JOINT_NAMES
     from hb_drake.models.robot_table import JOINT_NAMES
 
     if t_log.size == 0 or not (t_log[0] <= plan.t_hit_s <= t_log[-1]):

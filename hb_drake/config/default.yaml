@@ -98,6 +98,8 @@ striker:
   return_target_y_range_m: [-2.0, 2.0]
   hit_search_s: [0.0, 0.0]        # hit times along the predicted flight, from the crossing
   hit_search_step_s: 0.0
+  racket_speed_gain: 1.0           # commanded / planned racket speed (the PD arm lags the swing)
+  plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).

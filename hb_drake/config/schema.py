@@ -167,6 +167,8 @@ class StrikerConfig:
         -0.3, 0.3, unit="s", doc="hit times searched along the predicted flight, from the crossing")
     hit_search_step_s: float = param(0.0, 0.2, unit="s",
                                      doc="spacing of the searched hit times (0: crossing only)")
+    racket_speed_gain: float = param(0.5, 2.0, doc="planned racket speed x this (the arm's lag)")
+    plan_with_estimated_drag: bool = param(doc="return flight with the estimator's fitted k")
 
     def validate(self) -> None:
         for name in ("return_target_x_range_m", "return_target_y_range_m", "hit_search_s"):

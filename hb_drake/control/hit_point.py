@@ -20,6 +20,30 @@ from hb_drake.control import strike_planning as sp
 MAX_EXTRA_CANDIDATES = 3  # points along the flight tried after the crossing (IK cost bound)
 
 
+def in_height_range(striker_cfg, p_C) -> bool:
+    """Whether a point's height is inside ``striker.hit_height_range_m``."""
+    lo, hi = striker_cfg.hit_height_range_m
+    return bool(lo <= p_C[2] <= hi)
+
+
+def hit_candidates(striker_cfg, search, t_s: float, t_cross_s: float, p_cross_C_m,
+                   shuttle_estimate, k_per_m: float, incoming_velocity) -> list:  # fmt: skip
+    """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] to try, best first: the predicted
+    crossing when its height is in range and a third of the swing still fits before it, then
+    (``search`` not None, an estimate given) the points along the flight of
+    :meth:`HitPointSearch.candidates`. ``incoming_velocity(t_s, t_cross_s, estimate, k)``
+    gives the shuttle velocity at the crossing."""
+    c = striker_cfg
+    out = []
+    if in_height_range(c, p_cross_C_m) and t_cross_s - c.timing_lead_s - t_s >= (
+            c.swing_duration_s / 3.0 + 1e-3):  # fmt: skip
+        out.append((t_cross_s - c.timing_lead_s, np.asarray(p_cross_C_m, float),
+                    incoming_velocity(t_s, t_cross_s, shuttle_estimate, k_per_m)))
+    if search is not None and shuttle_estimate is not None:
+        out += search.candidates(t_s, t_cross_s, shuttle_estimate, k_per_m)
+    return out
+
+
 def hit_search_enabled(striker_cfg) -> bool:
     """Whether ``striker.hit_search_s`` / ``hit_search_step_s`` span more than the crossing."""
     lo, hi = striker_cfg.hit_search_s

@@ -27,10 +27,9 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
         nominal incoming velocity (and no search along the flight).
       return_target_xy_m (2,) or None: where the return should land; None -> the config's
         (``striker.return_target_mode``: fixed ``return_target_xy_m`` or drawn per serve).
-      Hit point: the predicted crossing; if no swing reaches it, points along the predicted
-      flight at ``striker.hit_search_s`` offsets inside the standing reachable set
-      (``hb_drake.control.hit_point``). The plan records the chosen ``p_hit_C_m``, its time
-      ``t_hit_s``, the target ``p_target_C_m`` and the serve count ``serve_number``.
+      Hit point: the predicted crossing (inside ``hit_height_range_m``), then points along the
+      flight inside the standing reachable set (``hb_drake.control.hit_point``); the plan
+      records ``p_hit_C_m``, ``t_hit_s``, ``p_target_C_m`` and ``serve_number``.
   offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
       call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
       [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
@@ -57,9 +56,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control import balance
-from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
-from hb_drake.control.hit_point import HitPointSearch
+from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
 from hb_drake.control.placement import return_target_xy
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
 from hb_drake.control.stroke_planner import StrokePlanner
@@ -117,6 +116,7 @@ class StrikerController:
         self.command_lead_s = 0.5 * (period + h) if h > 0.0 else 0.5 * period
         self.profile = PlanningProfile()
         self._seed = int(config.seed)
+        self._k_range = tuple(config.shuttle.drag_k_range_per_m)
         self._search = HitPointSearch.from_config(config, reach_indicator)
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
@@ -164,11 +164,14 @@ class StrikerController:
                                                             frozen_array(v)))  # fmt: skip
 
     def update_plan(self, plan: StrikePlan, t_s: float, crossing, x_robot,
-                    shuttle_estimate=None, return_target_xy_m=None) -> StrikePlan:  # fmt: skip
+                    shuttle_estimate=None, return_target_xy_m=None,
+                    k_per_m: float | None = None) -> StrikePlan:  # fmt: skip
         """The plan after a planning tick at ``t_s`` (``plan`` itself if it stands).
 
         ``return_target_xy_m`` (2,) overrides the configured return target (fixed, or drawn
-        per serve: :func:`hb_drake.control.placement.return_target_xy`)."""
+        per serve: :func:`hb_drake.control.placement.return_target_xy`); ``k_per_m`` the
+        estimator's fitted drag (1/m; None, or ``striker.plan_with_estimated_drag`` off: the
+        nominal k), used for the incoming and the return flight."""
         crossing = np.asarray(crossing, float)
         if crossing.shape != (CROSSING_SIZE,):
             raise ValueError(f"crossing must have shape ({CROSSING_SIZE},), got {crossing.shape}")
@@ -177,7 +180,7 @@ class StrikerController:
         t = float(t_s)
         t_cross, p_C = float(crossing[0]), crossing[1:4].copy()
         c = self._cfg
-        if not c.hit_height_range_m[0] <= p_C[2] <= c.hit_height_range_m[1]:
+        if not in_height_range(c, p_C) and self._search is None:
             return plan  # out of the standing reach: do not swing at it
         same_serve = np.isfinite(plan.t_hit_s) and abs(t_cross - plan.t_cross_s) < _SAME_SERVE_S
         if same_serve:
@@ -191,11 +194,14 @@ class StrikerController:
                 return plan
         elif np.isfinite(plan.t_hit_s) and t < plan.t_hit_s + c.follow_through_s:
             return plan  # finish this stroke's swing before planning the next
-        if t_cross - c.timing_lead_s - t < c.swing_duration_s / 3.0 + 1e-3:
-            return plan  # too late to swing at it
         x = np.asarray(x_robot, float)
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
+        k = self._drag_k(k_per_m)
+        cands = hit_candidates(c, self._search, t, t_cross, p_C, shuttle_estimate, k,
+                               self._stroke.incoming_velocity)  # fmt: skip
+        if not cands:
+            return plan  # nothing along the flight the standing robot can reach in time
         wall0 = time.perf_counter()
         if not same_serve:
             plan = dataclasses.replace(plan, serve_number=plan.serve_number + 1)
@@ -205,11 +211,11 @@ class StrikerController:
             target = return_target_xy(c, self._seed, plan.serve_number)
         q_now, qd_now = self._sample(plan, t)
         new = None
-        for i, (t_hit, p_hit, v_in) in enumerate(self._hit_candidates(
-                t, t_cross, p_C, shuttle_estimate)):  # fmt: skip
+        for i, (t_hit, p_hit, v_in) in enumerate(cands):
             cand = self._stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
                                           q_seed_prev=same_serve, target_xy_m=target,
-                                          crossing=(t_cross, p_C), faces=6 if i == 0 else 2)
+                                          crossing=(t_cross, p_C), faces=6 if i == 0 else 2,
+                                          k_per_m=k)  # fmt: skip
             if new is None or cand.swing:
                 new = cand
             if cand.swing:
@@ -218,16 +224,12 @@ class StrikerController:
         self.profile.wall_s += time.perf_counter() - wall0
         return self.with_table(new)
 
-    def _hit_candidates(self, t: float, t_cross: float, p_cross, shuttle_estimate):
-        """(t_hit, p_hit, v_in) to try, best first: the predicted crossing, then points along
-        the predicted flight at ``hit_search_s`` offsets (nearest first) that the standing
-        reachable set admits (:class:`hb_drake.control.hit_point.HitPointSearch`)."""
-        v_in = self._stroke.incoming_velocity(t, t_cross, shuttle_estimate)
-        yield t_cross - self._cfg.timing_lead_s, p_cross, v_in
-        if self._search is None or shuttle_estimate is None:
-            return
-        yield from self._search.candidates(t, t_cross, shuttle_estimate,
-                                           self._stroke.k_nominal)  # fmt: skip
+    def _drag_k(self, k_per_m) -> float:
+        """The drag k (1/m) to plan with: the estimate clipped to the shuttle's k range, or the
+        nominal one (no estimate, or ``plan_with_estimated_drag`` off)."""
+        if k_per_m is None or not self._cfg.plan_with_estimated_drag or not k_per_m > 0.0:
+            return self._stroke.k_nominal
+        return float(np.clip(k_per_m, *self._k_range))
 
     # ---- commands ------------------------------------------------------------------------
     def _sample(self, plan: StrikePlan, t):

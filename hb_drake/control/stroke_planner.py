@@ -5,7 +5,7 @@ velocity to a joint trajectory (a ``StrikePlan``).
      (:func:`hb_drake.control.strike_planning.return_velocity`), inverted through the string-bed
      model (``hb_drake.physics.impact``) into a face normal and a racket speed along it;
   2. hit posture by Drake ``InverseKinematics`` over the waist yaw and the right arm, the stance
-     held (``hb_drake.control.arm_ik``); forehand for hit points right of
+     held (``hb_drake.kinematics.racket_arm_ik``); forehand for hit points right of
      ``backhand_y_offset_m``, backhand left of it; fallbacks: the other face, a looser position
      (4 cm), then a looser normal; no swing when the best posture misses the point by more than
      ``max_ik_error_m`` or the wanted normal by more than ``max_normal_error_deg``;
@@ -23,7 +23,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
-from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 
@@ -64,14 +64,16 @@ class StrokePlanner:
         self._swing_w = np.array(list(_SWING_JOINTS.values()))
         self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
 
-    def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate) -> np.ndarray:
-        """The shuttle velocity (3,) at the crossing: the estimate flown there with the nominal
-        drag, or the configured nominal velocity without a valid estimate."""
+    def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate,
+                          k_per_m: float | None = None) -> np.ndarray:  # fmt: skip
+        """The shuttle velocity (3,) at the crossing: the estimate flown there with drag
+        ``k_per_m`` (default nominal), or the configured nominal velocity without a valid
+        estimate."""
+        k = self.k_nominal if k_per_m is None else float(k_per_m)
         if shuttle_estimate is not None:
             est = np.asarray(shuttle_estimate, float)
             if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
-                return sp.fly(est[:3], est[3:6], self.k_nominal, max(t_cross_s - t_s, 0.0),
-                              0.025)[1]  # fmt: skip
+                return sp.fly(est[:3], est[3:6], k, max(t_cross_s - t_s, 0.0), 0.025)[1]
         return np.asarray(self._cfg.nominal_incoming_C_mps, float)
 
     def _rest(self, t, q_now, qd_now, t_hit, common, info) -> StrikePlan:
@@ -85,11 +87,12 @@ class StrokePlanner:
     def make_plan(self, plan: StrikePlan, t: float, t_s: float, p_C: np.ndarray,
                   x: np.ndarray, v_in: np.ndarray, q_now: np.ndarray, qd_now: np.ndarray,
                   q_seed_prev: bool, target_xy_m, crossing: tuple,
-                  faces: int = 6) -> StrikePlan:  # fmt: skip
+                  faces: int = 6, k_per_m: float | None = None) -> StrikePlan:  # fmt: skip
         """The plan made at ``t`` for a hit at ``p_C`` at ``t_s`` (the command at ``t`` is
         (q_now, qd_now): the new trajectory starts there, C1), returning the shuttle to
         ``target_xy_m``; ``crossing`` = (t_cross_s, p_cross_C_m) the prediction it answers;
-        ``faces``: how many of the IK fallbacks to try (6 = all)."""
+        ``faces``: how many of the IK fallbacks to try (6 = all); ``k_per_m``: the shuttle's
+        drag for the return flight (default nominal)."""
         c = self._cfg
         t_cross_s, p_cross = crossing
         plant, h = self._plant, self._h
@@ -103,7 +106,8 @@ class StrokePlanner:
             v_out = plan.v_out_C_mps  # the return barely changes for a small move: reuse it
         else:
             v_out = sp.return_velocity(p_C, target[:2], c.return_flight_time_s,
-                                       self.k_nominal, self._net_height_m,
+                                       self.k_nominal if k_per_m is None else k_per_m,
+                                       self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
         strike = sp.racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
 
@@ -157,7 +161,9 @@ class StrokePlanner:
         # a large tangential part can fit a poor normal's exit better (sticking contact), but on
         # the bench those sideways swings missed more and tipped the stance.
         speed = sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
-        v_racket = speed * n_ik
+        # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
+        # fraction of the planned speed at contact (the bench's measured ratio).
+        v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
 

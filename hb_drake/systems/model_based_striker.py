@@ -26,7 +26,9 @@ Ports:
           "robot_state" (plant.get_state_output_port(model_instance): q, v of the instance),
           "shuttle_estimate" (7: p_C_m (3), v_C_mps (3), valid) — optional, may stay unconnected,
           "return_target" (3: x_m, y_m on the floor in C, valid) — optional; unconnected or
-          invalid: the config's target (``striker.return_target_mode``).
+          invalid: the config's target (``striker.return_target_mode``),
+          "estimator_status" (``MocapEstimator``'s, 7) — optional: its fitted drag k plans the
+          flights (unconnected or no fit yet: the nominal k).
   outputs "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s)
           -> plant.get_desired_state_input_port(model_instance);
           "feedforward_torque" (29, N·m, held with the command; zeros unless
@@ -53,6 +55,9 @@ from hb_drake.control.striker_controller import (CROSSING_SIZE, SHUTTLE_ESTIMATE
 from hb_drake.models.drake_plant import G1PlantHandles
 from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.models.string_bed import StringBedParams
+from hb_drake.systems.mocap_estimator import EstimatorStatusView
+
+ESTIMATOR_STATUS_SIZE = len(EstimatorStatusView.get_fields())
 
 
 class ModelBasedStriker(LeafSystem):
@@ -79,6 +84,7 @@ class ModelBasedStriker(LeafSystem):
         self._shuttle_estimate = self.DeclareVectorInputPort("shuttle_estimate",
                                                              SHUTTLE_ESTIMATE_SIZE)  # fmt: skip
         self._target = self.DeclareVectorInputPort("return_target", 3)
+        self._status = self.DeclareVectorInputPort("estimator_status", ESTIMATOR_STATUS_SIZE)
         self._plan_index = self.DeclareAbstractState(AbstractValue.Make(ctl.initial_plan(0.0)))
         self._decisions_index = self.DeclareAbstractState(AbstractValue.Make(DecisionLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(ctl.planning_period_s, 0.0,
@@ -158,8 +164,13 @@ class ModelBasedStriker(LeafSystem):
         if self._target.HasValue(context):
             tgt = self._target.Eval(context)
             target = tgt[:2].copy() if tgt[2] > 0.5 else None
+        k = None
+        if self._status.HasValue(context):
+            status = EstimatorStatusView(self._status.Eval(context))
+            k = float(status.k_per_m) if status.segment_samples >= 2 else None
         new = self.controller.update_plan(plan, context.get_time(), crossing,
-                                          self._robot_state.Eval(context), est, target)  # fmt: skip
+                                          self._robot_state.Eval(context), est, target,
+                                          k)  # fmt: skip
         if new is not plan:
             state.get_mutable_abstract_state(self._plan_index).set_value(new)
             log = context.get_abstract_state(self._decisions_index).get_value()

@@ -1,30 +1,32 @@
-"""Hit-posture IK of the model-based striker: Drake ``InverseKinematics`` over the waist and the
-right arm only, the stance (floating base, legs, left arm) held where it is.
+"""The racket IK with the stance held: the model-based striker's hit postures.
 
-Why not the whole-body ``hb_drake.kinematics.racket_ik.solve_racket_pose`` (which the striker
-used first): that IK may move the base and legs (feet stay planted, CoM stays in the support
-polygon), and on the bench its solutions crouched, twisted the waist to its limits and moved the
-pelvis; executed on the stiff stance, those posture changes tipped the robot. Holding the legs
-and base makes "feet planted" exact and leaves the stance the stiff-gain controller is known to
-hold; the posture cost keeps the waist near upright (it twists the 20 kg upper body) and the arm
-near the ready posture (the smaller the swing, the smaller the reaction on the stance).
+One IK stack for the racket: this is :mod:`hb_drake.kinematics.racket_ik` (the whole-body IK
+the verification's reachability map and the reference strokes use) restricted to the waist yaw
+and the right arm. The racket constraints are the same code (``racket_ik._add_common``: the
+string-bed centre within ``position_tol_m`` of the target, the chosen face's normal, +z_R
+forehand / -z_R backhand, within ``normal_tol_deg`` of the wanted one) and the result is a
+``RacketIkResult`` checked by forward kinematics; what differs is which joints may move.
 
-Constraints: racket centre within ``position_tol_m`` of the target; the chosen face's normal
-(+z_R forehand, -z_R backhand) within ``normal_tol_deg`` of the wanted normal; joint limits.
+Why the stance is held: the whole-body IK may move the base and legs (feet planted, CoM over
+the support polygon), and on the bench its solutions crouched, twisted the waist to its limits
+and moved the pelvis; executed on the stiff stance, those posture changes tipped the robot.
+Holding the legs and base makes "feet planted" exact and leaves the stance the controller is
+known to hold; the posture cost keeps the waist near upright (it twists the 20 kg upper body)
+and the arm near the ready posture (the smaller the swing, the smaller the reaction on the
+stance). Constraints besides the racket's: joint limits; every other q held.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions, Solve
 
+from hb_drake.kinematics.racket_ik import _FACE_NORMAL_R, RacketIkResult, _add_common
 from hb_drake.models.robot_table import JOINT_NAMES
 
-_FACE_Z = {"forehand": 1.0, "backhand": -1.0}
 # The joints the striker's IK may move (the rest of q is held).
 # Waist roll/pitch stay held: swinging the torso's mass fore-aft or sideways moves the centre of
 # pressure more than the 0.17 m sole allows (measured: forward tipping on the bench).
@@ -33,20 +35,10 @@ SWING_JOINT_NAMES = ("waist_yaw_joint", "right_shoulder_pitch_joint", "right_sho
                      "right_wrist_pitch_joint", "right_wrist_yaw_joint")  # fmt: skip
 
 
-@dataclass(frozen=True)
-class ArmIkResult:
-    """success (solver and FK check), q (plant q), solve_time_s, info (errors, face)."""
-
-    success: bool
-    q: np.ndarray
-    solve_time_s: float
-    info: dict = field(default_factory=dict)
-
-
 def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: str, *,
                    q_nominal_joints: np.ndarray, joint_weights: np.ndarray,
                    position_tol_m: float = 0.01, normal_tol_deg: float = 10.0,
-                   q_seed=None, max_iterations: int = 200) -> ArmIkResult:  # fmt: skip
+                   q_seed=None, max_iterations: int = 200) -> RacketIkResult:  # fmt: skip
     """Racket centre at ``p_W_target`` with the ``face`` normal near ``n_W_target``, moving only
     ``SWING_JOINT_NAMES``; everything else stays at ``plant_context``'s q.
 
@@ -56,7 +48,7 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
         q_seed: plant q warm start (default ``plant_context``'s q).
     """
     t0 = time.perf_counter()
-    if face not in _FACE_Z:
+    if face not in _FACE_NORMAL_R:
         raise ValueError(f"face must be forehand or backhand, got {face!r}")
     ik = InverseKinematics(plant, with_joint_limits=True)
     ik.get_mutable_context().SetTimeStateAndParametersFrom(plant_context)
@@ -75,13 +67,7 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
         free[q_idx[JOINT_NAMES.index(name)]] = True
     held = np.nonzero(~free)[0]
     prog.AddBoundingBoxConstraint(q_ref[held], q_ref[held], q[held])
-    R = handles.racket.body_frame()
-    W = plant.world_frame()
-    ik.AddPointToPointDistanceConstraint(R, np.zeros(3), W, np.asarray(p_W_target, float),
-                                         0.0, float(position_tol_m))  # fmt: skip
-    ik.AddAngleBetweenVectorsConstraint(W, np.asarray(n_W_target, float), R,
-                                        np.array([0.0, 0.0, _FACE_Z[face]]), 0.0,
-                                        np.deg2rad(normal_tol_deg))  # fmt: skip
+    _add_common(ik, plant, handles, p_W_target, n_W_target, face, normal_tol_deg, position_tol_m)
     fi = np.nonzero(free)[0]
     w_full = np.zeros(plant.num_positions())
     q_nom_full = q_ref.copy()
@@ -99,7 +85,7 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q_sol)
     X_WR = plant.EvalBodyPoseInWorld(ctx, handles.racket)
-    n_W = X_WR.rotation().matrix()[:, 2] * _FACE_Z[face]
+    n_W = X_WR.rotation().matrix() @ _FACE_NORMAL_R[face]
     n_t = np.asarray(n_W_target, float) / np.linalg.norm(n_W_target)
     pos_err = float(np.linalg.norm(X_WR.translation() - np.asarray(p_W_target, float)))
     ang_err = float(np.rad2deg(np.arccos(np.clip(n_W @ n_t, -1.0, 1.0))))
@@ -108,4 +94,4 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
     info = dict(face=face, position_error_m=pos_err, normal_error_deg=ang_err,
                 p_W_racket_m=X_WR.translation().tolist(),
                 cost=float(result.get_optimal_cost()) if result.is_success() else np.inf)
-    return ArmIkResult(ok, q_sol, time.perf_counter() - t0, info)
+    return RacketIkResult(ok, q_sol, time.perf_counter() - t0, info)
