@@ -183,6 +183,8 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
+        builder.Connect(estimator.GetOutputPort("estimator_status"),
+                        striker.GetInputPort("estimator_status"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
