@@ -106,3 +106,26 @@ def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
     np.testing.assert_allclose(log["hit_p"][1], [-2.1, 0.1, 1.2])
     np.testing.assert_allclose(log["return_target"][:2], [[1.5, 0.0], [1.5, 0.0]])
     assert np.isnan(log["hit_t"][2]) and np.all(np.isnan(log["landing_p"][2]))
+
+
+@pytest.mark.slow  # a few dozen whole-body IK solves
+def test_reachability_map_is_solved_once_then_read_from_the_cache(tmp_path, monkeypatch):
+    """The standing map the hit-point search reads: the first call solves every grid column,
+    the second solves none (a count of IK column solves, not a timing)."""
+    from hb_drake.verification import reachability as rm
+
+    monkeypatch.setenv("HB_DRAKE_CACHE", str(tmp_path))
+    cfg = load_config(overrides={"verification": {
+        "grid_x_range_m": [0.2, 0.4], "grid_y_range_m": [-0.4, -0.2],
+        "grid_z_range_m": [1.2, 1.4], "grid_step_m": 0.2, "workers": 1}})
+    solved = []
+    real = rm._solve_column
+    monkeypatch.setattr(rm, "_solve_column", lambda task: solved.append(task[1:3]) or real(task))
+    first, hit1 = rm.compute_reachability(cfg, apex_com_height_m=1.0, progress=False,
+                                          modes=("standing",))  # fmt: skip
+    assert not hit1 and len(solved) == 4  # 2 x 2 columns
+    second, hit2 = rm.compute_reachability(cfg, apex_com_height_m=1.0, progress=False,
+                                           modes=("standing",))  # fmt: skip
+    assert hit2 and len(solved) == 4
+    np.testing.assert_array_equal(first.reachable["standing"], second.reachable["standing"])
+    assert first.reachable["standing"].any()  # in front of the right shoulder: reachable

@@ -148,3 +148,57 @@ def test_contact_radius_override_reaches_impact_striker_and_bench():
     assert handles.striker.string_bed_params == handles.impact.params
     bench = build_bench(over, [])
     assert bench.striker.string_bed_params == handles.impact.params
+
+
+def test_high_crossing_is_hit_later_inside_the_reachable_set(setup):
+    """A crossing above ``hit_height_range_m`` is not swung at without the search; with it the
+    plan hits a later point of the flight, inside the reachable set the striker is given."""
+    from hb_drake.control import strike_planning as sp
+    from hb_drake.control.hit_point import HitPointSearch
+
+    plant, handles, _, x = setup
+    cfg = load_config(overrides={"striker": {"hit_search_s": [-0.1, 0.3],
+                                             "hit_search_step_s": 0.05}})
+    base = np.asarray(cfg.robot.base_xy_m)
+    k, t_now = 0.2, 0.5
+    p0, v0 = np.array([base[0] + 0.8, base[1] - 0.3, 2.9]), np.array([-1.5, 0.0, -1.0])
+    t_cross = t_now + 0.3
+    p_cross = sp.fly(p0, v0, k, t_cross - t_now, 0.025)[0]
+    assert p_cross[2] > cfg.striker.hit_height_range_m[1]
+    # Reachable: a box in front of the right shoulder, heights 1.2-1.8 m (frame B).
+    lo_B, hi_B = np.array([0.0, -0.6, 1.2]), np.array([0.6, 0.1, 1.8])
+
+    def indicator(p_B):
+        p_B = np.atleast_2d(p_B)
+        return np.all((p_B >= lo_B) & (p_B <= hi_B), axis=1).astype(float)
+
+    est = np.r_[p0, v0, 1.0]
+    crossing = np.r_[t_cross, p_cross, 1.0]
+    plain = StrikerController(plant, handles, load_config())
+    plan0 = plain.initial_plan(0.0)
+    assert plain.update_plan(plan0, t_now, crossing, x, est, k_per_m=k) is plan0
+    ctl = StrikerController(plant, handles, cfg, reach_indicator=indicator)
+    plan = ctl.update_plan(ctl.initial_plan(0.0), t_now, crossing, x, est, k_per_m=k)
+    assert plan.swing and plan.t_hit_s > t_cross
+    search = HitPointSearch.from_config(cfg, indicator)
+    assert search.reach(plan.p_hit_C_m)[0] >= 0.5
+    np.testing.assert_allclose(plan.p_hit_C_m, sp.fly(p0, v0, k, plan.t_hit_s - t_now, 0.025)[0],
+                               atol=1e-9)  # fmt: skip
+
+
+def test_return_is_planned_with_the_estimated_drag(setup):
+    """The fitted k changes the planned exit velocity (a draggier shuttle is hit harder); off by
+    ``plan_with_estimated_drag`` the nominal k plans it whatever the estimate."""
+    plant, handles, _, x = setup
+    cfg = load_config()
+    ctl = StrikerController(plant, handles, cfg)
+    c = _crossing(cfg)
+    lo, hi = cfg.shuttle.drag_k_range_per_m
+    v = [np.linalg.norm(ctl.update_plan(ctl.initial_plan(0.0), 0.5, c, x, k_per_m=k).v_out_C_mps)
+         for k in (lo, hi)]
+    assert v[1] > v[0] + 0.3
+    off = StrikerController(plant, handles, load_config(overrides={
+        "striker": {"plan_with_estimated_drag": False}}))
+    a, b = (off.update_plan(off.initial_plan(0.0), 0.5, c, x, k_per_m=k).v_out_C_mps
+            for k in (lo, hi))
+    np.testing.assert_allclose(a, b)
