@@ -45,6 +45,8 @@ hit_p           (S, 3)     planned hit point (m, C)
 return_target   (S, 2)     the return's target on the floor (m, C)
 landing_p       (S, 2)     where the return (or the unreturned shuttle) landed (m, C)
 landing_error   (S,)       |landing_p - return_target| (m) of a successful return, else NaN
+striker_plan    (S,)       "swing", the gate that stopped it ("reach", "face_normal",
+                           "prep_speed"), or "none" (no plan for the serve)
 =============== ========== =================================================================
 
 The writer rewrites the whole file atomically (temporary file + ``os.replace``) each time it is
@@ -69,7 +71,8 @@ SERIES_KEYS = ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p", "estimate_
                "joint_targets", "tau")  # fmt: skip
 OPTIONAL_SERIES_KEYS = ("z",)
 SERVE_KEYS = ("serve_t", "serve_p0", "serve_v0", "serve_k", "contact_t", "outcome", "stroke")
-STRIKER_SERVE_KEYS = ("hit_t", "hit_p", "return_target", "landing_p", "landing_error")
+STRIKER_SERVE_KEYS = ("hit_t", "hit_p", "return_target", "landing_p", "landing_error",
+                      "striker_plan")  # fmt: skip
 NAME_KEYS = ("q_names",)
 ALL_KEYS = SERIES_KEYS + OPTIONAL_SERIES_KEYS + SERVE_KEYS + STRIKER_SERVE_KEYS + NAME_KEYS
 
@@ -80,7 +83,7 @@ TRAILING_SHAPES = {
     "racket_R": (3, 3), "z": (8,), "joint_targets": (29,), "tau": (29,),
     "serve_t": (), "serve_p0": (3,), "serve_v0": (3,), "serve_k": (), "contact_t": (),
     "outcome": (), "stroke": (), "hit_t": (), "hit_p": (3,), "return_target": (2,),
-    "landing_p": (2,), "landing_error": (),
+    "landing_p": (2,), "landing_error": (), "striker_plan": (),
 }  # fmt: skip
 PENDING = "pending"
 
@@ -150,6 +153,7 @@ class RallyLogWriter:
                                     dtype=float).reshape(-1, 2)  # fmt: skip
         out["landing_error"] = landing_errors_m(out["outcome"], out["landing_p"],
                                                 out["return_target"])  # fmt: skip
+        out["striker_plan"] = np.array([r.get("plan", "none") for r in s], dtype=np.str_)
         out["q_names"] = np.array(self.q_names, dtype=np.str_)
         return out
 

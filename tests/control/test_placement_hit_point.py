@@ -81,12 +81,14 @@ def test_landing_errors_count_only_successful_returns():
 def test_decisions_go_to_the_serve_they_were_planned_in():
     from hb_drake.diagrams.serve_decisions import decision_for_serves
 
-    rows = [dict(t_planned_s=t, t_hit_s=t + 0.5, p_hit_C_m=(-2.0, y, 1.2),
-                 p_target_C_m=(1.5, y, 0.0)) for t, y in ((0.2, 0.1), (1.1, 0.2), (1.3, 0.3))]
+    rows = [dict(t_planned_s=t, t_hit_s=t + 0.5, p_hit_C_m=(-2.0, y, 1.2), swing=y > 0.15,
+                 no_swing_reason="" if y > 0.15 else "reach", p_target_C_m=(1.5, y, 0.0))
+            for t, y in ((0.2, 0.1), (1.1, 0.2), (1.3, 0.3))]
     out = decision_for_serves([0.0, 1.0, 2.0], rows)
     assert out[0]["hit_t_s"] == pytest.approx(0.7)
     assert out[1]["hit_p_C_m"] == [-2.0, 0.3, 1.2]  # the serve's latest plan wins
     assert out[1]["return_target_xy_m"] == [1.5, 0.3]
+    assert out[0]["plan"] == "reach" and out[1]["plan"] == "swing"
     assert out[2] == {}
 
 
@@ -106,6 +108,7 @@ def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
     np.testing.assert_allclose(log["hit_p"][1], [-2.1, 0.1, 1.2])
     np.testing.assert_allclose(log["return_target"][:2], [[1.5, 0.0], [1.5, 0.0]])
     assert np.isnan(log["hit_t"][2]) and np.all(np.isnan(log["landing_p"][2]))
+    assert list(log["striker_plan"]) == ["none", "none", "none"]  # no plan field given
 
 
 @pytest.mark.slow  # a few dozen whole-body IK solves
