@@ -100,6 +100,8 @@ striker:
   hit_search_step_s: 0.0
   racket_speed_gain: 1.0           # commanded / planned racket speed (the PD arm lags the swing)
   plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
+  aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal
+  aim_tolerance_m: 0.1
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).

@@ -169,6 +169,8 @@ class StrikerConfig:
                                      doc="spacing of the searched hit times (0: crossing only)")
     racket_speed_gain: float = param(0.5, 2.0, doc="planned racket speed x this (the arm's lag)")
     plan_with_estimated_drag: bool = param(doc="return flight with the estimator's fitted k")
+    aim_iterations: int = param(0, 5, doc="IK re-solves closing the aim on the impact model")
+    aim_tolerance_m: float = param(0.0, 2.0, unit="m", doc="predicted landing miss accepted")
 
     def validate(self) -> None:
         for name in ("return_target_x_range_m", "return_target_y_range_m", "hit_search_s"):

@@ -9,6 +9,8 @@ Everything in the court frame C (= Drake's world frame W in this project), SI un
      face normal n and racket speed s (racket point moving at s n) that turn the incoming
      shuttle velocity into that exit velocity.
   3. :func:`speed_along` — the racket speed along the normal the IK reached.
+  4. :func:`predicted_landing` — where a stroke lands (the string-bed model forward, then the
+     return's flight): the striker closes its aim on it.
 """
 
 from __future__ import annotations
@@ -195,3 +197,12 @@ def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
     sol = least_squares(lambda s: impact_velocity(v_in, s[0] * n, n, params) - v_out,
                         [1.0], bounds=([0.0], [max_speed_mps]))  # fmt: skip
     return float(sol.x[0])
+
+
+def predicted_landing(p_hit_C_m, v_in_W_mps, n_W, speed_mps: float, params: StringBedParams,
+                      k_per_m: float) -> np.ndarray:  # fmt: skip
+    """Landing point (3,) of the return from a racket at ``p_hit_C_m`` moving at ``speed_mps``
+    along its face normal ``n_W`` (the string-bed model, then the flight under drag k)."""
+    n = np.asarray(n_W, float) / np.linalg.norm(n_W)
+    v_out = impact_velocity(np.asarray(v_in_W_mps, float), speed_mps * n, n, params)
+    return landing_point(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S)

@@ -138,6 +138,7 @@ class StrokePlanner:
             if r.success:
                 best = r
                 break
+        k_ret = self.k_nominal if k_per_m is None else k_per_m
         common = dict(p_cross_C_m=np.asarray(p_cross, float).copy(), t_cross_s=t_cross_s,
                       t_planned_s=t, n_plans=plan.n_plans + 1,
                       v_out_C_mps=np.asarray(v_out, float), p_hit_C_m=p_C.copy(),
@@ -152,15 +153,14 @@ class StrokePlanner:
                               dict(best.info, no_swing_reason=reason,
                                    face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
+        if best.success:
+            best, n_ik, speed, v_out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in,
+                                                       v_out, target, k_ret)  # fmt: skip
+        else:
+            n_ik, speed = self._achieved(best.q, face, v_in, v_out)
         q_hit_full = best.q
-        # Achieved face normal and the racket speed along it for the wanted exit velocity.
+        common["v_out_C_mps"] = np.asarray(v_out, float)
         plant.SetPositions(ctx, q_hit_full)
-        X_WR = plant.EvalBodyPoseInWorld(ctx, h.racket)
-        n_ik = X_WR.rotation().matrix()[:, 2] * (1.0 if face == "forehand" else -1.0)
-        # Racket moving along its achieved normal (a swing "through" the face). A velocity with
-        # a large tangential part can fit a poor normal's exit better (sticking contact), but on
-        # the bench those sideways swings missed more and tipped the stance.
-        speed = sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
         # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
         # fraction of the planned speed at contact (the bench's measured ratio).
         v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
@@ -197,6 +197,50 @@ class StrokePlanner:
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
                           ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
                           **common)  # fmt: skip
+
+    def _achieved(self, q_full, face: str, v_in, v_out):
+        """(face normal n_W, racket speed along it) of a hit posture for the exit ``v_out``.
+
+        The racket moves along its achieved normal (a swing "through" the face). A velocity with
+        a large tangential part can fit a poor normal's exit better (sticking contact), but on
+        the bench those sideways swings missed more and tipped the stance."""
+        n_ik = face_normal_W(self._plant, self._ctx, self._h, q_full, face)
+        c = self._cfg
+        return n_ik, sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
+
+    def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
+        """Close the aim on the string-bed model: the IK leaves the face normal anywhere in its
+        ``normal_tol_deg`` cone (the posture cost pulls it to the edge nearest the ready
+        posture, the same side for every stroke of a face), and the return follows the normal
+        the racket has, not the one wanted. Up to ``aim_iterations`` times: predict the landing
+        of the posture's stroke (:func:`strike_planning.predicted_landing`), move the aim point
+        by the miss, re-solve the exit and the IK (same face and tolerances, seeded from the
+        posture); a re-solve is kept only when its predicted miss is smaller.
+
+        Returns (IK result, n_W, racket speed, exit velocity) of the posture kept."""
+        c = self._cfg
+        n_ik, speed = self._achieved(best.q, face, v_in, v_out)
+        miss = sp.predicted_landing(p_C, v_in, n_ik, speed, self._params, k)[:2] - target[:2]
+        aim = target[:2].copy()
+        for _ in range(c.aim_iterations):
+            if np.linalg.norm(miss) <= c.aim_tolerance_m:
+                break
+            aim = aim - miss
+            v_aim = sp.return_velocity(p_C, aim, c.return_flight_time_s, k, self._net_height_m,
+                                       c.net_clearance_m).v_out_C_mps  # fmt: skip
+            n_want = sp.racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
+            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
+                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
+                               max_iterations=c.ik_max_iterations,
+                               **dict(kw, q_seed=best.q))  # fmt: skip
+            if not r.success:
+                break
+            n2, s2 = self._achieved(r.q, face, v_in, v_aim)
+            miss2 = sp.predicted_landing(p_C, v_in, n2, s2, self._params, k)[:2] - target[:2]
+            if np.linalg.norm(miss2) >= np.linalg.norm(miss):
+                break
+            best, n_ik, speed, v_out, miss = r, n2, s2, v_aim, miss2
+        return best, n_ik, speed, v_out
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""
