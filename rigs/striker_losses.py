@@ -1,8 +1,9 @@
 """Where the model-based striker loses serves: per-serve rows and the loss table.
 
 ``python -m rigs.striker_losses RUN_DIR [--config YAML]`` writes ``losses.md`` / ``losses.json``
-for a rally run directory (``rally_log.npz``; there the classes are the referee's outcomes, and
-``miss`` covers both no swing and a swing that missed: the log has no plan).
+for a rally run directory (``rally_log.npz``; there the classes are the referee's outcomes, a
+``miss`` split by the logged ``striker_plan`` into ``no_swing`` and a swing that missed; logs
+without it count every miss as ``miss``).
 
 Each serve of the striker bench (``rigs.striker_harness``) is put in one class: ``success``,
 ``no_swing`` (no stroke was planned for it: out of the hitting height range, unreachable, or
@@ -113,6 +114,8 @@ def rally_rows(log: dict, config) -> list[dict]:
             raise ValueError(f"serve {j}: the log's launch differs from the seed's draw "
                              "(another seed or config?)")  # fmt: skip
         outcome = str(log["outcome"][j])
+        if outcome == "miss" and "striker_plan" in log and str(log["striker_plan"][j]) != "swing":
+            outcome = "no_swing"
         p = np.asarray(rec.target_p_C_m, float)
         rows.append(dict(serve_index=j, cross_z_m=p[2], lateral_m=p[1] - base_y,
                          loss_class=outcome if outcome in CLASSES else "pending",
