@@ -153,6 +153,18 @@ class ReachabilityMap:
         return indicator
 
 
+def striker_map_config(config):
+    """``config`` with court, shuttle and sim at their defaults (what the generated model holds
+    besides the robot and racket): the standing map is racket kinematics with the shuttle held,
+    so every net height or contact radius a rally runs with reads one cached map."""
+    import dataclasses
+
+    from hb_drake.config import load_config
+
+    d = load_config()
+    return dataclasses.replace(config, court=d.court, shuttle=d.shuttle, sim=d.sim)
+
+
 # --- solving ------------------------------------------------------------------------------------
 
 _WORKER: dict = {}
