@@ -252,8 +252,10 @@ def standing_reach_indicator(config):
     (the striker's hit-point search reads it; from the verification's disk cache, computed
     once when missing, which takes minutes)."""
     from hb_drake.verification.jump_apex import estimate_jump_apex
-    from hb_drake.verification.reachability import _standing_plant, compute_reachability
+    from hb_drake.verification.reachability import (_standing_plant, compute_reachability,
+                                                    striker_map_config)  # fmt: skip
 
+    config = striker_map_config(config)
     vcfg = config.verification
     world = _standing_plant(config)
     apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
