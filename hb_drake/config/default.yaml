@@ -96,8 +96,8 @@ striker:
   return_target_mode: fixed       # fixed: return_target_xy_m; per_serve: drawn per serve
   return_target_x_range_m: [1.0, 5.5]   # per_serve: inside the singles region, 0.5 m margins
   return_target_y_range_m: [-2.0, 2.0]
-  hit_search_s: [0.0, 0.0]        # hit times along the predicted flight, from the crossing
-  hit_search_step_s: 0.0
+  hit_search_s: [-0.1, 0.3]       # hit times along the predicted flight, from the crossing
+  hit_search_step_s: 0.05         # rally, 40 serves, net 1.2 m: SR 0.60 -> 0.70, 0 falls
   racket_speed_gain: 1.0           # commanded / planned racket speed (the PD arm lags the swing)
   plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
   aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal

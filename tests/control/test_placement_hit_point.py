@@ -62,7 +62,7 @@ def test_candidates_lie_inside_the_reachable_set_and_on_the_flight():
     far = HitPointSearch.from_config(cfg, lambda p: np.zeros(len(np.atleast_2d(p))))
     assert far.candidates(t_now, t_cross, est, k) == []
     assert search.candidates(t_cross, t_cross, est, k) == []
-    off = load_config()
+    off = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
     assert HitPointSearch.from_config(off, indicator) is None
     with pytest.raises(ValueError, match="reachability"):
         HitPointSearch.from_config(cfg)

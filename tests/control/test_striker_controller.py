@@ -19,9 +19,12 @@ from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.systems.model_based_striker import ModelBasedStriker
 
 
+CROSSING_ONLY = {"striker": {"hit_search_step_s": 0.0}}  # no reachable set needed
+
+
 @pytest.fixture(scope="module")
 def cfg():
-    return load_config()
+    return load_config(overrides=CROSSING_ONLY)
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +177,7 @@ def test_high_crossing_is_hit_later_inside_the_reachable_set(setup):
 
     est = np.r_[p0, v0, 1.0]
     crossing = np.r_[t_cross, p_cross, 1.0]
-    plain = StrikerController(plant, handles, load_config())
+    plain = StrikerController(plant, handles, load_config(overrides=CROSSING_ONLY))
     plan0 = plain.initial_plan(0.0)
     assert plain.update_plan(plan0, t_now, crossing, x, est, k_per_m=k) is plan0
     ctl = StrikerController(plant, handles, cfg, reach_indicator=indicator)
@@ -190,7 +193,7 @@ def test_return_is_planned_with_the_estimated_drag(setup):
     """The fitted k changes the planned exit velocity (a draggier shuttle is hit harder); off by
     ``plan_with_estimated_drag`` the nominal k plans it whatever the estimate."""
     plant, handles, _, x = setup
-    cfg = load_config()
+    cfg = load_config(overrides=CROSSING_ONLY)
     ctl = StrikerController(plant, handles, cfg)
     c = _crossing(cfg)
     lo, hi = cfg.shuttle.drag_k_range_per_m
@@ -198,7 +201,7 @@ def test_return_is_planned_with_the_estimated_drag(setup):
          for k in (lo, hi)]
     assert v[1] > v[0] + 0.3
     off = StrikerController(plant, handles, load_config(overrides={
-        "striker": {"plan_with_estimated_drag": False}}))
+        "striker": {"plan_with_estimated_drag": False, "hit_search_step_s": 0.0}}))
     a, b = (off.update_plan(off.initial_plan(0.0), 0.5, c, x, k_per_m=k).v_out_C_mps
             for k in (lo, hi))
     np.testing.assert_allclose(a, b)

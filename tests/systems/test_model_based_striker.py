@@ -31,7 +31,8 @@ def striker_setup(cfg):
     handles = add_g1_racket(plant, sg, cfg)
     apply_stance_gains(plant, handles, cfg.striker)
     plant.Finalize()
-    return plant, handles, ModelBasedStriker(plant, handles, cfg)
+    crossing_only = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
+    return plant, handles, ModelBasedStriker(plant, handles, crossing_only)
 
 
 def test_stance_gains_applied(cfg, striker_setup):
