@@ -70,7 +70,7 @@ striker:
   timing_lead_s: 0.0
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.3
-  net_clearance_m: 0.2
+  net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net
   max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
   ik_max_iterations: 200
@@ -98,7 +98,7 @@ striker:
   return_target_y_range_m: [-2.0, 2.0]
   hit_search_s: [-0.1, 0.3]       # hit times along the predicted flight, from the crossing
   hit_search_step_s: 0.05         # rally, 40 serves, net 1.2 m: SR 0.60 -> 0.70, 0 falls
-  racket_speed_gain: 1.0           # commanded / planned racket speed (the PD arm lags the swing)
+  racket_speed_gain: 1.05          # commanded / planned racket speed (the PD arm lags the swing)
   plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
   aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal
   aim_tolerance_m: 0.1
