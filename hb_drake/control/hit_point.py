@@ -1,14 +1,18 @@
 """Where along the predicted flight to hit: candidate hit points the standing robot can reach.
 
-The predicted crossing of the striker's plane is tried first (``StrikerController``). When no
-swing reaches it, the shuttle estimate is flown (nominal drag) to the crossing time plus each
-offset of ``striker.hit_search_s`` (spacing ``hit_search_step_s``), and the points inside the
-standing reachable set are tried, deepest inside first, then nearest the crossing. The reachable
+The predicted crossing of the striker's plane is tried first (``StrikerController``) when its
+height is inside ``hit_height_range_m``. When no swing reaches it, or it is out of that range
+(a high serve crossing at 2.1-3.0 m descends into reach later), the shuttle estimate is flown
+(the fitted drag) to the crossing time plus each offset of ``striker.hit_search_s`` (spacing
+``hit_search_step_s``), and the points inside the standing reachable set are tried, deepest
+inside first (the reach margin), then nearest the crossing; each is then planned in full
+(face, IK, the aim's predicted landing, the gates), the first that swings is kept. The reachable
 set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
 whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
 interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The
 diagram builder loads it (``hb_drake.diagrams.rally_build.standing_reach_indicator``, from the
-verification's disk cache; computing it when missing takes minutes, once) and hands it in.
+verification's disk cache, keyed on the robot alone; computing it when missing takes minutes,
+once) and hands it in.
 """
 
 from __future__ import annotations
