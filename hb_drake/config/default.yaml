@@ -69,7 +69,7 @@ striker:
   prepare_min_s: 0.30
   timing_lead_s: 0.0
   return_target_xy_m: [1.5, 0.0]
-  return_flight_time_s: 1.3
+  return_flight_time_s: 1.0
   net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net
   max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
@@ -102,6 +102,7 @@ striker:
   plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
   aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal
   aim_tolerance_m: 0.1
+  return_flight_time_alt_s: [1.3, 0.8]   # higher / flatter returns when 1.0 s still misses
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).

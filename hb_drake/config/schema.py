@@ -171,6 +171,8 @@ class StrikerConfig:
     plan_with_estimated_drag: bool = param(doc="return flight with the estimator's fitted k")
     aim_iterations: int = param(0, 5, doc="IK re-solves closing the aim on the impact model")
     aim_tolerance_m: float = param(0.0, 2.0, unit="m", doc="predicted landing miss accepted")
+    return_flight_time_alt_s: tuple[float, float] = param(
+        0.3, 3.0, unit="s", doc="return flight times tried when the aim still misses")
 
     def validate(self) -> None:
         for name in ("return_target_x_range_m", "return_target_y_range_m", "hit_search_s"):

@@ -200,9 +200,11 @@ def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
 
 
 def predicted_landing(p_hit_C_m, v_in_W_mps, n_W, speed_mps: float, params: StringBedParams,
-                      k_per_m: float) -> np.ndarray:  # fmt: skip
-    """Landing point (3,) of the return from a racket at ``p_hit_C_m`` moving at ``speed_mps``
-    along its face normal ``n_W`` (the string-bed model, then the flight under drag k)."""
+                      k_per_m: float) -> tuple[np.ndarray, float]:  # fmt: skip
+    """(landing point (3,), height (m) at the net plane x = 0) of the return from a racket at
+    ``p_hit_C_m`` moving at ``speed_mps`` along its face normal ``n_W`` (the string-bed model,
+    then the flight under drag k)."""
     n = np.asarray(n_W, float) / np.linalg.norm(n_W)
     v_out = impact_velocity(np.asarray(v_in_W_mps, float), speed_mps * n, n, params)
-    return landing_point(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S)
+    return (landing_point(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S),
+            net_crossing_height(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S))

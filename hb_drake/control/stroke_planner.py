@@ -154,8 +154,8 @@ class StrokePlanner:
                                    face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
         if best.success:
-            best, n_ik, speed, v_out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in,
-                                                       v_out, target, k_ret)  # fmt: skip
+            best, n_ik, speed, v_out = self._best_aim(best, face, tol_deg, tol_m, kw, p_C, v_in,
+                                                      v_out, target, k_ret)  # fmt: skip
         else:
             n_ik, speed = self._achieved(best.q, face, v_in, v_out)
         q_hit_full = best.q
@@ -208,7 +208,31 @@ class StrokePlanner:
         c = self._cfg
         return n_ik, sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
 
-    def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
+    def _best_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
+        """:meth:`_close_aim` at ``return_flight_time_s``, then, while the predicted miss stays
+        above ``aim_tolerance_m``, at each ``return_flight_time_alt_s`` (a flatter or a higher
+        return wants another face normal, which the held stance may reach inside its cone):
+        the posture with the smallest predicted miss. Returns (IK result, n_W, speed, v_out)."""
+        c = self._cfg
+        out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
+                              c.return_flight_time_s)  # fmt: skip
+        for T in c.return_flight_time_alt_s:
+            if out[-1] <= c.aim_tolerance_m:
+                break
+            v_T = sp.return_velocity(p_C, target[:2], T, k, self._net_height_m,
+                                     c.net_clearance_m).v_out_C_mps  # fmt: skip
+            n_want = sp.racket_for_exit(v_in, v_T, self._params, c.max_racket_speed_mps).n_W
+            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
+                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
+                               max_iterations=c.ik_max_iterations,
+                               **dict(kw, q_seed=best.q))  # fmt: skip
+            if r.success:
+                alt = self._close_aim(r, face, tol_deg, tol_m, kw, p_C, v_in, v_T, target, k, T)
+                out = alt if alt[-1] < out[-1] else out
+        return out[:4]
+
+    def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
+                   flight_time_s: float):  # fmt: skip
         """Close the aim on the string-bed model: the IK leaves the face normal anywhere in its
         ``normal_tol_deg`` cone (the posture cost pulls it to the edge nearest the ready
         posture, the same side for every stroke of a face), and the return follows the normal
@@ -217,16 +241,17 @@ class StrokePlanner:
         by the miss, re-solve the exit and the IK (same face and tolerances, seeded from the
         posture); a re-solve is kept only when its predicted miss is smaller.
 
-        Returns (IK result, n_W, racket speed, exit velocity) of the posture kept."""
+        Returns (IK result, n_W, racket speed, exit velocity, predicted miss m) of the posture
+        kept."""
         c = self._cfg
         n_ik, speed = self._achieved(best.q, face, v_in, v_out)
-        miss = sp.predicted_landing(p_C, v_in, n_ik, speed, self._params, k)[:2] - target[:2]
+        miss = self._predicted_miss(p_C, v_in, n_ik, speed, k, target)
         aim = target[:2].copy()
         for _ in range(c.aim_iterations):
-            if np.linalg.norm(miss) <= c.aim_tolerance_m:
+            if self._score(miss) <= c.aim_tolerance_m:
                 break
-            aim = aim - miss
-            v_aim = sp.return_velocity(p_C, aim, c.return_flight_time_s, k, self._net_height_m,
+            aim = aim - miss[:2]
+            v_aim = sp.return_velocity(p_C, aim, flight_time_s, k, self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
             n_want = sp.racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
             r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
@@ -236,11 +261,24 @@ class StrokePlanner:
             if not r.success:
                 break
             n2, s2 = self._achieved(r.q, face, v_in, v_aim)
-            miss2 = sp.predicted_landing(p_C, v_in, n2, s2, self._params, k)[:2] - target[:2]
-            if np.linalg.norm(miss2) >= np.linalg.norm(miss):
+            miss2 = self._predicted_miss(p_C, v_in, n2, s2, k, target)
+            if self._score(miss2) >= self._score(miss):
                 break
             best, n_ik, speed, v_out, miss = r, n2, s2, v_aim, miss2
-        return best, n_ik, speed, v_out
+        return best, n_ik, speed, v_out, self._score(miss)
+
+    def _predicted_miss(self, p_C, v_in, n_W, speed, k, target) -> np.ndarray:
+        """[dx, dy, net margin] (m): the predicted landing's miss of the target, and its height
+        over the net tape less half the planned clearance (the stroke's own face normal)."""
+        land, z_net = sp.predicted_landing(p_C, v_in, n_W, speed, self._params, k)
+        return np.array([*(land[:2] - target[:2]),
+                         z_net - self._net_height_m - 0.5 * self._cfg.net_clearance_m])
+
+    @staticmethod
+    def _score(miss) -> float:
+        """The predicted landing miss (m), plus 10 m for a return predicted into the net's
+        margin (a miss that lands is better than a return that does not cross)."""
+        return float(np.hypot(miss[0], miss[1]) + (10.0 if miss[2] < 0.0 else 0.0))
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""

@@ -54,3 +54,20 @@ def test_ankle_law_leans_back_when_the_capture_point_is_ahead():
     assert ankle_pitch_update(0.0, 0.05, 0.7, 0.2, 0.2) == pytest.approx(0.2 * 0.05 / 0.7)
     assert ankle_pitch_update(0.0, -0.05, 0.7, 0.2, 0.2) < 0.0
     assert ankle_pitch_update(0.19, 1.0, 0.7, 0.2, 0.2) == 0.2  # bounded
+
+
+def test_predicted_landing_is_the_impact_model_then_the_flight():
+    from hb_drake.config import load_config
+    from hb_drake.control import strike_planning as sp
+    from hb_drake.models.string_bed import default_string_bed_params
+
+    cfg = load_config()
+    params = default_string_bed_params(cfg)
+    p_hit, v_in, k = np.array([-2.2, -0.3, 1.3]), np.array([-5.0, 0.2, -2.0]), 0.2
+    n = np.array([0.9, 0.0, 0.44]) / np.linalg.norm([0.9, 0.0, 0.44])
+    land, z_net = sp.predicted_landing(p_hit, v_in, n, 4.0, params, k)
+    v_out = impact_velocity(v_in, 4.0 * n, n, params)
+    np.testing.assert_allclose(land, sp.landing_point(p_hit, v_out, k, dt_s=0.025))
+    assert z_net == sp.net_crossing_height(p_hit, v_out, k, dt_s=0.025)
+    # A faster racket sends it further: the landing moves along +x.
+    assert sp.predicted_landing(p_hit, v_in, n, 5.0, params, k)[0][0] > land[0]
