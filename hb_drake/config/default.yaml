@@ -69,8 +69,8 @@ striker:
   prepare_min_s: 0.30
   timing_lead_s: 0.0
   return_target_xy_m: [1.5, 0.0]
-  return_flight_time_s: 1.3
-  net_clearance_m: 0.2
+  return_flight_time_s: 1.0
+  net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net
   max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
   ik_max_iterations: 200
@@ -96,8 +96,13 @@ striker:
   return_target_mode: fixed       # fixed: return_target_xy_m; per_serve: drawn per serve
   return_target_x_range_m: [1.0, 5.5]   # per_serve: inside the singles region, 0.5 m margins
   return_target_y_range_m: [-2.0, 2.0]
-  hit_search_s: [0.0, 0.0]        # hit times along the predicted flight, from the crossing
-  hit_search_step_s: 0.0
+  hit_search_s: [-0.1, 0.3]       # hit times along the predicted flight, from the crossing
+  hit_search_step_s: 0.05         # rally, 40 serves, net 1.2 m: SR 0.60 -> 0.70, 0 falls
+  racket_speed_gain: 1.05          # commanded / planned racket speed (the PD arm lags the swing)
+  plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
+  aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal
+  aim_tolerance_m: 0.1
+  return_flight_time_alt_s: [1.3, 0.8]   # higher / flatter returns when 1.0 s still misses
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
 # sampled at log_rate_hz (50 Hz = the policy rate; 1000 = every physics step, ~20x the size).

@@ -1,14 +1,18 @@
 """Where along the predicted flight to hit: candidate hit points the standing robot can reach.
 
-The predicted crossing of the striker's plane is tried first (``StrikerController``). When no
-swing reaches it, the shuttle estimate is flown (nominal drag) to the crossing time plus each
-offset of ``striker.hit_search_s`` (spacing ``hit_search_step_s``), and the points inside the
-standing reachable set are tried, deepest inside first, then nearest the crossing. The reachable
+The predicted crossing of the striker's plane is tried first (``StrikerController``) when its
+height is inside ``hit_height_range_m``. When no swing reaches it, or it is out of that range
+(a high serve crossing at 2.1-3.0 m descends into reach later), the shuttle estimate is flown
+(the fitted drag) to the crossing time plus each offset of ``striker.hit_search_s`` (spacing
+``hit_search_step_s``), and the points inside the standing reachable set are tried, deepest
+inside first (the reach margin), then nearest the crossing; each is then planned in full
+(face, IK, the aim's predicted landing, the gates), the first that swings is kept. The reachable
 set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
 whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
 interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The
 diagram builder loads it (``hb_drake.diagrams.rally_build.standing_reach_indicator``, from the
-verification's disk cache; computing it when missing takes minutes, once) and hands it in.
+verification's disk cache, keyed on the robot alone; computing it when missing takes minutes,
+once) and hands it in.
 """
 
 from __future__ import annotations
@@ -18,6 +22,30 @@ import numpy as np
 from hb_drake.control import strike_planning as sp
 
 MAX_EXTRA_CANDIDATES = 3  # points along the flight tried after the crossing (IK cost bound)
+
+
+def in_height_range(striker_cfg, p_C) -> bool:
+    """Whether a point's height is inside ``striker.hit_height_range_m``."""
+    lo, hi = striker_cfg.hit_height_range_m
+    return bool(lo <= p_C[2] <= hi)
+
+
+def hit_candidates(striker_cfg, search, t_s: float, t_cross_s: float, p_cross_C_m,
+                   shuttle_estimate, k_per_m: float, incoming_velocity) -> list:  # fmt: skip
+    """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] to try, best first: the predicted
+    crossing when its height is in range and a third of the swing still fits before it, then
+    (``search`` not None, an estimate given) the points along the flight of
+    :meth:`HitPointSearch.candidates`. ``incoming_velocity(t_s, t_cross_s, estimate, k)``
+    gives the shuttle velocity at the crossing."""
+    c = striker_cfg
+    out = []
+    if in_height_range(c, p_cross_C_m) and t_cross_s - c.timing_lead_s - t_s >= (
+            c.swing_duration_s / 3.0 + 1e-3):  # fmt: skip
+        out.append((t_cross_s - c.timing_lead_s, np.asarray(p_cross_C_m, float),
+                    incoming_velocity(t_s, t_cross_s, shuttle_estimate, k_per_m)))
+    if search is not None and shuttle_estimate is not None:
+        out += search.candidates(t_s, t_cross_s, shuttle_estimate, k_per_m)
+    return out
 
 
 def hit_search_enabled(striker_cfg) -> bool:

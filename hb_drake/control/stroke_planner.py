@@ -5,7 +5,7 @@ velocity to a joint trajectory (a ``StrikePlan``).
      (:func:`hb_drake.control.strike_planning.return_velocity`), inverted through the string-bed
      model (``hb_drake.physics.impact``) into a face normal and a racket speed along it;
   2. hit posture by Drake ``InverseKinematics`` over the waist yaw and the right arm, the stance
-     held (``hb_drake.control.arm_ik``); forehand for hit points right of
+     held (``hb_drake.kinematics.racket_arm_ik``); forehand for hit points right of
      ``backhand_y_offset_m``, backhand left of it; fallbacks: the other face, a looser position
      (4 cm), then a looser normal; no swing when the best posture misses the point by more than
      ``max_ik_error_m`` or the wanted normal by more than ``max_normal_error_deg``;
@@ -23,7 +23,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
-from hb_drake.control.arm_ik import solve_arm_pose
+from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 
@@ -64,14 +64,16 @@ class StrokePlanner:
         self._swing_w = np.array(list(_SWING_JOINTS.values()))
         self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
 
-    def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate) -> np.ndarray:
-        """The shuttle velocity (3,) at the crossing: the estimate flown there with the nominal
-        drag, or the configured nominal velocity without a valid estimate."""
+    def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate,
+                          k_per_m: float | None = None) -> np.ndarray:  # fmt: skip
+        """The shuttle velocity (3,) at the crossing: the estimate flown there with drag
+        ``k_per_m`` (default nominal), or the configured nominal velocity without a valid
+        estimate."""
+        k = self.k_nominal if k_per_m is None else float(k_per_m)
         if shuttle_estimate is not None:
             est = np.asarray(shuttle_estimate, float)
             if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
-                return sp.fly(est[:3], est[3:6], self.k_nominal, max(t_cross_s - t_s, 0.0),
-                              0.025)[1]  # fmt: skip
+                return sp.fly(est[:3], est[3:6], k, max(t_cross_s - t_s, 0.0), 0.025)[1]
         return np.asarray(self._cfg.nominal_incoming_C_mps, float)
 
     def _rest(self, t, q_now, qd_now, t_hit, common, info) -> StrikePlan:
@@ -85,11 +87,12 @@ class StrokePlanner:
     def make_plan(self, plan: StrikePlan, t: float, t_s: float, p_C: np.ndarray,
                   x: np.ndarray, v_in: np.ndarray, q_now: np.ndarray, qd_now: np.ndarray,
                   q_seed_prev: bool, target_xy_m, crossing: tuple,
-                  faces: int = 6) -> StrikePlan:  # fmt: skip
+                  faces: int = 6, k_per_m: float | None = None) -> StrikePlan:  # fmt: skip
         """The plan made at ``t`` for a hit at ``p_C`` at ``t_s`` (the command at ``t`` is
         (q_now, qd_now): the new trajectory starts there, C1), returning the shuttle to
         ``target_xy_m``; ``crossing`` = (t_cross_s, p_cross_C_m) the prediction it answers;
-        ``faces``: how many of the IK fallbacks to try (6 = all)."""
+        ``faces``: how many of the IK fallbacks to try (6 = all); ``k_per_m``: the shuttle's
+        drag for the return flight (default nominal)."""
         c = self._cfg
         t_cross_s, p_cross = crossing
         plant, h = self._plant, self._h
@@ -103,7 +106,8 @@ class StrokePlanner:
             v_out = plan.v_out_C_mps  # the return barely changes for a small move: reuse it
         else:
             v_out = sp.return_velocity(p_C, target[:2], c.return_flight_time_s,
-                                       self.k_nominal, self._net_height_m,
+                                       self.k_nominal if k_per_m is None else k_per_m,
+                                       self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
         strike = sp.racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
 
@@ -134,6 +138,7 @@ class StrokePlanner:
             if r.success:
                 best = r
                 break
+        k_ret = self.k_nominal if k_per_m is None else k_per_m
         common = dict(p_cross_C_m=np.asarray(p_cross, float).copy(), t_cross_s=t_cross_s,
                       t_planned_s=t, n_plans=plan.n_plans + 1,
                       v_out_C_mps=np.asarray(v_out, float), p_hit_C_m=p_C.copy(),
@@ -148,16 +153,17 @@ class StrokePlanner:
                               dict(best.info, no_swing_reason=reason,
                                    face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
+        if best.success:
+            best, n_ik, speed, v_out = self._best_aim(best, face, tol_deg, tol_m, kw, p_C, v_in,
+                                                      v_out, target, k_ret)  # fmt: skip
+        else:
+            n_ik, speed = self._achieved(best.q, face, v_in, v_out)
         q_hit_full = best.q
-        # Achieved face normal and the racket speed along it for the wanted exit velocity.
+        common["v_out_C_mps"] = np.asarray(v_out, float)
         plant.SetPositions(ctx, q_hit_full)
-        X_WR = plant.EvalBodyPoseInWorld(ctx, h.racket)
-        n_ik = X_WR.rotation().matrix()[:, 2] * (1.0 if face == "forehand" else -1.0)
-        # Racket moving along its achieved normal (a swing "through" the face). A velocity with
-        # a large tangential part can fit a poor normal's exit better (sticking contact), but on
-        # the bench those sideways swings missed more and tipped the stance.
-        speed = sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
-        v_racket = speed * n_ik
+        # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
+        # fraction of the planned speed at contact (the bench's measured ratio).
+        v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
 
@@ -191,6 +197,88 @@ class StrokePlanner:
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
                           ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
                           **common)  # fmt: skip
+
+    def _achieved(self, q_full, face: str, v_in, v_out):
+        """(face normal n_W, racket speed along it) of a hit posture for the exit ``v_out``.
+
+        The racket moves along its achieved normal (a swing "through" the face). A velocity with
+        a large tangential part can fit a poor normal's exit better (sticking contact), but on
+        the bench those sideways swings missed more and tipped the stance."""
+        n_ik = face_normal_W(self._plant, self._ctx, self._h, q_full, face)
+        c = self._cfg
+        return n_ik, sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
+
+    def _best_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
+        """:meth:`_close_aim` at ``return_flight_time_s``, then, while the predicted miss stays
+        above ``aim_tolerance_m``, at each ``return_flight_time_alt_s`` (a flatter or a higher
+        return wants another face normal, which the held stance may reach inside its cone):
+        the posture with the smallest predicted miss. Returns (IK result, n_W, speed, v_out)."""
+        c = self._cfg
+        out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
+                              c.return_flight_time_s)  # fmt: skip
+        for T in c.return_flight_time_alt_s:
+            if out[-1] <= c.aim_tolerance_m:
+                break
+            v_T = sp.return_velocity(p_C, target[:2], T, k, self._net_height_m,
+                                     c.net_clearance_m).v_out_C_mps  # fmt: skip
+            n_want = sp.racket_for_exit(v_in, v_T, self._params, c.max_racket_speed_mps).n_W
+            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
+                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
+                               max_iterations=c.ik_max_iterations,
+                               **dict(kw, q_seed=best.q))  # fmt: skip
+            if r.success:
+                alt = self._close_aim(r, face, tol_deg, tol_m, kw, p_C, v_in, v_T, target, k, T)
+                out = alt if alt[-1] < out[-1] else out
+        return out[:4]
+
+    def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
+                   flight_time_s: float):  # fmt: skip
+        """Close the aim on the string-bed model: the IK leaves the face normal anywhere in its
+        ``normal_tol_deg`` cone (the posture cost pulls it to the edge nearest the ready
+        posture, the same side for every stroke of a face), and the return follows the normal
+        the racket has, not the one wanted. Up to ``aim_iterations`` times: predict the landing
+        of the posture's stroke (:func:`strike_planning.predicted_landing`), move the aim point
+        by the miss, re-solve the exit and the IK (same face and tolerances, seeded from the
+        posture); a re-solve is kept only when its predicted miss is smaller.
+
+        Returns (IK result, n_W, racket speed, exit velocity, predicted miss m) of the posture
+        kept."""
+        c = self._cfg
+        n_ik, speed = self._achieved(best.q, face, v_in, v_out)
+        miss = self._predicted_miss(p_C, v_in, n_ik, speed, k, target)
+        aim = target[:2].copy()
+        for _ in range(c.aim_iterations):
+            if self._score(miss) <= c.aim_tolerance_m:
+                break
+            aim = aim - miss[:2]
+            v_aim = sp.return_velocity(p_C, aim, flight_time_s, k, self._net_height_m,
+                                       c.net_clearance_m).v_out_C_mps  # fmt: skip
+            n_want = sp.racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
+            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
+                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
+                               max_iterations=c.ik_max_iterations,
+                               **dict(kw, q_seed=best.q))  # fmt: skip
+            if not r.success:
+                break
+            n2, s2 = self._achieved(r.q, face, v_in, v_aim)
+            miss2 = self._predicted_miss(p_C, v_in, n2, s2, k, target)
+            if self._score(miss2) >= self._score(miss):
+                break
+            best, n_ik, speed, v_out, miss = r, n2, s2, v_aim, miss2
+        return best, n_ik, speed, v_out, self._score(miss)
+
+    def _predicted_miss(self, p_C, v_in, n_W, speed, k, target) -> np.ndarray:
+        """[dx, dy, net margin] (m): the predicted landing's miss of the target, and its height
+        over the net tape less half the planned clearance (the stroke's own face normal)."""
+        land, z_net = sp.predicted_landing(p_C, v_in, n_W, speed, self._params, k)
+        return np.array([*(land[:2] - target[:2]),
+                         z_net - self._net_height_m - 0.5 * self._cfg.net_clearance_m])
+
+    @staticmethod
+    def _score(miss) -> float:
+        """The predicted landing miss (m), plus 10 m for a return predicted into the net's
+        margin (a miss that lands is better than a return that does not cross)."""
+        return float(np.hypot(miss[0], miss[1]) + (10.0 if miss[2] < 0.0 else 0.0))
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""

@@ -170,6 +170,8 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
                         striker.GetInputPort("predicted_crossing"))  # fmt: skip
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
+        builder.Connect(estimator.GetOutputPort("estimator_status"),
+                        striker.GetInputPort("estimator_status"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
         desired = striker.GetOutputPort("desired_state")
         handles.striker = striker
@@ -247,8 +249,10 @@ def standing_reach_indicator(config):
     (the striker's hit-point search reads it; from the verification's disk cache, computed
     once when missing, which takes minutes)."""
     from hb_drake.verification.jump_apex import estimate_jump_apex
-    from hb_drake.verification.reachability import _standing_plant, compute_reachability
+    from hb_drake.verification.reachability import (_standing_plant, compute_reachability,
+                                                    striker_map_config)  # fmt: skip
 
+    config = striker_map_config(config)
     vcfg = config.verification
     world = _standing_plant(config)
     apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,

@@ -62,7 +62,73 @@ def test_candidates_lie_inside_the_reachable_set_and_on_the_flight():
     far = HitPointSearch.from_config(cfg, lambda p: np.zeros(len(np.atleast_2d(p))))
     assert far.candidates(t_now, t_cross, est, k) == []
     assert search.candidates(t_cross, t_cross, est, k) == []
-    off = load_config()
+    off = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
     assert HitPointSearch.from_config(off, indicator) is None
     with pytest.raises(ValueError, match="reachability"):
         HitPointSearch.from_config(cfg)
+
+
+def test_landing_errors_count_only_successful_returns():
+    from hb_drake.control.placement import landing_errors_m
+
+    err = landing_errors_m(["success", "out", "success", "net"],
+                           [[1.5, 0.3], [7.0, 0.0], [np.nan, np.nan], [1.0, 0.0]],
+                           [[1.5, 0.0], [1.5, 0.0], [1.5, 0.0], [1.5, 0.0]])
+    assert err[0] == pytest.approx(0.3)
+    assert np.isnan(err[1]) and np.isnan(err[2]) and np.isnan(err[3])
+
+
+def test_decisions_go_to_the_serve_they_were_planned_in():
+    from hb_drake.diagrams.serve_decisions import decision_for_serves
+
+    rows = [dict(t_planned_s=t, t_hit_s=t + 0.5, p_hit_C_m=(-2.0, y, 1.2), swing=y > 0.15,
+                 no_swing_reason="" if y > 0.15 else "reach", p_target_C_m=(1.5, y, 0.0))
+            for t, y in ((0.2, 0.1), (1.1, 0.2), (1.3, 0.3))]
+    out = decision_for_serves([0.0, 1.0, 2.0], rows)
+    assert out[0]["hit_t_s"] == pytest.approx(0.7)
+    assert out[1]["hit_p_C_m"] == [-2.0, 0.3, 1.2]  # the serve's latest plan wins
+    assert out[1]["return_target_xy_m"] == [1.5, 0.3]
+    assert out[0]["plan"] == "reach" and out[1]["plan"] == "swing"
+    assert out[2] == {}
+
+
+def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
+    from hb_drake.diagrams.rally_log import RallyLogWriter, load_rally_log
+
+    w = RallyLogWriter(tmp_path / "log.npz", ["a"], with_z=False)
+    base = dict(p0_C_m=[0, 0, 1], v0_C_mps=[-1, 0, 0], k_per_m=0.2)
+    w.serves = [dict(base, t_s=0.0, outcome="success", landing_xy_m=[2.0, 0.4],
+                     return_target_xy_m=[1.5, 0.0], hit_t_s=0.8, hit_p_C_m=[-2.1, 0.0, 1.3]),
+                dict(base, t_s=3.0, outcome="net", landing_xy_m=[-0.1, 0.0],
+                     return_target_xy_m=[1.5, 0.0], hit_t_s=3.7, hit_p_C_m=[-2.1, 0.1, 1.2]),
+                dict(base, t_s=6.0)]
+    log = load_rally_log(w.flush())
+    assert log["landing_error"][0] == pytest.approx(np.hypot(0.5, 0.4))
+    assert np.isnan(log["landing_error"][1]) and np.isnan(log["landing_error"][2])
+    np.testing.assert_allclose(log["hit_p"][1], [-2.1, 0.1, 1.2])
+    np.testing.assert_allclose(log["return_target"][:2], [[1.5, 0.0], [1.5, 0.0]])
+    assert np.isnan(log["hit_t"][2]) and np.all(np.isnan(log["landing_p"][2]))
+    assert list(log["striker_plan"]) == ["none", "none", "none"]  # no plan field given
+
+
+@pytest.mark.slow  # a few dozen whole-body IK solves
+def test_reachability_map_is_solved_once_then_read_from_the_cache(tmp_path, monkeypatch):
+    """The standing map the hit-point search reads: the first call solves every grid column,
+    the second solves none (a count of IK column solves, not a timing)."""
+    from hb_drake.verification import reachability as rm
+
+    monkeypatch.setenv("HB_DRAKE_CACHE", str(tmp_path))
+    cfg = load_config(overrides={"verification": {
+        "grid_x_range_m": [0.2, 0.4], "grid_y_range_m": [-0.4, -0.2],
+        "grid_z_range_m": [1.2, 1.4], "grid_step_m": 0.2, "workers": 1}})
+    solved = []
+    real = rm._solve_column
+    monkeypatch.setattr(rm, "_solve_column", lambda task: solved.append(task[1:3]) or real(task))
+    first, hit1 = rm.compute_reachability(cfg, apex_com_height_m=1.0, progress=False,
+                                          modes=("standing",))  # fmt: skip
+    assert not hit1 and len(solved) == 4  # 2 x 2 columns
+    second, hit2 = rm.compute_reachability(cfg, apex_com_height_m=1.0, progress=False,
+                                           modes=("standing",))  # fmt: skip
+    assert hit2 and len(solved) == 4
+    np.testing.assert_array_equal(first.reachable["standing"], second.reachable["standing"])
+    assert first.reachable["standing"].any()  # in front of the right shoulder: reachable
