@@ -48,8 +48,9 @@ from hb_drake.models import JOINT_NAMES
 from training.config import load_stage1_config
 from training.config.stage1_schema import Stage1Config
 from training.distributed import shutdown
-from training.env.backend import backend_for_device
 from training.export import make_layout
+from training.run_args import (ArgumentError, existing_checkpoints, resolve_device, resume,
+                               run_overrides, run_seed)  # fmt: skip
 from training.runner import KEEP_CHECKPOINTS, Stage1Runner, checkpoints  # noqa: F401
 from training.tasks.stage1 import ACTOR_GROUPS, CRITIC_GROUPS
 
@@ -176,51 +177,27 @@ def main(argv: list[str] | None = None) -> int:
         print("error: --low-level/--init/--positives are stage 2/3 options", file=sys.stderr)
         return 2
     args.out = args.out or f"runs/stage{args.stage}"
-    overrides: dict = {"training": {}}
-    if args.num_envs is not None:
-        overrides["training"]["num_envs"] = args.num_envs
-    if args.iterations is not None:
-        overrides["training"]["iterations"] = args.iterations
-    if args.threads is not None:
-        overrides["training"]["env_threads"] = args.threads
-    if args.seed is not None:
-        overrides["seed"] = args.seed
-    if args.ablation == "no-augmentation":
-        overrides["task"] = {"target_scale": 0.0}  # the reference racket state as the target
     if args.stage in (2, 3):
         return _main_planner_stages(args)
+    overrides = run_overrides(args)
+    if args.ablation == "no-augmentation":
+        overrides["task"] = {"target_scale": 0.0}  # the reference racket state as the target
+    out = Path(args.out)
     try:
         cfg = load_stage1_config(args.config, overrides)
         model_cfg = load_config(args.config)
-    except ConfigError as e:
+        device, backend = resolve_device(args.device, args.backend, multi_process_cpu=True)
+        existing = existing_checkpoints(out, args.resume)
+    except (ConfigError, ArgumentError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    device = args.device
-    world_size = int(os.getenv("WORLD_SIZE", "1"))
     rank = int(os.getenv("RANK", "0"))
-    if world_size > 1 and device.startswith("cuda"):
-        device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"  # rsl-rl requires cuda:LOCAL_RANK
-    if device.startswith("cuda") and not torch.cuda.is_available():
-        print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
-        return 2
-    backend = args.backend or backend_for_device(device)
-    existing = checkpoints(out) if out.is_dir() else []
-    if existing and not args.resume:
-        print(f"error: {out} already holds checkpoints; pass --resume to continue or choose "
-              f"another --out", file=sys.stderr)  # fmt: skip
-        return 2
-    seed = cfg.seed + 1000 * rank
-    if args.resume and existing:
-        # A resumed run draws fresh episodes (the env state is not in the checkpoint).
-        seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1)
     # Only rank 0 writes the run directory (config, logs, checkpoints); every rank reads it.
     runner = build_runner(cfg, out=out if rank == 0 else None, num_envs=cfg.training.num_envs,
                           device=device, backend=backend, threads=cfg.training.env_threads,
-                          seed=seed, model_cfg=model_cfg, config_path=args.config)  # fmt: skip
-    if args.resume and existing:
-        nxt = runner.resume_from(existing[-1])
-        print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
+                          seed=run_seed(cfg.seed, existing), model_cfg=model_cfg,
+                          config_path=args.config)  # fmt: skip
+    resume(runner, existing)
     t0 = time.time()
     runner.learn_to(cfg.training.iterations)
     if rank == 0 and (out / "rewards.csv").exists():
@@ -239,25 +216,15 @@ def _main_planner_stages(args) -> int:
     from training.tasks.stage2_train import run_stage2
     from training.tasks.stage3_train import run_stage3
 
-    device = args.device
-    if int(os.getenv("WORLD_SIZE", "1")) > 1:
-        if not device.startswith("cuda"):
-            print("error: multi-process training (WORLD_SIZE > 1) needs --device cuda",
-                  file=sys.stderr)  # fmt: skip
-            return 2
-        device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
-    if device.startswith("cuda") and not torch.cuda.is_available():
-        print("error: --device cuda but torch sees no CUDA device", file=sys.stderr)
-        return 2
-    backend = args.backend or backend_for_device(device)
     out = Path(args.out)
-    existing = checkpoints(out) if out.is_dir() else []
-    if existing and not args.resume:
-        print(f"error: {out} already holds checkpoints; pass --resume to continue or choose "
-              f"another --out", file=sys.stderr)  # fmt: skip
+    try:
+        device, backend = resolve_device(args.device, args.backend, multi_process_cpu=False)
+        existing = existing_checkpoints(out, args.resume)
+    except ArgumentError as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
     run = run_stage2 if args.stage == 2 else run_stage3
-    return run(args, device, backend, out, existing if args.resume else [])
+    return run(args, device, backend, out, existing)
 
 
 if __name__ == "__main__":

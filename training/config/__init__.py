@@ -1,51 +1,47 @@
-"""Training configuration: YAML (``stage1.yaml``) -> frozen, validated dataclasses."""
+"""Training configuration: YAML (``stage1.yaml``, ``stage2.yaml``, ``stage3.yaml``) -> frozen,
+validated dataclasses (``stage<N>_schema``; the parts every stage shares: ``shared_schema``)."""
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 from hb_drake.config import TRAINING_SECTION
 from hb_drake.config.loader import load_dataclass
 
 STAGE1_DEFAULT_PATH = Path(__file__).with_name("stage1.yaml")
+STAGE2_DEFAULT_PATH = Path(__file__).with_name("stage2.yaml")
+STAGE3_DEFAULT_PATH = Path(__file__).with_name("stage3.yaml")
+_DEFAULT_PATHS = {1: STAGE1_DEFAULT_PATH, 2: STAGE2_DEFAULT_PATH, 3: STAGE3_DEFAULT_PATH}
 
 
-def load_stage1_config(path: str | Path | None = None, overrides: dict | None = None):
-    """``stage1.yaml`` merged with the ``training.stage1`` section of an optional user file (the
-    same file every command's ``--config`` takes) and overrides -> ``Stage1Config``.
+def load_stage_config(stage: int, path: str | Path | None = None, overrides: dict | None = None):
+    """``stage<N>.yaml`` merged with the ``training.stage<N>`` section of an optional user file
+    (the same file every command's ``--config`` takes) and overrides -> ``Stage<N>Config``.
 
     Raises:
         hb_drake.config.ConfigError: naming the file, key and allowed range of a bad value.
     """
-    from training.config.stage1_schema import Stage1Config
+    schema = importlib.import_module(f"training.config.stage{stage}_schema")
+    return load_dataclass(getattr(schema, f"Stage{stage}Config"), _DEFAULT_PATHS[stage], path,
+                          overrides, section=(TRAINING_SECTION, f"stage{stage}"))  # fmt: skip
 
-    return load_dataclass(Stage1Config, STAGE1_DEFAULT_PATH, path, overrides,
-                          section=(TRAINING_SECTION, "stage1"))  # fmt: skip
 
-
-__all__ = ["STAGE1_DEFAULT_PATH", "load_stage1_config"]
-
-STAGE2_DEFAULT_PATH = Path(__file__).with_name("stage2.yaml")
-STAGE3_DEFAULT_PATH = Path(__file__).with_name("stage3.yaml")
+def load_stage1_config(path: str | Path | None = None, overrides: dict | None = None):
+    """``load_stage_config(1, ...)``: the Stage 1 (skill encoder + low level) configuration."""
+    return load_stage_config(1, path, overrides)
 
 
 def load_stage2_config(path: str | Path | None = None, overrides: dict | None = None):
-    """``stage2.yaml`` merged with the ``training.stage2`` section of an optional user file and
-    overrides -> ``Stage2Config``."""
-    from training.config.stage2_schema import Stage2Config
-
-    return load_dataclass(Stage2Config, STAGE2_DEFAULT_PATH, path, overrides,
-                          section=(TRAINING_SECTION, "stage2"))  # fmt: skip
+    """``load_stage_config(2, ...)``: the Stage 2 (planner) configuration."""
+    return load_stage_config(2, path, overrides)
 
 
 def load_stage3_config(path: str | Path | None = None, overrides: dict | None = None):
-    """``stage3.yaml`` merged with the ``training.stage3`` section of an optional user file and
-    overrides -> ``Stage3Config``."""
-    from training.config.stage3_schema import Stage3Config
-
-    return load_dataclass(Stage3Config, STAGE3_DEFAULT_PATH, path, overrides,
-                          section=(TRAINING_SECTION, "stage3"))  # fmt: skip
+    """``load_stage_config(3, ...)``: the Stage 3 (style) and AMP configuration."""
+    return load_stage_config(3, path, overrides)
 
 
-__all__ += ["STAGE2_DEFAULT_PATH", "STAGE3_DEFAULT_PATH", "load_stage2_config",
-            "load_stage3_config"]  # fmt: skip
+__all__ = ["STAGE1_DEFAULT_PATH", "STAGE2_DEFAULT_PATH", "STAGE3_DEFAULT_PATH",
+           "load_stage_config", "load_stage1_config", "load_stage2_config",
+           "load_stage3_config"]  # fmt: skip

@@ -1,6 +1,7 @@
 """Stage 1 (skill encoder + low-level policy, PPO) configuration dataclasses.
 
-Values live in ``stage1.yaml`` only; every field carries its allowed range.
+Values live in ``stage1.yaml`` only; every field carries its allowed range. The PPO, training
+and observation-noise sections are ``shared_schema``'s (one definition for every stage).
 """
 
 from __future__ import annotations
@@ -8,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hb_drake.config.fields import param
+from training.config.shared_schema import (ACTIVATIONS, ObservationNoise, Ppo, Training,
+                                           collision_pairs)  # fmt: skip
 
 TRACKING_TERMS = ("root_pos", "root_ori", "root_lin_vel", "joint_pos", "body_pos", "body_ori",
                   "body_lin_vel", "body_ang_vel")  # fmt: skip
@@ -61,19 +64,10 @@ class RegularizationRewards:
         doc="'body_a|body_b|min_distance_m' entries watched by the self-collision proxy")
 
     def validate(self) -> None:
-        for entry in self.self_collision_pairs:
-            parts = entry.split("|")
-            if len(parts) != 3:
-                raise ValueError(f"self_collision_pairs: {entry!r} is not 'body_a|body_b|dist_m'")
-            try:
-                d = float(parts[2])
-            except ValueError:
-                raise ValueError(f"self_collision_pairs: {entry!r}: distance is not a number")
-            if not 0.0 < d < 1.0:
-                raise ValueError(f"self_collision_pairs: {entry!r}: distance must be in (0, 1) m")
+        self.pairs()
 
     def pairs(self) -> list[tuple[str, str, float]]:
-        return [(a, b, float(d)) for a, b, d in (e.split("|") for e in self.self_collision_pairs)]
+        return collision_pairs(self.self_collision_pairs)
 
 
 @dataclass(frozen=True)
@@ -93,18 +87,6 @@ class Terminations:
     max_body_pos_error_m: float = param(0.01, 5.0, unit="m",
                                         doc="worst tracked body, anchor-relative")
     max_tilt_rad: float = param(0.1, 3.2, unit="rad", doc="pelvis tilt from upright")
-
-
-@dataclass(frozen=True)
-class ObservationNoise:
-    """Gaussian noise (std, in each group's units) on the actor's robot-context observation,
-    drawn from each world's generator; the critic sees clean values."""
-
-    base_lin_vel_B: float = param(0.0, 10.0, unit="m/s")
-    base_ang_vel_B: float = param(0.0, 10.0, unit="rad/s")
-    projected_gravity_B: float = param(0.0, 1.0)
-    joint_pos_rel: float = param(0.0, 1.0, unit="rad")
-    joint_vel: float = param(0.0, 10.0, unit="rad/s")
 
 
 @dataclass(frozen=True)
@@ -140,7 +122,7 @@ class Networks:
     encoder_hidden_dims: tuple[int, ...] = param(1, 4096)
     policy_hidden_dims: tuple[int, ...] = param(1, 4096)
     critic_hidden_dims: tuple[int, ...] = param(1, 4096)
-    activation: str = param(choices=("elu", "relu", "tanh", "selu", "gelu", "swish"))
+    activation: str = param(choices=ACTIVATIONS)
     init_noise_std: float = param(0.01, 5.0)
     obs_normalization: bool = param()
 
@@ -148,32 +130,6 @@ class Networks:
         for name in ("encoder_hidden_dims", "policy_hidden_dims", "critic_hidden_dims"):
             if not getattr(self, name):
                 raise ValueError(f"{name}: at least one hidden layer")
-
-
-@dataclass(frozen=True)
-class Ppo:
-    """rsl-rl-lib PPO hyperparameters (passed through as its ``algorithm`` config)."""
-
-    num_steps_per_env: int = param(1, 10000)
-    num_learning_epochs: int = param(1, 100)
-    num_mini_batches: int = param(1, 1024)
-    learning_rate: float = param(1e-7, 1.0)
-    schedule: str = param(choices=("adaptive", "fixed"))
-    desired_kl: float = param(1e-5, 1.0)
-    clip_param: float = param(0.01, 1.0)
-    gamma: float = param(0.0, 1.0)
-    lam: float = param(0.0, 1.0)
-    entropy_coef: float = param(0.0, 1.0)
-    value_loss_coef: float = param(0.0, 100.0)
-    max_grad_norm: float = param(0.01, 100.0)
-
-
-@dataclass(frozen=True)
-class Training:
-    num_envs: int = param(1, 1_000_000)
-    iterations: int = param(1, 10_000_000)
-    save_interval: int = param(1, 100_000, doc="iterations between checkpoints")
-    env_threads: int = param(0, 1024, doc="rollout threads; 0 = one per CPU core")
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Stage 2 (planner over the frozen low-level policy, PPO) configuration dataclasses.
 
 Values live in ``stage2.yaml`` only; every field carries its allowed range. The PPO, training
-and observation-noise sections are Stage 1's dataclasses (one definition of those knobs).
+and observation-noise sections are ``shared_schema``'s (one definition for every stage).
 """
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hb_drake.config.fields import param
-from training.config.stage1_schema import ObservationNoise, Ppo, Training
+from training.config.shared_schema import (ACTIVATIONS, ObservationNoise, Ppo, Training,
+                                           collision_pairs)  # fmt: skip
 
 PRE_CONTACT_TERMS = ("lateral_alignment", "racket_distance", "racket_direction")
 IMPACT_TERMS = ("racket_speed", "face_alignment")
@@ -78,13 +79,7 @@ class Regularization:
         doc="'body_a|body_b|min_distance_m' entries watched by the self-collision proxy")
 
     def pairs(self) -> list[tuple[str, str, float]]:
-        out = []
-        for e in self.self_collision_pairs:
-            parts = e.split("|")
-            if len(parts) != 3:
-                raise ValueError(f"self_collision_pairs: {e!r} is not 'body_a|body_b|dist_m'")
-            out.append((parts[0], parts[1], float(parts[2])))
-        return out
+        return collision_pairs(self.self_collision_pairs)
 
     def validate(self) -> None:
         self.pairs()
@@ -122,7 +117,7 @@ class TaskConfig:
 class Networks:
     planner_hidden_dims: tuple[int, ...] = param(1, 4096)
     critic_hidden_dims: tuple[int, ...] = param(1, 4096)
-    activation: str = param(choices=("elu", "relu", "tanh", "selu", "gelu", "swish"))
+    activation: str = param(choices=ACTIVATIONS)
     init_noise_std: float = param(0.01, 5.0)
     obs_normalization: bool = param()
 

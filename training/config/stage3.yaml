@@ -4,7 +4,13 @@
 seed: 3
 
 style:
-  weight: 0.5                # w_style: r_total = r_task + w_style r_style
+  weight: 0.5                # w_style: r_total = r_task + w_style r_style (normalized, below)
+  # r_style enters as (r_style - mean) / std over the run's running statistics: the critic
+  # need not absorb the style reward's offset (w_style / (1 - gamma) per step) before its
+  # differences show, and w_style weighs one standard deviation of the style reward against
+  # the task reward whatever the discriminator's scale (measured on the robot env at 16 worlds:
+  # without it the planner's latent did not move toward the positives' in 30-40 iterations)
+  reward_normalization: true
   positive_label: 0.9        # the reference design's smoothed label for Stage 1 pairs
   gradient_penalty: 1.0      # coefficient of E_pos[|grad_x f(x)|^2]
   max_reward: 10.0           # r_style clamp (D -> 1 would make -log(1 - D) infinite)
@@ -24,6 +30,7 @@ collect:
 # AMP baseline (--method amp): the discriminator on (s_t, s_t+1) against the reference clips.
 amp:
   weight: 0.5
+  reward_normalization: true # as style's
   gradient_penalty: 5.0      # = w_gp / 2 with w_gp = 10 (Peng et al. 2021, Eq. 8 and Table 4)
   hidden_dims: [1024, 512]   # Peng et al. 2021 Table 4
   activation: relu

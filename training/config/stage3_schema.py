@@ -8,23 +8,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hb_drake.config.fields import param
-from training.config.stage1_schema import Training
-
-ACTIVATIONS = ("elu", "relu", "tanh", "selu", "gelu", "swish")
+from training.config.shared_schema import Discriminator, Training
 
 
 @dataclass(frozen=True)
-class Style:
-    weight: float = param(0.0, 100.0, doc="w_style")
+class Style(Discriminator):
+    """Stage 3's latent-style D(z, s~) (binary cross-entropy)."""
+
     positive_label: float = param(0.5, 1.0, doc="BCE target of the Stage 1 pairs")
-    gradient_penalty: float = param(0.0, 1000.0)
     max_reward: float = param(0.1, 1000.0, doc="clamp of -log(1 - D)")
-    hidden_dims: tuple[int, ...] = param(1, 4096)
-    activation: str = param(choices=ACTIVATIONS)
-    learning_rate: float = param(1e-7, 1.0)
-    batch_size: int = param(1, 1_000_000)
-    updates_per_iteration: int = param(0, 1000)
-    buffer_size: int = param(1, 100_000_000)
 
 
 @dataclass(frozen=True)
@@ -36,15 +28,8 @@ class Collect:
 
 
 @dataclass(frozen=True)
-class Amp:
-    weight: float = param(0.0, 100.0)
-    gradient_penalty: float = param(0.0, 1000.0)
-    hidden_dims: tuple[int, ...] = param(1, 4096)
-    activation: str = param(choices=ACTIVATIONS)
-    learning_rate: float = param(1e-7, 1.0)
-    batch_size: int = param(1, 1_000_000)
-    updates_per_iteration: int = param(0, 1000)
-    buffer_size: int = param(1, 100_000_000)
+class Amp(Discriminator):
+    """The AMP baseline's least-squares D(s, s') (Peng et al. 2021)."""
 
 
 @dataclass(frozen=True)

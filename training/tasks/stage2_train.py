@@ -12,38 +12,27 @@ A run directory is resumable (``--resume``) like Stage 1's.
 
 from __future__ import annotations
 
-import os
+import dataclasses
 import sys
 import time
 from pathlib import Path
 
 from hb_drake.config import ConfigError, load_config
+from training.run_args import resume, run_overrides, run_seed
 
 
 def _stage2_overrides(args) -> dict:
-    o: dict = {"training": {}, "task": {}}
-    if args.num_envs is not None:
-        o["training"]["num_envs"] = args.num_envs
-    if args.iterations is not None:
-        o["training"]["iterations"] = args.iterations
-    if args.threads is not None:
-        o["training"]["env_threads"] = args.threads
-    if args.seed is not None:
-        o["seed"] = args.seed
-    if args.low_level:
-        o["task"]["low_level"] = args.low_level
+    o = run_overrides(args)
+    o["task"] = {"low_level": args.low_level} if args.low_level else {}
     return o
 
 
 def style_cfg_from(st, positives: str | None = None, seed: int = 0) -> dict:
-    """The StylePPO/AmpPPO ``style_cfg`` from stage3.yaml's style or amp section."""
-    d = {"weight": st.weight, "gradient_penalty": st.gradient_penalty,
-         "hidden_dims": list(st.hidden_dims), "activation": st.activation,
-         "learning_rate": st.learning_rate, "batch_size": st.batch_size,
-         "updates_per_iteration": st.updates_per_iteration, "buffer_size": st.buffer_size,
-         "seed": seed}  # fmt: skip
-    if hasattr(st, "positive_label"):
-        d.update(positive_label=st.positive_label, max_reward=st.max_reward)
+    """The StylePPO/AmpPPO ``style_cfg`` from stage3.yaml's style or amp section (every field
+    of the section, the positives file and the discriminator's sampling seed)."""
+    d = dataclasses.asdict(st)
+    d["hidden_dims"] = list(st.hidden_dims)
+    d["seed"] = seed
     if positives is not None:
         d["reference"] = str(positives)
     return d
@@ -92,16 +81,11 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
     if method == "amp":
         s3 = load_stage3_config(args.config)
         style = style_cfg_from(s3.amp, seed=cfg.seed)
-    # Each torchrun rank its own worlds (as Stage 1); a resumed run draws fresh episodes.
-    seed = cfg.seed + 1000 * int(os.getenv("RANK", "0"))
-    seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0
     runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
-                                 seed=seed, low_level=low_level, style_cfg=style,
+                                 seed=run_seed(cfg.seed, existing), low_level=low_level, style_cfg=style,
                                  extra_config={"ablation": args.ablation or "none"},
                                  model_cfg=model_cfg, config_path=args.config)
-    if existing:
-        nxt = runner.resume_from(existing[-1])
-        print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
+    resume(runner, existing)
     finish(runner, out, cfg.training.iterations, f"{method} ({out.name})")
     return 0

@@ -9,7 +9,6 @@ frozen low level (checked by SHA-256); ``--resume`` continues a Stage 3 run.
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import torch
 import yaml
 
 from hb_drake.config import ConfigError, load_config
+from training.run_args import resume, run_overrides, run_seed
 from training.tasks.stage2_train import finish, style_cfg_from
 
 
@@ -50,14 +50,7 @@ def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path])
     try:
         init_model = latest_model(init)
         cfg2 = load_run_config(init if init.is_dir() else init.parent)
-        o: dict = {"training": {}}
-        if args.num_envs is not None:
-            o["training"]["num_envs"] = args.num_envs
-        if args.iterations is not None:
-            o["training"]["iterations"] = args.iterations
-        if args.seed is not None:
-            o["seed"] = args.seed
-        cfg3 = load_stage3_config(args.config, o)
+        cfg3 = load_stage3_config(args.config, run_overrides(args, threads=False))
         model_cfg = load_config(args.config)
     except (ConfigError, FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -74,19 +67,16 @@ def run_stage3(args, device: str, backend: str, out: Path, existing: list[Path])
         print(f"error: {lay['low_level']} changed since {init_model} (SHA-256)", file=sys.stderr)
         return 2
     style = style_cfg_from(cfg3.style, args.positives, seed=cfg3.seed)
-    # Each torchrun rank its own worlds (as Stage 1); a resumed run draws fresh episodes.
-    seed = cfg.seed + 1000 * int(os.getenv("RANK", "0"))
-    seed += 7919 * (int(existing[-1].stem.split("_")[1]) + 1) if existing else 0
     runner = build_stage2_runner(cfg, method="style", out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
-                                 seed=seed, low_level=low_level, style_cfg=style,
+                                 seed=run_seed(cfg.seed, existing), low_level=low_level,
+                                 style_cfg=style,
                                  extra_config={"init": str(init_model),
                                                "positives": str(args.positives),
                                                "stage3": dataclasses.asdict(cfg3)},
                                  model_cfg=model_cfg, config_path=args.config)
     if existing:
-        nxt = runner.resume_from(existing[-1])
-        print(f"resumed from {existing[-1]} (continuing at iteration {nxt})", file=sys.stderr)
+        resume(runner, existing)
     else:
         runner.alg.load(saved, {"actor": True, "critic": True}, strict=True)
     finish(runner, out, cfg.training.iterations, f"stage 3 ({out.name})")
