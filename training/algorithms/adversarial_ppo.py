@@ -5,7 +5,9 @@ except its RND extension (a fixed intrinsic-reward network, not a trained discri
 the two points where an adversarial prior plugs in are overridden and both call PPO's own code:
 
   - :meth:`process_env_step`: the style reward of the transition (from the discriminator
-    evaluated on the sample this class extracts) is added, r = r_task + w_style r_style, before
+    evaluated on the sample this class extracts) is added, r = r_task + w_style r_style (with
+    ``reward_normalization``: w_style (r_style - mean) / std, rsl-rl's running
+    ``EmpiricalNormalization`` over every valid sample so far), before
     PPO's own bookkeeping (time-out bootstrapping, storage); the sample is kept in a ring buffer;
   - :meth:`update`: PPO's update, then ``updates_per_iteration`` discriminator steps on
     reference samples against the buffered policy samples; its losses and accuracies join PPO's
@@ -20,6 +22,7 @@ from __future__ import annotations
 import torch
 
 from rsl_rl.algorithms import PPO
+from rsl_rl.modules import EmpiricalNormalization
 from training.networks.discriminator import Discriminator, accuracy, gradient_penalty
 
 
@@ -27,7 +30,8 @@ class AdversarialPPO(PPO):
     """PPO + a discriminator style reward. ``style_cfg`` keys: ``input_dim``, ``reference``
     (a (M, input_dim) tensor or a path to a ``.npz``/``.pt`` holding it under "x"),
     ``weight`` (w_style), ``hidden_dims``, ``learning_rate``, ``gradient_penalty``,
-    ``batch_size``, ``updates_per_iteration``, ``buffer_size`` and the subclass's keys."""
+    ``batch_size``, ``updates_per_iteration``, ``buffer_size``, ``reward_normalization`` and the
+    subclass's keys."""
 
     def __init__(self, actor, critic, storage, *, style_cfg: dict, **kwargs):
         super().__init__(actor, critic, storage, **kwargs)
@@ -51,6 +55,8 @@ class AdversarialPPO(PPO):
         self._buffer_n = 0
         self._buffer_head = 0
         self._gen = torch.Generator(device="cpu").manual_seed(int(c.get("seed", 0)))
+        self.reward_norm = EmpiricalNormalization(1).to(self.device) if c.get(
+            "reward_normalization", False) else None  # fmt: skip
         self._r_style_sum = 0.0
         self._r_task_sum = 0.0
         self._steps = 0
@@ -77,6 +83,10 @@ class AdversarialPPO(PPO):
         self._r_style_sum += float(r_style.mean())
         self._r_task_sum += float(rewards.mean())
         self._steps += 1
+        if self.reward_norm is not None:
+            self.reward_norm.update(r_style[valid].unsqueeze(-1))
+            r_style = torch.where(valid, self.reward_norm(r_style.unsqueeze(-1)).squeeze(-1),
+                                  torch.zeros_like(r_style))  # fmt: skip
         return super().process_env_step(obs, rewards + self.style_weight * r_style, dones, extras)
 
     def update(self):
