@@ -1,81 +1,77 @@
-"""AMP's algorithm learns (on CPU, no physics): AmpPPO on a toy env whose state integrates the
-action (x' = x + 0.1 a, 20-step episodes from 0) and whose only reward is the style reward, with
-reference transitions of the motion at a constant a*. Over 60 iterations the policy's mean
-action moves toward a* (the motion approaches the reference): measured |a - a*| 1.064 -> 0.534.
-The style reward under the final least-squares discriminator barely moves (0.577 -> 0.587,
-measured; with 120 iterations it fell, 0.743 -> 0.558, as the discriminator kept pace), so it is
-printed, not asserted.
+"""AMP learns on the robot env (CPU, 16 worlds, 40 iterations): AmpPPO (joint actions, Stage 1's
+action map) on the Stage 2 task (stage2.yaml's reward and alive bonus) with the reference
+clips' consecutive-frame transitions. The least-squares discriminator learns to tell the
+policy's transitions from the clips', the logged mean r_style (under the discriminator of its
+iteration) rises from its trough, and under the final discriminator the trained deterministic
+policy's r_style (its Gaussian's samples) exceeds the untrained one's. Measured (seeded,
+repeats exactly): logged 5-iteration mean r_style from its trough 0.236 to 0.376 at the end;
+under the final D 0.104 -> 0.363; 57 s on 2 cores.
 
-On the robot env (joint actions, 16 worlds) 20 iterations did not raise the style reward under
-the final discriminator (0.732 -> 0.724, measured with a recorded reference): too short a run
-for a CPU, so the algorithm's test runs on the toy env.
+The discriminator learns at 1e-3 and the style reward is normalized (``style_learning``): with
+stage3.yaml's 1e-4 the reference-class accuracy stayed below 0.25 for 40 iterations (measured),
+so the logged reward's rise (0.08 -> 0.34 -> 0.23) followed the discriminator, not the policy.
 """
 
 from __future__ import annotations
 
 import copy
+import time
 
+import numpy as np
 import pytest
 import torch
 
-from tests.training.toy_envs import ToyMotionEnv
+from tests.training.stage2_fixtures import learning_setup
+from tests.training.style_learning import (DISCRIMINATOR, EVAL_SEED, ITERATIONS, NUM_ENVS, PPO,
+                                           style_under, train_logging, window_means)
 from training.config import load_stage2_config
-from training.tasks.stage2_runner import rsl_rl_cfg
-from training.runner import Stage1Runner
+from training.tasks.stage2_env import make_stage2_env
+from training.tasks.stage2_runner import build_stage2_runner, stage1_action_map
 
-A_STAR = torch.tensor([0.6, -0.4, 0.5, 0.3])
-CFG = {"networks": {"planner_hidden_dims": [32, 32], "critic_hidden_dims": [32, 32],
-                    "init_noise_std": 0.3},
-       "ppo": {"num_steps_per_env": 20, "num_learning_epochs": 5, "num_mini_batches": 2,
-               "learning_rate": 1e-3, "schedule": "fixed"}}  # fmt: skip
-
-
-def _reference(n_traj=50, steps=20) -> torch.Tensor:
-    g = torch.Generator().manual_seed(2)
-    rows = []
-    for _ in range(n_traj):
-        a = A_STAR + 0.15 * torch.randn(4, generator=g)
-        x = torch.zeros(4)
-        for _ in range(steps):
-            nxt = x + 0.1 * a
-            rows.append(torch.cat([x, nxt]))
-            x = nxt
-    return torch.stack(rows)
-
-
-def _mean_style(alg, actor, steps=20) -> tuple[float, torch.Tensor]:
-    env = ToyMotionEnv(seed=9)
-    obs = env.get_observations()
-    rs, acts = [], []
-    with torch.no_grad():
-        for _ in range(steps):
-            a = actor(obs)
-            nxt, _, done, _ = env.step(a)
-            x, valid = alg.policy_samples(obs, a, nxt, done)
-            rs.append(alg.style_reward(x)[valid])
-            acts.append(torch.clamp(a, -1, 1))
-            obs = nxt
-    return float(torch.cat(rs).mean()), torch.cat(acts).mean(dim=0)
+CFG = {"seed": 4, "ppo": PPO,
+       "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [128, 128],
+                    "init_noise_std": 0.5}}  # fmt: skip
 
 
 @pytest.mark.slow
-def test_amp_style_reward_rises():
-    torch.manual_seed(0)
+def test_amp_style_reward_rises_on_the_robot_env():
+    t0 = time.perf_counter()
     torch.set_num_threads(1)
-    # A light gradient penalty: at 5.0 (stage3.yaml's amp value, Peng et al.'s w_gp / 2) this
-    # 32-unit discriminator stayed near D = 0 on the reference (measured) and the policy drifted.
-    style = {"weight": 1.0, "gradient_penalty": 0.2, "hidden_dims": [32, 32],
-             "activation": "relu", "learning_rate": 1e-3, "batch_size": 256,
-             "updates_per_iteration": 5, "buffer_size": 4000, "reference": _reference(),
-             "input_dim": 8}  # fmt: skip
+    model, env_cfg = learning_setup()
     cfg = load_stage2_config(overrides=CFG)
-    runner = Stage1Runner(ToyMotionEnv(seed=0), rsl_rl_cfg(cfg, "amp", style), None, "cpu",
-                          layout={}, config_dict={}, total_iterations=60)  # fmt: skip
+    # Peng et al. 2021's gradient penalty (stage3.yaml's amp value, w_gp / 2 = 5)
+    style = {**DISCRIMINATOR, "gradient_penalty": 5.0, "activation": "relu"}
+    runner = build_stage2_runner(cfg, method="amp", out=None, num_envs=NUM_ENVS, threads=2,
+                                 style_cfg=style, model_cfg=model, env_cfg=env_cfg)
     untrained = copy.deepcopy(runner.alg.get_policy())
-    runner.learn_to(60, progress=False)
-    before, a0 = _mean_style(runner.alg, untrained)
-    after, a1 = _mean_style(runner.alg, runner.alg.get_policy())
-    gap0, gap1 = float(torch.norm(a0 - A_STAR)), float(torch.norm(a1 - A_STAR))
-    print(f"\namp (toy): r_style under the final D {before:.3f} -> {after:.3f}; |a - a*| "
-          f"{gap0:.3f} -> {gap1:.3f}")
-    assert gap1 < 0.7 * gap0
+    stats = train_logging(runner, ITERATIONS)
+    runner.env.close()
+    alg = runner.alg
+    r_log = [s["Style/mean_r_style"] for s in stats]
+    acc_r = [s["Style/accuracy_reference"] for s in stats]
+    acc_p = [s["Style/accuracy_policy"] for s in stats]
+    w = window_means(r_log)
+    trough, final = float(w.min()), float(w[-1])
+    scale, offset = stage1_action_map()
+
+    def env():
+        return make_stage2_env(cfg, num_envs=NUM_ENVS, seed=EVAL_SEED, action_mode="joint",
+                               action_scale=scale, action_offset=offset, threads=2,
+                               model_cfg=model, env_cfg=env_cfg)  # fmt: skip
+
+    e0, e1 = env(), env()
+    # the policies' Gaussians (their mean actions both hold the clips' mean pose, measured:
+    # 0.707 vs 0.710 under the final D)
+    before = style_under(alg, untrained, e0, sample_seed=5)
+    after = style_under(alg, alg.get_policy(), e1, sample_seed=5)
+    std = [s.get("Model/mean_policy_std", float("nan")) for s in stats]
+    e0.close()
+    e1.close()
+    print(f"\namp (robot env): logged mean r_style per iteration {np.round(r_log, 3).tolist()}; "
+          f"5-iteration trough {trough:.3f} -> last {final:.3f}; D accuracy max reference "
+          f"{max(acc_r):.2f} policy {max(acc_p):.2f}; under the final D untrained {before:.3f} "
+          f"-> trained {after:.3f} (sampled actions); action std {std[0]:.3f} -> {std[-1]:.3f}; "
+          f"{time.perf_counter() - t0:.0f} s")
+    assert max(acc_r) > 0.9 and max(acc_p) > 0.9  # the discriminator separated the classes
+    assert final > trough + 0.07  # measured 0.236 -> 0.376
+    assert after > before + 0.12  # measured 0.104 -> 0.363

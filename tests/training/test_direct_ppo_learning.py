@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from tests.training.test_stage2_learning import EVAL_ENVS, EVAL_SEED, EVAL_STEPS, learning_setup
+from tests.training.stage2_fixtures import learning_setup
+from tests.training.test_stage2_learning import EVAL_ENVS, EVAL_SEED, EVAL_STEPS
 from training.config import load_stage2_config
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner, stage1_action_map

@@ -11,17 +11,14 @@ seeded worlds. The run is seeded and repeats exactly here.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
 import pytest
 import torch
 
-from hb_drake.config import load_config
-from tests.training.stage2_fixtures import arm_low_level
+from tests.training.stage2_fixtures import arm_low_level, learning_setup
 from training.config import load_stage2_config
-from training.env import load_env_config
 from training.networks.frozen_low_level import FrozenLowLevel
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner
@@ -41,16 +38,6 @@ CFG = {
     "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,
             "learning_rate": 1e-3},
 }  # fmt: skip
-
-
-def learning_setup():
-    model = load_config()
-    model = dataclasses.replace(model, serve=dataclasses.replace(model.serve,
-                                                                 flight_time_range_s=(0.9, 1.0)))
-    env_cfg = load_env_config(overrides={"serves_enabled": True, "episode_length_s": 1.4,
-                                         "first_serve_delay_range_s": [0.0, 0.05],
-                                         "serve_draw_period_s": 0.0})  # fmt: skip
-    return model, env_cfg
 
 
 def evaluate(actor, cfg, low_level, model, env_cfg, **env_kw) -> tuple[float, float]:

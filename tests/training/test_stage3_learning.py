@@ -1,83 +1,88 @@
-"""Stage 3's algorithm learns (on CPU, no physics): StylePPO on a toy env whose only reward is
-the style reward, with positives whose latents sit at z* = (0.6, -0.6, 0, ...) (the other
-components and s~ spread like the toy's samples). Over 40 iterations the discriminator learns
-to flag the planner's early samples, the planner's mean latent moves to z*, and under the final
-discriminator its mean style reward -log(1 - D) exceeds the untrained planner's. (On a
-separable toy set the discriminator's accuracy on both classes exceeds 0.9:
-test_stage3_discriminator.py.) Measured: r_style 0.502 -> 0.599, |z - z*| 1.071 -> 0.064.
+"""Stage 3 learns on the robot env (CPU, 16 worlds, 40 iterations): StylePPO on the Stage 2 task
+(stage2.yaml's reward and alive bonus) over the arm fixture low level, with positives (z, s~)
+of the env driven at z* = (0.6, -0.6, 0.5, -0.4, 0, ...) (+ 0.1 noise): a skill that holds one
+arm pose. The discriminator learns to flag the planner's samples, the logged mean r_style (under
+the discriminator of its iteration) recovers from the trough where the discriminator caught up,
+and under the final discriminator the trained deterministic planner's r_style exceeds the
+untrained one's, its latent nearer z*. Measured (seeded, repeats exactly): r_style under the
+final D 0.125 -> 0.454, |z - z*| on the arm latents 1.203 -> 0.330, the logged 5-iteration mean
+from its trough 0.384 to 0.443 at the end; 48 s on 2 cores.
 
-On the robot env (the arm fixture of test_stage2_learning.py) 20-40 iterations did not raise
-the style reward under the final discriminator (0.588 -> 0.587, measured): a CPU-sized run is
-too short there, so the algorithm's test runs on the toy env.
+Why the robot run rose only with the normalized style reward (stage3.yaml's
+``reward_normalization``): this test with w_style r_style added raw (all else equal, measured)
+left the planner where it was (under the final D 0.121 -> 0.148, |z - z*| 1.203 -> 1.066)
+although its discriminator was as accurate. With gamma 0.99 the raw reward's offset
+(~w_style 0.5 per step) is a new return of ~50 that the critic must absorb first, and the
+latent-dependent part of r_style (~0.1-0.2 per step) is small beside it; centred and scaled by
+its running statistics, the style reward is all signal. The discriminator learns at 1e-3: at
+stage3.yaml's 1e-4 (a 10^4-iteration budget) its planner-class accuracy was 0.2 after 30
+iterations (measured) and the reward followed its drift, not the planner.
 """
 
 from __future__ import annotations
 
 import copy
+import time
 
 import numpy as np
 import pytest
 import torch
 
-from tests.training.toy_envs import ToyLatentEnv
+from tests.training.stage2_fixtures import arm_low_level, latent_style_positives, learning_setup
+from tests.training.style_learning import (DISCRIMINATOR, EVAL_SEED, ITERATIONS, NUM_ENVS, PPO,
+                                           style_under, train_logging, window_means)
 from training.config import load_stage2_config
-from training.tasks.stage2_runner import rsl_rl_cfg
-from training.runner import Stage1Runner
+from training.networks.frozen_low_level import FrozenLowLevel
+from training.tasks.stage2_env import make_stage2_env
+from training.tasks.stage2_runner import build_stage2_runner
 
-Z_STAR = torch.tensor([0.6, -0.6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-CFG = {"networks": {"planner_hidden_dims": [32, 32], "critic_hidden_dims": [32, 32],
-                    "init_noise_std": 0.3},
-       "ppo": {"num_steps_per_env": 8, "num_learning_epochs": 5, "num_mini_batches": 2,
-               "learning_rate": 1e-3, "schedule": "fixed"}}  # fmt: skip
-
-
-def _mean_style(alg, actor, env, steps=10) -> tuple[float, torch.Tensor]:
-    rs, zs = [], []
-    obs = env.get_observations()
-    with torch.no_grad():
-        for _ in range(steps):
-            a = actor(obs)
-            x, _ = alg.policy_samples(obs, a, None, None)
-            rs.append(alg.style_reward(x))
-            zs.append(torch.clamp(a, -1, 1))
-            obs, *_ = env.step(a)
-    return float(torch.cat(rs).mean()), torch.cat(zs).mean(dim=0)
+Z_STAR = np.array([0.6, -0.6, 0.5, -0.4, 0.0, 0.0, 0.0, 0.0], dtype=np.float32)
+CFG = {"seed": 4, "ppo": PPO,
+       "networks": {"planner_hidden_dims": [64, 64], "critic_hidden_dims": [128, 128],
+                    "init_noise_std": 0.5}}  # fmt: skip
 
 
 @pytest.mark.slow
-def test_stage3_style_reward_rises():
-    torch.manual_seed(0)
+def test_stage3_style_reward_rises_on_the_robot_env(tmp_path):
+    t0 = time.perf_counter()
     torch.set_num_threads(1)
-    g = torch.Generator().manual_seed(1)
-    n = 4000
-    z = Z_STAR + torch.cat([0.1 * torch.randn(n, 2, generator=g),
-                            0.3 * torch.randn(n, 6, generator=g)], dim=1)
-    pos = torch.cat([z, torch.randn(n, 6, generator=g)], dim=1)
-    style = {"weight": 1.0, "gradient_penalty": 1.0, "positive_label": 0.9, "max_reward": 10.0,
-             "hidden_dims": [32, 32], "activation": "elu", "learning_rate": 1e-3,
-             "batch_size": 256, "updates_per_iteration": 2, "buffer_size": 4000,
-             "reference": pos, "input_dim": 14}  # fmt: skip
+    model, env_cfg = learning_setup()
     cfg = load_stage2_config(overrides=CFG)
-    env = ToyLatentEnv(seed=0)
-    train_cfg = rsl_rl_cfg(cfg, "style", style)
-    runner = Stage1Runner(env, train_cfg, None, "cpu", layout={}, config_dict={},
-                          total_iterations=40)  # fmt: skip
+    low_level = FrozenLowLevel(arm_low_level(tmp_path / "low_level.npz"))
+
+    def env(seed):
+        return make_stage2_env(cfg, num_envs=NUM_ENVS, seed=seed, low_level=low_level,
+                               threads=2, model_cfg=model, env_cfg=env_cfg)  # fmt: skip
+
+    pos_env = env(77)
+    positives = latent_style_positives(pos_env, Z_STAR, steps=100, noise=0.1, seed=0)
+    pos_env.close()
+    style = {**DISCRIMINATOR, "gradient_penalty": 1.0, "positive_label": 0.9,
+             "max_reward": 10.0, "activation": "elu", "reference": positives}  # fmt: skip
+    runner = build_stage2_runner(cfg, method="style", out=None, num_envs=NUM_ENVS, threads=2,
+                                 low_level=low_level, style_cfg=style, model_cfg=model,
+                                 env_cfg=env_cfg)  # fmt: skip
     untrained = copy.deepcopy(runner.alg.get_policy())
-    stats = []
-    runner.iteration_callbacks.append(lambda r, it, loss, st: stats.append(dict(st)))
-    runner.learn_to(40, progress=False)
+    stats = train_logging(runner, ITERATIONS)
+    runner.env.close()
     alg = runner.alg
-    before, z0 = _mean_style(alg, untrained, ToyLatentEnv(seed=9))
-    after, z1 = _mean_style(alg, alg.get_policy(), ToyLatentEnv(seed=9))
-    acc_p = max(s.get("Style/accuracy_positive", 0) for s in stats)
-    acc_n = max(s.get("Style/accuracy_planner", 0) for s in stats)
-    gap0 = float(torch.norm(z0[:2] - Z_STAR[:2]))
-    gap1 = float(torch.norm(z1[:2] - Z_STAR[:2]))
-    print(f"\nstage 3 (toy): r_style under the final D {before:.3f} -> {after:.3f}; |z - z*| "
-          f"(first two) {gap0:.3f} -> {gap1:.3f}; best D accuracy positive {acc_p:.2f} "
-          f"planner {acc_n:.2f}; mean r_style per iteration "
-          f"{[round(s['Style/mean_r_style'], 2) for s in stats[::5]]}")
-    assert acc_n > 0.9  # D flagged the planner's samples while they differed
-    assert after > before + 0.05
-    assert gap1 < 0.5 * gap0
-    assert np.isfinite(after)
+    r_log = [s["Style/mean_r_style"] for s in stats]
+    acc_n = [s["Style/accuracy_planner"] for s in stats]
+    w = window_means(r_log)
+    trough, final = float(w.min()), float(w[-1])
+    e0, e1 = env(EVAL_SEED), env(EVAL_SEED)
+    before, after = style_under(alg, untrained, e0), style_under(alg, alg.get_policy(), e1)
+    z0 = untrained(e0.get_observations()).clamp(-1, 1).mean(0).detach().numpy()
+    z1 = alg.get_policy()(e1.get_observations()).clamp(-1, 1).mean(0).detach().numpy()
+    e0.close()
+    e1.close()
+    gap0 = float(np.linalg.norm(z0[:4] - Z_STAR[:4]))
+    gap1 = float(np.linalg.norm(z1[:4] - Z_STAR[:4]))
+    print(f"\nstage 3 (robot env): logged mean r_style per iteration {np.round(r_log, 3).tolist()}"
+          f"; 5-iteration trough {trough:.3f} -> last {final:.3f}; D planner accuracy max "
+          f"{max(acc_n):.2f}; under the final D untrained {before:.3f} -> trained {after:.3f}; "
+          f"|z - z*| (arm) {gap0:.3f} -> {gap1:.3f}; {time.perf_counter() - t0:.0f} s")
+    assert max(acc_n) > 0.9  # the discriminator told the planner's samples apart
+    assert final > trough + 0.03  # measured +0.059: the planner catches up with the D
+    assert after > before + 0.15  # measured 0.125 -> 0.454
+    assert gap1 < 0.5 * gap0  # measured 1.203 -> 0.330
