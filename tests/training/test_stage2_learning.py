@@ -1,12 +1,16 @@
 """Stage 2 learns (on CPU): a planner over a small fixture low level (z steers the right arm,
-``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward over 40 PPO
-iterations on 16 worlds, against the untrained planner from the same seeds.
+``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward and brings the
+racket closer to the incoming shuttle over 60 PPO iterations on 16 worlds, against the
+untrained planner from the same seeds.
 
 The setting keeps every episode informative on a CPU budget: the first serve comes at once
 (0-50 ms after reset) with 0.9-1.0 s flights, so the shuttle reaches the robot before the
 fixture (which holds the home posture and sags) falls; episodes are 1.4 s. The figure: the
 deterministic planner's racket_distance term exp(-d^2 / sigma) summed over 70 steps of 16 fixed
-seeded worlds. The run is seeded and repeats exactly here.
+seeded worlds, and the mean closest racket-shuttle distance of the serve's incoming flight.
+The run is seeded and repeats exactly here. Measured: return 4.85 -> 6.22 (iteration 20) ->
+6.96 (40) -> 9.91 (60); closest distance 1.008 -> 0.705 -> 0.931 -> 0.557 m (at 40 iterations
+the distance had only fallen to 0.931 m, hence 60); 67 s on 2 cores.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from training.networks.frozen_low_level import FrozenLowLevel
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner
 
-ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 40, 16, 16, 70, 321
+ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 60, 16, 16, 70, 321
 CFG = {
     "seed": 4,
     # the objective alone: the fixture holds the home posture and sags whatever z does, so the
@@ -73,7 +77,7 @@ def test_stage2_planner_improves_pre_contact_reward(tmp_path):
     actor = runner.alg.get_policy()
     t0 = time.perf_counter()
     curve = [(0, *evaluate(actor, cfg, low_level, model, env_cfg))]
-    for k in (ITERATIONS // 2, ITERATIONS):
+    for k in range(20, ITERATIONS + 1, 20):
         runner.learn_to(k, progress=False)
         curve.append((k, *evaluate(actor, cfg, low_level, model, env_cfg)))
     runner.env.close()
@@ -81,7 +85,7 @@ def test_stage2_planner_improves_pre_contact_reward(tmp_path):
           f"racket-shuttle distance m): {[(k, round(v, 2), round(d, 3)) for k, v, d in curve]}; "
           f"{time.perf_counter() - t0:.0f} s")
     (_, before, d_before), (_, after, d_after) = curve[0], curve[-1]
-    # The objective (the pre-contact racket-distance return) by a margin; the closest distance,
-    # a diagnostic the return only rewards through exp(-d^2 / sigma), must not get worse.
-    assert after > 1.3 * before and after > before + 0.5
-    assert d_after < d_before
+    # The objective (the pre-contact racket-distance return) and the closest distance, which the
+    # return rewards only through exp(-d^2 / sigma), each by a margin.
+    assert after > 1.5 * before and after > before + 2.0  # measured 4.85 -> 9.91
+    assert d_after < 0.8 * d_before and d_after < d_before - 0.2  # measured 1.008 -> 0.557 m
