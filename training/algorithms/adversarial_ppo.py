@@ -142,6 +142,8 @@ class AdversarialPPO(PPO):
         d = super().save()
         d["discriminator_state_dict"] = self.disc.state_dict()
         d["discriminator_optimizer_state_dict"] = self.disc_optimizer.state_dict()
+        if self.reward_norm is not None:
+            d["style_reward_normalization"] = self.reward_norm.state_dict()
         return d
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
@@ -150,6 +152,8 @@ class AdversarialPPO(PPO):
                                                           or load_cfg.get("discriminator", True)):
             self.disc.load_state_dict(loaded_dict["discriminator_state_dict"])
             self.disc_optimizer.load_state_dict(loaded_dict["discriminator_optimizer_state_dict"])
+            if self.reward_norm is not None and "style_reward_normalization" in loaded_dict:
+                self.reward_norm.load_state_dict(loaded_dict["style_reward_normalization"])
         return it
 
 
