@@ -14,7 +14,8 @@ Steps, each in its own directory under ``--out`` (default ``runs/pipeline-<prese
 
 A step whose ``<step>.done`` marker exists is skipped; an interrupted training step resumes
 from its newest checkpoint (``--resume``), an interrupted collection from its chunks. The
-preset configs are written to ``configs/``; ``timings.json`` records each step's wall time.
+preset configs are written to ``configs/`` (``configs/all.yaml``: every section, for the
+baselines and ablations at the preset's scale); ``timings.json`` records each step's wall time.
 
 Multi-GPU (``torchrun --nproc_per_node=G -m training.pipeline --preset paper --device cuda``):
 the training steps run on every rank (rsl-rl's distributed runner); exports, collection and the
@@ -70,6 +71,10 @@ def run_pipeline(preset: str, out: Path, device: str | None = None, progress: bo
     for k in ("stage1", "stage2", "stage3"):  # the one user-file format: training: {stageN: ...}
         user = {"training": {k: p.get(k) or {}, "env": p.get("env") or {}}}
         (cfg_dir / f"{k}.yaml").write_text(yaml.safe_dump(user, sort_keys=False))
+    # Every section in one file: the baselines and ablations at the preset's scale
+    # (training.train --method direct-ppo|amp / --ablation ... --config configs/all.yaml).
+    user = {"training": {k: p.get(k) or {} for k in ("stage1", "stage2", "stage3", "env")}}
+    (cfg_dir / "all.yaml").write_text(yaml.safe_dump(user, sort_keys=False))
     coll = load_stage3_config(None, {"collect": p.get("collect") or {}}).collect
     timings: dict[str, float] = {}
     tpath = out / "timings.json"

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from training import pipeline
+from training.config import load_stage2_config, load_stage3_config
 
 MICRO = {"device": "cpu", "env": {"first_serve_delay_range_s": [0.1, 0.2]},
          "stage1": {"task": {"clips": ["forehand_clear"]},
@@ -41,6 +42,10 @@ def test_micro_pipeline_runs_every_step_then_skips(tmp_path, monkeypatch):
     assert (out / "policy" / "planner.npz").is_file()
     assert (out / "policy" / "low_level.npz").is_file()
     assert (out / "stage3" / "rewards.png").is_file()
+    # configs/all.yaml: every stage's section in one file (the baselines' and ablations' --config)
+    both = out / "configs" / "all.yaml"
+    assert load_stage2_config(both).training.num_envs == 2
+    assert load_stage3_config(both).style.hidden_dims == (16,)
     t0 = time.perf_counter()
     again = pipeline.run_pipeline("cpu-smoke", out, progress=False)
     assert time.perf_counter() - t0 < 5.0  # nothing reran

@@ -19,7 +19,12 @@ cpu-smoke:
     training: {num_envs: 16, iterations: 20, save_interval: 10, env_threads: 2}
   collect: {pairs: 20000, chunk_pairs: 5000, num_envs: 32}
   stage3:
-    style: {hidden_dims: [64, 64], batch_size: 256, buffer_size: 20000}
+    # The discriminator at 1e-3, not 1e-4: in 20-40 iterations at 1e-4 it does not separate
+    # the planner's samples (planner-class accuracy 0.2 after 30 iterations on the robot env,
+    # measured; tests/training/test_stage3_learning.py), so r_style would follow its drift.
+    style: {hidden_dims: [64, 64], batch_size: 256, buffer_size: 20000, learning_rate: 0.001}
+    # the AMP baseline at this scale (--method amp --config configs/all.yaml), the same reason
+    amp: {hidden_dims: [64, 64], batch_size: 256, buffer_size: 20000, learning_rate: 0.001}
     training: {num_envs: 16, iterations: 20, save_interval: 10, env_threads: 2}
 paper:
   # The full budget: the stage configs' own world and iteration counts (4096 worlds), the
