@@ -53,7 +53,7 @@ class Training:
 
 
 @dataclass(frozen=True)
-class Discriminator:
+class DiscriminatorConfig:
     """A discriminator style reward (``training.algorithms.adversarial_ppo``)."""
 
     weight: float = param(0.0, 100.0, doc="w_style: r_total = r_task + w_style r_style")

@@ -8,11 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hb_drake.config.fields import param
-from training.config.shared_schema import Discriminator, Training
+from training.config.shared_schema import DiscriminatorConfig, Training
 
 
 @dataclass(frozen=True)
-class Style(Discriminator):
+class Style(DiscriminatorConfig):
     """Stage 3's latent-style D(z, s~) (binary cross-entropy)."""
 
     positive_label: float = param(0.5, 1.0, doc="BCE target of the Stage 1 pairs")
@@ -28,7 +28,7 @@ class Collect:
 
 
 @dataclass(frozen=True)
-class Amp(Discriminator):
+class Amp(DiscriminatorConfig):
     """The AMP baseline's least-squares D(s, s') (Peng et al. 2021)."""
 
 
