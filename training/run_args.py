@@ -39,8 +39,8 @@ def run_overrides(args, *, threads: bool = True) -> dict:
 def resolve_device(device: str, backend: str | None, *,
                    multi_process_cpu: bool) -> tuple[str, str]:  # fmt: skip
     """(torch device, physics backend) of ``--device`` and ``--backend`` (None: the device's
-    default backend): under torchrun (WORLD_SIZE > 1) a cuda device becomes cuda:LOCAL_RANK (rsl-rl requires it);
-    ``multi_process_cpu`` False refuses multi-process CPU runs.
+    default backend): under torchrun (WORLD_SIZE > 1) a cuda device becomes cuda:LOCAL_RANK
+    (rsl-rl requires it); ``multi_process_cpu`` False refuses multi-process CPU runs.
 
     Raises:
         ArgumentError: cuda without a CUDA device, or a refused multi-process CPU run.

@@ -83,7 +83,8 @@ def run_stage2(args, device: str, backend: str, out: Path, existing: list[Path])
         style = style_cfg_from(s3.amp, seed=cfg.seed)
     runner = build_stage2_runner(cfg, method=method, out=out, num_envs=cfg.training.num_envs,
                                  device=device, backend=backend, threads=cfg.training.env_threads,
-                                 seed=run_seed(cfg.seed, existing), low_level=low_level, style_cfg=style,
+                                 seed=run_seed(cfg.seed, existing), low_level=low_level,
+                                 style_cfg=style,
                                  extra_config={"ablation": args.ablation or "none"},
                                  model_cfg=model_cfg, config_path=args.config)
     resume(runner, existing)
