@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from scipy.interpolate import CubicSpline
 
 from hb_drake.control.leg_plan import LegPlan, foot_poses, leg_ik, smoothstep
@@ -139,6 +139,30 @@ def com_height_profile(ts: np.ndarray, z0: float, tm: JumpTiming, p: JumpParams)
     return z, v, a, sup
 
 
+def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W: np.ndarray,
+                 q_seed_legs: np.ndarray, iterations: int = 4) -> tuple[np.ndarray, float]:
+    """Leg joints (12,) putting the robot's CoM at ``c_W`` (m, W) with the feet at ``X_feet``
+    and the pelvis at ``X_WP0``'s orientation: the pelvis is moved by the CoM's remaining error
+    and the leg IK solved again (the CoM moves less than the pelvis: the legs fold under it).
+    ``ctx`` is a scratch context; it ends at the answer. Returns (q_legs, worst residual: the
+    feet's IK residual or the CoM's error, m)."""
+    q_idx = handles.joint_position_indices(plant)
+    p_P = np.array(X_WP0.translation(), float)
+    q_legs, err = q_seed_legs, np.inf
+    for _ in range(iterations):
+        q_legs, res = leg_ik(plant, ctx, handles, RigidTransform(X_WP0.rotation(), p_P), X_feet,
+                             q_legs)  # fmt: skip
+        q = plant.GetPositions(ctx)
+        q[q_idx[:12]] = q_legs
+        plant.SetPositions(ctx, q)
+        e = np.asarray(c_W, float) - model.com_state(ctx)[0]
+        err = max(res, float(np.abs(e).max()))
+        if err < 1e-4:
+            break
+        p_P = p_P + e
+    return q_legs, err
+
+
 def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpParams,
               t_now_s: float) -> LegPlan | None:  # fmt: skip
     """The jump plan from the standing robot in ``ctx`` (a scratch plant context, its positions
@@ -149,9 +173,15 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
         return None
     from hb_drake.control.balance_model import DrakeBalanceModel
 
-    c0 = DrakeBalanceModel(plant, handles).com_state(ctx)[0]
-    X_WP0 = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    model = DrakeBalanceModel(plant, handles)
+    c0 = model.com_state(ctx)[0]
     X_feet0 = foot_poses(plant, ctx, handles)
+    # The pelvis upright at the feet's mean heading: the orientation the balance QP holds it
+    # at (DrakeBalanceModel.pelvis_rotation_error), so the legs' PD and the QP agree.
+    heading = sum(X.rotation().matrix()[:2, 0] for X in X_feet0)
+    R_WP0 = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
+    X_WP0 = RigidTransform(R_WP0,
+                           plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation())
     q_idx = handles.joint_position_indices(plant)
     q_seed = plant.GetPositions(ctx)[q_idx[:12]].copy()
     ts = np.arange(tm.t_start_s, tm.t_end_s + 0.5 * p.dt_s, p.dt_s)
@@ -159,16 +189,15 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     dz_to = p.extension_m
     idx = np.unique(np.r_[np.arange(0, len(ts), p.ik_stride), len(ts) - 1])
     q_knots = []
+    worst = 0.0
     for i in idx:
-        # Up to take-off: the pelvis at the planned CoM height, the feet on the floor. After it
-        # the legs hold the standing posture (knees bent: a straight-kneed landing is singular)
-        # through flight and landing: the landing posture must not depend on when touch-down
-        # really comes.
-        dz = 0.0 if ts[i] >= tm.t_takeoff_s else z[i] - c0[2]
-        X_P = RigidTransform(X_WP0.rotation(), X_WP0.translation() + [0.0, 0.0, dz])
-        lift = 0.0
-        feet = [RigidTransform(X.rotation(), X.translation() + [0.0, 0.0, lift]) for X in X_feet0]
-        q_seed, _ = leg_ik(plant, ctx, handles, X_P, feet, q_seed)
+        # Up to take-off: the CoM (not the pelvis: the legs' own mass moves with the knees) at
+        # the planned height over its standing xy, the feet on the floor. After it the legs
+        # hold the standing posture (knees bent: a straight-kneed landing is singular) through
+        # flight and landing: the landing posture must not depend on when touch-down comes.
+        c_W = c0 if ts[i] >= tm.t_takeoff_s else np.array([c0[0], c0[1], z[i]])
+        q_seed, res = legs_for_com(plant, ctx, handles, model, X_WP0, X_feet0, c_W, q_seed)
+        worst = max(worst, res)
         q_knots.append(q_seed)
     spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
     n = len(ts)
@@ -180,7 +209,7 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     events = {"rise_m": tm.rise_m, "takeoff_speed_mps": tm.takeoff_speed_mps,
               "push_accel_mps2": tm.push_accel_mps2, "t_start_s": tm.t_start_s,
               "t_takeoff_s": tm.t_takeoff_s, "t_apex_s": tm.t_apex_s, "t_land_s": tm.t_land_s,
-              "apex_com_z_m": float(c0[2] + dz_to + tm.rise_m)}  # fmt: skip
+              "apex_com_z_m": float(c0[2] + dz_to + tm.rise_m), "ik_residual": worst}  # fmt: skip
     return LegPlan(kind="jump", t_s=ts, q_legs=spline(ts), v_legs=spline(ts, 1), support=support,
                    com_p_W=com, com_v_W=vel, com_a_W=acc, t_contact_s=t_apex_s,
                    events=events)  # fmt: skip

@@ -46,10 +46,45 @@ def test_com_profile_is_continuous_and_peaks_at_the_apex():
     assert np.all(sup[ts > tm.t_land_s] == AUTO_SUPPORT)
 
 
+def test_planned_legs_put_the_com_on_its_path():
+    """The plan's leg joints, played kinematically, put the CoM (not just the pelvis) at the
+    planned height through the crouch and the push, the feet staying on the floor."""
+    from hb_drake.config import load_config
+    from hb_drake.control.balance_model import DrakeBalanceModel
+    from hb_drake.control.jump import plan_jump
+    from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
+    from pydrake.systems.framework import DiagramBuilder
+
+    config = load_config()
+    plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    plan = plan_jump(plant, ctx, robot, 2.05, 2.0, JumpParams(), 0.0)
+    assert plan.events["ik_residual"] < 0.02
+    model = DrakeBalanceModel(plant, robot)
+    set_home_state(plant, ctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    i_bottom = plan.index(plan.events["t_start_s"] + JumpParams().crouch_s)
+    q_idx = robot.joint_position_indices(plant)
+    from hb_drake.control.jump import legs_for_com
+
+    X_WP = plant.EvalBodyPoseInWorld(ctx, robot.pelvis)
+    feet = [plant.EvalBodyPoseInWorld(ctx, b) for b in robot.feet]
+    q_legs, err = legs_for_com(plant, ctx, robot, model, X_WP, feet, plan.com_p_W[i_bottom],
+                               plan.q_legs[i_bottom])  # fmt: skip
+    assert err < 5e-3
+    np.testing.assert_allclose(q_legs, plan.q_legs[i_bottom], atol=0.05)
+    c = model.com_state(ctx)[0]
+    assert c[2] == pytest.approx(plan.com_p_W[i_bottom, 2], abs=5e-3)
+    assert c[2] < plan.com_p_W[0, 2] - 0.9 * JumpParams().crouch_m
+    assert plant.GetPositions(ctx)[q_idx[3]] > 1.0  # the knee folds for the crouch
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the simulated jump falls short: on the 1x-gain bench the push "
-                          "reaches ~1.4 of the planned 2.0-2.4 m/s (CoM rise ~0.11 m, apex "
-                          "~0.1 s early) and some landings fall", strict=False)  # fmt: skip
+@pytest.mark.xfail(reason="the simulated jump falls short and falls: on the 1x-gain bench the "
+                          "CoM crouches ~0.10 of the planned 0.15 m, the push reaches ~1.6 of "
+                          "the planned 2.0 m/s (CoM ~0.15 m over standing at the apex, 0.055 s "
+                          "early) and the landing falls sideways", strict=False)  # fmt: skip
 def test_jump_on_the_bench_reaches_its_apex_and_lands():
     import dataclasses
 
