@@ -37,6 +37,20 @@ def scaled_striker(striker_cfg, gain_scale: float):
                                arm_kd_scale=max(1.0, np.sqrt(f / 5)))  # fmt: skip
 
 
+def ready_posture(config) -> np.ndarray:
+    """The striker's ready posture (29, rad): the waist and arms the rally holds between
+    strokes, racket up in front (at the home posture it hangs 0.15 m above the floor and a
+    crouch puts it on the floor)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.control.striker_controller import StrikerController
+    from hb_drake.models.drake_plant import add_runtime_plant
+
+    plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
+    plant.Finalize()
+    return StrikerController(plant, robot, config).q_ready
+
+
 def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Adder, ConstantVectorSource
@@ -46,6 +60,7 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     from hb_drake.models.robot_table import robot_table
     from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.legwork import Legwork
+    from hb_drake.systems.stance_drive import StanceDrive
 
     builder = DiagramBuilder()
     plant, _, robot = add_runtime_plant(builder, config)
@@ -53,7 +68,9 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     plant.Finalize()
     inst = robot.model_instance
     home = robot_table().home_q_rad().astype(float)
-    src = builder.AddSystem(ConstantVectorSource(np.concatenate([home, np.zeros(len(home))])))
+    hold = ready_posture(config)
+    hold[:12] = home[:12]  # Legwork's leg offsets are from the home legs
+    src = builder.AddSystem(ConstantVectorSource(np.concatenate([hold, np.zeros(len(home))])))
     legwork = builder.AddSystem(Legwork(plant, robot, config))
     add = builder.AddSystem(Adder(2, 2 * len(home)))
     builder.Connect(src.get_output_port(), add.get_input_port(0))
@@ -66,7 +83,14 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     builder.Connect(add.get_output_port(), balance.GetInputPort("desired_state"))
     builder.Connect(legwork.GetOutputPort("support"), balance.GetInputPort("support"))
     builder.Connect(legwork.GetOutputPort("com_reference"), balance.GetInputPort("com_reference"))
-    builder.Connect(balance.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
+    drive = builder.AddSystem(StanceDrive(plant, robot, config.striker.command_rate_hz,
+                                          config.balance.planted_height_m))  # fmt: skip
+    builder.Connect(state, drive.GetInputPort("robot_state"))
+    builder.Connect(balance.GetOutputPort("actuation"), drive.GetInputPort("balance_actuation"))
+    builder.Connect(legwork.GetOutputPort("jump_phase"), drive.GetInputPort("jump_phase"))
+    builder.Connect(legwork.GetOutputPort("com_reference"), drive.GetInputPort("com_reference"))
+    builder.Connect(legwork.GetOutputPort("pelvis_pitch"), drive.GetInputPort("pelvis_pitch"))
+    builder.Connect(drive.GetOutputPort("actuation"), plant.get_actuation_input_port(inst))
     crossing = builder.AddSystem(ConstantVectorSource(np.zeros(5)))  # nothing predicted
     builder.Connect(crossing.get_output_port(), legwork.GetInputPort("predicted_crossing"))
     return LegworkBench(builder.Build(), plant, robot, balance, legwork)
@@ -82,6 +106,10 @@ def _start(bench: LegworkBench, config):
     pctx = bench.plant.GetMyMutableContextFromRoot(root)
     set_home_state(bench.plant, pctx, bench.robot, config.robot.base_xy_m,
                    config.robot.base_yaw_rad)  # fmt: skip
+    q_idx = bench.robot.joint_position_indices(bench.plant)
+    q_all = bench.plant.GetPositions(pctx)
+    q_all[q_idx[12:]] = ready_posture(config)[12:]  # start at the held waist and arms
+    bench.plant.SetPositions(pctx, q_all)
     sim.Initialize()
     return sim, root, pctx
 

@@ -47,7 +47,16 @@ class JumpParams:
     max_rise_m: float = 0.3
     crouch_m: float = 0.15
     crouch_s: float = 0.4
-    extension_m: float = 0.02
+    # The pelvis leans forward by this much at the bottom of the crouch and comes upright at
+    # take-off: the legs' unfolding carries centroidal angular momentum (nose-down, ~5 kg m^2/s
+    # at 1.7 m/s with the pelvis held upright), and the torso's backward turn cancels it, so the
+    # body does not pitch over in flight.
+    crouch_lean_rad: float = 0.0
+    retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
+    land_crouch_m: float = 0.04  # the landing posture: the CoM this far below standing
+    # The take-off height above standing: the G1's standing knee (0.3 rad) is nearly straight,
+    # the leg IK raises the CoM by < 1 cm more, so the push ends at the standing height.
+    extension_m: float = 0.0
     absorb_m: float = 0.12
     absorb_s: float = 0.3
     recover_s: float = 0.6
@@ -139,6 +148,16 @@ def com_height_profile(ts: np.ndarray, z0: float, tm: JumpTiming, p: JumpParams)
     return z, v, a, sup
 
 
+def pelvis_pitch_profile(ts: np.ndarray, z: np.ndarray, z0: float, tm: JumpTiming,
+                         p: JumpParams) -> np.ndarray:  # fmt: skip
+    """The pelvis pitch (N,) rad (+: leaning forward) along the CoM height path ``z``: the lean
+    grows as the CoM goes below the take-off height, full at the crouch's bottom, zero from
+    take-off on."""
+    stroke = p.crouch_m + p.extension_m
+    frac = np.clip((z0 + p.extension_m - np.asarray(z, float)) / stroke, 0.0, 1.0)
+    return np.where(np.asarray(ts) < tm.t_takeoff_s, p.crouch_lean_rad * frac, 0.0)
+
+
 def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W: np.ndarray,
                  q_seed_legs: np.ndarray, iterations: int = 4) -> tuple[np.ndarray, float]:
     """Leg joints (12,) putting the robot's CoM at ``c_W`` (m, W) with the feet at ``X_feet``
@@ -148,7 +167,8 @@ def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W:
     feet's IK residual or the CoM's error, m)."""
     q_idx = handles.joint_position_indices(plant)
     p_P = np.array(X_WP0.translation(), float)
-    q_legs, err = q_seed_legs, np.inf
+    best = (np.asarray(q_seed_legs, float), np.inf)
+    q_legs = best[0]
     for _ in range(iterations):
         q_legs, res = leg_ik(plant, ctx, handles, RigidTransform(X_WP0.rotation(), p_P), X_feet,
                              q_legs)  # fmt: skip
@@ -157,10 +177,16 @@ def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W:
         plant.SetPositions(ctx, q)
         e = np.asarray(c_W, float) - model.com_state(ctx)[0]
         err = max(res, float(np.abs(e).max()))
-        if err < 1e-4:
+        if err < best[1]:
+            best = (q_legs, err)
+        # Out of the legs' reach (a straight knee): keep the best posture found, not a worse.
+        if err < 1e-4 or res > 1e-3:
             break
         p_P = p_P + e
-    return q_legs, err
+    q = plant.GetPositions(ctx)
+    q[q_idx[:12]] = best[0]
+    plant.SetPositions(ctx, q)
+    return best[0].copy(), best[1]
 
 
 def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpParams,
@@ -184,19 +210,28 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
                            plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation())
     q_idx = handles.joint_position_indices(plant)
     q_seed = plant.GetPositions(ctx)[q_idx[:12]].copy()
+    q_legs0 = q_seed.copy()
     ts = np.arange(tm.t_start_s, tm.t_end_s + 0.5 * p.dt_s, p.dt_s)
     z, vz, az, sup = com_height_profile(ts, c0[2], tm, p)
+    pitch = pelvis_pitch_profile(ts, z, c0[2], tm, p)
+    fold = smoothstep((ts - tm.t_takeoff_s) / p.retract_s)[0]
+    z_legs = np.where(ts < tm.t_takeoff_s, z, c0[2] + p.extension_m
+                      - (p.extension_m + p.land_crouch_m) * fold)  # fmt: skip
     dz_to = p.extension_m
-    idx = np.unique(np.r_[np.arange(0, len(ts), p.ik_stride), len(ts) - 1])
+    idx = np.unique(np.r_[np.arange(0, len(ts), p.ik_stride), len(ts) - 1,
+                          np.searchsorted(ts, tm.t_takeoff_s)])  # fmt: skip
     q_knots = []
     worst = 0.0
     for i in idx:
         # Up to take-off: the CoM (not the pelvis: the legs' own mass moves with the knees) at
-        # the planned height over its standing xy, the feet on the floor. After it the legs
-        # hold the standing posture (knees bent: a straight-kneed landing is singular) through
-        # flight and landing: the landing posture must not depend on when touch-down comes.
-        c_W = c0 if ts[i] >= tm.t_takeoff_s else np.array([c0[0], c0[1], z[i]])
-        q_seed, res = legs_for_com(plant, ctx, handles, model, X_WP0, X_feet0, c_W, q_seed)
+        # the planned height over its standing xy, the feet on the floor. After it the legs fold
+        # smoothly into the landing posture (knees bent: a straight-kneed landing is singular)
+        # and hold it through flight and landing: it must not depend on when touch-down comes.
+        c_W = np.array([c0[0], c0[1], z_legs[i]])
+        if ts[i] >= tm.t_takeoff_s and ts[idx[max(len(q_knots) - 1, 0)]] < tm.t_takeoff_s:
+            q_seed = q_legs0  # fold from the standing legs, not the singular straight knee
+        X_P = RigidTransform(R_WP0 @ RotationMatrix.MakeYRotation(pitch[i]), X_WP0.translation())
+        q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet0, c_W, q_seed)
         worst = max(worst, res)
         q_knots.append(q_seed)
     spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
@@ -212,4 +247,4 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
               "apex_com_z_m": float(c0[2] + dz_to + tm.rise_m), "ik_residual": worst}  # fmt: skip
     return LegPlan(kind="jump", t_s=ts, q_legs=spline(ts), v_legs=spline(ts, 1), support=support,
                    com_p_W=com, com_v_W=vel, com_a_W=acc, t_contact_s=t_apex_s,
-                   events=events)  # fmt: skip
+                   events=events, pelvis_pitch_rad=pitch)  # fmt: skip

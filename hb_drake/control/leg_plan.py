@@ -61,6 +61,7 @@ class LegPlan:
     t_contact_s: float = float("nan")
     steps: tuple[Step, ...] = ()
     events: dict = field(default_factory=dict)
+    pelvis_pitch_rad: np.ndarray | None = None  # (N,) the planned pelvis pitch (None: upright)
 
     def __deepcopy__(self, memo):  # immutable: shared by Drake's abstract-state clones
         return self
@@ -72,6 +73,12 @@ class LegPlan:
     def index(self, t_s: float) -> int:
         """The grid sample held at ``t_s`` (the last at or before it, clamped)."""
         return int(np.clip(np.searchsorted(self.t_s, t_s + 1e-9) - 1, 0, len(self.t_s) - 1))
+
+    def pelvis_pitch(self, t_s: float) -> float:
+        """The planned pelvis pitch (rad, + leaning forward) at ``t_s`` (0: upright)."""
+        if self.pelvis_pitch_rad is None:
+            return 0.0
+        return float(self.pelvis_pitch_rad[self.index(t_s)])
 
     def com_reference(self, t_s: float) -> np.ndarray:
         """[p (3), v (3), a (3), active] at ``t_s`` (the BalanceController's com_reference).

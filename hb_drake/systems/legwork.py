@@ -20,7 +20,11 @@ weights and the CoM reference for the BalanceController. Without a plan: zero of
 
 Ports:
   inputs  "predicted_crossing" (5), "robot_state" (the instance's q, v)
-  outputs "crossing_for_striker" (5), "leg_offset" (58), "support" (2), "com_reference" (10)
+  outputs "crossing_for_striker" (5), "leg_offset" (58), "support" (2), "com_reference" (10),
+          "jump_phase" (1: hb_drake.systems.stance_drive PHASE_*: the crouch and push until the
+          planned take-off, then flight until a foot is on the floor again, then the landing
+          until the plan ends; in the landing the CoM reference is the standing CoM at rest),
+          "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward)
 """
 
 from __future__ import annotations
@@ -31,10 +35,12 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
 from hb_drake.control.jump import JumpParams, plan_jump, wants_jump
 from hb_drake.control.leg_plan import LegPlan
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
+from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
 
 _SAME_SERVE_S = 0.3
 
@@ -66,13 +72,15 @@ class Legwork(LeafSystem):
 
     def __init__(self, plant, handles, config, footwork: FootworkParams | None = None,
                  jump: JumpParams | None = None, enable_footwork: bool = True,
-                 enable_jump: bool = True):  # fmt: skip
+                 enable_jump: bool = True, planted_height_m: float = 0.025):  # fmt: skip
         super().__init__()
         self._plant, self._handles = plant, handles
         self._fw = footwork or FootworkParams()
         self._jp = jump or JumpParams()
         self._enable = (enable_footwork, enable_jump)
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
+        self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
+        self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
         self._q_home_legs = robot_table().home_q_rad()[:12].astype(float)
         c = config.striker
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
@@ -84,6 +92,8 @@ class Legwork(LeafSystem):
         self._offset_index = self.DeclareDiscreteState(2 * NUM_JOINTS)
         self._support_index = self.DeclareDiscreteState([-1.0, -1.0])
         self._com_index = self.DeclareDiscreteState(10)
+        self._phase_index = self.DeclareDiscreteState([PHASE_NONE])
+        self._pitch_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._command)
         self.DeclareVectorOutputPort("crossing_for_striker", 5, self._calc_crossing,
                                      {self.input_port_ticket(self._crossing.get_index()),
@@ -91,6 +101,8 @@ class Legwork(LeafSystem):
         self.DeclareStateOutputPort("leg_offset", self._offset_index)
         self.DeclareStateOutputPort("support", self._support_index)
         self.DeclareStateOutputPort("com_reference", self._com_index)
+        self.DeclareStateOutputPort("jump_phase", self._phase_index)
+        self.DeclareStateOutputPort("pelvis_pitch", self._pitch_index)
 
     # ---- state access ------------------------------------------------------------------
     def state(self, context) -> LegworkState:
@@ -156,6 +168,7 @@ class Legwork(LeafSystem):
         offset = np.zeros(2 * NUM_JOINTS)
         support = np.array([-1.0, -1.0])
         com = np.zeros(10)
+        phase, pitch = PHASE_NONE, 0.0
         plan = st.plan
         if plan is not None and plan.t_s[0] <= t <= plan.end_s:
             i = plan.index(t)
@@ -163,6 +176,27 @@ class Legwork(LeafSystem):
             offset[NUM_JOINTS:NUM_JOINTS + 12] = plan.v_legs[i]
             support = plan.support[i]
             com = plan.com_reference(t)
+            pitch = plan.pelvis_pitch(t)
+            if plan.kind == "jump":
+                phase = self._jump_phase(context, plan, t)
+                if phase == PHASE_LAND:  # the standing CoM at rest, whenever touch-down came
+                    com = np.concatenate([plan.com_p_W[-1], np.zeros(7)])
         discrete_state.get_mutable_vector(self._offset_index).SetFromVector(offset)
         discrete_state.get_mutable_vector(self._support_index).SetFromVector(support)
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
+        discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
+        discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
+
+    def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
+        """The jump's phase at ``t`` from the last one: the push until the planned take-off,
+        the flight until a foot is on the floor (after ``unplant_s``), then the landing."""
+        prev = float(context.get_discrete_state(self._phase_index).get_value()[0])
+        if t < plan.events["t_takeoff_s"]:
+            return PHASE_PUSH
+        if prev == PHASE_LAND:
+            return PHASE_LAND
+        if t < plan.events["t_takeoff_s"] + self._jp.unplant_s:
+            return PHASE_FLIGHT
+        self._plant.SetPositionsAndVelocities(self._feet_ctx, self._handles.model_instance,
+                                              self._robot_state.Eval(context))  # fmt: skip
+        return PHASE_LAND if any(self._model.planted(self._feet_ctx)) else PHASE_FLIGHT

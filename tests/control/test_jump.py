@@ -81,10 +81,11 @@ def test_planned_legs_put_the_com_on_its_path():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the simulated jump falls short and falls: on the 1x-gain bench the "
-                          "CoM crouches ~0.10 of the planned 0.15 m, the push reaches ~1.6 of "
-                          "the planned 2.0 m/s (CoM ~0.15 m over standing at the apex, 0.055 s "
-                          "early) and the landing falls sideways", strict=False)  # fmt: skip
+@pytest.mark.xfail(reason="the landing falls: on the 1x-gain bench the stance drive's push "
+                          "reaches 1.8 of the planned 2.0 m/s (CoM 0.155 of 0.20 m over standing "
+                          "at the apex, 0.015 s early, feet 0.19 m up), but take-off leaves "
+                          "~4 kg m^2/s of nose-down angular momentum and the body pitches over "
+                          "on touch-down", strict=False)  # fmt: skip
 def test_jump_on_the_bench_reaches_its_apex_and_lands():
     import dataclasses
 
