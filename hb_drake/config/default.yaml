@@ -167,3 +167,13 @@ balance:
   waist_kd_scale: 1.0
   arm_kp_scale: 1.0
   arm_kd_scale: 1.0
+
+# Legwork for the model-based player (hb_drake/systems/legwork.py; the jump's push and landing by
+# hb_drake/systems/stance_drive.py), on top of the balance controller. Off: on the legwork bench
+# the jump leaves the floor (0.19 m at the apex for a 2.05 m crossing) but its landing falls, and
+# the simulated side step does not land where planned.
+legwork:
+  jump_enabled: false
+  footwork_enabled: false
+  planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
+  drive_rate_hz: 200.0

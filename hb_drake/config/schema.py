@@ -272,6 +272,17 @@ class BalanceConfig:
 
 
 @dataclass(frozen=True)
+class LegworkConfig:
+    """The model-based player's legs (hb_drake.systems.legwork: side steps and jumps; the jump's
+    push and landing by hb_drake.systems.stance_drive); needs ``balance.enabled``."""
+
+    jump_enabled: bool = param(doc="a crossing in the jump band gets a jump timed to its apex")
+    footwork_enabled: bool = param(doc="a crossing out of reach or in front gets a side step")
+    planted_height_m: float = param(0.0, 0.1, unit="m", doc="a foot is down below this (landing)")
+    drive_rate_hz: float = param(10.0, 2000.0, unit="Hz", doc="stance drive ticks per second")
+
+
+@dataclass(frozen=True)
 class HbConfig:
     """Everything the runtime and the training share."""
 
@@ -287,3 +298,4 @@ class HbConfig:
     rally: RallyConfig = param()
     verification: VerificationConfig = param()
     balance: BalanceConfig = param()
+    legwork: LegworkConfig = param()

@@ -24,6 +24,8 @@ benchmarks).
   whole-body balance QP's torques into the plant's actuation input (added to the PD), fed by the
   striker's desired state; the striker's ankle-only loop is then off and the stance PD gains are
   ``balance.*_scale`` (``balanced_striker_config``) instead of ``striker.*_scale``.
+- ``legwork``, ``legwork_desired``, ``stance_drive`` (``legwork.jump_enabled`` /
+  ``footwork_enabled``): :mod:`hb_drake.diagrams.legwork_wiring`.
 - loggers (VectorLogSink, named ``log_*``) at ``rally.log_rate_hz`` (50 Hz = the policy rate by
   default): robot+shuttle state, estimate, crossing, desired state, net actuation (and z).
 
@@ -67,6 +69,7 @@ class RallyHandles:
     policy_name: str
     striker: object | None = None
     balance: object | None = None  # BalanceController (model-based player, balance.enabled)
+    legwork: object | None = None  # Legwork (legwork.jump_enabled / footwork_enabled)
     planner: object | None = None
     low_level: object | None = None
     loggers: dict = field(default_factory=dict)
@@ -179,8 +182,17 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
         reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
         striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
                       "model_based_striker")  # fmt: skip
-        builder.Connect(estimator.GetOutputPort("predicted_crossing"),
-                        striker.GetInputPort("predicted_crossing"))  # fmt: skip
+        legs = None
+        crossing = estimator.GetOutputPort("predicted_crossing")
+        if config.legwork.jump_enabled or config.legwork.footwork_enabled:
+            from hb_drake.diagrams.legwork_wiring import add_legwork
+
+            if not config.balance.enabled:
+                raise ConfigError("legwork.jump_enabled / footwork_enabled need balance.enabled")
+            legs = add_legwork(builder, plant, robot, config, crossing, state_port)
+            crossing = legs.crossing_for_striker
+            handles.legwork = legs.legwork
+        builder.Connect(crossing, striker.GetInputPort("predicted_crossing"))
         builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
                         striker.GetInputPort("shuttle_estimate"))  # fmt: skip
         builder.Connect(state_port, striker.GetInputPort("robot_state"))
@@ -199,9 +211,14 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
 
             bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
             builder.Connect(state_port, bal.GetInputPort("robot_state"))
+            actuation = bal.GetOutputPort("actuation")
+            if legs is not None:
+                from hb_drake.diagrams.legwork_wiring import connect_legwork
+
+                desired, actuation = connect_legwork(builder, legs, desired, bal)
             builder.Connect(desired, bal.GetInputPort("desired_state"))
             builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
-            torques.append(bal.GetOutputPort("actuation"))
+            torques.append(actuation)
             handles.balance = bal
         if torques:
             builder.Connect(torques[0], plant.get_actuation_input_port(inst))

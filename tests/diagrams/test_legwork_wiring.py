@@ -1,0 +1,47 @@
+"""The legwork flags wire Legwork and the stance drive into the rally: the striker's crossing
+comes from Legwork, the plant's actuation from the stance drive; off, neither is built."""
+
+from __future__ import annotations
+
+import pytest
+
+from hb_drake.config import ConfigError, load_config
+from hb_drake.diagrams.rally_build import build_rally_diagram
+
+
+def _source_of(diagram, system, port_name):
+    port = system.GetInputPort(port_name)
+    for (sys_in, i_in), (sys_out, i_out) in diagram.connection_map().items():
+        if sys_in is system and i_in == port.get_index():
+            return sys_out, sys_out.get_output_port(i_out).get_name()
+    return None
+
+
+def test_jump_flag_wires_legwork_between_estimator_striker_balance_and_plant():
+    config = load_config(overrides={"legwork": {"jump_enabled": True}})
+    diagram, h = build_rally_diagram(config)
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"legwork", "legwork_desired", "stance_drive", "balance_controller"} <= names
+    assert h.legwork is not None
+    sys_out, port = _source_of(diagram, h.striker, "predicted_crossing")
+    assert sys_out.get_name() == "legwork" and port == "crossing_for_striker"
+    sys_out, port = _source_of(diagram, h.balance, "support")
+    assert sys_out.get_name() == "legwork"
+    sys_out, _ = _source_of(diagram, h.balance, "desired_state")
+    assert sys_out.get_name() == "legwork_desired"
+    actuation = h.plant.get_actuation_input_port(h.robot.model_instance).get_name()
+    sys_out, _ = _source_of(diagram, h.plant, actuation)
+    assert sys_out.get_name() == "stance_drive"
+
+
+def test_flags_off_build_no_legwork():
+    diagram, h = build_rally_diagram(load_config())
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert not names & {"legwork", "legwork_desired", "stance_drive"} and h.legwork is None
+
+
+def test_legwork_without_balance_is_refused():
+    config = load_config(overrides={"legwork": {"footwork_enabled": True},
+                                    "balance": {"enabled": False}})
+    with pytest.raises(ConfigError, match="balance.enabled"):
+        build_rally_diagram(config)
