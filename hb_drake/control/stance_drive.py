@@ -22,9 +22,10 @@ that wrench:
 dynamics' leg rows M v_dot + C v = tau_g + tau + J^T W with the legs at rest). A leg whose
 torques pass ``torque_margin`` of an effort limit has its whole wrench scaled down, so its
 direction (and the CoP) is kept. The law is symmetric by construction and uses the legs' whole
-effort limits along the push; on the legwork bench the balance QP's push reached 1.4 of a
-planned 2.0 m/s (arms at home, racket touching the floor in the crouch), this drive's 1.8 (arms
-at the striker's ready posture).
+effort limits along the push. On the legwork bench (2.05 m crossing, the arms at the striker's
+ready posture) the balance QP alone reaches the same take-off speed (1.82 of 2.0 m/s); this
+drive leaves about half its centroidal angular momentum at take-off (4.2 against 7.8
+kg m^2/s, nose-down), which is what topples the landing.
 """
 
 from __future__ import annotations
