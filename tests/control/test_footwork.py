@@ -83,10 +83,11 @@ def test_no_plan_without_time(robot):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the simulated side step does not yet land where planned: on the "
-                          "1x-gain bench a 6 cm step ends ~0.45 m off; the weight shift onto "
-                          "one foot needs more leg tilt than the +-0.26 rad ankle roll allows "
-                          "and the stance foot rolls", strict=False)  # fmt: skip
+@pytest.mark.xfail(reason="the simulated side step does not land where planned: on the 1x-gain "
+                          "bench (arms at the ready posture) this 3 cm step ends 0.62 m off and "
+                          "falls; the weight shift onto one foot needs more leg tilt than the "
+                          "+-0.26 rad ankle roll allows (plan IK residual 3 cm) and the stance "
+                          "foot rolls", strict=False)  # fmt: skip
 def test_simulated_side_step_ends_at_its_placement():
     from benchmarks.legwork import run_side_step
     from hb_drake.config import load_config
