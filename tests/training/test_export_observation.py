@@ -71,7 +71,7 @@ def _drake_robot_state(layout, worlds, i):
 
 def _estimator_planner_observation(estimator, mocap, i):
     """The MocapEstimator's "planner_observation" with its state set to world i's mocap view."""
-    from hb_drake.systems.mocap_estimator import _ScalarView
+    from hb_drake.systems.mocap_tracking import MocapScalarsView as _ScalarView
 
     ctx = estimator.CreateDefaultContext()
     xd = ctx.get_discrete_state(estimator._scalars).get_value().copy()
