@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.physics.drag import GRAVITY_C_MPS2
-from hb_drake.physics.flight import LAW_STEP_S, fast_step_rows, fast_step_xyz, fast_weights
+from hb_drake.physics.flight import LAW_STEP_S, fast_step_xyz
 
 # Longest single fast-model step of ``propagate_theta``, and ``_flights``' node spacing for fast
 # flights (its fixed spacing before it became per-window; a gap from dropped frames is split).
@@ -120,9 +120,8 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None 
     flight's state, ``_window_node_spacing_s``: 25-60 ms); the samples between two nodes come
     from the cubic Hermite interpolant of the nodes' positions and path slopes
     (``law_path_velocity``: v + (h/2) a; error ~ dt^4/384 * |d4p/dt4|, below the model error), a
-    third to a seventh of the model steps of one per frame. The interpolation of all in-between
-    samples is one vectorized evaluation after the stepping (per segment it was ~15 NumPy
-    calls).
+    third to a seventh of the model steps of one per frame; the in-between samples are one
+    vectorized evaluation after the stepping, which flies each flight on floats (``_fly_nodes``).
     """
     if max_step_s is None:  # one spacing for the batch: its finite differences see one grid
         max_step_s = _window_node_spacing_s(theta_batch[0])
@@ -130,14 +129,13 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None 
     n_b, n_s = theta_batch.shape[0], len(t_s)
     out = np.empty((n_b, n_s, 3))
     v_at = np.empty_like(out)  # velocities, filled at the nodes only
-    p, v = theta_batch[:, 0:3], theta_batch[:, 3:6]
     k_col = theta_batch[:, 6:7]
-    weights = fast_weights(k_col, law_step_s)
-    out[:, 0], v_at[:, 0] = p, v
-    for j, n, dt in steps:
-        for _ in range(n):
-            p, v = fast_step_rows(p, v, k_col, dt / n, law_step_s, weights)
-        out[:, j], v_at[:, j] = p, v
+    out[:, 0], v_at[:, 0] = theta_batch[:, 0:3], theta_batch[:, 3:6]
+    nodes = [j for j, _, _ in steps]
+    for i, row in enumerate(theta_batch.tolist() if nodes else ()):  # one flight at a time
+        pv = _fly_nodes(row, steps, float(law_step_s))
+        out[i, nodes], v_at[i, nodes] = pv[:, 0:3], pv[:, 3:6]
+    v = v_at[:, -1]
     if inner:
         dt = np.array(seg_dt)[None, :, None]
         s = ((t_s[inner] - t_s[lo]) / dt[0, :, 0])[None, :, None]
@@ -148,6 +146,52 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None 
                          + (s3 - s2) * dt * _path_slope(v_at[:, hi], k_col,
                                                          law_step_s))  # fmt: skip
     return out, v
+
+
+def _fly_nodes(theta: list[float], steps, h: float) -> np.ndarray:
+    """States (p, v) (len(steps), 6) of flight theta at the nodes of ``steps``: ``fast_step_rows``
+    on floats, its operations in order (bit-identical, ``tests/physics/test_trajectory_fit_nodes``;
+    ~3 us a step, where a step of the batch of five took ~50)."""
+    px, py, pz, vx, vy, vz, k = theta
+    hk = h * k  # fast_weights: a1 = b1, b2, b4
+    a1, b2, b4 = 0.5 * hk, hk * k, 1.5 * hk * hk * k
+    c1, c2, g = 0.5 * h, h * h / 12.0, float(GRAVITY_C_MPS2[2])
+    sqrt = math.sqrt
+
+    def acc(vx, vy, vz):  # flight._modified_acc: (s, the modified right-hand side)
+        s = sqrt(vx * vx + vy * vy + vz * vz)
+        gam = a1 * (vz * (g / (s + 1e-300))) - s * (k + s * (b2 + b4 * s))
+        f = 1.0 + a1 * s
+        return s, f * 0.0 + gam * vx, f * 0.0 + gam * vy, f * g + gam * vz
+
+    out = []
+    for _, n, span in steps:
+        dt = span / n
+        half, sixth = 0.5 * dt, dt / 6.0  # fast_step_rows' per-step constants
+        for _ in range(n):
+            s, m1x, m1y, m1z = acc(vx, vy, vz)
+            ks = k * s
+            qx = px - c1 * vx - c2 * (0.0 - ks * vx)
+            qy = py - c1 * vy - c2 * (0.0 - ks * vy)
+            qz = pz - c1 * vz - c2 * (g - ks * vz)
+            v2x, v2y, v2z = vx + half * m1x, vy + half * m1y, vz + half * m1z
+            _, m2x, m2y, m2z = acc(v2x, v2y, v2z)
+            v3x, v3y, v3z = vx + half * m2x, vy + half * m2y, vz + half * m2z
+            _, m3x, m3y, m3z = acc(v3x, v3y, v3z)
+            v4x, v4y, v4z = vx + dt * m3x, vy + dt * m3y, vz + dt * m3z
+            _, m4x, m4y, m4z = acc(v4x, v4y, v4z)
+            qx += sixth * (vx + 2.0 * (v2x + v3x) + v4x)
+            qy += sixth * (vy + 2.0 * (v2y + v3y) + v4y)
+            qz += sixth * (vz + 2.0 * (v2z + v3z) + v4z)
+            vx += sixth * (m1x + 2.0 * (m2x + m3x) + m4x)
+            vy += sixth * (m1y + 2.0 * (m2y + m3y) + m4y)
+            vz += sixth * (m1z + 2.0 * (m2z + m3z) + m4z)
+            ks = k * sqrt(vx * vx + vy * vy + vz * vz)
+            px = qx + c1 * vx + c2 * (0.0 - ks * vx)
+            py = qy + c1 * vy + c2 * (0.0 - ks * vy)
+            pz = qz + c1 * vz + c2 * (g - ks * vz)
+        out.append((px, py, pz, vx, vy, vz))
+    return np.array(out)
 
 
 def _path_slope(v: np.ndarray, k_col: np.ndarray, h_s: float) -> np.ndarray:
