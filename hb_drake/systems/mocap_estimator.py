@@ -7,8 +7,8 @@ frames carry no velocity prior. A batch fit of (p, v, k) through the flight law 
 ``mocap.fit_window_samples`` frames (0.5 s by default) is the maximum-a-posteriori estimate of
 exactly that window (no process-noise tuning, no linearization drift), restarts cleanly at
 launches and racket hits by dropping the samples before the jump, and handles dropped frames as
-missing residual rows. Its cost (one batched Gauss-Newton iteration per frame, about a
-millisecond) is measured by ``benchmarks/systems.py``.
+missing residual rows. Its cost (one Gauss-Newton iteration every ``mocap.fit_every_frames``
+frames, ~0.5 ms on the 2-core machine) is measured by ``benchmarks/systems.py``.
 
 Frames: court frame C = plant world W. Yaw frame Y: origin at the measured base position,
 x along the base heading, z up (p_Y = Rz(-yaw) (p_C - p_base)).
