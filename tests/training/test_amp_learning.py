@@ -4,8 +4,8 @@ clips' consecutive-frame transitions. The least-squares discriminator learns to 
 policy's transitions from the clips', the logged mean r_style (under the discriminator of its
 iteration) rises from its trough, and under the final discriminator the trained deterministic
 policy's r_style (its Gaussian's samples) exceeds the untrained one's. Measured (seeded,
-repeats exactly): logged 5-iteration mean r_style from its trough 0.236 to 0.376 at the end;
-under the final D 0.104 -> 0.363; 57 s on 2 cores.
+repeats exactly): logged 5-iteration mean r_style from its trough 0.239 to 0.407 at the end;
+under the final D 0.088 -> 0.406; 44 s on 2 cores.
 
 The discriminator learns at 1e-3 and the style reward is normalized (``style_learning``): with
 stage3.yaml's 1e-4 the reference-class accuracy stayed below 0.25 for 40 iterations (measured),
@@ -73,5 +73,5 @@ def test_amp_style_reward_rises_on_the_robot_env():
           f"-> trained {after:.3f} (sampled actions); action std {std[0]:.3f} -> {std[-1]:.3f}; "
           f"{time.perf_counter() - t0:.0f} s")
     assert max(acc_r) > 0.9 and max(acc_p) > 0.9  # the discriminator separated the classes
-    assert final > trough + 0.07  # measured 0.236 -> 0.376
-    assert after > before + 0.12  # measured 0.104 -> 0.363
+    assert final > trough + 0.08  # measured 0.239 -> 0.407
+    assert after > before + 0.15  # measured 0.088 -> 0.406

@@ -5,10 +5,14 @@ except its RND extension (a fixed intrinsic-reward network, not a trained discri
 the two points where an adversarial prior plugs in are overridden and both call PPO's own code:
 
   - :meth:`process_env_step`: the style reward of the transition (from the discriminator
-    evaluated on the sample this class extracts) is added, r = r_task + w_style r_style (with
-    ``reward_normalization``: w_style (r_style - mean) / std, rsl-rl's running
-    ``EmpiricalNormalization`` over every valid sample so far), before
-    PPO's own bookkeeping (time-out bootstrapping, storage); the sample is kept in a ring buffer;
+    evaluated on the sample this class extracts) is recorded and the sample kept in a ring
+    buffer; PPO's own bookkeeping (time-out bootstrapping, storage, the logged episode reward:
+    the task reward alone) runs on the task reward;
+  - :meth:`compute_returns`: the rollout's style rewards are added to the stored rewards,
+    r = r_task + w_style r_style, with ``reward_normalization`` r_style standardized over the
+    rollout's valid transitions ((r_style - mean) / std of this rollout: the critic need not
+    absorb an offset, and a discriminator that pulls r_style down over the run does not turn
+    it into a per-step penalty that rewards ending episodes), then PPO's returns;
   - :meth:`update`: PPO's update, then ``updates_per_iteration`` discriminator steps on
     reference samples against the buffered policy samples; its losses and accuracies join PPO's
     ``loss_dict`` / ``stats_dict`` (the runner's logger writes them).
@@ -22,7 +26,6 @@ from __future__ import annotations
 import torch
 
 from rsl_rl.algorithms import PPO
-from rsl_rl.modules import EmpiricalNormalization
 from training.networks.discriminator import Discriminator, accuracy, gradient_penalty
 
 
@@ -55,8 +58,8 @@ class AdversarialPPO(PPO):
         self._buffer_n = 0
         self._buffer_head = 0
         self._gen = torch.Generator(device="cpu").manual_seed(int(c.get("seed", 0)))
-        self.reward_norm = EmpiricalNormalization(1).to(self.device) if c.get(
-            "reward_normalization", False) else None  # fmt: skip
+        self.reward_normalization = bool(c.get("reward_normalization", False))
+        self._rollout_style: list[tuple[torch.Tensor, torch.Tensor]] = []
         self._r_style_sum = 0.0
         self._r_task_sum = 0.0
         self._steps = 0
@@ -80,14 +83,24 @@ class AdversarialPPO(PPO):
         with torch.no_grad():
             r_style = torch.where(valid, self.style_reward(x), torch.zeros_like(rewards))
         self._push(x[valid])
+        self._rollout_style.append((r_style, valid))
         self._r_style_sum += float(r_style.mean())
         self._r_task_sum += float(rewards.mean())
         self._steps += 1
-        if self.reward_norm is not None:
-            self.reward_norm.update(r_style[valid].unsqueeze(-1))
-            r_style = torch.where(valid, self.reward_norm(r_style.unsqueeze(-1)).squeeze(-1),
-                                  torch.zeros_like(r_style))  # fmt: skip
-        return super().process_env_step(obs, rewards + self.style_weight * r_style, dones, extras)
+        return super().process_env_step(obs, rewards, dones, extras)
+
+    def compute_returns(self, obs):
+        """Add w_style r_style of the rollout's transitions to the stored rewards (normalized
+        over the rollout with ``reward_normalization``), then PPO's returns and advantages."""
+        if self._rollout_style:
+            r = torch.stack([r for r, _ in self._rollout_style])  # (T, N)
+            valid = torch.stack([v for _, v in self._rollout_style])
+            if self.reward_normalization and bool(valid.any()):
+                mean, std = r[valid].mean(), r[valid].std(unbiased=False)
+                r = torch.where(valid, (r - mean) / (std + 1e-6), torch.zeros_like(r))
+            self.storage.rewards[: r.shape[0]] += self.style_weight * r.unsqueeze(-1)
+            self._rollout_style = []
+        super().compute_returns(obs)
 
     def update(self):
         loss_dict, stats = super().update()
@@ -142,8 +155,6 @@ class AdversarialPPO(PPO):
         d = super().save()
         d["discriminator_state_dict"] = self.disc.state_dict()
         d["discriminator_optimizer_state_dict"] = self.disc_optimizer.state_dict()
-        if self.reward_norm is not None:
-            d["style_reward_normalization"] = self.reward_norm.state_dict()
         return d
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
@@ -152,8 +163,6 @@ class AdversarialPPO(PPO):
                                                           or load_cfg.get("discriminator", True)):
             self.disc.load_state_dict(loaded_dict["discriminator_state_dict"])
             self.disc_optimizer.load_state_dict(loaded_dict["discriminator_optimizer_state_dict"])
-            if self.reward_norm is not None and "style_reward_normalization" in loaded_dict:
-                self.reward_norm.load_state_dict(loaded_dict["style_reward_normalization"])
         return it
 
 

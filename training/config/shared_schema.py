@@ -58,7 +58,7 @@ class DiscriminatorConfig:
 
     weight: float = param(0.0, 100.0, doc="w_style: r_total = r_task + w_style r_style")
     reward_normalization: bool = param(
-        doc="add w_style (r_style - mean) / std (running statistics) instead of w_style r_style")
+        doc="add w_style (r_style - mean) / std over each rollout instead of w_style r_style")
     gradient_penalty: float = param(0.0, 1000.0)
     hidden_dims: tuple[int, ...] = param(1, 4096)
     activation: str = param(choices=ACTIVATIONS)

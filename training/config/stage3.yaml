@@ -5,11 +5,13 @@ seed: 3
 
 style:
   weight: 0.5                # w_style: r_total = r_task + w_style r_style (normalized, below)
-  # r_style enters as (r_style - mean) / std over the run's running statistics: the critic
-  # need not absorb the style reward's offset (w_style / (1 - gamma) per step) before its
-  # differences show, and w_style weighs one standard deviation of the style reward against
-  # the task reward whatever the discriminator's scale (measured on the robot env at 16 worlds:
-  # without it the planner's latent did not move toward the positives' in 30-40 iterations)
+  # r_style enters as (r_style - mean) / std over each rollout: the critic need not absorb the
+  # style reward's offset (a return of ~w_style r_style / (1 - gamma)) before its differences
+  # show, a falling r_style (the discriminator catching up) is no per-step penalty that pays
+  # for ending episodes, and w_style weighs one standard deviation of r_style against the task
+  # reward whatever the discriminator's scale (measured on the robot env at 16 worlds: raw,
+  # the planner's latent did not move toward the positives' in 40 iterations;
+  # tests/training/test_stage3_learning.py)
   reward_normalization: true
   positive_label: 0.9        # the reference design's smoothed label for Stage 1 pairs
   gradient_penalty: 1.0      # coefficient of E_pos[|grad_x f(x)|^2]
