@@ -10,7 +10,7 @@ from its trough 0.421 to 0.552 at the end; 33 s on 2 cores.
 
 Why the robot run rose only with the normalized style reward (stage3.yaml's
 ``reward_normalization``): this test with w_style r_style added raw (all else equal, measured)
-left the planner where it was (under the final D 0.121 -> 0.148, |z - z*| 1.203 -> 1.066)
+left the planner where it was (under the final D 0.121 -> 0.166, |z - z*| 1.203 -> 0.990)
 although its discriminator was as accurate. With gamma 0.99 the raw reward's offset
 (~w_style 0.5 per step) is a new return of ~50 that the critic must absorb first, and the
 latent-dependent part of r_style (~0.1-0.2 per step) is small beside it; standardized over
