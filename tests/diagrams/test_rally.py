@@ -11,7 +11,8 @@ import pytest
 from hb_drake.config import load_config
 from hb_drake.diagrams.rally import main
 from hb_drake.diagrams.rally_build import build_rally_diagram
-from hb_drake.diagrams.rally_log import SERIES_KEYS, SERVE_KEYS, load_rally_log
+from hb_drake.diagrams.rally_log import (SERIES_KEYS, SERVE_KEYS, STRIKER_SERVE_KEYS,
+                                         load_rally_log)  # fmt: skip
 from hb_drake.diagrams.rally_run import run_rally
 from hb_drake.models import JOINT_NAMES
 from hb_drake.policies.checkpoint import CheckpointMismatch, save_policy_checkpoint
@@ -48,7 +49,8 @@ def test_runs_two_seconds_headless_and_summarizes(two_runs):
 
 def test_log_has_every_key_with_consistent_shapes(two_runs):
     log = load_rally_log(two_runs[0].log_path)  # load_rally_log checks shapes itself
-    assert set(log) == set(SERIES_KEYS) | set(SERVE_KEYS) | {"q_names"}  # model-based: no z
+    assert set(log) == (set(SERIES_KEYS) | set(SERVE_KEYS) | set(STRIKER_SERVE_KEYS)
+                        | {"q_names"})  # model-based: no z  # fmt: skip
     T = len(log["t"])
     np.testing.assert_allclose(np.diff(log["t"]), 1.0 / 50.0, atol=1e-9)
     assert log["t"][0] == 0.0 and log["t"][-1] == pytest.approx(2.0, abs=0.021)
