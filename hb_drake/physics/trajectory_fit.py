@@ -222,6 +222,13 @@ def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m
         except np.linalg.LinAlgError:
             step = None
         if step is None or not np.isfinite(step).all():
+            if not (np.isfinite(Df).all() and np.isfinite(r_pos).all()):
+                # The flights overflowed (a diverged start): a NaN fit, which the caller rejects
+                # (lstsq's SVD raises on a non-finite J).
+                theta = np.full(7, np.nan)
+                p_last, v_last, res = np.full(3, np.nan), np.full(3, np.nan), np.full((n_s, 3),
+                                                                                    np.nan)
+                break
             J = np.zeros((3 * n_s + 1, 7))
             J[:-1, 0:3] = np.tile(np.eye(3), (n_s, 1)) / sigma
             J[:-1, 3:7] = Df.T
