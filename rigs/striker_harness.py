@@ -180,6 +180,7 @@ class BenchServe:
         result: the referee's ``ServeOutcome`` (outcome, stroke, contact time, landing xy).
         racket_speed_mps: |racket velocity| at the contact point at the hit (nan: no hit).
         planned_speed_mps: the plan's racket speed at the hit (nan: no swing planned).
+        planned_exit_v_C_mps: the plan's shuttle exit velocity (the aim's, nan: no swing).
         miss_distance_m: closest shuttle-to-string-bed-centre distance (racket frame).
         p_hit_C_m: the plan's chosen hit point (nan: no swing planned).
         p_target_C_m: the plan's return target on the floor (nan: no swing planned).
@@ -195,6 +196,7 @@ class BenchServe:
     result: ServeOutcome
     racket_speed_mps: float = float("nan")
     planned_speed_mps: float = float("nan")
+    planned_exit_v_C_mps: tuple = (np.nan,) * 3
     miss_distance_m: float = float("nan")
     p_hit_C_m: tuple = (np.nan,) * 3
     p_target_C_m: tuple = (np.nan,) * 3
@@ -232,6 +234,7 @@ def _plan_fields(rec: ServeRecord, plan: StrikePlan | None) -> dict:
     if not plan.swing:
         return dict(no_swing_reason=plan.ik_info.get("no_swing_reason", ""))
     return dict(planned_speed_mps=float(np.linalg.norm(plan.v_racket_W_mps)),
+                planned_exit_v_C_mps=tuple(map(float, plan.v_out_C_mps)),
                 p_hit_C_m=tuple(map(float, plan.p_hit_C_m)),
                 p_target_C_m=tuple(map(float, plan.p_target_C_m)))
 

@@ -51,6 +51,10 @@ def serve_rows(records, serves, base_y_m: float) -> list[dict]:
             racket_error_m=b.racket_error_m,
             hit_x_m=b.p_hit_C_m[0], hit_y_m=b.p_hit_C_m[1], hit_z_m=b.p_hit_C_m[2],
             target_x_m=b.p_target_C_m[0], target_y_m=b.p_target_C_m[1],
+            exit_vx_mps=b.exit_v_C_mps[0], exit_vy_mps=b.exit_v_C_mps[1],
+            exit_vz_mps=b.exit_v_C_mps[2], planned_exit_vx_mps=b.planned_exit_v_C_mps[0],
+            planned_exit_vy_mps=b.planned_exit_v_C_mps[1],
+            planned_exit_vz_mps=b.planned_exit_v_C_mps[2],
             land_x_m=b.landing_C_m[0], land_y_m=b.landing_C_m[1],
             landing_error_m=b.landing_error_m,
             no_swing_reason=(b.no_swing_reason or ("out_of_range_or_late"
