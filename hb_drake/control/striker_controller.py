@@ -56,12 +56,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control import balance
-from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
 from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
 from hb_drake.control.placement import return_target_xy
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
 from hb_drake.control.stroke_planner import StrokePlanner
+from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.drake_plant import G1PlantHandles, set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS, robot_table
 from hb_drake.models.string_bed import StringBedParams, default_string_bed_params

@@ -23,8 +23,8 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
-from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
+from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 
 # Swing joints (JOINT_NAMES positions) and their pseudo-inverse weights (larger = used less):
