@@ -95,6 +95,7 @@ def build_player_diagram(config, player: str = MODEL_BASED, *, mocap_seed: int |
                 "model_based_striker")  # fmt: skip
         b.Connect(est.GetOutputPort("predicted_crossing"), s.GetInputPort("predicted_crossing"))
         b.Connect(est.GetOutputPort("shuttle_estimate"), s.GetInputPort("shuttle_estimate"))
+        b.Connect(est.GetOutputPort("estimator_status"), s.GetInputPort("estimator_status"))
         b.ConnectInput("instance_state", s.GetInputPort("robot_state"))
         desired, h.striker = s.GetOutputPort("desired_state"), s
         # The torques the rally adds to the PD (rally_build): the balance controller's, or the

@@ -221,11 +221,19 @@ def _solve_column(task):
     return mode, ix, iy, ok, face, times
 
 
+# Maps shipped with the package (the striker's standing map at the default robot, grid and IK
+# settings), so a fresh install does not spend minutes of IK before its first rally. A shipped
+# map is read only under its exact cache key: a changed robot, grid or IK misses it and is
+# computed; tests/diagrams/test_verification.py fails when the shipped map's key is stale.
+SHIPPED_MAPS_DIR = Path(__file__).with_name("maps")
+
+
 def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = True,
                          progress: bool = True, workers: int | None = None,
                          modes=MODES) -> tuple[ReachabilityMap, bool]:  # fmt: skip
-    """The reachability map for ``config`` (an ``HbConfig``), from the cache when present
-    (``use_cache=False`` recomputes and overwrites the cache entry).
+    """The reachability map for ``config`` (an ``HbConfig``), from the cache (or the maps shipped
+    in ``SHIPPED_MAPS_DIR``) when present (``use_cache=False`` recomputes and overwrites the
+    cache entry).
 
     Args:
         apex_com_height_m: CoM height bound of the jump mode (``JumpApex.apex_com_height_m``).
@@ -240,10 +248,12 @@ def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = 
     axes = grid_axes(vcfg)
     key = map_key(g1_racket_fingerprint(config), axes, vcfg, apex_com_height_m)
     path = cache_root() / f"reachability-{key}.npz"
-    if use_cache and path.exists():
-        cached = ReachabilityMap.load_npz(path)
-        if set(modes) <= set(cached.reachable):
-            return cached, True
+    if use_cache:
+        for found in (path, SHIPPED_MAPS_DIR / path.name):
+            if found.exists():
+                cached = ReachabilityMap.load_npz(found)
+                if set(modes) <= set(cached.reachable):
+                    return cached, True
 
     normal = np.asarray(vcfg.face_normal_B, float)
     normal /= np.linalg.norm(normal)

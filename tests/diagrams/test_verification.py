@@ -155,3 +155,27 @@ def test_crossing_windows_open_ends_and_several_runs():
     assert wins[1] == pytest.approx((0.35, 0.55))
     assert wins[2] == pytest.approx((0.65, 0.9))  # open at the last sample
     assert crossing_windows(t, np.zeros_like(t)) == []
+
+
+def test_the_shipped_striker_map_is_current(tmp_path, monkeypatch):
+    """The striker's standing map ships with the package under its cache key: with an empty user
+    cache, the default robot, grid and IK settings read it without solving any IK. A change to
+    the robot, the grid or the IK changes the key, and this test fails until the shipped map is
+    recomputed (``python -m hb_drake.diagrams.verification`` writes it to the cache; copy it to
+    ``hb_drake/verification/maps/``)."""
+    from hb_drake.config import load_config
+    from hb_drake.verification import reachability as rch
+    from hb_drake.verification.jump_apex import estimate_jump_apex
+
+    monkeypatch.setenv("HB_DRAKE_CACHE", str(tmp_path))
+    monkeypatch.setattr(rch, "_solve_column", None)  # any IK solve would fail
+    config = rch.striker_map_config(load_config())
+    v = config.verification
+    world = rch._standing_plant(config)
+    apex = estimate_jump_apex(world["plant"], world["handles"], v.jump_crouch_knee_rad,
+                              v.jump_takeoff_knee_rad)  # fmt: skip
+    rmap, hit = rch.compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
+                                         modes=("standing",), progress=False)  # fmt: skip
+    assert hit and (rch.SHIPPED_MAPS_DIR / f"reachability-{rmap.key}.npz").is_file()
+    assert rmap.reachable["standing"].any() and not rmap.reachable["standing"].all()
+    assert not list(tmp_path.rglob("*.npz"))  # read from the package, nothing computed
