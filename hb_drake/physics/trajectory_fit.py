@@ -210,6 +210,9 @@ def initial_guess(t_s: np.ndarray, p_C_m: np.ndarray, k_per_m: float) -> np.ndar
     return np.concatenate([coef[0], coef[1], [k_per_m]])
 
 
+# A diverged start can overflow the flights; the fit then returns NaN, which the caller rejects,
+# so NumPy's overflow warnings would only be noise in a long evaluation's log.
+@np.errstate(over="ignore", invalid="ignore")
 def fit_drag_trajectory(t_s, p_C_m, theta0, *, noise_std_m: float, k_prior_per_m: float,
                         k_prior_std_per_m: float, max_iterations: int = 3,
                         tol_m: float = 1e-6,
