@@ -38,15 +38,16 @@ checkpoint file.
 
 from __future__ import annotations
 
-import dataclasses
-
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+from pydrake.systems.primitives import VectorLogSink
 
 from hb_drake.config import ConfigError
+from hb_drake.diagrams.player_stack import (  # noqa: F401  (standing_reach_indicator: re-exported)
+    PLAYER_SYSTEMS, add_player, is_model_based, player_config, prepare_plant,
+    standing_reach_indicator,
+)
 from hb_drake.diagrams.policy_files import (  # noqa: F401  (resolve_policy: the callers' name)
     MODEL_BASED, PolicyFiles, resolve_policy, resolve_policy_files,
 )
@@ -73,6 +74,7 @@ class RallyHandles:
     striker: object | None = None
     balance: object | None = None  # BalanceController (model-based player, balance.enabled)
     legwork: object | None = None  # Legwork (legwork.jump_enabled / footwork_enabled)
+    stance_drive: object | None = None  # StanceDrive (with legwork)
     planner: object | None = None
     low_level: object | None = None
     joint_policy: object | None = None  # JointPolicy (direct-ppo / AMP exports)
@@ -105,7 +107,6 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
     Raises:
         CheckpointError / CheckpointMismatch: a checkpoint that is unreadable or does not fit.
     """
-    from hb_drake.control.stance_gains import apply_stance_gains
     from hb_drake.diagrams.shuttle_physics import add_shuttle_physics
     from hb_drake.systems.mocap_estimator import MocapEstimator
     from hb_drake.systems.rally_referee import RallyReferee
@@ -113,17 +114,10 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
 
     _check_rates(config)
     files = resolve_policy_files(policy)
-    learned = files.low_level is not None or files.joint_policy is not None
     builder = DiagramBuilder()
     plant, scene_graph, robot = add_runtime_plant(builder, config)
-    if not learned:
-        if config.balance.enabled:
-            from hb_drake.control.balance_model import balanced_striker_config
-
-            # The balance system replaces the striker's ankle loop and sets the stance gains.
-            config = dataclasses.replace(config, striker=balanced_striker_config(
-                config.striker, config.balance))
-        apply_stance_gains(plant, robot, config.striker)
+    config = player_config(config, files)
+    prepare_plant(plant, robot, config, files)
     plant.Finalize()
     inst = robot.model_instance
     actuator_names = [plant.get_joint_actuator(i).joint().name()
@@ -159,87 +153,15 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
     handles = RallyHandles(config=config, plant=plant, scene_graph=scene_graph, robot=robot,
                            layout=layout, serve_machine=serve_machine, aerodynamics=aero,
                            impact=impact, estimator=estimator, referee=referee,
-                           policy_name=MODEL_BASED if not learned
+                           policy_name=MODEL_BASED if is_model_based(files)
                            else str(policy))  # fmt: skip
-    if not learned:
-        from hb_drake.systems.model_based_striker import ModelBasedStriker
-
-        from hb_drake.control.hit_point import hit_search_enabled
-
-        reach = standing_reach_indicator(config) if hit_search_enabled(config.striker) else None
-        striker = add(ModelBasedStriker(plant, robot, config, reach_indicator=reach),
-                      "model_based_striker")  # fmt: skip
-        legs = None
-        crossing = estimator.GetOutputPort("predicted_crossing")
-        if config.legwork.jump_enabled or config.legwork.footwork_enabled:
-            from hb_drake.diagrams.legwork_wiring import add_legwork
-
-            if not config.balance.enabled:
-                raise ConfigError("legwork.jump_enabled / footwork_enabled need balance.enabled")
-            legs = add_legwork(builder, plant, robot, config, crossing, state_port)
-            crossing = legs.crossing_for_striker
-            handles.legwork = legs.legwork
-        builder.Connect(crossing, striker.GetInputPort("predicted_crossing"))
-        builder.Connect(estimator.GetOutputPort("shuttle_estimate"),
-                        striker.GetInputPort("shuttle_estimate"))  # fmt: skip
-        builder.Connect(estimator.GetOutputPort("estimator_status"),
-                        striker.GetInputPort("estimator_status"))  # fmt: skip
-        builder.Connect(state_port, striker.GetInputPort("robot_state"))
-        desired = striker.GetOutputPort("desired_state")
-        handles.striker = striker
-        # Torques into the plant's actuation input, which the plant adds to the PD output: the
-        # striker's feedforward or the balance controller's. The balance QP's torques already
-        # carry the arm's inverse dynamics (the plan's accelerations through the whole-body
-        # dynamics), so with it on the striker's feedforward is not added (it would count
-        # them twice).
-        torques = []
-        if config.striker.feedforward and not config.balance.enabled:
-            torques.append(striker.GetOutputPort("feedforward_torque"))
-        if config.balance.enabled:
-            from hb_drake.systems.balance_controller import BalanceController
-
-            bal = add(BalanceController(plant, robot, config.balance), "balance_controller")
-            builder.Connect(state_port, bal.GetInputPort("robot_state"))
-            actuation = bal.GetOutputPort("actuation")
-            if legs is not None:
-                from hb_drake.diagrams.legwork_wiring import connect_legwork
-
-                desired, actuation = connect_legwork(builder, legs, desired, bal)
-            builder.Connect(desired, bal.GetInputPort("desired_state"))
-            builder.Connect(striker.GetOutputPort("arm_plan"), bal.GetInputPort("arm_plan"))
-            torques.append(actuation)
-            handles.balance = bal
-        if torques:
-            builder.Connect(torques[0], plant.get_actuation_input_port(inst))
-    elif files.joint_policy is not None:
-        from hb_drake.systems.joint_policy import JointPolicy
-
-        joint = add(JointPolicy(plant, robot, files.joint_policy, config.sim), "joint_policy")
-        builder.Connect(estimator.GetOutputPort("planner_observation"),
-                        joint.GetInputPort("planner_observation"))  # fmt: skip
-        builder.Connect(state_port, joint.GetInputPort("robot_state"))
-        desired = joint.GetOutputPort("desired_state")
-        handles.joint_policy = joint
-    else:
-        from hb_drake.systems.low_level_policy import LowLevelPolicy
-        from hb_drake.systems.planner_policy import PlannerPolicy
-
-        low = add(LowLevelPolicy(plant, robot, files.low_level, config.sim), "low_level_policy")
-        builder.Connect(state_port, low.GetInputPort("robot_state"))
-        if files.planner is not None:
-            planner = add(PlannerPolicy(plant, robot, files.planner, config.sim),
-                          "planner_policy")  # fmt: skip
-            builder.Connect(estimator.GetOutputPort("planner_observation"),
-                            planner.GetInputPort("planner_observation"))  # fmt: skip
-            builder.Connect(state_port, planner.GetInputPort("robot_state"))
-            builder.Connect(planner.GetOutputPort("z"), low.GetInputPort("z"))
-            handles.planner = planner
-        else:
-            zero = add(ConstantVectorSource(np.zeros(low.z_input.size())), "z_zero")
-            builder.Connect(zero.get_output_port(), low.GetInputPort("z"))
-            handles.policy_name += " (no planner.npz: z held at 0)"
-        desired = low.GetOutputPort("desired_state")
-        handles.low_level = low
+    player = add_player(builder, plant, robot, config, files, estimator, state_port)
+    handles.policy_name += player.note
+    for name in PLAYER_SYSTEMS:
+        setattr(handles, name, getattr(player, name))
+    desired = player.desired
+    if player.actuation is not None:
+        builder.Connect(player.actuation, plant.get_actuation_input_port(inst))
     builder.Connect(desired, plant.get_desired_state_input_port(inst))
 
     period = 1.0 / config.rally.log_rate_hz
@@ -259,24 +181,6 @@ def build_rally_diagram(config, policy: str = MODEL_BASED, *, mocap_seed: int | 
     diagram = builder.Build()
     diagram.set_name("rally")
     return diagram, handles
-
-
-def standing_reach_indicator(config):
-    """The analytic verification's standing reachability map as p_B (N, 3) -> (N,) in [0, 1]
-    (the striker's hit-point search reads it; from the verification's disk cache, computed
-    once when missing, which takes minutes)."""
-    from hb_drake.verification.jump_apex import estimate_jump_apex
-    from hb_drake.verification.reachability import (_standing_plant, compute_reachability,
-                                                    striker_map_config)  # fmt: skip
-
-    config = striker_map_config(config)
-    vcfg = config.verification
-    world = _standing_plant(config)
-    apex = estimate_jump_apex(world["plant"], world["handles"], vcfg.jump_crouch_knee_rad,
-                              vcfg.jump_takeoff_knee_rad)  # fmt: skip
-    rmap, _ = compute_reachability(config, apex_com_height_m=apex.apex_com_height_m,
-                                   modes=("standing",))  # fmt: skip
-    return rmap.indicator("standing")
 
 
 def _connect_estimator(builder, plant, robot, estimator) -> None:
