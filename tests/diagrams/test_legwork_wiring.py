@@ -45,3 +45,26 @@ def test_legwork_without_balance_is_refused():
                                     "balance": {"enabled": False}})
     with pytest.raises(ConfigError, match="balance.enabled"):
         build_rally_diagram(config)
+
+
+def test_the_evaluators_player_diagram_wires_legwork_as_the_rally_does():
+    """The evaluator's plant-less player (MuJoCo in lockstep) builds the same legwork systems,
+    and its actuation output comes from the stance drive."""
+    from hb_drake.evaluation.player_diagram import build_player_diagram
+
+    diagram, h = build_player_diagram(load_config(overrides={"legwork": {"jump_enabled": True}}))
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"legwork", "legwork_desired", "stance_drive", "balance_controller"} <= names
+    assert h.legwork is not None and h.stance_drive is not None
+    sys_out, port = _source_of(diagram, h.striker, "predicted_crossing")
+    assert sys_out.get_name() == "legwork" and port == "crossing_for_striker"
+    out = diagram.GetOutputPort("actuation")
+    ctx = diagram.CreateDefaultContext()
+    diagram.get_input_port(0).FixValue(ctx, _home_state(h))
+    assert out.Eval(ctx).shape == (29,)
+
+
+def _home_state(h):
+    from hb_drake.evaluation.player_diagram import home_instance_state
+
+    return home_instance_state(h, load_config())
