@@ -1,9 +1,11 @@
 """Where the model-based striker loses serves: per-serve rows and the loss table.
 
-``python -m rigs.striker_losses RUN_DIR [--config YAML]`` writes ``losses.md`` / ``losses.json``
-for a rally run directory (``rally_log.npz``; there the classes are the referee's outcomes, a
-``miss`` split by the logged ``striker_plan`` into ``no_swing`` and a swing that missed; logs
-without it count every miss as ``miss``).
+``python -m rigs.striker_losses RUN_DIR [RUN_DIR ...] [--config YAML] [--out DIR]`` writes
+``losses.md`` / ``losses.json`` (into ``--out``, default the first run) for rally run directories
+(``rally_log.npz``; there the classes are the referee's outcomes, a ``miss`` split by the logged
+``striker_plan`` into ``no_swing`` and a swing that missed; logs without it count every miss as
+``miss``) or evaluator run directories (``serves.csv`` of ``python -m training.evaluate``: its
+outcomes, ``fall`` where the serve fell), pooled over every run given.
 
 Each serve of the striker bench (``rigs.striker_harness``) is put in one class: ``success``,
 ``no_swing`` (no stroke was planned for it: out of the hitting height range, unreachable, or
@@ -127,28 +129,55 @@ def rally_rows(log: dict, config) -> list[dict]:
     return rows
 
 
-def main(argv=None) -> int:
-    import argparse
+def evaluation_rows(run: Path) -> list[dict]:
+    """Per-serve rows of an evaluator run (its ``serves.csv``): the judged outcome as the class
+    (``fall`` for a serve that fell), the incoming height and lateral offset it records."""
+    rows = []
+    with open(run / "serves.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            cls = "fall" if int(r["fell"]) else r["outcome"]
+            rows.append(dict(serve_index=int(r["serve_index"]), cross_z_m=float(r["incoming_z_m"]),
+                             lateral_m=float(r["lateral_offset_m"]),
+                             loss_class=cls if cls in CLASSES else "pending",
+                             stroke=r["stroke"]))  # fmt: skip
+    return rows
 
+
+def _run_rows(run: Path, config_path, until_fall: bool) -> list[dict]:
     from hb_drake.config import load_config
     from hb_drake.diagrams.rally_log import load_rally_log
 
+    if not (run / "rally_log.npz").is_file():
+        if (run / "serves.csv").is_file():
+            return [r for r in evaluation_rows(run) if r["loss_class"] != "pending"]
+        raise FileNotFoundError(f"{run}: neither a rally run (rally_log.npz) nor an evaluator "
+                                f"run (serves.csv)")  # fmt: skip
+    summary = json.loads((run / "summary.json").read_text())
+    cfg = load_config(config_path, overrides={"seed": int(summary["seed"])})
+    rows = [r for r in rally_rows(load_rally_log(run / "rally_log.npz"), cfg)
+            if r["loss_class"] != "pending"]
+    if until_fall:
+        falls = [i for i, r in enumerate(rows) if r["loss_class"] == "fall"]
+        rows = rows[:falls[0] + 1] if falls else rows
+    return rows
+
+
+def main(argv=None) -> int:
+    import argparse
+
     ap = argparse.ArgumentParser(prog="python -m rigs.striker_losses", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run_dir")
+    ap.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     ap.add_argument("--config", default=None, help="the YAML the rally ran with")
     ap.add_argument("--until-fall", action="store_true",
                     help="only the serves up to the first fall (the rally does not stand the "
                          "robot up again)")
+    ap.add_argument("--out", default=None, help="where losses.md / .json go (default: the "
+                                                "first run)")  # fmt: skip
     args = ap.parse_args(argv)
-    run = Path(args.run_dir)
-    summary = json.loads((run / "summary.json").read_text())
-    cfg = load_config(args.config, overrides={"seed": int(summary["seed"])})
-    rows = [r for r in rally_rows(load_rally_log(run / "rally_log.npz"), cfg)
-            if r["loss_class"] != "pending"]
-    if args.until_fall:
-        falls = [i for i, r in enumerate(rows) if r["loss_class"] == "fall"]
-        rows = rows[:falls[0] + 1] if falls else rows
+    rows = [r for d in args.run_dirs for r in _run_rows(Path(d), args.config, args.until_fall)]
+    run = Path(args.out or args.run_dirs[0])
+    run.mkdir(parents=True, exist_ok=True)
     table = loss_table(rows)
     (run / "losses.json").write_text(json.dumps(table, indent=2))
     (run / "losses.md").write_text(loss_table_markdown(table))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from hb_drake.systems.rally_referee import Outcome, ServeOutcome, Stroke
@@ -33,3 +35,31 @@ def test_loss_table_counts_every_serve_once_per_axis():
     assert t["height"]["[1.20, 1.60)"] == dict(dict.fromkeys(CLASSES, 0), success=1, net=1)
     assert t["lateral"]["[-0.50, -0.15)"]["net"] == 1
     assert "| incoming height z (m) |" in loss_table_markdown(t)
+
+
+def test_evaluator_runs_are_pooled_into_one_table(tmp_path):
+    """Evaluator run directories (serves.csv) pool into one table; a fallen serve is a fall
+    whatever its outcome, and a directory that is neither kind of run is refused."""
+    import csv
+
+    import pytest
+
+    from rigs.striker_losses import main
+
+    cols = ["serve_index", "incoming_z_m", "lateral_offset_m", "stroke", "outcome", "fell"]
+    runs = []
+    for name, rows in (("a", [(0, 1.0, 0.3, "F", "success", 0), (1, 2.2, 0.0, "B", "net", 0)]),
+                       ("b", [(0, 1.4, -0.3, "none", "miss", 1)])):  # fmt: skip
+        d = tmp_path / name
+        d.mkdir()
+        with open(d / "serves.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(cols)
+            w.writerows(rows)
+        runs.append(str(d))
+    assert main([*runs, "--out", str(tmp_path / "pooled")]) == 0
+    table = json.loads((tmp_path / "pooled" / "losses.json").read_text())
+    assert table["total"] == {"success": 1, "no_swing": 0, "miss": 0, "net": 1, "out": 0,
+                              "fall": 1}  # fmt: skip
+    with pytest.raises(FileNotFoundError, match="neither a rally run"):
+        main([str(tmp_path)])
