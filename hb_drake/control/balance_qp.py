@@ -206,9 +206,10 @@ class BalanceQp:
         t0 = Ma @ g0 + ha
         return G, g0, T, t0
 
-    def solve(self, d: BalanceInputs) -> BalanceSolution:
-        """Solve one tick. Raises ValueError on inconsistent sizes."""
-        n, p = self.n_v, self.params
+    def solve(self, d: BalanceInputs, params: BalanceQpParams | None = None) -> BalanceSolution:
+        """Solve one tick (with ``params``' weights and gains in place of the QP's own, if given;
+        its friction and force limits are the QP's). Raises ValueError on inconsistent sizes."""
+        n, p = self.n_v, params or self.params
         na = n - NUM_BASE_V
         k = len(d.p_c_W)
         if d.M.shape != (n, n) or d.h.shape != (n,) or d.J_c.shape != (3 * k, n):

@@ -26,12 +26,17 @@ Ports:
           plan's acceleration,
           "com_reference" (10: p (3), v (3), a (3) in W, active (> 0.5)) — optional: the CoM
           trajectory to track (a jump's crouch and push, a landing); inactive or unconnected:
-          the support target at the standing height.
+          the support target at the standing height,
+          "momentum_gains" (3: k_ang_per_s, kp_rot_per_s2, kd_rot_per_s) — optional: the
+          angular terms of Ldot_des for this tick (a jump's push regulates the centroidal
+          angular momentum to zero with the pelvis free); a NaN entry keeps ``balance``'s value.
   outputs "actuation" (29, N·m) -> plant.get_actuation_input_port(model_instance),
           "balance_info" (INFO_SIZE: see INFO_FIELDS) for logging.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -88,6 +93,7 @@ class BalanceController(LeafSystem):
         self._support = self.DeclareVectorInputPort("support", 2)
         self._com_ref = self.DeclareVectorInputPort("com_reference", COM_REFERENCE_SIZE)
         self._arm_plan = self.DeclareVectorInputPort("arm_plan", 3 * NUM_JOINTS)
+        self._gains = self.DeclareVectorInputPort("momentum_gains", 3)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
         info0 = np.zeros(INFO_SIZE)
@@ -130,7 +136,13 @@ class BalanceController(LeafSystem):
                 com_ref = (r[0:3], r[3:6], r[6:9])
         d = self._model.inputs(self._scratch, q_d, v_d, a_d, self._c_ref_z_m, planted, weights,
                                com_ref)  # fmt: skip
-        sol = self._qp.solve(d)
+        params = None
+        if self._gains.HasValue(context):
+            g = np.asarray(self._gains.Eval(context), float)
+            names = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")
+            params = dataclasses.replace(
+                self._qp.params, **{n: float(x) for n, x in zip(names, g) if np.isfinite(x)})
+        sol = self._qp.solve(d, params)
         discrete_state.get_mutable_vector(self._tau_index).SetFromVector(sol.tau_Nm)
         discrete_state.get_mutable_vector(self._vd_index).SetFromVector(v_d)
         info = [sol.p_cop_W[0], sol.p_cop_W[1], float(planted[0]), float(planted[1]),
