@@ -83,6 +83,8 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     builder.Connect(add.get_output_port(), balance.GetInputPort("desired_state"))
     builder.Connect(legwork.GetOutputPort("support"), balance.GetInputPort("support"))
     builder.Connect(legwork.GetOutputPort("com_reference"), balance.GetInputPort("com_reference"))
+    builder.Connect(legwork.GetOutputPort("momentum_gains"),
+                    balance.GetInputPort("momentum_gains"))  # fmt: skip
     drive = builder.AddSystem(StanceDrive(plant, robot, config.striker.command_rate_hz,
                                           config.balance.planted_height_m))  # fmt: skip
     builder.Connect(state, drive.GetInputPort("robot_state"))
@@ -123,7 +125,9 @@ def _scratch_at(bench, pctx):
 def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s: float = 0.5,
              lead_s: float = 1.2, params=None) -> dict:  # fmt: skip
     """Stand, plan a jump for a crossing at ``z_cross_m`` ``lead_s`` after ``t_plan_s``, play it;
-    report the planned and reached CoM apex, the feet's lowest corner at the planned apex,
+    report the planned and reached CoM apex, the feet's lowest corner and the pelvis's rise over
+    its height at planning (m) at the planned apex, the centroidal angular momentum's size at
+    the planned take-off (kg m^2/s),
     whether it fell and the pelvis height after landing."""
     from hb_drake.control.balance_model import DrakeBalanceModel
     from hb_drake.control.jump import JumpParams, plan_jump
@@ -140,6 +144,9 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
     model = DrakeBalanceModel(plant, robot)
     t_apex = plan.events["t_apex_s"]
     com_z, ts, lowest_at_apex, fell = [], [], np.nan, False
+    pelvis_z0 = float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2])
+    pelvis_rise_at_apex, L_takeoff = np.nan, np.full(3, np.nan)
+    t_takeoff = plan.events["t_takeoff_s"]
     wall0 = time.perf_counter()
     t = t_plan_s
     while t < plan.end_s + 0.5:
@@ -147,8 +154,12 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
         sim.AdvanceTo(t)
         com_z.append(model.com_state(pctx)[0][2])
         ts.append(t)
+        if abs(t - t_takeoff) < 0.0025 + 1e-9:
+            L_takeoff = model.com_state(pctx)[2]
         if abs(t - t_apex) < 0.0025 + 1e-9:
             lowest_at_apex = float(np.vstack(model.corners_W(pctx))[:, 2].min())
+            pelvis_rise_at_apex = float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
+                                        .translation()[2]) - pelvis_z0  # fmt: skip
         if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
             fell = True
             break
@@ -158,6 +169,8 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
             "standing_com_z_m": float(plan.com_p_W[0, 2]), "apex_com_z_m": float(com_z[i]),
             "apex_t_s": float(ts[i]), "planned_apex_t_s": t_apex,
             "lowest_corner_at_apex_m": lowest_at_apex, "fell": fell,
+            "pelvis_rise_at_apex_m": pelvis_rise_at_apex,
+            "takeoff_L_kgm2ps": float(np.linalg.norm(L_takeoff)),
             "final_pelvis_z_m": float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
                                       .translation()[2]),
             "wall_s": time.perf_counter() - wall0}  # fmt: skip
@@ -201,13 +214,14 @@ def run(config_path: str | None = None) -> list[Figure]:
     config = load_config(config_path)
     config = dataclasses.replace(config, balance=dataclasses.replace(config.balance, enabled=True))
     figs = []
-    for z in (2.05, 2.2):
+    for z in (1.95, 2.15, 2.3):
         r = run_jump(config, z)
         figs.append(Figure(f"jump for a {z} m crossing: CoM apex rise", r["apex_com_z_m"]
                            - r["standing_com_z_m"], "m",
                            f"planned {r['planned_apex_com_z_m'] - r['standing_com_z_m']:.3f}, "
                            f"apex at {r['apex_t_s'] - r['planned_apex_t_s']:+.3f} s from plan, "
                            f"feet {r['lowest_corner_at_apex_m']:.3f} m up at the planned apex, "
+                           f"|L| {r['takeoff_L_kgm2ps']:.2f} kg m^2/s at take-off, "
                            f"fell {r['fell']}"))  # fmt: skip
     r = run_side_step(config, 0.05)
     figs.append(Figure("side step: worst placement error", max(r["placement_error_m"]), "m",

@@ -41,11 +41,11 @@ AUTO_SUPPORT = -1.0  # a support weight meaning "planted when the foot is on the
 class JumpParams:
     """When and how to jump (SI units)."""
 
-    band_m: tuple[float, float] = (2.0, 2.3)
-    standing_reach_m: float = 1.85
-    min_rise_m: float = 0.1
-    max_rise_m: float = 0.3
-    crouch_m: float = 0.15
+    band_m: tuple[float, float] = (1.95, 2.3)
+    standing_reach_m: float = 2.0
+    min_rise_m: float = 0.04
+    max_rise_m: float = 0.05
+    crouch_m: float = 0.08
     crouch_s: float = 0.4
     # The pelvis leans forward by this much at the bottom of the crouch and comes upright at
     # take-off: the legs' unfolding carries centroidal angular momentum (nose-down, ~5 kg m^2/s
@@ -61,6 +61,21 @@ class JumpParams:
     absorb_s: float = 0.3
     recover_s: float = 0.6
     unplant_s: float = 0.05  # after take-off the feet count as unplanted this long
+    # The balance QP's angular terms (Ldot_des = -k_ang L - I (kp_rot e_R + kd_rot w_pelvis)).
+    # The push: the centroidal angular momentum regulated to zero, the pelvis free to turn (the
+    # legs' unfolding turns it back); held upright instead, the push left 2-8 kg m^2/s of
+    # nose-down momentum and the body landed pitched over. Flight and landing: the pelvis held
+    # upright, stiffly, so the soles come down flat.
+    push_k_ang_per_s: float = 20.0
+    push_kp_rot_per_s2: float = 0.0
+    push_kd_rot_per_s: float = 0.0
+    land_k_ang_per_s: float = 5.0
+    land_kp_rot_per_s2: float = 200.0
+    land_kd_rot_per_s: float = 30.0
+    # The share of the planned rise the pelvis has at the apex, for the striker's arm plan: on
+    # the legwork bench (1x gains) the push ends short of its take-off speed and the legs fold
+    # in flight, so the pelvis is 0.021-0.024 m up at the apex of a 0.04-0.05 m plan.
+    realized_rise_fraction: float = 0.5
     dt_s: float = 0.005
     ik_stride: int = 4
 

@@ -64,6 +64,12 @@ class DriveGains:
     sole_half_length_m: float = 0.07
     sole_half_width_m: float = 0.02
     torque_margin: float = 0.95
+    # Which jump phases the drive takes over from the balance QP. Off: the QP, whose forces
+    # meet the floating base's exact dynamics, regulates the centroidal angular momentum in the
+    # push (this drive ignores the legs' inertia and left ~4 kg m^2/s at take-off) and holds the
+    # landing; the drive then only relaxes the legs to gravity compensation in flight.
+    push_by_drive: bool = False
+    land_by_drive: bool = False
 
 
 def _heading(model: DrakeBalanceModel, ctx) -> np.ndarray:

@@ -5,7 +5,8 @@
   striker the crossing less the body's planned move at the hit (a jump's rise, a step's lateral
   move), so the striker's arm plan, made for the standing body, meets the shuttle from the
   moved body; its leg offsets are added to the striker's desired state by ``legwork_desired``
-  (Adder); its support weights and CoM reference go to the balance controller.
+  (Adder); its support weights, CoM reference and the jump phase's momentum gains go to the balance
+  controller.
 - ``stance_drive`` (StanceDrive): between the balance controller's torques and the plant's
   actuation input; it replaces the leg torques in a jump's push and landing.
 """
@@ -66,6 +67,8 @@ def connect_legwork(builder, ports: LegworkPorts, striker_desired, balance):
     builder.Connect(ports.legwork.GetOutputPort("support"), balance.GetInputPort("support"))
     builder.Connect(ports.legwork.GetOutputPort("com_reference"),
                     balance.GetInputPort("com_reference"))  # fmt: skip
+    builder.Connect(ports.legwork.GetOutputPort("momentum_gains"),
+                    balance.GetInputPort("momentum_gains"))  # fmt: skip
     builder.Connect(balance.GetOutputPort("actuation"),
                     ports.drive.GetInputPort("balance_actuation"))  # fmt: skip
     return ports.desired_state(), ports.drive.GetOutputPort("actuation")

@@ -24,7 +24,10 @@ Ports:
           "jump_phase" (1: hb_drake.systems.stance_drive PHASE_*: the crouch and push until the
           planned take-off, then flight until a foot is on the floor again, then the landing
           until the plan ends; in the landing the CoM reference is the standing CoM at rest),
-          "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward)
+          "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward),
+          "momentum_gains" (3: the balance QP's k_ang, kp_rot, kd_rot for the jump's phase —
+          the push regulates the centroidal angular momentum to zero with the pelvis free, the
+          flight and landing hold the pelvis upright; NaN outside a jump: the QP's own)
 """
 
 from __future__ import annotations
@@ -103,6 +106,8 @@ class Legwork(LeafSystem):
         self.DeclareStateOutputPort("com_reference", self._com_index)
         self.DeclareStateOutputPort("jump_phase", self._phase_index)
         self.DeclareStateOutputPort("pelvis_pitch", self._pitch_index)
+        self.DeclareVectorOutputPort("momentum_gains", 3, self._calc_gains,
+                                     {self.discrete_state_ticket(self._phase_index)})
 
     # ---- state access ------------------------------------------------------------------
     def state(self, context) -> LegworkState:
@@ -138,7 +143,8 @@ class Legwork(LeafSystem):
             if self._enable[1]:
                 plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
                 if plan is not None:
-                    shift[2] = plan.events["apex_com_z_m"] - plan.com_p_W[0, 2]
+                    shift[2] = self._jp.realized_rise_fraction * (
+                        plan.events["apex_com_z_m"] - plan.com_p_W[0, 2])
         elif self._enable[0]:
             X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
             y_W = X_WP.rotation().matrix()[:, 1].copy()
@@ -186,6 +192,17 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
+
+    def _calc_gains(self, context, output) -> None:
+        phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
+        p = self._jp
+        if phase == PHASE_PUSH:
+            g = (p.push_k_ang_per_s, p.push_kp_rot_per_s2, p.push_kd_rot_per_s)
+        elif phase in (PHASE_FLIGHT, PHASE_LAND):
+            g = (p.land_k_ang_per_s, p.land_kp_rot_per_s2, p.land_kd_rot_per_s)
+        else:
+            g = (np.nan, np.nan, np.nan)
+        output.SetFromVector(g)
 
     def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
         """The jump's phase at ``t`` from the last one: the push until the planned take-off,

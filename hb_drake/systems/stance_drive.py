@@ -1,7 +1,8 @@
 """StanceDrive: the jump's push and landing on the legs (hb_drake.control.stance_drive) as a
 LeafSystem between the balance controller and the plant's actuation input.
 
-Each tick (``rate_hz``) it reads the jump phase from Legwork. In the push (PHASE_PUSH: the
+Each tick (``rate_hz``) it reads the jump phase from Legwork. With ``DriveGains.push_by_drive``
+/ ``land_by_drive`` (off by default: the balance QP pushes and lands) in the push (PHASE_PUSH: the
 crouch and the push) and the landing (PHASE_LAND) the leg torques are the stance drive's,
 pushing the feet (both in the push, those on the floor in the landing) so the CoM follows the com_reference (p, v, a; its active flag is for
 the balance QP and is not read here); the waist and arm torques, and every torque in any other
@@ -73,7 +74,8 @@ class StanceDrive(LeafSystem):
                 tau = stance_torques(self._model, ctx, (False, False), np.zeros(3), np.zeros(3),
                                      self._gains)  # fmt: skip
                 on = 1.0
-        elif phase in (PHASE_PUSH, PHASE_LAND):
+        elif (phase == PHASE_PUSH and self._gains.push_by_drive) or (
+                phase == PHASE_LAND and self._gains.land_by_drive):
             ctx = self._scratch
             self._plant.SetPositionsAndVelocities(ctx, self._mi, self._robot_state.Eval(context))
             # The push keeps both feet planted (a sole corner lifting a few mm must not move the

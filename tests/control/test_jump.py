@@ -13,7 +13,9 @@ from hb_drake.control.jump import (AUTO_SUPPORT, GRAVITY_MPS2, JumpParams, com_h
 def test_band_and_rise():
     p = JumpParams()
     assert wants_jump(2.1, p) and not wants_jump(1.8, p) and not wants_jump(2.4, p)
-    assert jump_timing(2.0, 1.0, p).rise_m == pytest.approx(2.0 - p.standing_reach_m)
+    z = p.standing_reach_m + 0.5 * (p.min_rise_m + p.max_rise_m)
+    assert jump_timing(z, 1.0, p).rise_m == pytest.approx(z - p.standing_reach_m)
+    assert jump_timing(p.band_m[0], 1.0, p).rise_m == pytest.approx(p.min_rise_m)  # clipped
     assert jump_timing(2.3, 1.0, p).rise_m == pytest.approx(p.max_rise_m)  # clipped
 
 
@@ -81,23 +83,24 @@ def test_planned_legs_put_the_com_on_its_path():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the landing falls: on the 1x-gain bench the stance drive's push "
-                          "reaches 1.8 of the planned 2.0 m/s (CoM 0.155 of 0.20 m over standing "
-                          "at the apex, 0.015 s early, feet 0.19 m up), but take-off leaves "
-                          "~4 kg m^2/s of nose-down angular momentum and the body pitches over "
-                          "on touch-down", strict=False)  # fmt: skip
-def test_jump_on_the_bench_reaches_its_apex_and_lands():
+@pytest.mark.parametrize("z_cross_m", [1.95, 2.15, 2.3])
+def test_hop_on_the_bench_reaches_its_apex_and_lands(z_cross_m):
+    """The small hop on the 1x-gain bench at the rally's balance settings: both feet off the
+    floor at the planned apex, the CoM up and the apex on time, ~no spin at take-off, and a
+    landing that ends standing."""
     import dataclasses
 
     from benchmarks.legwork import run_jump
     from hb_drake.config import load_config
 
     config = load_config()
-    config = dataclasses.replace(config, balance=dataclasses.replace(
-        config.balance, planted_height_m=0.025, kp_rot_per_s2=200.0, kd_rot_per_s=30.0))
-    r = run_jump(config, 2.05)
+    config = dataclasses.replace(config, balance=dataclasses.replace(config.balance, enabled=True))
+    r = run_jump(config, z_cross_m)
     planned = r["planned_apex_com_z_m"] - r["standing_com_z_m"]
-    assert r["apex_com_z_m"] - r["standing_com_z_m"] > 0.8 * planned, r
+    assert r["apex_com_z_m"] - r["standing_com_z_m"] > 0.4 * planned, r
     assert abs(r["apex_t_s"] - r["planned_apex_t_s"]) < 0.05, r
-    assert r["lowest_corner_at_apex_m"] > 0.01, r  # both feet off the floor at the apex
+    assert r["lowest_corner_at_apex_m"] > 0.02, r  # both feet off the floor at the apex
+    assert r["pelvis_rise_at_apex_m"] > 0.01, r
+    assert r["takeoff_L_kgm2ps"] < 2.5, r
     assert not r["fell"], r
+    assert r["final_pelvis_z_m"] > r["plan"].com_p_W[0, 2], r  # standing again

@@ -65,12 +65,13 @@ def test_standing_push_is_symmetric_and_within_limits(standing):
     assert np.all(np.abs(tau2) <= g.torque_margin * model.tau_max_Nm[:12] + 1e-9)
 
 
-def test_system_passes_the_balance_torques_through_outside_its_phases(standing):
+@pytest.mark.parametrize("push_by_drive", [True, False])
+def test_system_passes_the_balance_torques_through_outside_its_phases(standing, push_by_drive):
     plant, robot, _, _ = standing
     from hb_drake.models.drake_plant import set_home_state
     from hb_drake.systems.stance_drive import PHASE_NONE, PHASE_PUSH, StanceDrive
 
-    drive = StanceDrive(plant, robot, 200.0, 0.025)
+    drive = StanceDrive(plant, robot, 200.0, 0.025, DriveGains(push_by_drive=push_by_drive))
     ctx = drive.CreateDefaultContext()
     pctx = plant.CreateDefaultContext()
     set_home_state(plant, pctx, robot)
@@ -80,7 +81,7 @@ def test_system_passes_the_balance_torques_through_outside_its_phases(standing):
     drive.GetInputPort("balance_actuation").FixValue(ctx, u_bal)
     drive.GetInputPort("com_reference").FixValue(ctx, np.r_[-0.01, 0.0, 0.69, np.zeros(7)])
     drive.GetInputPort("pelvis_pitch").FixValue(ctx, [0.0])
-    for phase, same_legs in ((PHASE_NONE, True), (PHASE_PUSH, False)):
+    for phase, same_legs in ((PHASE_NONE, True), (PHASE_PUSH, not push_by_drive)):
         drive.GetInputPort("jump_phase").FixValue(ctx, [phase])
         state = drive.AllocateDiscreteVariables()
         drive.CalcForcedDiscreteVariableUpdate(ctx, state)
