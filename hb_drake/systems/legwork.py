@@ -131,7 +131,16 @@ class Legwork(LeafSystem):
             st = LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, st.history)
             state.get_mutable_abstract_state(self._state_index).set_value(st)
         crossing = self._crossing.Eval(context)
-        if st.plan is not None or crossing[4] <= 0.5 or not np.all(np.isfinite(crossing[:4])):
+        valid = crossing[4] > 0.5 and np.all(np.isfinite(crossing[:4]))
+        if (st.plan is not None and st.plan.kind == "jump" and valid
+                and t < st.plan.events["t_start_s"] and not wants_jump(crossing[3], self._jp)
+                and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S):
+            # The estimate has left the jump band before the crouch: no jump for this serve
+            # (an early, noisy prediction must not crouch the robot under a low ball).
+            state.get_mutable_abstract_state(self._state_index).set_value(
+                LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, st.history))
+            return
+        if st.plan is not None or not valid:
             return
         t_c, p_C = float(crossing[0]), np.asarray(crossing[1:4], float)
         if np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S:

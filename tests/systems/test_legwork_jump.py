@@ -1,0 +1,64 @@
+"""Legwork's jump decision: a crossing in the band gets a jump plan and the momentum gains of
+its phases; a plan whose crossing leaves the band before the crouch is dropped."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _legwork_standing(crossing):
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hb_drake.config import load_config
+    from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
+    from hb_drake.systems.legwork import Legwork
+
+    config = load_config()
+    plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
+    plant.Finalize()
+    pctx = plant.CreateDefaultContext()
+    set_home_state(plant, pctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    legwork = Legwork(plant, robot, config, enable_footwork=False)
+    sim = Simulator(legwork)
+    ctx = sim.get_mutable_context()
+    legwork.GetInputPort("robot_state").FixValue(
+        ctx, plant.GetPositionsAndVelocities(pctx, robot.model_instance))
+    legwork.GetInputPort("predicted_crossing").FixValue(ctx, crossing)
+    return legwork, sim, ctx
+
+
+def test_jump_is_planned_and_dropped_when_the_crossing_leaves_the_band():
+    from hb_drake.control.jump import JumpParams
+
+    jp = JumpParams()
+    high = np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0])
+    legwork, sim, ctx = _legwork_standing(high)
+    sim.AdvanceTo(0.05)
+    plan = legwork.state(ctx).plan
+    assert plan is not None and plan.kind == "jump"
+    assert np.all(np.isnan(legwork.GetOutputPort("momentum_gains").Eval(ctx)))  # not started
+    # Lowered for the striker by the share of the rise the pelvis reaches.
+    lowered = legwork.GetOutputPort("crossing_for_striker").Eval(ctx)
+    assert 0.0 < high[3] - lowered[3] < plan.events["rise_m"]
+    low = high.copy()
+    low[3] = jp.band_m[0] - 0.3
+    legwork.GetInputPort("predicted_crossing").FixValue(ctx, low)
+    sim.AdvanceTo(0.1)
+    assert legwork.state(ctx).plan is None
+    legwork.GetInputPort("predicted_crossing").FixValue(ctx, high)  # the same serve: no replan
+    sim.AdvanceTo(0.15)
+    assert legwork.state(ctx).plan is None
+
+
+def test_the_crouch_and_push_carry_the_push_gains():
+    from hb_drake.control.jump import JumpParams
+
+    jp = JumpParams()
+    legwork, sim, ctx = _legwork_standing(np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0]))
+    sim.AdvanceTo(0.05)
+    plan = legwork.state(ctx).plan
+    sim.AdvanceTo(plan.events["t_start_s"] + 0.05)  # in the crouch
+    np.testing.assert_allclose(legwork.GetOutputPort("momentum_gains").Eval(ctx),
+                               [jp.push_k_ang_per_s, jp.push_kp_rot_per_s2,
+                                jp.push_kd_rot_per_s])  # fmt: skip
