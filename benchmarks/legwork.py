@@ -127,7 +127,7 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
     """Stand, plan a jump for a crossing at ``z_cross_m`` ``lead_s`` after ``t_plan_s``, play it;
     report the planned and reached CoM apex, the feet's lowest corner and the pelvis's rise over
     its height at planning (m) at the planned apex, the centroidal angular momentum's size at
-    the planned take-off (kg m^2/s),
+    the planned take-off (kg m^2/s), how far the feet's midpoint moved over the floor (m),
     whether it fell and the pelvis height after landing."""
     from hb_drake.control.balance_model import DrakeBalanceModel
     from hb_drake.control.jump import JumpParams, plan_jump
@@ -145,6 +145,8 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
     t_apex = plan.events["t_apex_s"]
     com_z, ts, lowest_at_apex, fell = [], [], np.nan, False
     pelvis_z0 = float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2])
+    feet_xy0 = np.mean([plant.EvalBodyPoseInWorld(pctx, b).translation()[:2] for b in robot.feet],
+                       axis=0)  # fmt: skip
     pelvis_rise_at_apex, L_takeoff = np.nan, np.full(3, np.nan)
     t_takeoff = plan.events["t_takeoff_s"]
     wall0 = time.perf_counter()
@@ -164,6 +166,8 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
             fell = True
             break
     com_z, ts = np.array(com_z), np.array(ts)
+    feet_xy1 = np.mean([plant.EvalBodyPoseInWorld(pctx, b).translation()[:2] for b in robot.feet],
+                       axis=0)  # fmt: skip
     i = int(np.argmax(com_z))
     return {"plan": plan, "planned_apex_com_z_m": plan.events["apex_com_z_m"],
             "standing_com_z_m": float(plan.com_p_W[0, 2]), "apex_com_z_m": float(com_z[i]),
@@ -171,6 +175,7 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
             "lowest_corner_at_apex_m": lowest_at_apex, "fell": fell,
             "pelvis_rise_at_apex_m": pelvis_rise_at_apex,
             "takeoff_L_kgm2ps": float(np.linalg.norm(L_takeoff)),
+            "feet_moved_m": float(np.linalg.norm(feet_xy1 - feet_xy0)),
             "final_pelvis_z_m": float(plant.EvalBodyPoseInWorld(pctx, robot.pelvis)
                                       .translation()[2]),
             "wall_s": time.perf_counter() - wall0}  # fmt: skip
@@ -222,6 +227,7 @@ def run(config_path: str | None = None) -> list[Figure]:
                            f"apex at {r['apex_t_s'] - r['planned_apex_t_s']:+.3f} s from plan, "
                            f"feet {r['lowest_corner_at_apex_m']:.3f} m up at the planned apex, "
                            f"|L| {r['takeoff_L_kgm2ps']:.2f} kg m^2/s at take-off, "
+                           f"feet moved {r['feet_moved_m']:.3f} m, "
                            f"fell {r['fell']}"))  # fmt: skip
     r = run_side_step(config, 0.05)
     figs.append(Figure("side step: worst placement error", max(r["placement_error_m"]), "m",

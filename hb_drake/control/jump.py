@@ -54,6 +54,7 @@ class JumpParams:
     crouch_lean_rad: float = 0.0
     retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
     land_crouch_m: float = 0.04  # the landing posture: the CoM this far below standing
+    land_feet_forward_m: float = 0.04
     # The take-off height above standing: the G1's standing knee (0.3 rad) is nearly straight,
     # the leg IK raises the CoM by < 1 cm more, so the push ends at the standing height.
     extension_m: float = 0.0
@@ -223,6 +224,10 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     R_WP0 = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
     X_WP0 = RigidTransform(R_WP0,
                            plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation())
+    # The landing posture reaches the feet forward of their take-off place (along the heading):
+    # the body's turn and drift in flight carry them back.
+    fwd = R_WP0.matrix()[:, 0] * p.land_feet_forward_m
+    X_feet_land = [RigidTransform(X.rotation(), X.translation() + fwd) for X in X_feet0]
     q_idx = handles.joint_position_indices(plant)
     q_seed = plant.GetPositions(ctx)[q_idx[:12]].copy()
     q_legs0 = q_seed.copy()
@@ -246,7 +251,8 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
         if ts[i] >= tm.t_takeoff_s and ts[idx[max(len(q_knots) - 1, 0)]] < tm.t_takeoff_s:
             q_seed = q_legs0  # fold from the standing legs, not the singular straight knee
         X_P = RigidTransform(R_WP0 @ RotationMatrix.MakeYRotation(pitch[i]), X_WP0.translation())
-        q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet0, c_W, q_seed)
+        X_feet = X_feet0 if ts[i] < tm.t_takeoff_s else X_feet_land
+        q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet, c_W, q_seed)
         worst = max(worst, res)
         q_knots.append(q_seed)
     spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
