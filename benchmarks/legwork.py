@@ -60,6 +60,7 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     from hb_drake.models.robot_table import robot_table
     from hb_drake.systems.balance_controller import BalanceController
     from hb_drake.systems.legwork import Legwork
+    from hb_drake.control.stance_drive import DriveGains
     from hb_drake.systems.stance_drive import StanceDrive
 
     builder = DiagramBuilder()
@@ -86,7 +87,8 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     builder.Connect(legwork.GetOutputPort("momentum_gains"),
                     balance.GetInputPort("momentum_gains"))  # fmt: skip
     drive = builder.AddSystem(StanceDrive(plant, robot, config.striker.command_rate_hz,
-                                          config.balance.planted_height_m))  # fmt: skip
+                                          config.balance.planted_height_m,
+                                          DriveGains(**dataclasses.asdict(config.legwork.drive))))
     builder.Connect(state, drive.GetInputPort("robot_state"))
     builder.Connect(balance.GetOutputPort("actuation"), drive.GetInputPort("balance_actuation"))
     builder.Connect(legwork.GetOutputPort("jump_phase"), drive.GetInputPort("jump_phase"))
@@ -137,7 +139,8 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
     sim.AdvanceTo(t_plan_s)
     plant, robot = bench.plant, bench.robot
     plan = plan_jump(plant, _scratch_at(bench, pctx), robot, z_cross_m, t_plan_s + lead_s,
-                     params or JumpParams(), t_plan_s)  # fmt: skip
+                     params or JumpParams(**dataclasses.asdict(config.legwork.jump)),
+                     t_plan_s)  # fmt: skip
     if plan is None:
         raise ValueError("no time for the jump: raise lead_s")
     bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
@@ -187,7 +190,7 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
     report each planned step's landing placement error (foot body origin, m) and falls."""
     from hb_drake.control.footwork import FootworkParams, moves_duration_s, plan_side_step, step_moves
 
-    p = params or FootworkParams()
+    p = params or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
     bench = build_legwork_bench(config, gain_scale)
     sim, root, pctx = _start(bench, config)
     sim.AdvanceTo(t_plan_s)

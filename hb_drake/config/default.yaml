@@ -168,12 +168,76 @@ balance:
   arm_kp_scale: 1.0
   arm_kd_scale: 1.0
 
-# Legwork for the model-based player (hb_drake/systems/legwork.py; the jump's push and landing by
-# hb_drake/systems/stance_drive.py), on top of the balance controller. Off: on the legwork bench
-# the jump leaves the floor (0.19 m at the apex for a 2.05 m crossing) but its landing falls, and
-# the simulated side step does not land where planned.
+# Legwork for the model-based player (hb_drake/systems/legwork.py), on top of the balance
+# controller. Jumps off: on the legwork bench the small hop lands standing, but each hop moves the
+# feet ~0.05 m back and the rally drifts (docs/whole-body-striker.md, Jumps); the simulated side
+# step does not land where planned.
 legwork:
   jump_enabled: false
   footwork_enabled: false
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
   drive_rate_hz: 200.0
+  # The hop (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with these
+  # angular gains; 0.04-0.05 m planned rise from a 0.08 m crouch for 1.95-2.3 m crossings.
+  jump:
+    band_m: [1.95, 2.3]
+    standing_reach_m: 2.0
+    min_rise_m: 0.04
+    max_rise_m: 0.05
+    crouch_m: 0.08
+    crouch_s: 0.4
+    crouch_lean_rad: 0.0
+    retract_s: 0.15
+    land_crouch_m: 0.04
+    land_feet_forward_m: 0.04
+    extension_m: 0.0
+    absorb_m: 0.12
+    absorb_s: 0.3
+    recover_s: 0.6
+    unplant_s: 0.05
+    push_k_ang_per_s: 20.0
+    push_kp_rot_per_s2: 0.0
+    push_kd_rot_per_s: 0.0
+    land_k_ang_per_s: 5.0
+    land_kp_rot_per_s2: 200.0
+    land_kd_rot_per_s: 30.0
+    realized_rise_fraction: 0.5
+    dt_s: 0.005
+    ik_stride: 4
+  # The Jacobian-transpose stance drive (hb_drake/control/stance_drive.py DriveGains); with
+  # push_by_drive / land_by_drive off it only relaxes the legs in flight.
+  drive:
+    kp_z_per_s2: 150.0
+    kd_z_per_s: 25.0
+    land_kp_z_per_s2: 40.0
+    land_kd_z_per_s: 12.0
+    kp_xy_per_s2: 60.0
+    kd_xy_per_s: 15.0
+    kp_rot_per_s2: 200.0
+    kd_rot_per_s: 30.0
+    kp_pitch_per_s2: 20.0
+    kd_pitch_per_s: 5.0
+    k_ang_per_s: 30.0
+    inertia_kgm2: 2.0
+    mu: 0.6
+    sole_half_length_m: 0.07
+    sole_half_width_m: 0.02
+    torque_margin: 0.95
+    push_by_drive: false
+    land_by_drive: false
+  # Side steps (hb_drake/control/footwork.py FootworkParams).
+  footwork:
+    centre_band_m: 0.15
+    forehand_y_m: -0.35
+    reach_y_m: 0.6
+    reach_margin_m: 0.1
+    max_step_m: 0.3
+    shift_s: 0.25
+    swing_s: 0.3
+    clearance_m: 0.05
+    crouch_m: 0.07
+    light_weight: 0.05
+    settle_before_hit_s: 0.1
+    return_after_hit_s: 0.6
+    dt_s: 0.01
+    ik_stride: 5

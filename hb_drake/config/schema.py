@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from hb_drake.config.fields import param
 from hb_drake.config.court import CourtGeometry
+from hb_drake.config.legwork import LegworkConfig
 
 
 @dataclass(frozen=True)
@@ -269,17 +270,6 @@ class BalanceConfig:
     waist_kd_scale: float = param(0.0, 1000.0)
     arm_kp_scale: float = param(1.0, 1000.0)
     arm_kd_scale: float = param(0.0, 1000.0)
-
-
-@dataclass(frozen=True)
-class LegworkConfig:
-    """The model-based player's legs (hb_drake.systems.legwork: side steps and jumps; the jump's
-    push and landing by hb_drake.systems.stance_drive); needs ``balance.enabled``."""
-
-    jump_enabled: bool = param(doc="a crossing in the jump band gets a jump timed to its apex")
-    footwork_enabled: bool = param(doc="a crossing out of reach or in front gets a side step")
-    planted_height_m: float = param(0.0, 0.1, unit="m", doc="a foot is down below this (landing)")
-    drive_rate_hz: float = param(10.0, 2000.0, unit="Hz", doc="stance drive ticks per second")
 
 
 @dataclass(frozen=True)

@@ -97,13 +97,27 @@ class JumpTiming:
     t_end_s: float
 
 
-def wants_jump(z_cross_m: float, p: JumpParams) -> bool:
-    return p.band_m[0] <= z_cross_m <= p.band_m[1]
+def rise_m(z_cross_m: float, p: JumpParams) -> float:
+    """The planned CoM rise (m) for a crossing at ``z_cross_m``."""
+    return float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+
+
+def striker_shift_m(z_cross_m: float, p: JumpParams) -> float:
+    """How much lower than ``z_cross_m`` the striker is handed the crossing (m): the pelvis's
+    expected rise at the apex."""
+    return p.realized_rise_fraction * (p.extension_m + rise_m(z_cross_m, p))
+
+
+def wants_jump(z_cross_m: float, p: JumpParams, z_swing_max_m: float = np.inf) -> bool:
+    """A crossing in the band, and low enough that the striker swings at it from the risen body
+    (``z_swing_max_m``: the highest crossing it plans a stroke for)."""
+    return (p.band_m[0] <= z_cross_m <= p.band_m[1]
+            and z_cross_m - striker_shift_m(z_cross_m, p) <= z_swing_max_m)  # fmt: skip
 
 
 def jump_timing(z_cross_m: float, t_apex_s: float, p: JumpParams) -> JumpTiming:
     """The timing of a jump whose apex is at ``t_apex_s`` for a crossing at ``z_cross_m``."""
-    rise = float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+    rise = rise_m(z_cross_m, p)
     v = float(np.sqrt(2 * GRAVITY_MPS2 * rise))
     stroke = p.crouch_m + p.extension_m
     a = v * v / (2 * stroke)

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from pydrake.systems.primitives import Adder
@@ -36,6 +37,7 @@ class LegworkPorts:
 def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -> LegworkPorts:
     """Add Legwork, the desired-state Adder and the StanceDrive; connect what does not depend on
     the striker or the balance controller (see :func:`connect_legwork`)."""
+    from hb_drake.control.stance_drive import DriveGains
     from hb_drake.systems.legwork import Legwork
     from hb_drake.systems.stance_drive import StanceDrive
 
@@ -44,7 +46,8 @@ def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -
                       enable_jump=c.jump_enabled, planted_height_m=c.planted_height_m)
     legwork.set_name("legwork")
     builder.AddSystem(legwork)
-    drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m)
+    drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m,
+                        DriveGains(**dataclasses.asdict(c.drive)))
     drive.set_name("stance_drive")
     builder.AddSystem(drive)
     adder = Adder(2, 2 * NUM_JOINTS)

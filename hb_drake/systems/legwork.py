@@ -32,6 +32,7 @@ Ports:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,7 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import JumpParams, plan_jump, wants_jump
+from hb_drake.control.jump import JumpParams, plan_jump, striker_shift_m, wants_jump
 from hb_drake.control.leg_plan import LegPlan
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
@@ -78,14 +79,16 @@ class Legwork(LeafSystem):
                  enable_jump: bool = True, planted_height_m: float = 0.025):  # fmt: skip
         super().__init__()
         self._plant, self._handles = plant, handles
-        self._fw = footwork or FootworkParams()
-        self._jp = jump or JumpParams()
+        # Unset: the config's legwork.footwork / legwork.jump.
+        self._fw = footwork or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
+        self._jp = jump or JumpParams(**dataclasses.asdict(config.legwork.jump))
         self._enable = (enable_footwork, enable_jump)
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
         self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
         self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
         self._q_home_legs = robot_table().home_q_rad()[:12].astype(float)
         c = config.striker
+        self._z_swing_max_m = float(c.hit_height_range_m[1])
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
         self._robot_state = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states(handles.model_instance))
@@ -133,7 +136,7 @@ class Legwork(LeafSystem):
         crossing = self._crossing.Eval(context)
         valid = crossing[4] > 0.5 and np.all(np.isfinite(crossing[:4]))
         if (st.plan is not None and st.plan.kind == "jump" and valid
-                and t < st.plan.events["t_start_s"] and not wants_jump(crossing[3], self._jp)
+                and t < st.plan.events["t_start_s"] and not self._wants_jump(crossing[3])
                 and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S):
             # The estimate has left the jump band before the crouch: no jump for this serve
             # (an early, noisy prediction must not crouch the robot under a low ball).
@@ -148,12 +151,11 @@ class Legwork(LeafSystem):
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
-        if wants_jump(p_C[2], self._jp):
+        if self._wants_jump(p_C[2]):
             if self._enable[1]:
                 plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
                 if plan is not None:
-                    shift[2] = self._jp.realized_rise_fraction * (
-                        plan.events["apex_com_z_m"] - plan.com_p_W[0, 2])
+                    shift[2] = striker_shift_m(p_C[2], self._jp)
         elif self._enable[0]:
             X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
             y_W = X_WP.rotation().matrix()[:, 1].copy()
@@ -201,6 +203,11 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
+
+    def _wants_jump(self, z_cross_m: float) -> bool:
+        # Only where the striker swings from the risen body (its hit_height_range_m): a hop
+        # under a ball it will not play only moves the feet.
+        return wants_jump(z_cross_m, self._jp, self._z_swing_max_m)
 
     def _calc_gains(self, context, output) -> None:
         phase = float(context.get_discrete_state(self._phase_index).get_value()[0])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hb_drake.control.jump import (AUTO_SUPPORT, GRAVITY_MPS2, JumpParams, com_height_profile,
-                                   jump_timing, wants_jump)  # fmt: skip
+                                   jump_timing, striker_shift_m, wants_jump)  # fmt: skip
 
 
 def test_band_and_rise():
@@ -16,6 +16,11 @@ def test_band_and_rise():
     z = p.standing_reach_m + 0.5 * (p.min_rise_m + p.max_rise_m)
     assert jump_timing(z, 1.0, p).rise_m == pytest.approx(z - p.standing_reach_m)
     assert jump_timing(p.band_m[0], 1.0, p).rise_m == pytest.approx(p.min_rise_m)  # clipped
+    # Only under a ball the striker swings at from the risen body.
+    z = p.band_m[0] + 0.05
+    assert wants_jump(z, p, z_swing_max_m=z - striker_shift_m(z, p) + 1e-6)
+    assert not wants_jump(z, p, z_swing_max_m=z - striker_shift_m(z, p) - 1e-3)
+    assert 0.0 < striker_shift_m(z, p) < jump_timing(z, 1.0, p).rise_m
     assert jump_timing(2.3, 1.0, p).rise_m == pytest.approx(p.max_rise_m)  # clipped
 
 

@@ -27,6 +27,8 @@ def test_jump_flag_wires_legwork_between_estimator_striker_balance_and_plant():
     assert sys_out.get_name() == "legwork" and port == "crossing_for_striker"
     sys_out, port = _source_of(diagram, h.balance, "support")
     assert sys_out.get_name() == "legwork"
+    sys_out, port = _source_of(diagram, h.balance, "momentum_gains")
+    assert sys_out.get_name() == "legwork" and port == "momentum_gains"
     sys_out, _ = _source_of(diagram, h.balance, "desired_state")
     assert sys_out.get_name() == "legwork_desired"
     actuation = h.plant.get_actuation_input_port(h.robot.model_instance).get_name()
@@ -45,3 +47,17 @@ def test_legwork_without_balance_is_refused():
                                     "balance": {"enabled": False}})
     with pytest.raises(ConfigError, match="balance.enabled"):
         build_rally_diagram(config)
+
+
+def test_legwork_yaml_sections_reach_the_systems():
+    config = load_config(overrides={"legwork": {"jump_enabled": True,
+                                                "jump": {"band_m": [2.0, 2.2]},
+                                                "drive": {"push_by_drive": True}}})
+    diagram, h = build_rally_diagram(config)
+    drive = next(s for s in diagram.GetSystems() if s.get_name() == "stance_drive")
+    assert h.legwork._jp.band_m == (2.0, 2.2) and drive._gains.push_by_drive
+
+
+def test_bad_jump_rise_is_refused():
+    with pytest.raises(ConfigError, match="min_rise_m"):
+        load_config(overrides={"legwork": {"jump": {"min_rise_m": 0.1, "max_rise_m": 0.05}}})

@@ -1,12 +1,25 @@
-"""Legwork's jump decision: a crossing in the band gets a jump plan and the momentum gains of
-its phases; a plan whose crossing leaves the band before the crouch is dropped."""
+"""Legwork's jump decision (the config's legwork.jump): a crossing in the band gets a jump plan
+and the momentum gains of its phases; a plan whose crossing leaves the band before the crouch
+is dropped."""
 
 from __future__ import annotations
 
 import numpy as np
 
 
-def _legwork_standing(crossing):
+def _jump_params():
+    import dataclasses
+
+    from hb_drake.config import load_config
+    from hb_drake.control.jump import JumpParams
+
+    return JumpParams(**dataclasses.asdict(load_config().legwork.jump))
+
+
+SWING_MAX_M = 2.05  # the striker's highest planned crossing in these tests
+
+
+def _legwork_standing(crossing, swing_max_m=SWING_MAX_M):
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
@@ -14,7 +27,7 @@ def _legwork_standing(crossing):
     from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
     from hb_drake.systems.legwork import Legwork
 
-    config = load_config()
+    config = load_config(overrides={"striker": {"hit_height_range_m": [0.7, swing_max_m]}})
     plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
     plant.Finalize()
     pctx = plant.CreateDefaultContext()
@@ -29,9 +42,7 @@ def _legwork_standing(crossing):
 
 
 def test_jump_is_planned_and_dropped_when_the_crossing_leaves_the_band():
-    from hb_drake.control.jump import JumpParams
-
-    jp = JumpParams()
+    jp = _jump_params()
     high = np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0])
     legwork, sim, ctx = _legwork_standing(high)
     sim.AdvanceTo(0.05)
@@ -52,9 +63,7 @@ def test_jump_is_planned_and_dropped_when_the_crossing_leaves_the_band():
 
 
 def test_the_crouch_and_push_carry_the_push_gains():
-    from hb_drake.control.jump import JumpParams
-
-    jp = JumpParams()
+    jp = _jump_params()
     legwork, sim, ctx = _legwork_standing(np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0]))
     sim.AdvanceTo(0.05)
     plan = legwork.state(ctx).plan
@@ -62,3 +71,11 @@ def test_the_crouch_and_push_carry_the_push_gains():
     np.testing.assert_allclose(legwork.GetOutputPort("momentum_gains").Eval(ctx),
                                [jp.push_k_ang_per_s, jp.push_kp_rot_per_s2,
                                 jp.push_kd_rot_per_s])  # fmt: skip
+
+
+def test_no_jump_under_a_ball_the_striker_will_not_swing_at():
+    jp = _jump_params()
+    legwork, sim, ctx = _legwork_standing(np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0]),
+                                          swing_max_m=jp.band_m[0] - 0.1)  # fmt: skip
+    sim.AdvanceTo(0.05)
+    assert legwork.state(ctx).plan is None
