@@ -138,16 +138,20 @@ class Legwork(LeafSystem):
         if (st.plan is not None and st.plan.kind == "jump" and valid
                 and t < st.plan.events["t_start_s"] and not self._wants_jump(crossing[3])
                 and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S):
-            # The estimate has left the jump band before the crouch: no jump for this serve
-            # (an early, noisy prediction must not crouch the robot under a low ball).
+            # The estimate has left the jump band before the crouch: the plan is dropped (an
+            # early, noisy prediction must not crouch the robot under a low ball); a later
+            # estimate back in the band plans again.
+            dropped = st.history[:-1] + ({**st.history[-1], "dropped": 1.0},)
             state.get_mutable_abstract_state(self._state_index).set_value(
-                LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, st.history))
+                LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped))
             return
         if st.plan is not None or not valid:
             return
         t_c, p_C = float(crossing[0]), np.asarray(crossing[1:4], float)
-        if np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S:
-            return  # this serve was decided already
+        if (np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S
+                and not (self._enable[1] and self._wants_jump(p_C[2])
+                         and not self._jumped(st, t_c))):
+            return  # this serve was decided already (a jump is decided until one is kept)
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
@@ -203,6 +207,12 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
+
+    @staticmethod
+    def _jumped(st: LegworkState, t_cross_s: float) -> bool:
+        """A jump, not dropped, was planned for the serve crossing at ``t_cross_s``."""
+        return any(h["kind"] == "jump" and not h.get("dropped")
+                   and abs(h["t_contact_s"] - t_cross_s) < _SAME_SERVE_S for h in st.history)
 
     def _wants_jump(self, z_cross_m: float) -> bool:
         # Only where the striker swings from the risen body (its hit_height_range_m): a hop

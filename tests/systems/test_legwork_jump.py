@@ -1,6 +1,6 @@
 """Legwork's jump decision (the config's legwork.jump): a crossing in the band gets a jump plan
 and the momentum gains of its phases; a plan whose crossing leaves the band before the crouch
-is dropped."""
+is dropped, and planned again if it comes back."""
 
 from __future__ import annotations
 
@@ -57,9 +57,11 @@ def test_jump_is_planned_and_dropped_when_the_crossing_leaves_the_band():
     legwork.GetInputPort("predicted_crossing").FixValue(ctx, low)
     sim.AdvanceTo(0.1)
     assert legwork.state(ctx).plan is None
-    legwork.GetInputPort("predicted_crossing").FixValue(ctx, high)  # the same serve: no replan
+    assert legwork.history(ctx)[-1]["dropped"]
+    legwork.GetInputPort("predicted_crossing").FixValue(ctx, high)  # back in the band: again
     sim.AdvanceTo(0.15)
-    assert legwork.state(ctx).plan is None
+    assert legwork.state(ctx).plan is not None
+    assert len([h for h in legwork.history(ctx) if not h.get("dropped")]) == 1
 
 
 def test_the_crouch_and_push_carry_the_push_gains():
