@@ -169,9 +169,10 @@ balance:
   arm_kd_scale: 1.0
 
 # Legwork for the model-based player (hb_drake/systems/legwork.py), on top of the balance
-# controller. Jumps off: on the legwork bench the small hop lands standing, but each hop moves the
-# feet ~0.05 m back and the rally drifts (docs/whole-body-striker.md, Jumps); the simulated side
-# step does not land where planned.
+# controller. Jumps off: on the legwork bench the small hop lands standing, but in the rally it
+# reaches no high ball (a 3-5 cm rise), each hop moves the feet ~0.05 m back, and a landing under
+# a full-stretch swing falls (docs/whole-body-striker.md, Jumps); the simulated side step does
+# not land where planned.
 legwork:
   jump_enabled: false
   footwork_enabled: false
