@@ -1,26 +1,28 @@
 """Jump returns: a vertical jump timed so that the body is at its apex when the shuttle crosses.
 
-For a crossing at height z in the jump band (``band_m``, 2.0-2.3 m by default: above what the
-standing striker reaches), the CoM has to rise by about rise = z - ``standing_reach_m``, clipped
-to [``min_rise_m``, ``max_rise_m``]; ``max_rise_m`` stays below the torque-limited estimate of
-``hb_drake.verification.jump_apex`` (~0.42 m, optimistic: it ignores the motors' torque-speed
-droop and the legs' own mass). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
+For a crossing at height z in the jump band (``band_m``, from the YAML's legwork.jump: a small
+hop, 1.95-2.3 m, where the standing reach is marginal), the CoM rises by rise = z -
+``standing_reach_m``, clipped to [``min_rise_m``, ``max_rise_m``] (0.04-0.05 m: larger hops
+landed pitched over on the 1x-gain bench; the torque-limited bound of
+``hb_drake.verification.jump_apex`` is ~0.42 m). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
 take-off, and the plan is timed backwards from the apex = the hit time:
 
   crouch   the CoM down by ``crouch_m`` over ``crouch_s`` (quintic, at rest at both ends);
   push     a constant upward CoM acceleration a = v^2 / (2 stroke) over the stroke from the
            crouch to the take-off height (the standing height + ``extension_m``), lasting v / a;
-  flight   ballistic; the legs hold the take-off posture; both feet unplanted;
+  flight   ballistic; the legs fold into the landing posture (the feet ``land_feet_forward_m``
+           ahead of their take-off place); both feet unplanted;
   landing  from touch-down (the take-off height, falling at v) a quintic to the standing height
            less ``absorb_m`` at rest over ``absorb_s``, then back up to standing over
            ``recover_s``; the support follows the feet's measured height (they land when they
            land, not when planned).
 
 The CoM reference (p, v, a) drives the balance QP through the crouch and the push (its a is
-the push's feedforward); from take-off on the support follows the feet (after ``unplant_s``)
-and the controller's standing target catches the body. The leg joint targets come from the leg
-IK: up to take-off the pelvis at the CoM's planned height and the feet flat on the floor; then
-the standing posture, held through flight and landing.
+the push's feedforward), with the QP's angular terms set by ``push_*`` (the centroidal angular
+momentum held at zero, the pelvis free) and from take-off on by ``land_*`` (the pelvis upright);
+from take-off on the support follows the feet (after ``unplant_s``). The leg joint targets come
+from the leg IK (``legs_for_com``): up to take-off the CoM at its planned height and the feet
+flat on the floor; then the landing posture, held through flight and landing.
 """
 
 from __future__ import annotations
