@@ -226,12 +226,14 @@ class BalanceQp:
         t0 = Ma @ g0 + ha
         return G, g0, T, t0
 
-    def solve(self, d: BalanceInputs, f_guess: np.ndarray | None = None) -> BalanceSolution:
+    def solve(self, d: BalanceInputs, f_guess: np.ndarray | None = None,
+              params: BalanceQpParams | None = None) -> BalanceSolution:  # fmt: skip
         """Solve one tick. ``f_guess`` (3k,): OSQP's starting point (the previous tick's forces
         when the contact count is unchanged; the solver then needs a fraction of its cold-start
-        iterations); ignored when None or of another size. Raises ValueError on inconsistent
-        sizes."""
-        n, p = self.n_v, self.params
+        iterations); ignored when None or of another size. ``params``: weights and gains in place
+        of the QP's own for this tick, if given (its friction and force limits are the QP's).
+        Raises ValueError on inconsistent sizes."""
+        n, p = self.n_v, params or self.params
         na = n - NUM_BASE_V
         k = len(d.p_c_W)
         if d.M.shape != (n, n) or d.h.shape != (n,) or d.J_c.shape != (3 * k, n):

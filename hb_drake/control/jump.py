@@ -1,26 +1,28 @@
 """Jump returns: a vertical jump timed so that the body is at its apex when the shuttle crosses.
 
-For a crossing at height z in the jump band (``band_m``, 2.0-2.3 m by default: above what the
-standing striker reaches), the CoM has to rise by about rise = z - ``standing_reach_m``, clipped
-to [``min_rise_m``, ``max_rise_m``]; ``max_rise_m`` stays below the torque-limited estimate of
-``hb_drake.verification.jump_apex`` (~0.42 m, optimistic: it ignores the motors' torque-speed
-droop and the legs' own mass). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
+For a crossing at height z in the jump band (``band_m``, from the YAML's legwork.jump: a small
+hop, 1.95-2.3 m, where the standing reach is marginal), the CoM rises by rise = z -
+``standing_reach_m``, clipped to [``min_rise_m``, ``max_rise_m``] (0.04-0.05 m: larger hops
+landed pitched over on the 1x-gain bench; the torque-limited bound of
+``hb_drake.verification.jump_apex`` is ~0.42 m). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
 take-off, and the plan is timed backwards from the apex = the hit time:
 
   crouch   the CoM down by ``crouch_m`` over ``crouch_s`` (quintic, at rest at both ends);
   push     a constant upward CoM acceleration a = v^2 / (2 stroke) over the stroke from the
            crouch to the take-off height (the standing height + ``extension_m``), lasting v / a;
-  flight   ballistic; the legs hold the take-off posture; both feet unplanted;
+  flight   ballistic; the legs fold into the landing posture (the feet ``land_feet_forward_m``
+           ahead of their take-off place); both feet unplanted;
   landing  from touch-down (the take-off height, falling at v) a quintic to the standing height
            less ``absorb_m`` at rest over ``absorb_s``, then back up to standing over
            ``recover_s``; the support follows the feet's measured height (they land when they
            land, not when planned).
 
 The CoM reference (p, v, a) drives the balance QP through the crouch and the push (its a is
-the push's feedforward); from take-off on the support follows the feet (after ``unplant_s``)
-and the controller's standing target catches the body. The leg joint targets come from the leg
-IK: up to take-off the pelvis at the CoM's planned height and the feet flat on the floor; then
-the standing posture, held through flight and landing.
+the push's feedforward), with the QP's angular terms set by ``push_*`` (the centroidal angular
+momentum held at zero, the pelvis free) and from take-off on by ``land_*`` (the pelvis upright);
+from take-off on the support follows the feet (after ``unplant_s``). The leg joint targets come
+from the leg IK (``legs_for_com``): up to take-off the CoM at its planned height and the feet
+flat on the floor; then the landing posture, held through flight and landing.
 """
 
 from __future__ import annotations
@@ -41,11 +43,11 @@ AUTO_SUPPORT = -1.0  # a support weight meaning "planted when the foot is on the
 class JumpParams:
     """When and how to jump (SI units)."""
 
-    band_m: tuple[float, float] = (2.0, 2.3)
-    standing_reach_m: float = 1.85
-    min_rise_m: float = 0.1
-    max_rise_m: float = 0.3
-    crouch_m: float = 0.15
+    band_m: tuple[float, float] = (1.95, 2.3)
+    standing_reach_m: float = 2.0
+    min_rise_m: float = 0.04
+    max_rise_m: float = 0.05
+    crouch_m: float = 0.08
     crouch_s: float = 0.4
     # The pelvis leans forward by this much at the bottom of the crouch and comes upright at
     # take-off: the legs' unfolding carries centroidal angular momentum (nose-down, ~5 kg m^2/s
@@ -54,6 +56,7 @@ class JumpParams:
     crouch_lean_rad: float = 0.0
     retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
     land_crouch_m: float = 0.04  # the landing posture: the CoM this far below standing
+    land_feet_forward_m: float = 0.04
     # The take-off height above standing: the G1's standing knee (0.3 rad) is nearly straight,
     # the leg IK raises the CoM by < 1 cm more, so the push ends at the standing height.
     extension_m: float = 0.0
@@ -61,6 +64,21 @@ class JumpParams:
     absorb_s: float = 0.3
     recover_s: float = 0.6
     unplant_s: float = 0.05  # after take-off the feet count as unplanted this long
+    # The balance QP's angular terms (Ldot_des = -k_ang L - I (kp_rot e_R + kd_rot w_pelvis)).
+    # The push: the centroidal angular momentum regulated to zero, the pelvis free to turn (the
+    # legs' unfolding turns it back); held upright instead, the push left 2-8 kg m^2/s of
+    # nose-down momentum and the body landed pitched over. Flight and landing: the pelvis held
+    # upright, stiffly, so the soles come down flat.
+    push_k_ang_per_s: float = 20.0
+    push_kp_rot_per_s2: float = 0.0
+    push_kd_rot_per_s: float = 0.0
+    land_k_ang_per_s: float = 5.0
+    land_kp_rot_per_s2: float = 200.0
+    land_kd_rot_per_s: float = 30.0
+    # The share of the planned rise the pelvis has at the apex, for the striker's arm plan: on
+    # the legwork bench (1x gains) the push ends short of its take-off speed and the legs fold
+    # in flight, so the pelvis is 0.021-0.024 m up at the apex of a 0.04-0.05 m plan.
+    realized_rise_fraction: float = 0.5
     dt_s: float = 0.005
     ik_stride: int = 4
 
@@ -81,13 +99,27 @@ class JumpTiming:
     t_end_s: float
 
 
-def wants_jump(z_cross_m: float, p: JumpParams) -> bool:
-    return p.band_m[0] <= z_cross_m <= p.band_m[1]
+def rise_m(z_cross_m: float, p: JumpParams) -> float:
+    """The planned CoM rise (m) for a crossing at ``z_cross_m``."""
+    return float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+
+
+def striker_shift_m(z_cross_m: float, p: JumpParams) -> float:
+    """How much lower than ``z_cross_m`` the striker is handed the crossing (m): the pelvis's
+    expected rise at the apex."""
+    return p.realized_rise_fraction * (p.extension_m + rise_m(z_cross_m, p))
+
+
+def wants_jump(z_cross_m: float, p: JumpParams, z_swing_max_m: float = np.inf) -> bool:
+    """A crossing in the band, and low enough that the striker swings at it from the risen body
+    (``z_swing_max_m``: the highest crossing it plans a stroke for)."""
+    return (p.band_m[0] <= z_cross_m <= p.band_m[1]
+            and z_cross_m - striker_shift_m(z_cross_m, p) <= z_swing_max_m)  # fmt: skip
 
 
 def jump_timing(z_cross_m: float, t_apex_s: float, p: JumpParams) -> JumpTiming:
     """The timing of a jump whose apex is at ``t_apex_s`` for a crossing at ``z_cross_m``."""
-    rise = float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+    rise = rise_m(z_cross_m, p)
     v = float(np.sqrt(2 * GRAVITY_MPS2 * rise))
     stroke = p.crouch_m + p.extension_m
     a = v * v / (2 * stroke)
@@ -208,6 +240,10 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     R_WP0 = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
     X_WP0 = RigidTransform(R_WP0,
                            plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation())
+    # The landing posture reaches the feet forward of their take-off place (along the heading):
+    # the body's turn and drift in flight carry them back.
+    fwd = R_WP0.matrix()[:, 0] * p.land_feet_forward_m
+    X_feet_land = [RigidTransform(X.rotation(), X.translation() + fwd) for X in X_feet0]
     q_idx = handles.joint_position_indices(plant)
     q_seed = plant.GetPositions(ctx)[q_idx[:12]].copy()
     q_legs0 = q_seed.copy()
@@ -231,7 +267,8 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
         if ts[i] >= tm.t_takeoff_s and ts[idx[max(len(q_knots) - 1, 0)]] < tm.t_takeoff_s:
             q_seed = q_legs0  # fold from the standing legs, not the singular straight knee
         X_P = RigidTransform(R_WP0 @ RotationMatrix.MakeYRotation(pitch[i]), X_WP0.translation())
-        q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet0, c_W, q_seed)
+        X_feet = X_feet0 if ts[i] < tm.t_takeoff_s else X_feet_land
+        q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet, c_W, q_seed)
         worst = max(worst, res)
         q_knots.append(q_seed)
     spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")

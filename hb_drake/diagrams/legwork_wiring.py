@@ -5,13 +5,15 @@
   striker the crossing less the body's planned move at the hit (a jump's rise, a step's lateral
   move), so the striker's arm plan, made for the standing body, meets the shuttle from the
   moved body; its leg offsets are added to the striker's desired state by ``legwork_desired``
-  (Adder); its support weights and CoM reference go to the balance controller.
+  (Adder); its support weights, CoM reference and the jump phase's momentum gains go to the balance
+  controller.
 - ``stance_drive`` (StanceDrive): between the balance controller's torques and the plant's
   actuation input; it replaces the leg torques in a jump's push and landing.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from pydrake.systems.primitives import Adder
@@ -35,6 +37,7 @@ class LegworkPorts:
 def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -> LegworkPorts:
     """Add Legwork, the desired-state Adder and the StanceDrive; connect what does not depend on
     the striker or the balance controller (see :func:`connect_legwork`)."""
+    from hb_drake.control.stance_drive import DriveGains
     from hb_drake.systems.legwork import Legwork
     from hb_drake.systems.stance_drive import StanceDrive
 
@@ -43,7 +46,8 @@ def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -
                       enable_jump=c.jump_enabled, planted_height_m=c.planted_height_m)
     legwork.set_name("legwork")
     builder.AddSystem(legwork)
-    drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m)
+    drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m,
+                        DriveGains(**dataclasses.asdict(c.drive)))
     drive.set_name("stance_drive")
     builder.AddSystem(drive)
     adder = Adder(2, 2 * NUM_JOINTS)
@@ -66,6 +70,8 @@ def connect_legwork(builder, ports: LegworkPorts, striker_desired, balance):
     builder.Connect(ports.legwork.GetOutputPort("support"), balance.GetInputPort("support"))
     builder.Connect(ports.legwork.GetOutputPort("com_reference"),
                     balance.GetInputPort("com_reference"))  # fmt: skip
+    builder.Connect(ports.legwork.GetOutputPort("momentum_gains"),
+                    balance.GetInputPort("momentum_gains"))  # fmt: skip
     builder.Connect(balance.GetOutputPort("actuation"),
                     ports.drive.GetInputPort("balance_actuation"))  # fmt: skip
     return ports.desired_state(), ports.drive.GetOutputPort("actuation")

@@ -24,11 +24,15 @@ Ports:
           "jump_phase" (1: hb_drake.systems.stance_drive PHASE_*: the crouch and push until the
           planned take-off, then flight until a foot is on the floor again, then the landing
           until the plan ends; in the landing the CoM reference is the standing CoM at rest),
-          "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward)
+          "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward),
+          "momentum_gains" (3: the balance QP's k_ang, kp_rot, kd_rot for the jump's phase —
+          the push regulates the centroidal angular momentum to zero with the pelvis free, the
+          flight and landing hold the pelvis upright; NaN outside a jump: the QP's own)
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +41,7 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import JumpParams, plan_jump, wants_jump
+from hb_drake.control.jump import JumpParams, plan_jump, striker_shift_m, wants_jump
 from hb_drake.control.leg_plan import LegPlan
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
@@ -75,14 +79,16 @@ class Legwork(LeafSystem):
                  enable_jump: bool = True, planted_height_m: float = 0.025):  # fmt: skip
         super().__init__()
         self._plant, self._handles = plant, handles
-        self._fw = footwork or FootworkParams()
-        self._jp = jump or JumpParams()
+        # Unset: the config's legwork.footwork / legwork.jump.
+        self._fw = footwork or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
+        self._jp = jump or JumpParams(**dataclasses.asdict(config.legwork.jump))
         self._enable = (enable_footwork, enable_jump)
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
         self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
         self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
         self._q_home_legs = robot_table().home_q_rad()[:12].astype(float)
         c = config.striker
+        self._z_swing_max_m = float(c.hit_height_range_m[1])
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
         self._robot_state = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states(handles.model_instance))
@@ -103,6 +109,8 @@ class Legwork(LeafSystem):
         self.DeclareStateOutputPort("com_reference", self._com_index)
         self.DeclareStateOutputPort("jump_phase", self._phase_index)
         self.DeclareStateOutputPort("pelvis_pitch", self._pitch_index)
+        self.DeclareVectorOutputPort("momentum_gains", 3, self._calc_gains,
+                                     {self.discrete_state_ticket(self._phase_index)})
 
     # ---- state access ------------------------------------------------------------------
     def state(self, context) -> LegworkState:
@@ -126,19 +134,32 @@ class Legwork(LeafSystem):
             st = LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, st.history)
             state.get_mutable_abstract_state(self._state_index).set_value(st)
         crossing = self._crossing.Eval(context)
-        if st.plan is not None or crossing[4] <= 0.5 or not np.all(np.isfinite(crossing[:4])):
+        valid = crossing[4] > 0.5 and np.all(np.isfinite(crossing[:4]))
+        if (st.plan is not None and st.plan.kind == "jump" and valid
+                and t < st.plan.events["t_start_s"] and not self._wants_jump(crossing[3])
+                and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S):
+            # The estimate has left the jump band before the crouch: the plan is dropped (an
+            # early, noisy prediction must not crouch the robot under a low ball); a later
+            # estimate back in the band plans again.
+            dropped = st.history[:-1] + ({**st.history[-1], "dropped": 1.0},)
+            state.get_mutable_abstract_state(self._state_index).set_value(
+                LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped))
+            return
+        if st.plan is not None or not valid:
             return
         t_c, p_C = float(crossing[0]), np.asarray(crossing[1:4], float)
-        if np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S:
-            return  # this serve was decided already
+        if (np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S
+                and not (self._enable[1] and self._wants_jump(p_C[2])
+                         and not self._jumped(st, t_c))):
+            return  # this serve was decided already (a jump is decided until one is kept)
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
-        if wants_jump(p_C[2], self._jp):
+        if self._wants_jump(p_C[2]):
             if self._enable[1]:
                 plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
                 if plan is not None:
-                    shift[2] = plan.events["apex_com_z_m"] - plan.com_p_W[0, 2]
+                    shift[2] = striker_shift_m(p_C[2], self._jp)
         elif self._enable[0]:
             X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
             y_W = X_WP.rotation().matrix()[:, 1].copy()
@@ -186,6 +207,28 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
+
+    @staticmethod
+    def _jumped(st: LegworkState, t_cross_s: float) -> bool:
+        """A jump, not dropped, was planned for the serve crossing at ``t_cross_s``."""
+        return any(h["kind"] == "jump" and not h.get("dropped")
+                   and abs(h["t_contact_s"] - t_cross_s) < _SAME_SERVE_S for h in st.history)
+
+    def _wants_jump(self, z_cross_m: float) -> bool:
+        # Only where the striker swings from the risen body (its hit_height_range_m): a hop
+        # under a ball it will not play only moves the feet.
+        return wants_jump(z_cross_m, self._jp, self._z_swing_max_m)
+
+    def _calc_gains(self, context, output) -> None:
+        phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
+        p = self._jp
+        if phase == PHASE_PUSH:
+            g = (p.push_k_ang_per_s, p.push_kp_rot_per_s2, p.push_kd_rot_per_s)
+        elif phase in (PHASE_FLIGHT, PHASE_LAND):
+            g = (p.land_k_ang_per_s, p.land_kp_rot_per_s2, p.land_kd_rot_per_s)
+        else:
+            g = (np.nan, np.nan, np.nan)
+        output.SetFromVector(g)
 
     def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
         """The jump's phase at ``t`` from the last one: the push until the planned take-off,
