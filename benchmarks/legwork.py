@@ -48,7 +48,11 @@ def ready_posture(config) -> np.ndarray:
 
     plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
     plant.Finalize()
-    return StrikerController(plant, robot, config).q_ready
+    # The ready posture does not depend on where along the flight the striker hits: no
+    # reachability map is needed for it.
+    still = dataclasses.replace(config, striker=dataclasses.replace(config.striker,
+                                                                    hit_search_step_s=0.0))
+    return StrikerController(plant, robot, still).q_ready
 
 
 def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
