@@ -172,6 +172,8 @@ class StrikerConfig:
     plan_with_estimated_drag: bool = param(doc="return flight with the estimator's fitted k")
     aim_iterations: int = param(0, 5, doc="IK re-solves closing the aim on the impact model")
     aim_tolerance_m: float = param(0.0, 2.0, unit="m", doc="predicted landing miss accepted")
+    hit_choose_by_aim: bool = param(doc="plan every hit candidate until one's predicted "
+                                        "landing is within aim_tolerance_m; keep the nearest")
     return_flight_time_alt_s: tuple[float, float] = param(
         0.3, 3.0, unit="s", doc="return flight times tried when the aim still misses")
 

@@ -6,7 +6,9 @@ height is inside ``hit_height_range_m``. When no swing reaches it, or it is out 
 (the fitted drag) to the crossing time plus each offset of ``striker.hit_search_s`` (spacing
 ``hit_search_step_s``), and the points inside the standing reachable set are tried, deepest
 inside first (the reach margin), then nearest the crossing; each is then planned in full
-(face, IK, the aim's predicted landing, the gates), the first that swings is kept. The reachable
+(face, IK, the aim's predicted landing, the gates), the first that swings is kept — or, with
+``striker.hit_choose_by_aim``, the swing whose predicted landing is nearest the return target,
+trying later points only while that miss is above ``aim_tolerance_m``. The reachable
 set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
 whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
 interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The

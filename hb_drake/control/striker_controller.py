@@ -216,9 +216,12 @@ class StrikerController:
                                           q_seed_prev=same_serve, target_xy_m=target,
                                           crossing=(t_cross, p_C), faces=6 if i == 0 else 2,
                                           k_per_m=k)  # fmt: skip
-            if new is None or cand.swing:
+            if not cand.swing:
+                new = new if new is not None else cand
+                continue
+            if new is None or not new.swing or _aim_miss_m(cand) < _aim_miss_m(new):
                 new = cand
-            if cand.swing:
+            if not c.hit_choose_by_aim or _aim_miss_m(new) <= c.aim_tolerance_m:
                 break
         self.profile.plans += 1
         self.profile.wall_s += time.perf_counter() - wall0
@@ -296,3 +299,10 @@ class StrikerController:
 
 
 __all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "PlanningProfile", "StrikerController"]
+
+
+def _aim_miss_m(plan: StrikePlan) -> float:
+    """The floor distance (m) from a swing's predicted landing to its target (inf: unknown)."""
+    land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
+    d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
+    return d if np.isfinite(d) else float("inf")

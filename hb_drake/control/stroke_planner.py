@@ -154,12 +154,15 @@ class StrokePlanner:
                                    face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
         if best.success:
-            best, n_ik, speed, v_out = self._best_aim(best, face, tol_deg, tol_m, kw, p_C, v_in,
-                                                      v_out, target, k_ret)  # fmt: skip
+            best, n_ik, speed, v_out, _ = self._best_aim(best, face, tol_deg, tol_m, kw, p_C,
+                                                         v_in, v_out, target, k_ret)  # fmt: skip
         else:
             n_ik, speed = self._achieved(best.q, face, v_in, v_out)
         q_hit_full = best.q
         common["v_out_C_mps"] = np.asarray(v_out, float)
+        # Where the string-bed model puts this stroke (the posture's own face normal): against
+        # the landing it separates the planning miss from the execution miss.
+        land_pred, _ = sp.predicted_landing(p_C, v_in, n_ik, speed, self._params, k_ret)
         plant.SetPositions(ctx, q_hit_full)
         # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
         # fraction of the planned speed at contact (the bench's measured ratio).
@@ -195,7 +198,9 @@ class StrokePlanner:
                                    no_swing_reason="prep_speed"))  # fmt: skip
         return StrikePlan(traj=traj, t_hit_s=t_hit_cmd, face=face, n_hit_W=n_ik,
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
-                          ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full), swing=True,
+                          ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full,
+                                       predicted_landing_xy_m=np.asarray(land_pred[:2], float)),
+                          swing=True,
                           **common)  # fmt: skip
 
     def _achieved(self, q_full, face: str, v_in, v_out):
@@ -212,7 +217,8 @@ class StrokePlanner:
         """:meth:`_close_aim` at ``return_flight_time_s``, then, while the predicted miss stays
         above ``aim_tolerance_m``, at each ``return_flight_time_alt_s`` (a flatter or a higher
         return wants another face normal, which the held stance may reach inside its cone):
-        the posture with the smallest predicted miss. Returns (IK result, n_W, speed, v_out)."""
+        the posture with the smallest predicted miss. Returns (IK result, n_W, speed, v_out,
+        predicted miss score m)."""
         c = self._cfg
         out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
                               c.return_flight_time_s)  # fmt: skip
@@ -229,7 +235,7 @@ class StrokePlanner:
             if r.success:
                 alt = self._close_aim(r, face, tol_deg, tol_m, kw, p_C, v_in, v_T, target, k, T)
                 out = alt if alt[-1] < out[-1] else out
-        return out[:4]
+        return out
 
     def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
                    flight_time_s: float):  # fmt: skip

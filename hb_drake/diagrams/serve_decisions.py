@@ -13,7 +13,8 @@ import numpy as np
 
 def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
-    decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), plan ("swing", or the gate that
+    decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), predicted_landing_xy_m (2;
+    NaN without a swing), plan ("swing", or the gate that
     stopped it: "reach", "face_normal", "prep_speed"); {} for a serve without one."""
     t = np.asarray(t_launch_s, dtype=float)
     out: list[dict] = [{} for _ in range(len(t))]
@@ -23,6 +24,8 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
             out[j] = dict(hit_t_s=float(row["t_hit_s"]),
                           hit_p_C_m=[float(x) for x in row["p_hit_C_m"]],
                           return_target_xy_m=[float(x) for x in row["p_target_C_m"][:2]],
+                          predicted_landing_xy_m=[float(x) for x in row.get(
+                              "predicted_landing_xy_m", (np.nan, np.nan))],
                           plan=("swing" if row.get("swing") else
                                 row.get("no_swing_reason", "") or "rest"))  # fmt: skip
     return out

@@ -34,7 +34,7 @@ CSV_COLUMNS = (
     "predicted",
     "acc_abs_sum", "acc_count", "jerk_abs_sum", "jerk_count", "torque_abs_sum", "torque_count",
     "samples", "hit_t_s", "hit_x_m", "hit_y_m", "hit_z_m", "return_target_x_m",
-    "return_target_y_m", "landing_error_m",
+    "return_target_y_m", "landing_error_m", "predicted_landing_x_m", "predicted_landing_y_m",
 )  # fmt: skip
 MOTION_KEYS = ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")
 OUTCOMES = ("success", "miss", "net", "out", "fall")
@@ -55,9 +55,10 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     ``judged``: contact_t_s (NaN without contact), stroke (F/B/J/none), outcome (one of
     :data:`OUTCOMES`), landing_x_m / landing_y_m (NaN when it never landed), fell, predicted.
     ``decision``: the model-based striker's plan for the serve (hit_t_s, hit_p_C_m (3),
-    return_target_xy_m (2); ``hb_drake.diagrams.serve_decisions``), None or {} without one:
-    the hit and target columns are then NaN, and so is ``landing_error_m``, the floor-plane
-    distance between landing point and target of a successful return.
+    return_target_xy_m (2), predicted_landing_xy_m (2); ``hb_drake.diagrams.serve_decisions``),
+    None or {} without one: the hit, target and predicted-landing columns are then NaN, and so
+    is ``landing_error_m``, the floor-plane distance between landing point and target of a
+    successful return.
     """
     p0, v0, tgt = (np.asarray(a, float) for a in (record.p0_C_m, record.v0_C_mps,
                                                   record.target_p_C_m))  # fmt: skip
@@ -82,11 +83,13 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     d = decision or {}
     hit = np.asarray(d.get("hit_p_C_m", (np.nan,) * 3), float)
     tgt_r = np.asarray(d.get("return_target_xy_m", (np.nan,) * 2), float)
+    land_p = np.asarray(d.get("predicted_landing_xy_m", (np.nan,) * 2), float)
     row.update(hit_t_s=float(d.get("hit_t_s", np.nan)), hit_x_m=hit[0], hit_y_m=hit[1],
                hit_z_m=hit[2], return_target_x_m=tgt_r[0], return_target_y_m=tgt_r[1],
                landing_error_m=float(landing_errors_m(
                    [judged["outcome"]], [judged["landing_x_m"], judged["landing_y_m"]],
-                   tgt_r)[0]))  # fmt: skip
+                   tgt_r)[0]),
+               predicted_landing_x_m=land_p[0], predicted_landing_y_m=land_p[1])  # fmt: skip
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
 
 
