@@ -205,3 +205,44 @@ def test_return_is_planned_with_the_estimated_drag(setup):
     a, b = (off.update_plan(off.initial_plan(0.0), 0.5, c, x, k_per_m=k).v_out_C_mps
             for k in (lo, hi))
     np.testing.assert_allclose(a, b)
+
+
+def test_hit_point_is_chosen_by_the_predicted_landing(setup):
+    """Just left of the body's centre line at 1.7 m the crossing's swing is predicted to land
+    ~1 m off the target (neither face reaches the wanted normal there); with
+    ``hit_choose_by_aim`` a later point of the flight is planned too and the swing landing
+    nearest the target is kept. The predicted landing is in the plan and the decision row."""
+    from hb_drake.control import strike_planning as sp
+    from hb_drake.control.striker_controller import _aim_miss_m
+    from hb_drake.systems.model_based_striker import DecisionLog
+
+    plant, handles, _, x = setup
+    base = np.asarray(load_config().robot.base_xy_m)
+    lo_B, hi_B = np.array([0.0, -0.6, 0.9]), np.array([0.7, 0.6, 1.9])
+
+    def indicator(p_B):
+        p_B = np.atleast_2d(p_B)
+        return np.all((p_B >= lo_B) & (p_B <= hi_B), axis=1).astype(float)
+
+    k, t_now, v0 = 0.2, 0.5, np.array([-5.0, 0.0, -2.0])
+    p0 = np.array([base[0] + 0.35, base[1] - 0.05, 1.7]) - 0.4 * v0
+    t_cross, p_cross = t_now + 0.4, sp.fly(p0, v0, k, 0.4, 0.025)[0]
+    est, crossing = np.r_[p0, v0, 1.0], np.r_[t_cross, p_cross, 1.0]
+    plans = {}
+    for on in (False, True):
+        cfg = load_config(overrides={"striker": {"hit_search_s": [-0.1, 0.3],
+                                                 "hit_search_step_s": 0.05,
+                                                 "hit_choose_by_aim": on}})
+        ctl = StrikerController(plant, handles, cfg, reach_indicator=indicator)
+        plans[on] = ctl.update_plan(ctl.initial_plan(0.0), t_now, crossing, x, est, k_per_m=k)
+        assert plans[on].swing
+    tol = load_config().striker.aim_tolerance_m
+    assert plans[False].t_hit_s == pytest.approx(t_cross - load_config().striker.timing_lead_s)
+    assert _aim_miss_m(plans[False]) > 5 * tol
+    assert plans[True].t_hit_s > plans[False].t_hit_s
+    assert _aim_miss_m(plans[True]) < tol
+    row = DecisionLog().with_plan(plans[True]).rows[0]
+    np.testing.assert_allclose(row["predicted_landing_xy_m"],
+                               plans[True].ik_info["predicted_landing_xy_m"])  # fmt: skip
+    assert np.hypot(*(np.asarray(row["predicted_landing_xy_m"])
+                      - np.asarray(row["p_target_C_m"][:2]))) < tol
