@@ -21,51 +21,70 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from hb_drake.models.string_bed import StringBedParams
-from hb_drake.physics.flight import fast_step
+from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.physics.impact import impact_velocity
 
 _FLIGHT_DT_S = 0.005  # fast-model step of the planning roll-outs (~0.03 mm from the law over 1.5 s)
 
 
-def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIGHT_DT_S):
-    """(p, v) after ``duration_s`` of the law's flight (fast-model steps of ``dt_s``, the last
-    one shortened)."""
-    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+def _fly_one(p, v, k: float, duration_s: float, dt_s: float):
+    """``fly`` of one flight on plain floats (3-tuples in and out)."""
     n = int(np.floor(duration_s / dt_s))
     for _ in range(n):
-        p, v = fast_step(p, v, k_per_m, dt_s)
+        p, v = fast_step_xyz(p, v, k, dt_s)
     rest = duration_s - n * dt_s
     if rest > 1e-12:
-        p, v = fast_step(p, v, k_per_m, rest)
+        p, v = fast_step_xyz(p, v, k, rest)
     return p, v
+
+
+def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIGHT_DT_S):
+    """(p, v) after ``duration_s`` of the law's flight (fast-model steps of ``dt_s``, the last
+    one shortened); p0, v0 (3,) or a batch (N, 3) of flights (one k).
+
+    The planner flies one to four flights at a time, where NumPy's per-call cost on (3,)
+    arrays is ~8x the arithmetic: each flight is stepped on floats
+    (``hb_drake.physics.flight.fast_step_xyz``, the same operations as ``fast_step`` in the
+    same order, so the result is the same to the bit)."""
+    p0, v0 = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    k, T, dt = float(k_per_m), float(duration_s), float(dt_s)
+    if p0.ndim == 1 and v0.ndim == 1:
+        p, v = _fly_one(tuple(p0), tuple(v0), k, T, dt)
+        return np.array(p), np.array(v)
+    P0, V0 = np.broadcast_arrays(np.atleast_2d(p0), np.atleast_2d(v0))
+    rows = [_fly_one(tuple(a), tuple(b), k, T, dt) for a, b in zip(P0, V0)]
+    return np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
 
 
 def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0,
                         dt_s: float = _FLIGHT_DT_S) -> float:  # fmt: skip
     """Height (m) at which a flight from (p0, v0) crosses the net plane x = 0 (-inf if it does
-    not reach it before landing or ``t_max_s``)."""
-    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    not reach it before landing or ``t_max_s``); stepped on floats as in :func:`fly`."""
+    p, v = tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps))
+    k, dt = float(k_per_m), float(dt_s)
     t = 0.0
     while t < t_max_s and p[2] > 0.0:
-        p1, v1 = fast_step(p, v, k_per_m, dt_s)
+        p1, v1 = fast_step_xyz(p, v, k, dt)
         if p[0] < 0.0 <= p1[0]:
             s = -p[0] / (p1[0] - p[0])
             return float(p[2] + s * (p1[2] - p[2]))
-        p, v, t = p1, v1, t + dt_s
+        p, v, t = p1, v1, t + dt
     return -np.inf
 
 
 def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
                   dt_s: float = _FLIGHT_DT_S) -> np.ndarray:  # fmt: skip
-    """Where (x, y, 0) a flight from (p0, v0) meets the floor (linear interpolation)."""
-    p, v = np.asarray(p0_C_m, float), np.asarray(v0_C_mps, float)
+    """Where (x, y, 0) a flight from (p0, v0) meets the floor (linear interpolation); stepped
+    on floats as in :func:`fly`."""
+    p, v = tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps))
+    k, dt = float(k_per_m), float(dt_s)
     t = 0.0
     while t < t_max_s:
-        p1, v1 = fast_step(p, v, k_per_m, dt_s)
+        p1, v1 = fast_step_xyz(p, v, k, dt)
         if p1[2] <= 0.0:
-            s = p[2] / (p[2] - p1[2])
-            return p + s * (p1 - p)
-        p, v, t = p1, v1, t + dt_s
+            a, b = np.array(p), np.array(p1)
+            return a + (p[2] / (p[2] - p1[2])) * (b - a)
+        p, v, t = p1, v1, t + dt
     return np.full(3, np.nan)
 
 
@@ -79,24 +98,24 @@ def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
 
     The serve solver (``hb_drake.physics.serve_solver.solve_launch_velocity``) solves the same
     problem to 1e-8 m with 5 ms steps (~0.1 s here); a return only needs centimetres and this
-    runs inside the 50 Hz planner, so a 25 ms RK4 step is used, and the Jacobian's three
-    forward-difference flights are flown in one batch with the nominal one (one batched RK4
-    roll-out per iteration, ~3 iterations; scipy's least_squares flew them one by one and took
-    ~5x longer here).
+    runs inside the 50 Hz planner, so a 25 ms RK4 step is used; an iteration flies the nominal
+    flight, and the Jacobian's three forward-difference flights only when the nominal one
+    misses (~3 iterations).
     """
     p0 = np.asarray(p0_C_m, float)
     target = np.asarray(target_C_m, float)
     g = np.array([0.0, 0.0, -9.81])
     v = (target - p0 - 0.5 * g * flight_time_s**2) / flight_time_s
     eps = 1e-5  # m/s: forward-difference step (the landing moves ~T eps: far above rounding)
-    offsets = np.vstack([np.zeros(3), eps * np.eye(3)])
-    p0s = np.broadcast_to(p0, (4, 3))
+    offsets = eps * np.eye(3)
+    p0s = np.broadcast_to(p0, (3, 3))
     for _ in range(max_iterations):
-        P = fly(p0s, v[None, :] + offsets, k_per_m, flight_time_s, _PLAN_DT_S)[0]
-        r = P[0] - target
+        p = fly(p0, v, k_per_m, flight_time_s, _PLAN_DT_S)[0]
+        r = p - target
         if np.linalg.norm(r) < tol_m:
-            break
-        J = (P[1:] - P[0]).T / eps  # J[i, j] = d p_i / d v0_j
+            break  # the Jacobian's flights are flown only when another step follows
+        P = fly(p0s, v[None, :] + offsets, k_per_m, flight_time_s, _PLAN_DT_S)[0]
+        J = (P - p).T / eps  # J[i, j] = d p_i / d v0_j
         v = v - np.linalg.solve(J, r)
     return v
 

@@ -71,3 +71,40 @@ def test_predicted_landing_is_the_impact_model_then_the_flight():
     assert z_net == sp.net_crossing_height(p_hit, v_out, k, dt_s=0.025)
     # A faster racket sends it further: the landing moves along +x.
     assert sp.predicted_landing(p_hit, v_in, n, 5.0, params, k)[0][0] > land[0]
+
+
+def test_planning_flights_step_the_fast_model_exactly():
+    """``fly`` (one flight or a batch), ``landing_point`` and ``net_crossing_height`` step on
+    floats; they must equal the NumPy fast model stepped the same way, to the bit."""
+    from hb_drake.control.strike_planning import fly, landing_point, net_crossing_height
+    from hb_drake.physics.flight import fast_step
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        p0 = np.array([-2.0, 0.0, 1.2]) + 0.3 * rng.normal(size=3)
+        v0 = np.array([8.0, 0.0, 5.0]) + 2.0 * rng.normal(size=3)
+        k, T, dt = rng.uniform(0.12, 0.25), rng.uniform(0.1, 1.8), 0.025
+        n = int(np.floor(T / dt))
+        P, V = np.vstack([p0, p0 + 0.01]), np.vstack([v0, v0 - 0.1])
+        p, v, Pb, Vb = p0, v0, P, V
+        for _ in range(n):
+            p, v = fast_step(p, v, k, dt)
+            Pb, Vb = fast_step(Pb, Vb, k, dt)
+        p, v = fast_step(p, v, k, T - n * dt)
+        Pb, Vb = fast_step(Pb, Vb, k, T - n * dt)
+        got = fly(p0, v0, k, T, dt)
+        assert np.array_equal(got[0], p) and np.array_equal(got[1], v)
+        got = fly(P, V, k, T, dt)
+        assert got[0].shape == (2, 3)
+        assert np.array_equal(got[0], Pb) and np.array_equal(got[1], Vb)
+        # The landing and the net crossing by the same steps, interpolated linearly.
+        p, v, z_net, land = p0, v0, -np.inf, None
+        while land is None:
+            p1, v1 = fast_step(p, v, k, dt)
+            if p[0] < 0.0 <= p1[0] and z_net == -np.inf:
+                z_net = p[2] + (-p[0] / (p1[0] - p[0])) * (p1[2] - p[2])
+            if p1[2] <= 0.0:
+                land = p + (p[2] / (p[2] - p1[2])) * (p1 - p)
+            p, v = p1, v1
+        assert np.array_equal(landing_point(p0, v0, k, dt_s=dt), land)
+        assert net_crossing_height(p0, v0, k, dt_s=dt) == z_net
