@@ -102,7 +102,7 @@ striker:
   plan_with_estimated_drag: true   # return planned with the estimator's fitted k (else nominal)
   aim_iterations: 2                # re-aim by the predicted landing miss of the IK's face normal
   aim_tolerance_m: 0.1
-  hit_choose_by_aim: true           # paper net, seed 10: SR 0.68 -> 0.76, landing err 0.66 -> 0.38 m
+  hit_choose_by_aim: true           # 5 x 100 serves, paper net: SR 0.70 -> 0.74, landing err 0.54 -> 0.40 m
   return_flight_time_alt_s: [1.3, 0.8]   # higher / flatter returns when 1.0 s still misses
 
 # The rally runner (python -m hb_drake.diagrams.rally). The time series of rally_log.npz are
