@@ -132,3 +132,22 @@ def test_reachability_map_is_solved_once_then_read_from_the_cache(tmp_path, monk
     assert hit2 and len(solved) == 4
     np.testing.assert_array_equal(first.reachable["standing"], second.reachable["standing"])
     assert first.reachable["standing"].any()  # in front of the right shoulder: reachable
+
+
+def test_hit_times_are_the_shuttles_and_the_lead_is_left_to_the_plan():
+    """A candidate's time is when the shuttle is at its point; ``timing_lead_s`` moves only the
+    commanded hit (the stroke planner subtracts it once)."""
+    from hb_drake.control.hit_point import hit_candidates
+
+    cfg = load_config(overrides={"striker": {"hit_search_s": [-0.1, 0.1],
+                                             "hit_search_step_s": 0.05, "timing_lead_s": 0.05}})
+    base = np.asarray(cfg.robot.base_xy_m)
+    k, t_now, t_cross = 0.2, 0.0, 0.55
+    p0, v0 = np.array([base[0] + 4.0, base[1] - 0.25, 1.6]), np.array([-7.0, 0.0, 3.0])
+    p_cross = sp.fly(p0, v0, k, t_cross, 0.025)[0]
+    search = HitPointSearch.from_config(cfg, lambda p: np.ones(len(np.atleast_2d(p))))
+    cands = hit_candidates(cfg.striker, search, t_now, t_cross, p_cross, np.r_[p0, v0, 1.0], k,
+                           lambda *a: np.zeros(3))  # fmt: skip
+    assert len(cands) >= 2 and cands[0][0] == t_cross
+    for t_hit, p, _ in cands:
+        np.testing.assert_allclose(p, sp.fly(p0, v0, k, t_hit - t_now, 0.025)[0], atol=1e-9)
