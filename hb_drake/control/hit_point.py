@@ -32,19 +32,24 @@ def in_height_range(striker_cfg, p_C) -> bool:
     return bool(lo <= p_C[2] <= hi)
 
 
+def swing_fits(striker_cfg, t_s: float, t_hit_s: float) -> bool:
+    """Whether a third of the swing still fits between ``t_s`` and the commanded hit for a
+    shuttle at its point at ``t_hit_s`` (the plan commands it ``timing_lead_s`` earlier)."""
+    c = striker_cfg
+    return bool(t_hit_s - c.timing_lead_s - t_s >= c.swing_duration_s / 3.0 + 1e-3)
+
+
 def hit_candidates(striker_cfg, search, t_s: float, t_cross_s: float, p_cross_C_m,
                    shuttle_estimate, k_per_m: float, incoming_velocity) -> list:  # fmt: skip
     """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] to try, best first (t_hit_s the
     shuttle's time at the point; the plan commands its hit ``timing_lead_s`` before it): the
-    predicted crossing when its height is in range and a third of the swing still fits before
-    its commanded hit, then
-    (``search`` not None, an estimate given) the points along the flight of
+    predicted crossing when its height is in range and the swing fits (:func:`swing_fits`),
+    then (``search`` not None, an estimate given) the points along the flight of
     :meth:`HitPointSearch.candidates`. ``incoming_velocity(t_s, t_cross_s, estimate, k)``
     gives the shuttle velocity at the crossing."""
     c = striker_cfg
     out = []
-    if in_height_range(c, p_cross_C_m) and t_cross_s - c.timing_lead_s - t_s >= (
-            c.swing_duration_s / 3.0 + 1e-3):  # fmt: skip
+    if in_height_range(c, p_cross_C_m) and swing_fits(c, t_s, t_cross_s):
         out.append((t_cross_s, np.asarray(p_cross_C_m, float),
                     incoming_velocity(t_s, t_cross_s, shuttle_estimate, k_per_m)))
     if search is not None and shuttle_estimate is not None:
@@ -106,8 +111,7 @@ class HitPointSearch:
     def candidates(self, t_s: float, t_cross_s: float, shuttle_estimate, k_per_m: float):
         """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] best first, at most
         ``MAX_EXTRA_CANDIDATES``: flight points at the offsets that are reachable in time
-        (t_hit_s the shuttle's time there; the swing must fit before t_hit_s less
-        ``timing_lead_s``)."""
+        (t_hit_s the shuttle's time there, kept where :func:`swing_fits`)."""
         c = self._cfg
         est = np.asarray(shuttle_estimate, float)
         if est[6] <= 0.5 or not np.all(np.isfinite(est[:6])):
@@ -115,7 +119,7 @@ class HitPointSearch:
         pts = []
         for d in self.offsets_s:
             t_hit = t_cross_s + d
-            if t_hit - c.timing_lead_s - t_s < c.swing_duration_s / 3.0 + 1e-3:
+            if not swing_fits(c, t_s, t_hit):
                 continue  # too late to swing there
             p, v = sp.fly(est[:3], est[3:6], k_per_m, t_hit - t_s, 0.025)
             if c.hit_height_range_m[0] <= p[2] <= c.hit_height_range_m[1]:
