@@ -74,9 +74,11 @@ striker:
   max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
   ik_max_iterations: 200
+  ik_optimality_tol: 1.0e-4       # SNOPT's default 1e-6 polishes the posture cost: 2x the time
   ik_normal_tol_deg: 10.0
   ik_posture_weight: 1.0
   ik_waist_weight_scale: 20.0
+  ik_waist_yaw_travel_rad: 2.4    # ready 1.17 rad: hits from -1.23 to the +2.6 limit
   replan_position_m: 0.03
   replan_time_s: 0.01
   commit_before_hit_s: 0.12

@@ -132,9 +132,12 @@ class StrikerConfig:
     max_racket_speed_mps: float = param(0.0, 30.0, unit="m/s")
     ik_position_tol_m: float = param(0.0, 0.1, unit="m")
     ik_max_iterations: int = param(10, 10000, doc="SNOPT major iterations per IK attempt")
+    ik_optimality_tol: float = param(1e-9, 1e-1, doc="SNOPT major optimality tolerance")
     ik_normal_tol_deg: float = param(0.0, 90.0, unit="deg")
     ik_posture_weight: float = param(0.0, 1000.0, doc="arm joints toward the ready posture")
     ik_waist_weight_scale: float = param(0.0, 1000.0, doc="x posture weight on the waist")
+    ik_waist_yaw_travel_rad: float = param(0.0, 6.0, unit="rad",
+                                           doc="hit waist yaw within this of the ready one")
     replan_position_m: float = param(0.0, 1.0, unit="m", doc="re-solve IK if the crossing moves")
     replan_time_s: float = param(0.0, 1.0, unit="s", doc="re-time if the crossing time moves")
     commit_before_hit_s: float = param(0.0, 1.0, unit="s", doc="no re-plan this close")

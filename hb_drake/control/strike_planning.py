@@ -5,12 +5,11 @@ Everything in the court frame C (= Drake's world frame W in this project), SI un
   1. :func:`return_velocity` — the shuttle exit velocity that lands a return at a target point in
      the opponent's singles region, over the net, under the shuttle's step law (its fast model,
      ``hb_drake.physics.flight.fast_step``: within 1 mm of the law at these steps).
-  2. :func:`racket_for_exit` — inverts the string-bed model (``hb_drake.physics.impact``): the
-     face normal n and racket speed s (racket point moving at s n) that turn the incoming
-     shuttle velocity into that exit velocity.
-  3. :func:`speed_along` — the racket speed along the normal the IK reached.
-  4. :func:`predicted_landing` — where a stroke lands (the string-bed model forward, then the
+  2. :func:`predicted_landing` — where a stroke lands (the string-bed model forward, then the
      return's flight): the striker closes its aim on it.
+
+The string-bed model inverted (the face normal and racket speed for an exit velocity) is in
+:mod:`hb_drake.control.racket_inversion`.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.flight import fast_step_xyz
@@ -56,39 +54,69 @@ def fly(p0_C_m, v0_C_mps, k_per_m: float, duration_s: float, dt_s: float = _FLIG
     return np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
 
 
+_REFINE = 10  # sub-steps that re-step the coarse step in which an event falls
+
+
+def _bracket(p, v, k: float, dt: float, t_max_s: float, past, alive=lambda p: True):
+    """(p_a, p_b): positions one step apart around the first event ``past(p_a, p_b)`` (None if
+    none before ``t_max_s`` or while ``alive(p)``). The coarse step it falls in is re-stepped
+    in ``_REFINE`` sub-steps, so a straight line between p_a and p_b locates the event to
+    ~0.1 mm even at the planner's 0.1 s steps (a 0.1 s chord of a falling flight is ~1 cm
+    off)."""
+    t = 0.0
+    while t < t_max_s and alive(p):
+        p1, v1 = fast_step_xyz(p, v, k, dt)
+        if past(p, p1):
+            h = dt / _REFINE
+            for _ in range(_REFINE - 1):
+                q1, w1 = fast_step_xyz(p, v, k, h)
+                if past(p, q1):
+                    return p, q1
+                p, v = q1, w1
+            return p, p1
+        p, v, t = p1, v1, t + dt
+    return None
+
+
 def net_crossing_height(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 3.0,
                         dt_s: float = _FLIGHT_DT_S) -> float:  # fmt: skip
     """Height (m) at which a flight from (p0, v0) crosses the net plane x = 0 (-inf if it does
     not reach it before landing or ``t_max_s``); stepped on floats as in :func:`fly`."""
-    p, v = tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps))
-    k, dt = float(k_per_m), float(dt_s)
-    t = 0.0
-    while t < t_max_s and p[2] > 0.0:
-        p1, v1 = fast_step_xyz(p, v, k, dt)
-        if p[0] < 0.0 <= p1[0]:
-            s = -p[0] / (p1[0] - p[0])
-            return float(p[2] + s * (p1[2] - p[2]))
-        p, v, t = p1, v1, t + dt
-    return -np.inf
+    ab = _bracket(tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps)), float(k_per_m),
+                  float(dt_s), t_max_s, lambda p, p1: p[0] < 0.0 <= p1[0],
+                  lambda p: p[2] > 0.0)  # fmt: skip
+    if ab is None:
+        return -np.inf
+    p, p1 = ab
+    return float(p[2] + (-p[0] / (p1[0] - p[0])) * (p1[2] - p[2]))
 
 
 def landing_point(p0_C_m, v0_C_mps, k_per_m: float, t_max_s: float = 4.0,
                   dt_s: float = _FLIGHT_DT_S) -> np.ndarray:  # fmt: skip
     """Where (x, y, 0) a flight from (p0, v0) meets the floor (linear interpolation); stepped
     on floats as in :func:`fly`."""
-    p, v = tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps))
-    k, dt = float(k_per_m), float(dt_s)
-    t = 0.0
-    while t < t_max_s:
-        p1, v1 = fast_step_xyz(p, v, k, dt)
-        if p1[2] <= 0.0:
-            a, b = np.array(p), np.array(p1)
-            return a + (p[2] / (p[2] - p1[2])) * (b - a)
-        p, v, t = p1, v1, t + dt
-    return np.full(3, np.nan)
+    ab = _bracket(tuple(map(float, p0_C_m)), tuple(map(float, v0_C_mps)), float(k_per_m),
+                  float(dt_s), t_max_s, lambda p, p1: p1[2] <= 0.0)  # fmt: skip
+    if ab is None:
+        return np.full(3, np.nan)
+    a, b = np.array(ab[0]), np.array(ab[1])
+    return a + (a[2] / (a[2] - b[2])) * (b - a)
 
 
-_PLAN_DT_S = 0.025  # coarse fast-model step of the return solve: < 0.2 mm from the law over 1.5 s
+# Coarse fast-model steps of the return solve (a return needs centimetres). The RK4 step of the
+# drag law loses accuracy, then stability, as k |v| dt grows (measured against 1 ms steps over
+# 1 s at k = 0.25: 0.3 mm at k|v|dt = 0.25, 7 mm at 0.5, 0.24 m at 1.0), so the step is sized to
+# the flight's speed: 0.1 s for the usual 6-14 m/s returns (within 2 mm), shorter above.
+_PLAN_DT_S = 0.1
+_PLAN_KVDT = 0.25
+
+
+def plan_step_s(v_C_mps, k_per_m: float) -> float:
+    """The return solve's step (s) for a flight starting at ``v_C_mps``: ``_PLAN_DT_S``, or less
+    so that k |v| dt <= ``_PLAN_KVDT`` (the speed only falls under drag, apart from gravity's
+    pull toward the terminal speed)."""
+    kv = float(k_per_m) * float(np.linalg.norm(v_C_mps))
+    return _PLAN_DT_S if kv * _PLAN_DT_S <= _PLAN_KVDT else _PLAN_KVDT / kv
 
 
 def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
@@ -98,9 +126,10 @@ def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
 
     The serve solver (``hb_drake.physics.serve_solver.solve_launch_velocity``) solves the same
     problem to 1e-8 m with 5 ms steps (~0.1 s here); a return only needs centimetres and this
-    runs inside the 50 Hz planner, so a 25 ms RK4 step is used; an iteration flies the nominal
-    flight, and the Jacobian's three forward-difference flights only when the nominal one
-    misses (~3 iterations).
+    runs inside the 50 Hz planner, so RK4 steps of up to 0.1 s are used (:func:`plan_step_s`
+    of the iterate); an iteration flies the nominal flight, and the Jacobian's three
+    forward-difference flights only when the nominal one misses (~3 iterations). A step that
+    leaves the finite numbers ends the iteration at the last finite iterate.
     """
     p0 = np.asarray(p0_C_m, float)
     target = np.asarray(target_C_m, float)
@@ -110,13 +139,21 @@ def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
     offsets = eps * np.eye(3)
     p0s = np.broadcast_to(p0, (3, 3))
     for _ in range(max_iterations):
-        p = fly(p0, v, k_per_m, flight_time_s, _PLAN_DT_S)[0]
+        dt = plan_step_s(v, k_per_m)
+        p = fly(p0, v, k_per_m, flight_time_s, dt)[0]
         r = p - target
         if np.linalg.norm(r) < tol_m:
             break  # the Jacobian's flights are flown only when another step follows
-        P = fly(p0s, v[None, :] + offsets, k_per_m, flight_time_s, _PLAN_DT_S)[0]
+        P = fly(p0s, v[None, :] + offsets, k_per_m, flight_time_s, dt)[0]
         J = (P - p).T / eps  # J[i, j] = d p_i / d v0_j
-        v = v - np.linalg.solve(J, r)
+        try:
+            with np.errstate(all="ignore"):
+                v_next = v - np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            break
+        if not np.all(np.isfinite(v_next)):
+            break
+        v = v_next
     return v
 
 
@@ -150,72 +187,13 @@ def return_velocity(p_hit_C_m, target_xy_m, flight_time_s: float, k_per_m: float
     for i in range(6):
         T = flight_time_s * (1.0 + 0.15 * i)
         v0 = launch_velocity(p_hit_C_m, target, T, k_per_m)
-        margin = net_crossing_height(p_hit_C_m, v0, k_per_m, dt_s=_PLAN_DT_S) - net_height_m
-        plan = ReturnPlan(v0, landing_point(p_hit_C_m, v0, k_per_m, dt_s=_PLAN_DT_S),
+        dt = plan_step_s(v0, k_per_m)
+        margin = net_crossing_height(p_hit_C_m, v0, k_per_m, dt_s=dt) - net_height_m
+        plan = ReturnPlan(v0, landing_point(p_hit_C_m, v0, k_per_m, dt_s=dt),
                           float(margin), T)  # fmt: skip
         if margin >= clearance_m:
             break
     return plan
-
-
-@dataclass(frozen=True)
-class RacketStrike:
-    """What the racket must do at the hit.
-
-    Attributes:
-        n_W: unit face normal, pointing toward the incoming shuttle's side (3,).
-        v_racket_W_mps: velocity of the string-bed centre at the hit (3,) (= speed * n_W).
-        speed_mps: racket speed along ``n_W`` (m/s).
-        exit_error_mps: |impact_velocity(...) - v_out| of the solution (m/s).
-    """
-
-    n_W: np.ndarray
-    v_racket_W_mps: np.ndarray
-    speed_mps: float
-    exit_error_mps: float
-
-
-def _unit(theta_phi):
-    th, ph = theta_phi
-    return np.array([np.cos(ph) * np.cos(th), np.cos(ph) * np.sin(th), np.sin(ph)])
-
-
-def racket_for_exit(v_in_W_mps, v_out_W_mps, params: StringBedParams,
-                    max_speed_mps: float) -> RacketStrike:  # fmt: skip
-    """Face normal n and racket speed s (racket moving at s n) so that the string-bed model maps
-    the incoming shuttle velocity to ``v_out`` (least squares over n's two angles and s).
-
-    The impulse on the shuttle is along n when the contact sticks, so the initial guess is
-    n = unit(v_out - v_in); ``impact_velocity`` itself is what is inverted (friction included).
-    """
-    v_in = np.asarray(v_in_W_mps, float)
-    v_out = np.asarray(v_out_W_mps, float)
-    d = v_out - v_in
-    n0 = d / max(np.linalg.norm(d), 1e-9)
-    e = params.restitution
-    s0 = np.clip(((v_out @ n0) + e * (v_in @ n0)) / (1.0 + e), 0.0, max_speed_mps)
-    x0 = np.array([np.arctan2(n0[1], n0[0]), np.arcsin(np.clip(n0[2], -1, 1)), s0])
-
-    def resid(x):
-        n = _unit(x[:2])
-        return impact_velocity(v_in, x[2] * n, n, params) - v_out
-
-    sol = least_squares(resid, x0, bounds=([-np.inf, -np.pi / 2, 0.0],
-                                           [np.inf, np.pi / 2, max_speed_mps]),
-                        xtol=1e-8, ftol=1e-10, max_nfev=200)  # fmt: skip
-    n = _unit(sol.x[:2])
-    return RacketStrike(n, sol.x[2] * n, float(sol.x[2]), float(np.linalg.norm(sol.fun)))
-
-
-def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
-                max_speed_mps: float) -> float:  # fmt: skip
-    """Best racket speed s along a fixed normal ``n_W`` for the wanted exit velocity (1-D)."""
-    n = np.asarray(n_W, float) / np.linalg.norm(n_W)
-    v_in = np.asarray(v_in_W_mps, float)
-    v_out = np.asarray(v_out_W_mps, float)
-    sol = least_squares(lambda s: impact_velocity(v_in, s[0] * n, n, params) - v_out,
-                        [1.0], bounds=([0.0], [max_speed_mps]))  # fmt: skip
-    return float(sol.x[0])
 
 
 def predicted_landing(p_hit_C_m, v_in_W_mps, n_W, speed_mps: float, params: StringBedParams,
@@ -225,5 +203,6 @@ def predicted_landing(p_hit_C_m, v_in_W_mps, n_W, speed_mps: float, params: Stri
     then the flight under drag k)."""
     n = np.asarray(n_W, float) / np.linalg.norm(n_W)
     v_out = impact_velocity(np.asarray(v_in_W_mps, float), speed_mps * n, n, params)
-    return (landing_point(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S),
-            net_crossing_height(p_hit_C_m, v_out, k_per_m, dt_s=_PLAN_DT_S))
+    dt = plan_step_s(v_out, k_per_m)
+    return (landing_point(p_hit_C_m, v_out, k_per_m, dt_s=dt),
+            net_crossing_height(p_hit_C_m, v_out, k_per_m, dt_s=dt))

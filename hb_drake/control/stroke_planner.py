@@ -23,6 +23,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
+from hb_drake.control.racket_inversion import racket_for_exit, speed_along
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
@@ -63,6 +64,13 @@ class StrokePlanner:
         self._swing_cols = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
         self._swing_w = np.array(list(_SWING_JOINTS.values()))
         self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
+        # The hit posture's waist yaw stays within ik_waist_yaw_travel_rad of the ready one:
+        # the waist twists the 20 kg upper body, and the one fall of 500 BWF serves followed
+        # hits whose waist swept 3.7 rad (+1.32 to -2.38) from one stroke to the next.
+        wy = JOINT_NAMES.index("waist_yaw_joint")
+        travel = float(self._cfg.ik_waist_yaw_travel_rad)
+        self._waist_col = wy
+        self._waist_range = (float(q_ready[wy]) - travel, float(q_ready[wy]) + travel)
 
     def incoming_velocity(self, t_s: float, t_cross_s: float, shuttle_estimate,
                           k_per_m: float | None = None) -> np.ndarray:  # fmt: skip
@@ -109,7 +117,7 @@ class StrokePlanner:
                                        self.k_nominal if k_per_m is None else k_per_m,
                                        self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
-        strike = sp.racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
+        strike = racket_for_exit(v_in, v_out, self._params, c.max_racket_speed_mps)
 
         y_base = plant.EvalBodyPoseInWorld(ctx, h.pelvis).translation()[1]
         first = "backhand" if p_C[1] - y_base > c.backhand_y_offset_m else "forehand"
@@ -118,7 +126,9 @@ class StrokePlanner:
             seed = q_full.copy()
             seed[self._q_idx] = plan.traj.value(plan.t_hit_s)
         # Nearest the ready posture: the smallest swing.
-        kw = dict(q_seed=seed, joint_weights=self._posture_w, q_nominal_joints=self._q_ready)
+        kw = dict(q_seed=seed, joint_weights=self._posture_w, q_nominal_joints=self._q_ready,
+                  joint_ranges_rad={"waist_yaw_joint": self._waist_range},
+                  optimality_tol=c.ik_optimality_tol)
         best = None
         # Fallbacks: the other face, then a looser position (the string bed is 0.1 m in
         # radius), then a looser normal (the racket velocity makes up for it, see below).
@@ -179,6 +189,7 @@ class StrokePlanner:
         k_f, k_r = k_h + c.follow_through_s, k_h + c.follow_through_s + c.recover_s
         k_w = k_h - c.swing_duration_s
         q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
+        q_f[self._waist_col] = np.clip(q_f[self._waist_col], *self._waist_range)
         Z = np.zeros(NUM_JOINTS)
         if k_w > k0 + c.prepare_min_s:
             breaks = [k0, k_w, k_h, k_f, k_r]
@@ -211,7 +222,7 @@ class StrokePlanner:
         the bench those sideways swings missed more and tipped the stance."""
         n_ik = face_normal_W(self._plant, self._ctx, self._h, q_full, face)
         c = self._cfg
-        return n_ik, sp.speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
+        return n_ik, speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
 
     def _best_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
         """:meth:`_close_aim` at ``return_flight_time_s``, then, while the predicted miss stays
@@ -227,7 +238,7 @@ class StrokePlanner:
                 break
             v_T = sp.return_velocity(p_C, target[:2], T, k, self._net_height_m,
                                      c.net_clearance_m).v_out_C_mps  # fmt: skip
-            n_want = sp.racket_for_exit(v_in, v_T, self._params, c.max_racket_speed_mps).n_W
+            n_want = racket_for_exit(v_in, v_T, self._params, c.max_racket_speed_mps).n_W
             r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
                                normal_tol_deg=tol_deg, position_tol_m=tol_m,
                                max_iterations=c.ik_max_iterations,
@@ -259,7 +270,7 @@ class StrokePlanner:
             aim = aim - miss[:2]
             v_aim = sp.return_velocity(p_C, aim, flight_time_s, k, self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip
-            n_want = sp.racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
+            n_want = racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
             r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
                                normal_tol_deg=tol_deg, position_tol_m=tol_m,
                                max_iterations=c.ik_max_iterations,

@@ -1,5 +1,5 @@
-"""Strike planning: the return solve against an independent flight integration, the impact
-inversion against the forward string-bed model, and the ankle law's sign and bounds."""
+"""Strike planning: the return solve against an independent flight integration, the planner's
+flights against the fast model, and the ankle law's sign and bounds."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hb_drake.control.balance import ankle_pitch_update
-from hb_drake.control.strike_planning import racket_for_exit, return_velocity, speed_along
+from hb_drake.control.strike_planning import return_velocity
 from hb_drake.models.string_bed import StringBedParams
 from hb_drake.physics.impact import impact_velocity
 
@@ -39,16 +39,6 @@ def test_return_lands_at_target_over_the_net(z):
     assert r.net_height_margin_m >= 0.2
 
 
-def test_impact_inversion_reproduces_exit():
-    v_in = np.array([-4.0, 0.3, -3.0])
-    v_out = np.array([6.0, 0.4, 4.0])
-    s = racket_for_exit(v_in, v_out, PARAMS, 12.0)
-    assert np.linalg.norm(s.n_W) == pytest.approx(1.0)
-    assert np.allclose(impact_velocity(v_in, s.v_racket_W_mps, s.n_W, PARAMS), v_out, atol=1e-6)
-    # Along the same normal the 1-D speed search finds the same speed.
-    assert speed_along(s.n_W, v_in, v_out, PARAMS, 12.0) == pytest.approx(s.speed_mps, abs=1e-4)
-
-
 def test_ankle_law_leans_back_when_the_capture_point_is_ahead():
     # Positive ankle pitch leans the G1 back: a capture point ahead (+x) raises the offset.
     assert ankle_pitch_update(0.0, 0.05, 0.7, 0.2, 0.2) == pytest.approx(0.2 * 0.05 / 0.7)
@@ -67,16 +57,17 @@ def test_predicted_landing_is_the_impact_model_then_the_flight():
     n = np.array([0.9, 0.0, 0.44]) / np.linalg.norm([0.9, 0.0, 0.44])
     land, z_net = sp.predicted_landing(p_hit, v_in, n, 4.0, params, k)
     v_out = impact_velocity(v_in, 4.0 * n, n, params)
-    np.testing.assert_allclose(land, sp.landing_point(p_hit, v_out, k, dt_s=0.025))
-    assert z_net == sp.net_crossing_height(p_hit, v_out, k, dt_s=0.025)
+    dt = sp.plan_step_s(v_out, k)
+    np.testing.assert_allclose(land, sp.landing_point(p_hit, v_out, k, dt_s=dt))
+    assert z_net == sp.net_crossing_height(p_hit, v_out, k, dt_s=dt)
     # A faster racket sends it further: the landing moves along +x.
     assert sp.predicted_landing(p_hit, v_in, n, 5.0, params, k)[0][0] > land[0]
 
 
 def test_planning_flights_step_the_fast_model_exactly():
-    """``fly`` (one flight or a batch), ``landing_point`` and ``net_crossing_height`` step on
-    floats; they must equal the NumPy fast model stepped the same way, to the bit."""
-    from hb_drake.control.strike_planning import fly, landing_point, net_crossing_height
+    """``fly`` (one flight or a batch) steps on floats; it must equal the NumPy fast model
+    stepped the same way, to the bit."""
+    from hb_drake.control.strike_planning import fly
     from hb_drake.physics.flight import fast_step
 
     rng = np.random.default_rng(3)
@@ -97,14 +88,35 @@ def test_planning_flights_step_the_fast_model_exactly():
         got = fly(P, V, k, T, dt)
         assert got[0].shape == (2, 3)
         assert np.array_equal(got[0], Pb) and np.array_equal(got[1], Vb)
-        # The landing and the net crossing by the same steps, interpolated linearly.
-        p, v, z_net, land = p0, v0, -np.inf, None
-        while land is None:
-            p1, v1 = fast_step(p, v, k, dt)
-            if p[0] < 0.0 <= p1[0] and z_net == -np.inf:
-                z_net = p[2] + (-p[0] / (p1[0] - p[0])) * (p1[2] - p[2])
-            if p1[2] <= 0.0:
-                land = p + (p[2] / (p[2] - p1[2])) * (p1 - p)
-            p, v = p1, v1
-        assert np.array_equal(landing_point(p0, v0, k, dt_s=dt), land)
-        assert net_crossing_height(p0, v0, k, dt_s=dt) == z_net
+
+
+@pytest.mark.parametrize("v0", [[9.0, 0.5, 5.0], [14.0, -1.0, 3.0], [6.0, 0.0, 7.0],
+                                [4.0, 0.3, 1.0], [30.0, -1.0, 2.0], [45.0, 0.0, 1.0]])  # fmt: skip
+def test_planner_steps_locate_the_landing_and_the_net_crossing(v0):
+    """At the return solve's speed-sized steps (0.1 s for the usual returns, shorter for fast
+    ones) the landing point and the height at the net plane are within 2 mm of the same flight
+    at 1 ms steps (a straight chord across a 0.1 s step would be ~1 cm off)."""
+    from hb_drake.control.strike_planning import landing_point, net_crossing_height, plan_step_s
+
+    p0, v0, k = np.array([-2.0, 0.1, 1.5]), np.array(v0), 0.25
+    dt = plan_step_s(v0, k)
+    assert 1e-3 < dt <= 0.1 and (dt == 0.1 or k * np.linalg.norm(v0) * dt <= 0.25 + 1e-12)
+    fine_land = landing_point(p0, v0, k, dt_s=1e-3)
+    fine_net = net_crossing_height(p0, v0, k, dt_s=1e-3)
+    assert np.linalg.norm(landing_point(p0, v0, k, dt_s=dt) - fine_land) < 2e-3
+    if np.isfinite(fine_net):
+        assert abs(net_crossing_height(p0, v0, k, dt_s=dt) - fine_net) < 2e-3
+    else:
+        assert net_crossing_height(p0, v0, k, dt_s=dt) == -np.inf
+
+
+@pytest.mark.parametrize("T", [0.25, 0.4, 1.0])
+def test_launch_velocity_reaches_fast_and_slow_targets(T):
+    """The Newton solve lands on the target for a slow lob and for flights whose speed needs
+    steps far below 0.1 s (an explicit step that large diverges there): finite, within 1 mm."""
+    from hb_drake.control.strike_planning import fly, launch_velocity
+
+    p0, target, k = np.array([-2.0, 0.1, 1.5]), np.array([5.0, -1.5, 0.0]), 0.25
+    v = launch_velocity(p0, target, T, k)
+    assert np.all(np.isfinite(v))
+    assert np.linalg.norm(fly(p0, v, k, T, 1e-3)[0] - target) < 1e-3

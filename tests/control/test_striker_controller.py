@@ -246,3 +246,34 @@ def test_hit_point_is_chosen_by_the_predicted_landing(setup):
                                plans[True].ik_info["predicted_landing_xy_m"])  # fmt: skip
     assert np.hypot(*(np.asarray(row["predicted_landing_xy_m"])
                       - np.asarray(row["p_target_C_m"][:2]))) < tol
+
+
+def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
+    """``ik_waist_yaw_travel_rad`` bounds the hit posture's waist yaw around the ready one, and
+    the follow-through stays inside too: on a crossing whose unbounded posture twists the waist
+    0.7 rad, a 0.6 rad travel gives a posture (and a whole swing) inside it."""
+    from hb_drake.models.robot_table import JOINT_NAMES
+
+    wy = JOINT_NAMES.index("waist_yaw_joint")
+    waist = {}
+    for travel in (6.0, 0.6):
+        cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
+                                                 "ik_waist_yaw_travel_rad": travel}})
+        builder = DiagramBuilder()
+        plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+        handles = add_g1_racket(plant, sg, cfg)
+        plant.Finalize()
+        pc = plant.CreateDefaultContext()
+        set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
+        x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
+        ctl = StrikerController(plant, handles, cfg)
+        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.2, _crossing(cfg, dy=0.3, z=1.3), x)
+        assert plan.swing
+        ts = np.linspace(plan.traj.start_time(), plan.traj.end_time(), 200)
+        waist[travel] = (plan.traj.value(plan.t_hit_s)[wy],
+                         np.array([plan.traj.value(t)[wy] for t in ts]), ctl.q_ready[wy])
+    hit_free, _, ready = waist[6.0]
+    assert abs(hit_free - ready) > 0.65  # the bound below bites on this crossing
+    hit, path, ready = waist[0.6]
+    assert abs(hit - ready) <= 0.6 + 1e-6
+    assert np.all(np.abs(path - ready) <= 0.6 + 1e-6)
