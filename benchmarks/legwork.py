@@ -236,7 +236,14 @@ def run(config_path: str | None = None) -> list[Figure]:
                            f"|L| {r['takeoff_L_kgm2ps']:.2f} kg m^2/s at take-off, "
                            f"feet moved {r['feet_moved_m']:.3f} m, "
                            f"fell {r['fell']}"))  # fmt: skip
-    r = run_side_step(config, 0.05)
-    figs.append(Figure("side step: worst placement error", max(r["placement_error_m"]), "m",
-                       f"{len(r['plan'].steps)} steps, fell {r['fell']}"))
+    fw = dataclasses.asdict(config.legwork.footwork)
+    for offset in (0.03, -0.03, 0.05):
+        for model in ("lipm", "static"):
+            from hb_drake.control.footwork import FootworkParams
+
+            r = run_side_step(config, offset, params=FootworkParams(**{**fw, "com_model": model}))
+            figs.append(Figure(f"side step, body {offset:+.2f} m, CoM {model}: placement error",
+                               max(r["placement_error_m"]), "m",
+                               f"{len(r['plan'].steps)} step(s), fell {r['fell']}, "
+                               f"plan IK residual {r['ik_residual']:.3f}"))  # fmt: skip
     return figs

@@ -86,6 +86,10 @@ class FootworkConfig:
     return_after_hit_s: float = param(0.0, 5.0, unit="s")
     dt_s: float = param(0.001, 0.1, unit="s")
     ik_stride: int = param(1, 50)
+    com_model: str = param(choices=("lipm", "static"),
+                           doc="lipm: the CoM is the inverted pendulum's response to the support")
+    hold_s: float = param(0.0, 2.0, unit="s", doc="support held before the first shift and after")
+    swing_reach_fraction: float = param(0.1, 1.0, doc="share of the swing to be over the placement")
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,9 @@ body offset, at most ``max_step_m``) or two (the lead foot, then the trailing fo
 body offset), each foot move preceded by a weight shift onto the other foot, then a shift back
 to the middle of the new stance; all of it timed to end ``settle_before_hit_s`` before the hit;
 after the stroke (``return_after_hit_s``) the same moves in reverse back to the ready stance.
-The support weights and the CoM path follow from the foot placements (see
-``hb_drake.control.leg_plan``); the leg joint targets come from the leg IK on the planned pelvis
+The support weights follow from the foot placements (see ``hb_drake.control.leg_plan``): their
+weighted centroid of the planted feet is the planned ZMP, and the CoM path is the linear
+inverted pendulum's response to it (``hb_drake.control.lipm``); the leg joint targets come from the leg IK on the planned pelvis
 (the CoM's xy shift, height and orientation kept) and feet.
 """
 
@@ -24,10 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from scipy.interpolate import CubicSpline
 
 from hb_drake.control.leg_plan import LegPlan, Step, foot_poses, leg_ik, smoothstep
+from hb_drake.control.lipm import lipm_com_path
 from hb_drake.models.drake_plant import foot_contact_points_F
 
 
@@ -49,6 +51,14 @@ class FootworkParams:
     return_after_hit_s: float = 0.6
     dt_s: float = 0.01
     ik_stride: int = 5  # leg IK every ik_stride grid times (0.05 s), splined between
+    # "lipm": the CoM is the inverted pendulum's response to the support path as its ZMP
+    # (hb_drake.control.lipm); "static": the CoM walks the support path itself (the weight
+    # shift then asks for a centre of pressure outside the feet wherever the path accelerates)
+    com_model: str = "lipm"
+    # Support held still before the first shift and after the last one: the pendulum's CoM
+    # starts moving before its ZMP does and arrives after it (its time constant is ~0.27 s)
+    hold_s: float = 0.2
+    swing_reach_fraction: float = 0.7  # the swing foot is over its placement by this share
 
 
 def side_step_offset(y_B_m: float, p: FootworkParams) -> float:
@@ -75,8 +85,18 @@ def step_moves(offset_m: float, p: FootworkParams) -> list[tuple[int, float]]:
 
 
 def moves_duration_s(n_moves: int, p: FootworkParams) -> float:
-    """Time for n foot moves: a shift and a swing each, and the final shift to the middle."""
-    return n_moves * (p.shift_s + p.swing_s) + p.shift_s if n_moves else 0.0
+    """Time for n foot moves: a shift and a swing each, the final shift to the middle, and the
+    holds before and after."""
+    return n_moves * (p.shift_s + p.swing_s) + p.shift_s + 2.0 * p.hold_s if n_moves else 0.0
+
+
+def _upright(X_WP: RigidTransform) -> RigidTransform:
+    """The pelvis pose with its roll and pitch removed (its heading kept): the orientation the
+    balance QP holds the pelvis at (``DrakeBalanceModel.pelvis_rotation_error``), so the leg
+    joints planned for it put the feet where planned on the body the QP holds."""
+    x = X_WP.rotation().matrix()[:, 0]
+    return RigidTransform(RotationMatrix.MakeZRotation(float(np.arctan2(x[1], x[0]))),
+                          X_WP.translation())
 
 
 def _centroid_F(body_name: str) -> np.ndarray:
@@ -97,7 +117,7 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     t_start = max(t0_s, t_hit_s - p.settle_before_hit_s - t_out)
     if t_start + t_out > t_hit_s - p.settle_before_hit_s + 1e-9:
         return None
-    X_WP0 = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    X_WP0 = _upright(plant.EvalBodyPoseInWorld(ctx, handles.pelvis))
     X_feet0 = foot_poses(plant, ctx, handles)
     q_idx = handles.joint_position_indices(plant)
     q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
@@ -111,6 +131,8 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     steps = []
 
     def add_moves(seq, t, feet):
+        t += p.hold_s
+        keys.append((t, feet.copy(), np.ones(2), -1))
         for foot, dy in seq:
             w = np.ones(2)
             w[foot] = p.light_weight
@@ -123,6 +145,8 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
             keys.append((t, new.copy(), w, foot))
             feet = new
         t += p.shift_s
+        keys.append((t, feet.copy(), np.ones(2), -1))
+        t += p.hold_s
         keys.append((t, feet.copy(), np.ones(2), -1))
         return t, feet
 
@@ -154,7 +178,6 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
     support = np.ones((n, 2))
     com = np.tile(c0, (n, 1))
     knots = []
-    X_P = X_WP0
     q_seed = q_legs0
     cxy0 = centroid_xy(keys[0][1], keys[0][2])
     for i, t in enumerate(ts):
@@ -167,6 +190,10 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
         if swing >= 0:
             support[i] = w
             support[i, swing] = 0.0
+            # Over the floor by swing_reach_fraction of the swing, then straight down: a foot
+            # that lags its path still lands at the placement, not short of it.
+            y_f = smoothstep(np.array([s / p.swing_reach_fraction]))[0][0]
+            feet[swing] = fa[swing] + (fb[swing] - fa[swing]) * y_f
             feet[swing, 2] = fa[swing, 2] + p.clearance_m * 4 * s * (1 - s)
         else:
             support[i] = w
@@ -175,9 +202,14 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
         down = min(smoothstep(np.array([(t - ts[0]) / p.shift_s]))[0][0],
                    smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
         com[i, 2] = c0[2] - p.crouch_m * down
-        X_P = RigidTransform(X_WP0.rotation(), X_WP0.translation()
-                             + np.array([*(com[i, :2] - c0[:2]), com[i, 2] - c0[2]]))  # fmt: skip
-        knots.append((X_P, [RigidTransform(R_feet[j], feet[j]) for j in range(2)]))
+        knots.append([RigidTransform(R_feet[j], feet[j]) for j in range(2)])
+    zmp_xy = com[:, :2].copy()
+    if p.com_model == "lipm":
+        com[:, :2] = lipm_com_path(zmp_xy, p.dt_s, float(c0[2]) - p.crouch_m)
+    elif p.com_model != "static":
+        raise ValueError(f"footwork com_model must be 'lipm' or 'static', got {p.com_model!r}")
+    knots = [(RigidTransform(X_WP0.rotation(), X_WP0.translation() + (com[i] - c0)), F)
+             for i, F in enumerate(knots)]  # fmt: skip
     # Leg IK on every ik_stride-th grid time (and the last), a cubic spline in between.
     idx = np.unique(np.r_[np.arange(0, n, p.ik_stride), n - 1])
     q_knots, worst_ik = [], 0.0

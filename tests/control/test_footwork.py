@@ -83,15 +83,15 @@ def test_no_plan_without_time(robot):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="the simulated side step does not land where planned: on the 1x-gain "
-                          "bench (arms at the ready posture) this 3 cm step ends 0.62 m off and "
-                          "falls; the weight shift onto one foot needs more leg tilt than the "
-                          "+-0.26 rad ankle roll allows (plan IK residual 3 cm) and the stance "
-                          "foot rolls", strict=False)  # fmt: skip
-def test_simulated_side_step_ends_at_its_placement():
+@pytest.mark.parametrize("offset_m", [0.03, -0.03])
+def test_simulated_side_step_ends_at_its_placement(offset_m):
+    """On the 1x-gain bench (balance QP, arms at the ready posture), a 6 cm step of the left
+    foot (body 3 cm left) and of the right foot (3 cm right) lands within 2 cm of its planned
+    placement, and the robot stands."""
     from benchmarks.legwork import run_side_step
     from hb_drake.config import load_config
 
-    r = run_side_step(load_config(), 0.03, 1.0, params=FootworkParams(crouch_m=0.04))
+    r = run_side_step(load_config(), offset_m, 1.0, params=FootworkParams(crouch_m=0.04))
     assert not r["fell"]
+    assert len(r["placement_error_m"]) == 1
     assert max(r["placement_error_m"]) < 0.02, r["placement_error_m"]
