@@ -200,6 +200,9 @@ class StrikerController:
         k = self._drag_k(k_per_m)
         cands = hit_candidates(c, self._search, t, t_cross, p_C, shuttle_estimate, k,
                                self._stroke.incoming_velocity)  # fmt: skip
+        if same_serve and plan.swing and c.replan_hit_window_s > 0.0:
+            cands = _near_previous_hit(cands, plan.t_hit_s + c.timing_lead_s,
+                                       c.replan_hit_window_s)  # fmt: skip
         if not cands:
             return plan  # nothing along the flight the standing robot can reach in time
         wall0 = time.perf_counter()
@@ -306,3 +309,12 @@ def _aim_miss_m(plan: StrikePlan) -> float:
     land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
     d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
     return d if np.isfinite(d) else float("inf")
+
+
+def _near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:
+    """The candidates within ``window_s`` of the previous swing's hit time (the shuttle's time
+    ``t_prev_s``), nearest first; all of them when none is that near. A replan that jumps to a
+    point far along the flight re-targets the swing to a posture far from the one under way
+    (the waist swept 0.7 rad in one replan 0.4 s before a hit, and the robot fell)."""
+    near = [x for x in cands if abs(x[0] - t_prev_s) <= window_s]
+    return sorted(near, key=lambda x: abs(x[0] - t_prev_s)) if near else cands

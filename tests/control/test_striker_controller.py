@@ -277,3 +277,14 @@ def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
     hit, path, ready = waist[0.6]
     assert abs(hit - ready) <= 0.6 + 1e-6
     assert np.all(np.abs(path - ready) <= 0.6 + 1e-6)
+
+
+def test_a_replan_keeps_to_the_last_swings_hit_time():
+    """Replans choose among the points near the previous swing's hit time (nearest first) and
+    fall back to the whole flight only when none is near."""
+    from hb_drake.control.striker_controller import _near_previous_hit
+
+    cands = [(t, np.array([0.0, 0.0, t]), np.zeros(3)) for t in (2.00, 1.95, 2.05, 2.10, 2.30)]
+    near = _near_previous_hit(cands, 2.09, 0.06)
+    assert [round(x[0], 2) for x in near] == [2.10, 2.05]
+    assert _near_previous_hit(cands, 3.0, 0.06) is cands
