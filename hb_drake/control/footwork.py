@@ -16,8 +16,8 @@ to the middle of the new stance; all of it timed to end ``settle_before_hit_s`` 
 after the stroke (``return_after_hit_s``) the same moves in reverse back to the ready stance.
 The support weights follow from the foot placements (see ``hb_drake.control.leg_plan``): their
 weighted centroid of the planted feet is the planned ZMP, and the CoM path is the linear
-inverted pendulum's response to it (``hb_drake.control.lipm``); the leg joint targets come from the leg IK on the planned pelvis
-(the CoM's xy shift, height and orientation kept) and feet.
+inverted pendulum's response to it (``hb_drake.control.lipm``); the leg joint targets come
+from the leg IK on the planned pelvis (upright, shifted with the CoM) and feet.
 """
 
 from __future__ import annotations
@@ -110,6 +110,8 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     overwritten by the IK), starting at ``t0_s`` and set ``settle_before_hit_s`` before
     ``t_hit_s``; with the return to this stance ``return_after_hit_s`` after the hit.
     None when there is no move or no time for it."""
+    if p.com_model not in ("lipm", "static"):
+        raise ValueError(f"footwork com_model must be 'lipm' or 'static', got {p.com_model!r}")
     moves = step_moves(offset_m, p)
     if not moves:
         return None
@@ -203,11 +205,8 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
                    smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
         com[i, 2] = c0[2] - p.crouch_m * down
         knots.append([RigidTransform(R_feet[j], feet[j]) for j in range(2)])
-    zmp_xy = com[:, :2].copy()
-    if p.com_model == "lipm":
-        com[:, :2] = lipm_com_path(zmp_xy, p.dt_s, float(c0[2]) - p.crouch_m)
-    elif p.com_model != "static":
-        raise ValueError(f"footwork com_model must be 'lipm' or 'static', got {p.com_model!r}")
+    if p.com_model == "lipm":  # the support path is the ZMP; the CoM is the pendulum's
+        com[:, :2] = lipm_com_path(com[:, :2], p.dt_s, float(c0[2]) - p.crouch_m)
     knots = [(RigidTransform(X_WP0.rotation(), X_WP0.translation() + (com[i] - c0)), F)
              for i, F in enumerate(knots)]  # fmt: skip
     # Leg IK on every ik_stride-th grid time (and the last), a cubic spline in between.

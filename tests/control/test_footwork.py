@@ -80,6 +80,8 @@ def test_no_plan_without_time(robot):
     set_home_state(plant, ctx, h, (-2.5, 0.0))
     p = FootworkParams()
     assert plan_side_step(plant, ctx, h, 1.0, 0.1, 1.2, p) is None
+    with pytest.raises(ValueError, match="com_model"):
+        plan_side_step(plant, ctx, h, 0.2, 0.03, 3.0, FootworkParams(com_model="walk"))
 
 
 @pytest.mark.slow
