@@ -181,7 +181,7 @@ balance:
 # controller. Jumps off: on the legwork bench the small hop lands standing, but in the rally it
 # reaches no high ball (a 3-5 cm rise), each hop moves the feet ~0.05 m back, and a landing under
 # a full-stretch swing falls (docs/whole-body-striker.md, Jumps). Footwork off: a side step lands
-# within 1 cm on the bench, but one foot move takes 1.2 s, longer than most serves' flight.
+# within 1 cm on the bench, but one foot move takes 1.0 s, longer than most serves' flight.
 legwork:
   jump_enabled: false
   footwork_enabled: false
@@ -252,5 +252,5 @@ legwork:
     dt_s: 0.01
     ik_stride: 5
     com_model: lipm            # static (the CoM on the support path): the 3 cm step falls
-    hold_s: 0.2
+    hold_s: 0.1                # 0.2: 3.5-7.1 mm on the legwork bench; 0.1: 0.9-4.0 mm
     swing_reach_fraction: 0.7

@@ -57,7 +57,7 @@ class FootworkParams:
     com_model: str = "lipm"
     # Support held still before the first shift and after the last one: the pendulum's CoM
     # starts moving before its ZMP does and arrives after it (its time constant is ~0.27 s)
-    hold_s: float = 0.2
+    hold_s: float = 0.1
     swing_reach_fraction: float = 0.7  # the swing foot is over its placement by this share
 
 
