@@ -236,11 +236,11 @@ def run(config_path: str | None = None) -> list[Figure]:
                            f"|L| {r['takeoff_L_kgm2ps']:.2f} kg m^2/s at take-off, "
                            f"feet moved {r['feet_moved_m']:.3f} m, "
                            f"fell {r['fell']}"))  # fmt: skip
+    from hb_drake.control.footwork import FootworkParams
+
     fw = dataclasses.asdict(config.legwork.footwork)
     for offset in (0.03, -0.03, 0.05):
         for model in ("lipm", "static"):
-            from hb_drake.control.footwork import FootworkParams
-
             r = run_side_step(config, offset, params=FootworkParams(**{**fw, "com_model": model}))
             figs.append(Figure(f"side step, body {offset:+.2f} m, CoM {model}: placement error",
                                max(r["placement_error_m"]), "m",

@@ -179,7 +179,7 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
     n = len(ts)
     support = np.ones((n, 2))
     com = np.tile(c0, (n, 1))
-    knots = []
+    feet_W = []  # the feet's poses per grid time
     q_seed = q_legs0
     cxy0 = centroid_xy(keys[0][1], keys[0][2])
     for i, t in enumerate(ts):
@@ -204,11 +204,12 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
         down = min(smoothstep(np.array([(t - ts[0]) / p.shift_s]))[0][0],
                    smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
         com[i, 2] = c0[2] - p.crouch_m * down
-        knots.append([RigidTransform(R_feet[j], feet[j]) for j in range(2)])
+        feet_W.append([RigidTransform(R_feet[j], feet[j]) for j in range(2)])
     if p.com_model == "lipm":  # the support path is the ZMP; the CoM is the pendulum's
         com[:, :2] = lipm_com_path(com[:, :2], p.dt_s, float(c0[2]) - p.crouch_m)
+    # (pelvis, feet) IK targets: the pelvis upright, moved with the CoM.
     knots = [(RigidTransform(X_WP0.rotation(), X_WP0.translation() + (com[i] - c0)), F)
-             for i, F in enumerate(knots)]  # fmt: skip
+             for i, F in enumerate(feet_W)]  # fmt: skip
     # Leg IK on every ik_stride-th grid time (and the last), a cubic spline in between.
     idx = np.unique(np.r_[np.arange(0, n, p.ik_stride), n - 1])
     q_knots, worst_ik = [], 0.0

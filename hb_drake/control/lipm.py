@@ -22,7 +22,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_banded
 
-GRAVITY_MPS2 = 9.81
+from hb_drake.physics.drag import GRAVITY_C_MPS2
+
+GRAVITY_MPS2 = -float(GRAVITY_C_MPS2[2])
 
 
 def lipm_com_path(zmp_xy_m: np.ndarray, dt_s: float, com_height_m: float,

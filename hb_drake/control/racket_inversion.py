@@ -77,7 +77,8 @@ def _sliding_residual(lam: float, v_in, w, e: float, c: float) -> float:
 
 
 def _closed_form(v_in, w, params: StringBedParams, max_speed_mps: float):
-    """(n, s) reproducing ``w`` exactly with s in [0, max] and the shuttle approaching, or None."""
+    """(n, s, exit error m/s) reproducing ``w`` to ``_EXACT_MPS`` with s in [0, max] and the
+    shuttle approaching, or None."""
     e = params.restitution
     c = params.friction * (1.0 + e)
     cands = [0.0]  # sticking
@@ -96,8 +97,9 @@ def _closed_form(v_in, w, params: StringBedParams, max_speed_mps: float):
         n, s = ns
         if not 0.0 <= s <= max_speed_mps or s <= float(v_in @ n):
             continue  # out of the speed range, or the face would not meet the shuttle
-        if np.linalg.norm(impact_velocity(v_in, s * n, n, params) - w) <= _EXACT_MPS:
-            return n, float(s)
+        err = float(np.linalg.norm(impact_velocity(v_in, s * n, n, params) - w))
+        if err <= _EXACT_MPS:
+            return n, float(s), err
     return None
 
 
@@ -112,8 +114,7 @@ def racket_for_exit(v_in_W_mps, v_out_W_mps, params: StringBedParams,
     v_out = np.asarray(v_out_W_mps, float)
     exact = _closed_form(v_in, v_out, params, float(max_speed_mps))
     if exact is not None:
-        n, s = exact
-        err = float(np.linalg.norm(impact_velocity(v_in, s * n, n, params) - v_out))
+        n, s, err = exact
         return RacketStrike(n, s * n, s, err)
     d = v_out - v_in
     n0 = d / max(np.linalg.norm(d), 1e-9)
@@ -130,6 +131,8 @@ def racket_for_exit(v_in_W_mps, v_out_W_mps, params: StringBedParams,
                         xtol=1e-8, ftol=1e-10, max_nfev=200)  # fmt: skip
     n = _unit(sol.x[:2])
     return RacketStrike(n, sol.x[2] * n, float(sol.x[2]), float(np.linalg.norm(sol.fun)))
+
+
 def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
                 max_speed_mps: float) -> float:  # fmt: skip
     """Best racket speed s in [0, ``max_speed_mps``] along a fixed normal ``n_W`` for the wanted
@@ -167,5 +170,3 @@ def speed_along(n_W, v_in_W_mps, v_out_W_mps, params: StringBedParams,
         if r < best_r:
             best_s, best_r = s_star, r
     return best_s
-
-
