@@ -55,7 +55,7 @@ def ready_posture(config) -> np.ndarray:
     return StrikerController(plant, robot, still).q_ready
 
 
-def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
+def build_legwork_bench(config, gain_scale: float = 1.0, jump=None) -> LegworkBench:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Adder, ConstantVectorSource
 
@@ -76,7 +76,7 @@ def build_legwork_bench(config, gain_scale: float = 1.0) -> LegworkBench:
     hold = ready_posture(config)
     hold[:12] = home[:12]  # Legwork's leg offsets are from the home legs
     src = builder.AddSystem(ConstantVectorSource(np.concatenate([hold, np.zeros(len(home))])))
-    legwork = builder.AddSystem(Legwork(plant, robot, config))
+    legwork = builder.AddSystem(Legwork(plant, robot, config, jump=jump))
     add = builder.AddSystem(Adder(2, 2 * len(home)))
     builder.Connect(src.get_output_port(), add.get_input_port(0))
     builder.Connect(legwork.GetOutputPort("leg_offset"), add.get_input_port(1))
@@ -138,13 +138,13 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
     from hb_drake.control.balance_model import DrakeBalanceModel
     from hb_drake.control.jump import JumpParams, plan_jump
 
-    bench = build_legwork_bench(config, gain_scale)
+    params = params or JumpParams(**dataclasses.asdict(config.legwork.jump))
+    bench = build_legwork_bench(config, gain_scale, jump=params)
     sim, root, pctx = _start(bench, config)
     sim.AdvanceTo(t_plan_s)
     plant, robot = bench.plant, bench.robot
     plan = plan_jump(plant, _scratch_at(bench, pctx), robot, z_cross_m, t_plan_s + lead_s,
-                     params or JumpParams(**dataclasses.asdict(config.legwork.jump)),
-                     t_plan_s)  # fmt: skip
+                     params, t_plan_s)  # fmt: skip
     if plan is None:
         raise ValueError("no time for the jump: raise lead_s")
     bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)

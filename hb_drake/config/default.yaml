@@ -187,20 +187,23 @@ legwork:
   footwork_enabled: false
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
   drive_rate_hz: 200.0
-  # The hop (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with these
-  # angular gains; 0.04-0.05 m planned rise from a 0.08 m crouch for 1.95-2.3 m crossings.
+  # The jump (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with
+  # these angular gains; a 0.2 m planned rise from a 0.16 m crouch, taking off 3 cm below the
+  # standing height (the CoM rises 0.10-0.16 m on the legwork bench), the feet re-aimed in flight.
   jump:
     band_m: [1.95, 2.3]
     standing_reach_m: 2.0
-    min_rise_m: 0.04
-    max_rise_m: 0.05
-    crouch_m: 0.08
+    min_rise_m: 0.2
+    max_rise_m: 0.2
+    crouch_m: 0.16
     crouch_s: 0.4
     crouch_lean_rad: 0.0
     retract_s: 0.15
     land_crouch_m: 0.04
-    land_feet_forward_m: 0.04
-    extension_m: 0.0
+    land_feet_forward_m: 0.0
+    extension_m: -0.03
+    land_reactive: true
+    land_capture_gain: 0.0
     absorb_m: 0.12
     absorb_s: 0.3
     recover_s: 0.6
@@ -211,7 +214,7 @@ legwork:
     land_k_ang_per_s: 5.0
     land_kp_rot_per_s2: 200.0
     land_kd_rot_per_s: 30.0
-    realized_rise_fraction: 0.5
+    realized_rise_fraction: 0.7
     dt_s: 0.005
     ik_stride: 4
   # The Jacobian-transpose stance drive (hb_drake/control/stance_drive.py DriveGains); with

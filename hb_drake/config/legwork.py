@@ -24,7 +24,7 @@ class JumpConfig:
     retract_s: float = param(0.01, 1.0, unit="s", doc="legs fold into the landing posture")
     land_crouch_m: float = param(0.0, 0.2, unit="m", doc="landing posture: CoM below standing")
     land_feet_forward_m: float = param(-0.2, 0.2, unit="m", doc="landing feet ahead of take-off")
-    extension_m: float = param(0.0, 0.1, unit="m", doc="take-off height above standing")
+    extension_m: float = param(-0.1, 0.1, unit="m", doc="take-off height above standing")
     absorb_m: float = param(0.0, 0.3, unit="m")
     absorb_s: float = param(0.05, 2.0, unit="s")
     recover_s: float = param(0.05, 3.0, unit="s")
@@ -36,6 +36,8 @@ class JumpConfig:
     land_kp_rot_per_s2: float = param(0.0, 2000.0, unit="1/s^2")
     land_kd_rot_per_s: float = param(0.0, 200.0, unit="1/s")
     realized_rise_fraction: float = param(0.0, 1.0, doc="pelvis rise at the apex / planned rise")
+    land_reactive: bool = param(doc="re-aim the feet in flight at the CoM's touch-down point")
+    land_capture_gain: float = param(0.0, 2.0, doc="x the capture offset v sqrt(z/g) added")
     dt_s: float = param(0.001, 0.05, unit="s", doc="plan grid")
     ik_stride: int = param(1, 50, doc="leg IK every this many grid times")
 

@@ -24,6 +24,9 @@ import numpy as np
 from hb_drake.control import strike_planning as sp
 
 MAX_EXTRA_CANDIDATES = 3  # points along the flight tried after the crossing (IK cost bound)
+# The jump's search grid (s): a ~0.09 m rise opens 15-25 ms of a descending high serve's
+# flight (4-6 m/s down) that the standing set does not cover; the standing grid's 50 ms misses it.
+JUMP_SEARCH_STEP_S = 0.01
 
 
 def in_height_range(striker_cfg, p_C) -> bool:
@@ -107,6 +110,38 @@ class HitPointSearch:
     def reach(self, p_C) -> np.ndarray:
         """Indicator (N,) of court-frame points."""
         return self._indicator(self.to_B(p_C))
+
+    def jump_candidates(self, t_s: float, t_cross_s: float, shuttle_estimate, k_per_m: float,
+                        rise_m: float, min_lead_s: float) -> list:  # fmt: skip
+        """[(t_hit_s, p_hit_C_m - rise (3,), v_in_C_mps (3,)), ...] best first, at most
+        ``MAX_EXTRA_CANDIDATES``: flight points at the offsets that the standing robot cannot
+        reach but a body risen by ``rise_m`` can (the point lowered by the rise inside the
+        standing set and ``hit_height_range_m``), at least ``min_lead_s`` ahead (a jump's
+        crouch and push); deepest inside first, then nearest the crossing. The points are
+        handed back lowered: the arm is planned on the standing body."""
+        c = self._cfg
+        est = np.asarray(shuttle_estimate, float)
+        if est[6] <= 0.5 or not np.all(np.isfinite(est[:6])):
+            return []
+        lift = np.array([0.0, 0.0, float(rise_m)])
+        pts = []
+        lo, hi = c.hit_search_s
+        for d in np.arange(lo, hi + 1e-9, JUMP_SEARCH_STEP_S):
+            t_hit = t_cross_s + float(d)
+            if t_hit - t_s < min_lead_s or not swing_fits(c, t_s, t_hit):
+                continue
+            p, v = sp.fly(est[:3], est[3:6], k_per_m, t_hit - t_s, 0.025)
+            if in_height_range(c, p - lift):
+                pts.append((t_hit, p, v, abs(d)))
+        if not pts:
+            return []
+        p_all = np.array([p for _, p, _, _ in pts])
+        r_stand, r_risen = self.reach(p_all), self.reach(p_all - lift)
+        # Out of the standing robot's reach: above its height range or outside its set.
+        stand = [in_height_range(c, p) and r >= 0.5 for p, r in zip(p_all, r_stand)]
+        inside = [i for i in range(len(pts)) if r_risen[i] >= 0.5 and not stand[i]]
+        order = sorted(inside, key=lambda i: (-r_risen[i], pts[i][3]))
+        return [(pts[i][0], pts[i][1] - lift, pts[i][2]) for i in order[:MAX_EXTRA_CANDIDATES]]
 
     def candidates(self, t_s: float, t_cross_s: float, shuttle_estimate, k_per_m: float):
         """[(t_hit_s, p_hit_C_m (3,), v_in_C_mps (3,)), ...] best first, at most

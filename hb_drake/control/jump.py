@@ -45,9 +45,9 @@ class JumpParams:
 
     band_m: tuple[float, float] = (1.95, 2.3)
     standing_reach_m: float = 2.0
-    min_rise_m: float = 0.04
-    max_rise_m: float = 0.05
-    crouch_m: float = 0.08
+    min_rise_m: float = 0.2
+    max_rise_m: float = 0.2
+    crouch_m: float = 0.16  # the deepest the leg IK holds with the feet flat (0.18: 3 cm off)
     crouch_s: float = 0.4
     # The pelvis leans forward by this much at the bottom of the crouch and comes upright at
     # take-off: the legs' unfolding carries centroidal angular momentum (nose-down, ~5 kg m^2/s
@@ -56,10 +56,14 @@ class JumpParams:
     crouch_lean_rad: float = 0.0
     retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
     land_crouch_m: float = 0.04  # the landing posture: the CoM this far below standing
-    land_feet_forward_m: float = 0.04
-    # The take-off height above standing: the G1's standing knee (0.3 rad) is nearly straight,
-    # the leg IK raises the CoM by < 1 cm more, so the push ends at the standing height.
-    extension_m: float = 0.0
+    land_feet_forward_m: float = 0.0
+    # The take-off height above standing (negative: below). The G1's standing knee (0.3 rad) is
+    # nearly straight; a push that ends there drives the knee through its last 0.2 rad, where
+    # the balance QP's planted-leg Jacobian is near singular: it asked the hips for 84 N m, the
+    # pelvis swung back 0.4 rad in 15 ms and the body left the floor with 2.5-2.9 kg m^2/s of
+    # nose-down momentum (0.15-0.25 m hops fell on landing). Taking off 3 cm below standing
+    # leaves 0.2-1.5 kg m^2/s (legwork bench, 1x gains).
+    extension_m: float = -0.03
     absorb_m: float = 0.12
     absorb_s: float = 0.3
     recover_s: float = 0.6
@@ -78,7 +82,13 @@ class JumpParams:
     # The share of the planned rise the pelvis has at the apex, for the striker's arm plan: on
     # the legwork bench (1x gains) the push ends short of its take-off speed and the legs fold
     # in flight, so the pelvis is 0.021-0.024 m up at the apex of a 0.04-0.05 m plan.
-    realized_rise_fraction: float = 0.5
+    realized_rise_fraction: float = 0.7
+    # In flight the feet are re-aimed every command tick (:func:`landing_foot_targets`) at
+    # where the CoM will be at touch-down plus this many times its capture offset v sqrt(z/g),
+    # with the leg IK on the measured pelvis pose; off (False), the planned landing posture is
+    # held, and a body pitched by the take-off's angular momentum swings the feet behind it.
+    land_reactive: bool = True
+    land_capture_gain: float = 0.0  # at 1.0 each hop moved the feet 1-2 cm more
     dt_s: float = 0.005
     ik_stride: int = 4
 
@@ -190,6 +200,35 @@ def pelvis_pitch_profile(ts: np.ndarray, z: np.ndarray, z0: float, tm: JumpTimin
     return np.where(np.asarray(ts) < tm.t_takeoff_s, p.crouch_lean_rad * frac, 0.0)
 
 
+def touchdown_time_s(c_z_m: float, v_z_mps: float, z_touch_m: float) -> float:
+    """Time (s, >= 0) until a ballistic CoM at height ``c_z_m`` rising at ``v_z_mps`` comes down
+    through ``z_touch_m`` (0 when it is below and falling)."""
+    disc = v_z_mps**2 + 2.0 * GRAVITY_MPS2 * (c_z_m - z_touch_m)
+    if disc < 0.0:
+        return 0.0  # below that height and not rising back to it
+    return max(float((v_z_mps + np.sqrt(disc)) / GRAVITY_MPS2), 0.0)
+
+
+def landing_foot_targets(c_W: np.ndarray, v_W: np.ndarray, X_WF_planned, c_planned_W: np.ndarray,
+                         z_touch_m: float, capture_gain: float) -> list[RigidTransform]:  # fmt: skip
+    """Where the feet should come down (W poses, left and right) for a body in flight with its
+    CoM at ``c_W`` moving at ``v_W``: the planned landing poses ``X_WF_planned`` (made around
+    the CoM ``c_planned_W``) moved with the CoM's predicted touch-down point (the flight to the
+    CoM height ``z_touch_m``) plus ``capture_gain`` times its capture offset v_xy sqrt(z / g),
+    the point where the linear inverted pendulum comes to rest (the landing stops the drift
+    instead of tipping with it)."""
+    c, v = np.asarray(c_W, float), np.asarray(v_W, float)
+    T = touchdown_time_s(c[2], v[2], z_touch_m)
+    shift = c[:2] + v[:2] * T - np.asarray(c_planned_W, float)[:2]
+    shift += capture_gain * v[:2] * np.sqrt(max(z_touch_m, 0.0) / GRAVITY_MPS2)
+    out = []
+    for X in X_WF_planned:
+        p = np.array(X.translation(), float)
+        p[:2] += shift
+        out.append(RigidTransform(X.rotation(), p))
+    return out
+
+
 def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W: np.ndarray,
                  q_seed_legs: np.ndarray, iterations: int = 4) -> tuple[np.ndarray, float]:
     """Leg joints (12,) putting the robot's CoM at ``c_W`` (m, W) with the feet at ``X_feet``
@@ -284,4 +323,5 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
               "apex_com_z_m": float(c0[2] + dz_to + tm.rise_m), "ik_residual": worst}  # fmt: skip
     return LegPlan(kind="jump", t_s=ts, q_legs=spline(ts), v_legs=spline(ts, 1), support=support,
                    com_p_W=com, com_v_W=vel, com_a_W=acc, t_contact_s=t_apex_s,
-                   events=events, pelvis_pitch_rad=pitch)  # fmt: skip
+                   events=events, pelvis_pitch_rad=pitch,
+                   landing_X_WF=tuple(X_feet_land), landing_com_W=c0.copy())  # fmt: skip

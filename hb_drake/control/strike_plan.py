@@ -152,6 +152,9 @@ class StrikePlan:
         p_hit_C_m: the chosen hit point (3,) (nan before the first plan).
         p_target_C_m: the return's landing target (3,) (nan before the first plan).
         serve_number: serves planned for so far in this run, this one included (0: none).
+        jump_apex_s: a jump return's apex time (the legs' jump is asked for it; the arm is
+            planned on the standing body for the hit point lowered by the jump's rise), nan
+            for a standing stroke.
     """
 
     traj: JointTrajectory
@@ -171,6 +174,7 @@ class StrikePlan:
     p_hit_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
     p_target_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
     serve_number: int = 0
+    jump_apex_s: float = float("nan")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

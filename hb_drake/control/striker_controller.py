@@ -118,6 +118,7 @@ class StrikerController:
         self._seed = int(config.seed)
         self._k_range = tuple(config.shuttle.drag_k_range_per_m)
         self._search = HitPointSearch.from_config(config, reach_indicator)
+        self._jump = _jump_hit(config, self.planning_period_s) if self._search else None
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
@@ -198,14 +199,27 @@ class StrikerController:
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
         k = self._drag_k(k_per_m)
-        cands = hit_candidates(c, self._search, t, t_cross, p_C, shuttle_estimate, k,
-                               self._stroke.incoming_velocity)  # fmt: skip
+        jumping = same_serve and np.isfinite(plan.jump_apex_s)
+        jump_cands = []
+        if self._jump is not None and (jumping or not in_height_range(c, p_C)):
+            jump_cands = self._search.jump_candidates(
+                t, t_cross, shuttle_estimate, k, self._jump.rise_m,
+                0.0 if jumping else self._jump.lead_s) if shuttle_estimate is not None else []
+            if jumping:  # the legs' jump is timed already: the hit stays at its apex
+                jump_cands = [x for x in jump_cands if abs(x[0] - plan.jump_apex_s)
+                              <= c.replan_hit_window_s]  # fmt: skip
+                if not jump_cands:
+                    return plan
+        cands = [] if jumping else hit_candidates(c, self._search, t, t_cross, p_C,
+                                                  shuttle_estimate, k,
+                                                  self._stroke.incoming_velocity)  # fmt: skip
         if same_serve and plan.swing and c.replan_hit_window_s > 0.0:
             cands = _near_previous_hit(cands, plan.t_hit_s + c.timing_lead_s,
                                        c.replan_hit_window_s)  # fmt: skip
-        if not cands:
-            return plan  # nothing along the flight the standing robot can reach in time
+        if not cands and not jump_cands:
+            return plan  # nothing along the flight the robot can reach in time
         wall0 = time.perf_counter()
+        prev = plan
         if not same_serve:
             plan = dataclasses.replace(plan, serve_number=plan.serve_number + 1)
         if return_target_xy_m is not None:
@@ -213,11 +227,29 @@ class StrikerController:
         else:
             target = return_target_xy(c, self._seed, plan.serve_number)
         q_now, qd_now = self._sample(plan, t)
+        args = (plan, t, x, q_now, qd_now, same_serve, target, (t_cross, p_C), k)
+        new = self._choose(jump_cands, *args) if jump_cands else None
+        if new is not None and new.swing:
+            apex = plan.jump_apex_s if jumping else new.t_hit_s + c.timing_lead_s
+            new = dataclasses.replace(new, jump_apex_s=apex)
+        elif jumping:
+            new = None  # the legs jump anyway: keep the swing planned for the apex
+        else:
+            new = self._choose(cands, *args) if cands else new
+        self.profile.plans += 1
+        self.profile.wall_s += time.perf_counter() - wall0
+        return prev if new is None else self.with_table(new)
+
+    def _choose(self, cands, plan, t, x, q_now, qd_now, same_serve, target, crossing, k):
+        """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with
+        ``hit_choose_by_aim``, the swing aimed nearest its target — else the first no-swing
+        plan."""
+        c = self._cfg
         new = None
         for i, (t_hit, p_hit, v_in) in enumerate(cands):
             cand = self._stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
                                           q_seed_prev=same_serve, target_xy_m=target,
-                                          crossing=(t_cross, p_C), faces=6 if i == 0 else 2,
+                                          crossing=crossing, faces=6 if i == 0 else 2,
                                           k_per_m=k)  # fmt: skip
             if not cand.swing:
                 new = new if new is not None else cand
@@ -226,9 +258,7 @@ class StrikerController:
                 new = cand
             if not c.hit_choose_by_aim or _aim_miss_m(new) <= c.aim_tolerance_m:
                 break
-        self.profile.plans += 1
-        self.profile.wall_s += time.perf_counter() - wall0
-        return self.with_table(new)
+        return new
 
     def _drag_k(self, k_per_m) -> float:
         """The drag k (1/m) to plan with: the estimate clipped to the shuttle's k range, or the
@@ -302,6 +332,29 @@ class StrikerController:
 
 
 __all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "PlanningProfile", "StrikerController"]
+
+
+@dataclass(frozen=True)
+class JumpHit:
+    """A jump return's numbers for the hit-point search: the rise (m) the arm plan assumes at
+    the apex (the jump's expected pelvis rise) and the least time (s) from planning to the
+    apex (the crouch and push, plus two planning periods for the legs to take the request)."""
+
+    rise_m: float
+    lead_s: float
+
+
+def _jump_hit(config, planning_period_s: float) -> JumpHit | None:
+    """The jump return's numbers from ``legwork.jump``, None when ``legwork.jump_enabled`` is
+    off."""
+    if not config.legwork.jump_enabled:
+        return None
+    from hb_drake.control.jump import JumpParams, jump_timing, striker_shift_m
+
+    jp = JumpParams(**dataclasses.asdict(config.legwork.jump))
+    z = jp.standing_reach_m + jp.max_rise_m  # the rise is the same for every jump return
+    tm = jump_timing(z, 0.0, jp)
+    return JumpHit(striker_shift_m(z, jp), -tm.t_start_s + 2.0 * planning_period_s)
 
 
 def _aim_miss_m(plan: StrikePlan) -> float:

@@ -129,6 +129,9 @@ def _add_model_based(builder, add, plant, robot, config, estimator, state_port) 
             raise ConfigError("legwork.jump_enabled / footwork_enabled need balance.enabled")
         legs = add_legwork(builder, plant, robot, config, crossing, state_port)
         crossing = legs.crossing_for_striker
+        if config.legwork.jump_enabled:  # the striker picks the jump returns, the legs jump
+            builder.Connect(striker.GetOutputPort("jump_request"),
+                            legs.legwork.GetInputPort("jump_request"))  # fmt: skip
     builder.Connect(crossing, striker.GetInputPort("predicted_crossing"))
     for name in ("shuttle_estimate", "estimator_status"):
         builder.Connect(estimator.GetOutputPort(name), striker.GetInputPort(name))

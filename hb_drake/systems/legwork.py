@@ -19,7 +19,9 @@ weights and the CoM reference for the BalanceController. Without a plan: zero of
 (-1, -1) (planted when on the floor) and an inactive CoM reference.
 
 Ports:
-  inputs  "predicted_crossing" (5), "robot_state" (the instance's q, v)
+  inputs  "predicted_crossing" (5), "robot_state" (the instance's q, v), "jump_request" (2:
+          the striker's apex time s and valid; optional — connected, jumps come only from it,
+          each planned once with its apex at that time, the crossing handed on unchanged)
   outputs "crossing_for_striker" (5), "leg_offset" (58), "support" (2), "com_reference" (10),
           "jump_phase" (1: hb_drake.systems.stance_drive PHASE_*: the crouch and push until the
           planned take-off, then flight until a foot is on the floor again, then the landing
@@ -41,8 +43,9 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import JumpParams, plan_jump, striker_shift_m, wants_jump
-from hb_drake.control.leg_plan import LegPlan
+from hb_drake.control.jump import (JumpParams, landing_foot_targets, plan_jump, striker_shift_m,
+                                   wants_jump)  # fmt: skip
+from hb_drake.control.leg_plan import LegPlan, leg_ik
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
 
@@ -58,6 +61,7 @@ class LegworkState:
     shift_W: tuple = (0.0, 0.0, 0.0)
     t_cross_s: float = float("nan")
     history: tuple = ()
+    on_request: bool = False  # the active plan is a jump the striker asked for
 
     def __deepcopy__(self, memo):
         return self
@@ -90,6 +94,7 @@ class Legwork(LeafSystem):
         c = config.striker
         self._z_swing_max_m = float(c.hit_height_range_m[1])
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
+        self._jump_request = self.DeclareVectorInputPort("jump_request", 2)
         self._robot_state = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states(handles.model_instance))
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(LegworkState()))
@@ -135,7 +140,10 @@ class Legwork(LeafSystem):
             state.get_mutable_abstract_state(self._state_index).set_value(st)
         crossing = self._crossing.Eval(context)
         valid = crossing[4] > 0.5 and np.all(np.isfinite(crossing[:4]))
-        if (st.plan is not None and st.plan.kind == "jump" and valid
+        if self._jump_request.HasValue(context) and self._plan_requested_jump(context, state,
+                                                                               st, t):
+            return
+        if (st.plan is not None and st.plan.kind == "jump" and not st.on_request and valid
                 and t < st.plan.events["t_start_s"] and not self._wants_jump(crossing[3])
                 and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S):
             # The estimate has left the jump band before the crouch: the plan is dropped (an
@@ -155,7 +163,8 @@ class Legwork(LeafSystem):
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
-        if self._wants_jump(p_C[2]):
+        by_request = self._jump_request.HasValue(context)
+        if self._wants_jump(p_C[2]) and not by_request:
             if self._enable[1]:
                 plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
                 if plan is not None:
@@ -174,6 +183,27 @@ class Legwork(LeafSystem):
         state.get_mutable_abstract_state(self._state_index).set_value(
             LegworkState(plan, tuple(shift) if plan is not None else (0.0, 0.0, 0.0), t_c,
                          history))  # fmt: skip
+
+    def _plan_requested_jump(self, context, state, st: LegworkState, t: float) -> bool:
+        """A jump for the striker's request (apex time, valid), once per apex; True when one
+        was planned. The striker has planned its swing for the risen body, so the crossing it
+        is handed is not moved."""
+        req = self._jump_request.Eval(context)
+        if not self._enable[1] or req[1] <= 0.5 or st.plan is not None:
+            return False
+        t_apex = float(req[0])
+        if self._jumped(st, t_apex):
+            return False
+        plant, h, ctx = self._plant, self._handles, self._scratch
+        plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
+        z = self._jp.standing_reach_m + self._jp.max_rise_m  # the rise the striker plans for
+        plan = plan_jump(plant, ctx, h, z, t_apex, self._jp, t)
+        if plan is None:
+            return False  # no time left for the crouch
+        state.get_mutable_abstract_state(self._state_index).set_value(LegworkState(
+            plan, (0.0, 0.0, 0.0), t_apex, st.history + (_summary(plan, (0.0, 0.0, 0.0)),),
+            True))
+        return True
 
     # ---- outputs -----------------------------------------------------------------------
     def _calc_crossing(self, context, output) -> None:
@@ -200,6 +230,11 @@ class Legwork(LeafSystem):
             pitch = plan.pelvis_pitch(t)
             if plan.kind == "jump":
                 phase = self._jump_phase(context, plan, t)
+                if (phase == PHASE_FLIGHT and self._jp.land_reactive
+                        and t >= plan.events["t_takeoff_s"] + self._jp.retract_s):
+                    offset[:12] = self._landing_legs(context, plan, plan.q_legs[i])
+                    offset[:12] -= self._q_home_legs
+                    offset[NUM_JOINTS:NUM_JOINTS + 12] = 0.0
                 if phase == PHASE_LAND:  # the standing CoM at rest, whenever touch-down came
                     com = np.concatenate([plan.com_p_W[-1], np.zeros(7)])
         discrete_state.get_mutable_vector(self._offset_index).SetFromVector(offset)
@@ -229,6 +264,19 @@ class Legwork(LeafSystem):
         else:
             g = (np.nan, np.nan, np.nan)
         output.SetFromVector(g)
+
+    def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
+        """Leg joints (12,) that put the feet where the flying body should land
+        (:func:`hb_drake.control.jump.landing_foot_targets`), on the measured pelvis pose."""
+        plant, h, ctx = self._plant, self._handles, self._scratch
+        plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
+        c, v, _ = self._model.com_state(ctx)
+        X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
+        z_touch = float(plan.landing_com_W[2]) - self._jp.land_crouch_m
+        targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
+                                       self._jp.land_capture_gain)  # fmt: skip
+        q_legs, _ = leg_ik(plant, ctx, h, X_WP, targets, np.asarray(q_seed_legs, float))
+        return q_legs
 
     def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
         """The jump's phase at ``t`` from the last one: the push until the planned take-off,

@@ -36,6 +36,9 @@ Ports:
           Drake adds to the PD actuators' output before clipping at the effort limits;
           "arm_plan" (87: q (29) rad, v (29) rad/s, vdot (29) rad/s^2 of the plan at the
           context's time; the legs' entries are the stance) for a whole-body controller;
+          "jump_request" (2: the apex time s of the jump the current swing is planned for,
+          valid (>0.5); with ``legwork.jump_enabled`` a high ball hit from the air) ->
+          Legwork's input of the same name;
           "decisions" (abstract tuple of read-only mappings, one per serve planned for: the
           chosen hit point and time, the return target, the face, the planned racket speed).
 """
@@ -98,6 +101,9 @@ class ModelBasedStriker(LeafSystem):
         self.DeclareVectorOutputPort("arm_plan", 3 * NUM_JOINTS, self._calc_arm_plan,
                                      prerequisites_of_calc={self.abstract_state_ticket(
                                          self._plan_index), self.time_ticket()})  # fmt: skip
+        self.DeclareVectorOutputPort("jump_request", 2, self._calc_jump_request,
+                                     prerequisites_of_calc={self.abstract_state_ticket(
+                                         self._plan_index)})  # fmt: skip
         self.DeclareAbstractOutputPort(
             "decisions", lambda: AbstractValue.Make(DecisionLog()), self._calc_decisions,
             prerequisites_of_calc={self.abstract_state_ticket(self._decisions_index)})
@@ -138,6 +144,11 @@ class ModelBasedStriker(LeafSystem):
 
     def _calc_decisions(self, context, output) -> None:
         output.set_value(context.get_abstract_state(self._decisions_index).get_value())
+
+    def _calc_jump_request(self, context, output) -> None:
+        plan = self.plan(context)
+        want = plan.swing and np.isfinite(plan.jump_apex_s)
+        output.SetFromVector([plan.jump_apex_s if want else 0.0, 1.0 if want else 0.0])
 
     def _calc_arm_plan(self, context, output) -> None:
         q, v, vdot = self.controller.reference_at(self.plan(context), context.get_time())

@@ -90,7 +90,7 @@ def test_planned_legs_put_the_com_on_its_path():
 @pytest.mark.slow
 @pytest.mark.parametrize("z_cross_m", [1.95, 2.15, 2.3])
 def test_hop_on_the_bench_reaches_its_apex_and_lands(z_cross_m):
-    """The small hop on the 1x-gain bench at the rally's balance settings: both feet off the
+    """The jump on the 1x-gain bench at the rally's balance settings: both feet off the
     floor at the planned apex, the CoM up and the apex on time, ~no spin at take-off, and a
     landing that ends standing."""
     import dataclasses
@@ -103,9 +103,38 @@ def test_hop_on_the_bench_reaches_its_apex_and_lands(z_cross_m):
     r = run_jump(config, z_cross_m)
     planned = r["planned_apex_com_z_m"] - r["standing_com_z_m"]
     assert r["apex_com_z_m"] - r["standing_com_z_m"] > 0.4 * planned, r
+    assert r["apex_com_z_m"] - r["standing_com_z_m"] > 0.08, r  # a jump, not a 3 cm hop
     assert abs(r["apex_t_s"] - r["planned_apex_t_s"]) < 0.05, r
     assert r["lowest_corner_at_apex_m"] > 0.02, r  # both feet off the floor at the apex
     assert r["pelvis_rise_at_apex_m"] > 0.01, r
     assert r["takeoff_L_kgm2ps"] < 2.5, r
     assert not r["fell"], r
     assert r["final_pelvis_z_m"] > r["plan"].com_p_W[0, 2], r  # standing again
+
+
+def test_landing_targets_follow_the_flying_com_to_touch_down():
+    """The feet's landing poses move with the CoM's predicted touch-down point: at rest over
+    the planned CoM they are the planned poses; drifting back at 0.2 m/s, falling 0.1 m from
+    rest, they land 0.2 * sqrt(2 * 0.1 / g) further back (plus the capture offset at gain 1)."""
+    from pydrake.math import RigidTransform
+
+    from hb_drake.control.jump import landing_foot_targets, touchdown_time_s
+
+    assert touchdown_time_s(0.8, 0.0, 0.7) == pytest.approx(np.sqrt(2 * 0.1 / GRAVITY_MPS2))
+    assert touchdown_time_s(0.8, 1.0, 0.8) == pytest.approx(2 * 1.0 / GRAVITY_MPS2)
+    assert touchdown_time_s(0.6, -1.0, 0.7) == 0.0
+    planned = [RigidTransform([-2.5, 0.1, 0.03]), RigidTransform([-2.5, -0.1, 0.03])]
+    c0 = np.array([-2.45, 0.0, 0.7])
+    still = landing_foot_targets(c0, np.zeros(3), planned, c0, 0.66, 1.0)
+    for X, Y in zip(still, planned):
+        np.testing.assert_allclose(X.translation(), Y.translation(), atol=1e-12)
+    c = c0 + [0.0, 0.0, 0.1]
+    v = np.array([-0.2, 0.0, 0.0])
+    T = np.sqrt(2 * 0.1 / GRAVITY_MPS2)
+    for gain, extra in ((0.0, 0.0), (1.0, np.sqrt(0.7 / GRAVITY_MPS2))):
+        out = landing_foot_targets(c, v, planned, c0, 0.7, gain)
+        for X, Y in zip(out, planned):
+            np.testing.assert_allclose(X.translation(),
+                                       Y.translation() + [-0.2 * (T + extra), 0.0, 0.0],
+                                       atol=1e-12)  # fmt: skip
+            np.testing.assert_allclose(X.rotation().matrix(), Y.rotation().matrix())

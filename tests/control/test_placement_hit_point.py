@@ -151,3 +151,34 @@ def test_hit_times_are_the_shuttles_and_the_lead_is_left_to_the_plan():
     assert len(cands) >= 2 and cands[0][0] == t_cross
     for t_hit, p, _ in cands:
         np.testing.assert_allclose(p, sp.fly(p0, v0, k, t_hit - t_now, 0.025)[0], atol=1e-9)
+
+
+def test_jump_candidates_are_out_of_standing_reach_and_inside_the_risen_one():
+    """A descending high ball and a standing set that ends at 1.9 m: the jump candidates are the
+    flight points above it that a 0.12 m rise brings inside, handed back lowered by the rise,
+    none of them reachable standing, none too soon for the jump's crouch."""
+    cfg = load_config(overrides={"striker": {"hit_search_s": [-0.1, 0.3],
+                                             "hit_search_step_s": 0.05}})
+    base = np.asarray(cfg.robot.base_xy_m)
+    k, rise, lead = 0.2, 0.12, 0.3
+    p0, v0 = np.array([base[0] + 3.0, base[1], 2.6]), np.array([-6.0, 0.0, 1.0])
+    t_now, t_cross = 0.0, 0.5  # 1.94 m up there, 0.67 m in front of the stance, coming down
+
+    def indicator(p_B):  # reachable standing: within 0.8 m of the stance, at most 1.9 m up
+        p_B = np.atleast_2d(p_B)
+        return ((np.linalg.norm(p_B[:, :2], axis=1) < 0.8) & (p_B[:, 2] <= 1.9)).astype(float)
+
+    search = HitPointSearch.from_config(cfg, indicator)
+    est = np.r_[p0, v0, 1.0]
+    jc = search.jump_candidates(t_now, t_cross, est, k, rise, lead)
+    assert jc, "a 0.12 m rise opens part of the flight above 1.9 m"
+    for t_hit, p_low, v in jc:
+        assert t_hit - t_now >= lead
+        p, v_fly = sp.fly(p0, v0, k, t_hit - t_now, 0.025)
+        np.testing.assert_allclose(p_low, p - [0.0, 0.0, rise], atol=1e-9)
+        np.testing.assert_allclose(v, v_fly, atol=1e-9)
+        assert search.reach(p)[0] < 0.5 or p[2] > cfg.striker.hit_height_range_m[1]
+        assert search.reach(p_low)[0] >= 0.5 and 1.9 < p[2] <= 1.9 + rise + 1e-9
+    # No rise, no jump candidates; the standing search keeps to the points below 1.9 m.
+    assert search.jump_candidates(t_now, t_cross, est, k, 0.0, lead) == []
+    assert all(p[2] <= 1.9 for _, p, _ in search.candidates(t_now, t_cross, est, k))

@@ -81,3 +81,29 @@ def test_no_jump_under_a_ball_the_striker_will_not_swing_at():
                                           swing_max_m=jp.band_m[0] - 0.1)  # fmt: skip
     sim.AdvanceTo(0.05)
     assert legwork.state(ctx).plan is None
+
+
+def test_a_requested_jump_is_planned_once_for_its_apex_and_leaves_the_crossing_alone():
+    """With the striker's jump_request connected, a valid request plans one jump with its apex
+    at the requested time (not again for the same apex), the crossing handed to the striker is
+    not lowered (the striker planned for the risen body), and a crossing in the band alone
+    plans nothing; a request too soon for the crouch is not planned."""
+    jp = _jump_params()
+    high = np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0])
+    legwork, sim, ctx = _legwork_standing(high)
+    port = legwork.GetInputPort("jump_request")
+    port.FixValue(ctx, np.array([0.0, 0.0]))
+    sim.AdvanceTo(0.05)
+    assert legwork.state(ctx).plan is None  # the band alone: no jump once requests come
+    port.FixValue(ctx, np.array([0.3, 1.0]))  # the crouch would start before now
+    sim.AdvanceTo(0.1)
+    assert legwork.state(ctx).plan is None
+    port.FixValue(ctx, np.array([1.6, 1.0]))
+    sim.AdvanceTo(0.15)
+    plan = legwork.state(ctx).plan
+    assert plan is not None and plan.kind == "jump"
+    assert plan.events["t_apex_s"] == 1.6 and plan.events["rise_m"] == jp.max_rise_m
+    np.testing.assert_array_equal(legwork.GetOutputPort("crossing_for_striker").Eval(ctx), high)
+    sim.AdvanceTo(plan.end_s + 0.1)  # played out; the same request does not jump again
+    assert legwork.state(ctx).plan is None
+    assert sum(h["kind"] == "jump" for h in legwork.history(ctx)) == 1
