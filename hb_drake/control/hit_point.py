@@ -101,6 +101,10 @@ class HitPointSearch:
                              "(hb_drake.diagrams.rally_build.standing_reach_indicator)")
         return cls(c, config.robot.base_xy_m, config.robot.base_yaw_rad, indicator)
 
+    def at_stance(self, base_xy_m, base_yaw_rad: float) -> "HitPointSearch":
+        """The same search with frame B at another stance (the feet moved: a jump's landing)."""
+        return HitPointSearch(self._cfg, base_xy_m, base_yaw_rad, self._indicator)
+
     def to_B(self, p_C) -> np.ndarray:
         """Court-frame points (N, 3) in the robot frame B."""
         c, s = np.cos(self._yaw), np.sin(self._yaw)

@@ -87,7 +87,7 @@ class JumpParams:
     # where the CoM will be at touch-down plus this many times its capture offset v sqrt(z/g),
     # with the leg IK on the measured pelvis pose; off (False), the planned landing posture is
     # held, and a body pitched by the take-off's angular momentum swings the feet behind it.
-    land_reactive: bool = True
+    land_reactive: bool = False
     land_capture_gain: float = 0.0  # at 1.0 each hop moved the feet 1-2 cm more
     dt_s: float = 0.005
     ik_stride: int = 4
@@ -210,13 +210,16 @@ def touchdown_time_s(c_z_m: float, v_z_mps: float, z_touch_m: float) -> float:
 
 
 def landing_foot_targets(c_W: np.ndarray, v_W: np.ndarray, X_WF_planned, c_planned_W: np.ndarray,
-                         z_touch_m: float, capture_gain: float) -> list[RigidTransform]:  # fmt: skip
+                         z_touch_m: float, capture_gain: float,
+                         feet_z_m: float | None = None) -> list[RigidTransform]:  # fmt: skip
     """Where the feet should come down (W poses, left and right) for a body in flight with its
     CoM at ``c_W`` moving at ``v_W``: the planned landing poses ``X_WF_planned`` (made around
     the CoM ``c_planned_W``) moved with the CoM's predicted touch-down point (the flight to the
     CoM height ``z_touch_m``) plus ``capture_gain`` times its capture offset v_xy sqrt(z / g),
     the point where the linear inverted pendulum comes to rest (the landing stops the drift
-    instead of tipping with it)."""
+    instead of tipping with it). ``feet_z_m``: the feet's height while the body is still above
+    its touch-down height (the landing posture hanging from the pelvis), never below the
+    planned poses'."""
     c, v = np.asarray(c_W, float), np.asarray(v_W, float)
     T = touchdown_time_s(c[2], v[2], z_touch_m)
     shift = c[:2] + v[:2] * T - np.asarray(c_planned_W, float)[:2]
@@ -225,6 +228,8 @@ def landing_foot_targets(c_W: np.ndarray, v_W: np.ndarray, X_WF_planned, c_plann
     for X in X_WF_planned:
         p = np.array(X.translation(), float)
         p[:2] += shift
+        if feet_z_m is not None:
+            p[2] = max(p[2], float(feet_z_m))
         out.append(RigidTransform(X.rotation(), p))
     return out
 
@@ -310,6 +315,9 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
         q_seed, res = legs_for_com(plant, ctx, handles, model, X_P, X_feet, c_W, q_seed)
         worst = max(worst, res)
         q_knots.append(q_seed)
+    # The last knot is the landing posture: the pelvis's height over the feet there.
+    pelvis_over_feet = float(plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation()[2]
+                             - X_feet_land[0].translation()[2])  # fmt: skip
     spline = CubicSpline(ts[idx], np.array(q_knots), axis=0, bc_type="clamped")
     n = len(ts)
     com = np.tile(c0, (n, 1))
@@ -324,4 +332,5 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     return LegPlan(kind="jump", t_s=ts, q_legs=spline(ts), v_legs=spline(ts, 1), support=support,
                    com_p_W=com, com_v_W=vel, com_a_W=acc, t_contact_s=t_apex_s,
                    events=events, pelvis_pitch_rad=pitch,
-                   landing_X_WF=tuple(X_feet_land), landing_com_W=c0.copy())  # fmt: skip
+                   landing_X_WF=tuple(X_feet_land), landing_com_W=c0.copy(),
+                   landing_pelvis_height_m=pelvis_over_feet)  # fmt: skip

@@ -62,10 +62,12 @@ class LegPlan:
     steps: tuple[Step, ...] = ()
     events: dict = field(default_factory=dict)
     pelvis_pitch_rad: np.ndarray | None = None  # (N,) the planned pelvis pitch (None: upright)
-    # A jump's landing: the feet's planned touch-down poses (W; left, right) and the CoM (W, m)
-    # they were planned around (the standing CoM at planning); None for other plans.
+    # A jump's landing: the feet's planned touch-down poses (W; left, right), the CoM (W, m)
+    # they were planned around (the standing CoM at planning) and the landing posture's pelvis
+    # height over the foot bodies (m); None / nan for other plans.
     landing_X_WF: tuple | None = None
     landing_com_W: np.ndarray | None = None
+    landing_pelvis_height_m: float = float("nan")  # the landing posture's pelvis over the feet
 
     def __deepcopy__(self, memo):  # immutable: shared by Drake's abstract-state clones
         return self

@@ -70,6 +70,9 @@ CROSSING_SIZE = 5  # t_s, p_C (3), valid
 SHUTTLE_ESTIMATE_SIZE = 7  # p (3), v (3), valid
 _SAME_SERVE_S = 0.3  # crossing-time change below which a prediction is the same serve's
 _LIMIT_MARGIN_RAD = 0.02  # keep targets this far inside the joint limits
+# Feet farther than this from the configured stance re-place the hit-point search's frame B.
+STANCE_MOVED_M = 0.01
+STANCE_TURNED_RAD = 0.02
 
 
 @dataclass
@@ -119,6 +122,16 @@ class StrikerController:
         self._k_range = tuple(config.shuttle.drag_k_range_per_m)
         self._search = HitPointSearch.from_config(config, reach_indicator)
         self._jump = _jump_hit(config, self.planning_period_s) if self._search else None
+        # Frame B from the feet: the configured stance's base in the feet's frame (x along
+        # their mean heading), for a search re-placed where a landing put the feet.
+        self._base_home = (np.asarray(config.robot.base_xy_m, float),
+                           float(config.robot.base_yaw_rad))  # fmt: skip
+        home = plant.CreateDefaultContext()
+        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
+        mid, yaw = self._feet_stance(home)
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        d = self._base_home[0] - mid
+        self._base_in_feet = np.array([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
@@ -199,10 +212,11 @@ class StrikerController:
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
         k = self._drag_k(k_per_m)
+        search = self._search_at_feet(x) if self._search is not None else None
         jumping = same_serve and np.isfinite(plan.jump_apex_s)
         jump_cands = []
         if self._jump is not None and (jumping or not in_height_range(c, p_C)):
-            jump_cands = self._search.jump_candidates(
+            jump_cands = search.jump_candidates(
                 t, t_cross, shuttle_estimate, k, self._jump.rise_m,
                 0.0 if jumping else self._jump.lead_s) if shuttle_estimate is not None else []
             if jumping:  # the legs' jump is timed already: the hit stays at its apex
@@ -210,7 +224,7 @@ class StrikerController:
                               <= c.replan_hit_window_s]  # fmt: skip
                 if not jump_cands:
                     return plan
-        cands = [] if jumping else hit_candidates(c, self._search, t, t_cross, p_C,
+        cands = [] if jumping else hit_candidates(c, search, t, t_cross, p_C,
                                                   shuttle_estimate, k,
                                                   self._stroke.incoming_velocity)  # fmt: skip
         if same_serve and plan.swing and c.replan_hit_window_s > 0.0:
@@ -259,6 +273,29 @@ class StrikerController:
             if not c.hit_choose_by_aim or _aim_miss_m(new) <= c.aim_tolerance_m:
                 break
         return new
+
+    def _feet_stance(self, ctx) -> tuple[np.ndarray, float]:
+        """The feet's midpoint (2,) m and mean heading (rad) in ``ctx``."""
+        X = [self._plant.EvalBodyPoseInWorld(ctx, b) for b in self._handles.feet]
+        mid = 0.5 * (X[0].translation()[:2] + X[1].translation()[:2])
+        head = sum(x.rotation().matrix()[:2, 0] for x in X)
+        return mid, float(np.arctan2(head[1], head[0]))
+
+    def _search_at_feet(self, x_robot):
+        """The hit-point search at the robot's stance: the configured one while the feet are
+        within ``STANCE_MOVED_M`` / ``STANCE_TURNED_RAD`` of it, else frame B re-placed on
+        the feet (a jump's landing moves them 1-5 cm)."""
+        self._plant.SetPositionsAndVelocities(self._scratch, self._handles.model_instance,
+                                              x_robot)  # fmt: skip
+        mid, yaw = self._feet_stance(self._scratch)
+        c, s = np.cos(yaw), np.sin(yaw)
+        base = mid + np.array([c * self._base_in_feet[0] - s * self._base_in_feet[1],
+                               s * self._base_in_feet[0] + c * self._base_in_feet[1]])
+        home_xy, home_yaw = self._base_home
+        turned = abs((yaw - home_yaw + np.pi) % (2 * np.pi) - np.pi)
+        if np.linalg.norm(base - home_xy) < STANCE_MOVED_M and turned < STANCE_TURNED_RAD:
+            return self._search
+        return self._search.at_stance(base, yaw)
 
     def _drag_k(self, k_per_m) -> float:
         """The drag k (1/m) to plan with: the estimate clipped to the shuttle's k range, or the

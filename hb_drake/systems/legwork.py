@@ -272,9 +272,13 @@ class Legwork(LeafSystem):
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         c, v, _ = self._model.com_state(ctx)
         X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
-        z_touch = float(plan.landing_com_W[2]) - self._jp.land_crouch_m
+        # Heights from the pelvis, not the CoM (the arm's swing moves the CoM in the body): the
+        # landing posture hangs from it until the feet reach the floor.
+        hang = float(X_WP.translation()[2]) - plan.landing_pelvis_height_m
+        z_floor = float(plan.landing_X_WF[0].translation()[2])
+        z_touch = float(c[2]) - (hang - z_floor)
         targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
-                                       self._jp.land_capture_gain)  # fmt: skip
+                                       self._jp.land_capture_gain, feet_z_m=hang)  # fmt: skip
         q_legs, _ = leg_ik(plant, ctx, h, X_WP, targets, np.asarray(q_seed_legs, float))
         return q_legs
 
