@@ -199,7 +199,7 @@ legwork:
     crouch_s: 0.4
     crouch_lean_rad: 0.0
     retract_s: 0.15
-    land_crouch_m: 0.04
+    land_crouch_m: 0.0
     land_feet_forward_m: 0.0
     extension_m: -0.03
     land_reactive: false

@@ -55,7 +55,7 @@ class JumpParams:
     # body does not pitch over in flight.
     crouch_lean_rad: float = 0.0
     retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
-    land_crouch_m: float = 0.04  # the landing posture: the CoM this far below standing
+    land_crouch_m: float = 0.0  # the landing posture: the CoM this far below standing
     land_feet_forward_m: float = 0.0
     # The take-off height above standing (negative: below). The G1's standing knee (0.3 rad) is
     # nearly straight; a push that ends there drives the knee through its last 0.2 rad, where

@@ -213,27 +213,23 @@ class StrikerController:
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
         k = self._drag_k(k_per_m)
         search = self._search_at_feet(x) if self._search is not None else None
-        jumping = same_serve and np.isfinite(plan.jump_apex_s)
+        if same_serve and np.isfinite(plan.jump_apex_s):
+            # A jump return is not replanned: the legs' jump is timed to its apex, and the IK
+            # plans on the standing body, which the crouch has already left.
+            return plan
         jump_cands = []
-        if self._jump is not None and (jumping or not in_height_range(c, p_C)):
-            jump_cands = search.jump_candidates(
-                t, t_cross, shuttle_estimate, k, self._jump.rise_m,
-                0.0 if jumping else self._jump.lead_s) if shuttle_estimate is not None else []
-            if jumping:  # the legs' jump is timed already: the hit stays at its apex
-                jump_cands = [x for x in jump_cands if abs(x[0] - plan.jump_apex_s)
-                              <= c.replan_hit_window_s]  # fmt: skip
-                if not jump_cands:
-                    return plan
-        cands = [] if jumping else hit_candidates(c, search, t, t_cross, p_C,
-                                                  shuttle_estimate, k,
-                                                  self._stroke.incoming_velocity)  # fmt: skip
+        if (self._jump is not None and shuttle_estimate is not None
+                and not in_height_range(c, p_C)):
+            jump_cands = search.jump_candidates(t, t_cross, shuttle_estimate, k,
+                                                self._jump.rise_m, self._jump.lead_s)
+        cands = hit_candidates(c, search, t, t_cross, p_C, shuttle_estimate, k,
+                               self._stroke.incoming_velocity)  # fmt: skip
         if same_serve and plan.swing and c.replan_hit_window_s > 0.0:
             cands = _near_previous_hit(cands, plan.t_hit_s + c.timing_lead_s,
                                        c.replan_hit_window_s)  # fmt: skip
         if not cands and not jump_cands:
             return plan  # nothing along the flight the robot can reach in time
         wall0 = time.perf_counter()
-        prev = plan
         if not same_serve:
             plan = dataclasses.replace(plan, serve_number=plan.serve_number + 1)
         if return_target_xy_m is not None:
@@ -244,15 +240,12 @@ class StrikerController:
         args = (plan, t, x, q_now, qd_now, same_serve, target, (t_cross, p_C), k)
         new = self._choose(jump_cands, *args) if jump_cands else None
         if new is not None and new.swing:
-            apex = plan.jump_apex_s if jumping else new.t_hit_s + c.timing_lead_s
-            new = dataclasses.replace(new, jump_apex_s=apex)
-        elif jumping:
-            new = None  # the legs jump anyway: keep the swing planned for the apex
+            new = dataclasses.replace(new, jump_apex_s=new.t_hit_s + c.timing_lead_s)
         else:
             new = self._choose(cands, *args) if cands else new
         self.profile.plans += 1
         self.profile.wall_s += time.perf_counter() - wall0
-        return prev if new is None else self.with_table(new)
+        return self.with_table(new)
 
     def _choose(self, cands, plan, t, x, q_now, qd_now, same_serve, target, crossing, k):
         """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with

@@ -179,6 +179,10 @@ class StrokePlanner:
         v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
+        # The legs stay at the stance: the IK keeps them where they were measured, and a plan
+        # made while Legwork has them crouched (a jump) or stepping would command that posture
+        # on top of Legwork's own leg offsets.
+        q_hit[:12] = self._q_ready[:12]
 
         # The swing is one cubic from rest at the ready posture (reached first, if there is
         # time) to the hit state (q_hit, qd_hit) over swing_duration_s: it winds up by itself
