@@ -202,7 +202,8 @@ legwork:
     land_crouch_m: 0.0
     land_feet_forward_m: 0.0
     extension_m: -0.03
-    land_reactive: false
+    land_reactive: true
+    land_follow_gain: 0.0
     land_capture_gain: 0.0
     absorb_m: 0.12
     absorb_s: 0.3

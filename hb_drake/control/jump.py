@@ -1,17 +1,21 @@
-"""Jump returns: a vertical jump timed so that the body is at its apex when the shuttle crosses.
+"""Jump returns: a vertical jump timed so that the body is at its apex at the hit.
 
-For a crossing at height z in the jump band (``band_m``, from the YAML's legwork.jump: a small
-hop, 1.95-2.3 m, where the standing reach is marginal), the CoM rises by rise = z -
-``standing_reach_m``, clipped to [``min_rise_m``, ``max_rise_m``] (0.04-0.05 m: larger hops
-landed pitched over on the 1x-gain bench; the torque-limited bound of
-``hb_drake.verification.jump_apex`` is ~0.42 m). A take-off speed v = sqrt(2 g rise) puts the apex v / g after
-take-off, and the plan is timed backwards from the apex = the hit time:
+The rise is rise = z - ``standing_reach_m`` for a crossing at height z, clipped to
+[``min_rise_m``, ``max_rise_m``] (both 0.2 m in the YAML's legwork.jump: every jump is the same;
+the torque-limited bound of ``hb_drake.verification.jump_apex`` is ~0.42 m). On the legwork bench
+at 1x gains the CoM rises 0.10-0.16 m of the planned 0.17 over standing and the pelvis
+``realized_rise_fraction`` (0.7) of it: that is the rise the striker plans its arm for. A
+take-off speed v = sqrt(2 g rise) puts the apex v / g after take-off, and the plan is timed
+backwards from the apex = the hit time:
 
   crouch   the CoM down by ``crouch_m`` over ``crouch_s`` (quintic, at rest at both ends);
   push     a constant upward CoM acceleration a = v^2 / (2 stroke) over the stroke from the
-           crouch to the take-off height (the standing height + ``extension_m``), lasting v / a;
-  flight   ballistic; the legs fold into the landing posture (the feet ``land_feet_forward_m``
-           ahead of their take-off place); both feet unplanted;
+           crouch to the take-off height (the standing height + ``extension_m``, -0.03 m: the
+           push ends before the knee straightens), lasting v / a;
+  flight   ballistic; the legs unfold into the landing posture (the standing legs, the CoM
+           ``land_crouch_m`` below standing, the feet ``land_feet_forward_m`` ahead of their
+           take-off place); both feet unplanted; with ``land_reactive`` the feet are re-aimed
+           every command tick (``jump_landing.landing_foot_targets``);
   landing  from touch-down (the take-off height, falling at v) a quintic to the standing height
            less ``absorb_m`` at rest over ``absorb_s``, then back up to standing over
            ``recover_s``; the support follows the feet's measured height (they land when they
@@ -55,7 +59,10 @@ class JumpParams:
     # body does not pitch over in flight.
     crouch_lean_rad: float = 0.0
     retract_s: float = 0.15  # the legs fold from take-off into the landing posture this fast
-    land_crouch_m: float = 0.0  # the landing posture: the CoM this far below standing
+    # The landing posture: the CoM this far below standing (0.04 m in the rally: the feet met
+    # the floor with the CoM ~0.1 m low and the pelvis dropped below the fall height), the feet
+    # this far ahead of their take-off place.
+    land_crouch_m: float = 0.0
     land_feet_forward_m: float = 0.0
     # The take-off height above standing (negative: below). The G1's standing knee (0.3 rad) is
     # nearly straight; a push that ends there drives the knee through its last 0.2 rad, where
@@ -79,16 +86,19 @@ class JumpParams:
     land_k_ang_per_s: float = 5.0
     land_kp_rot_per_s2: float = 200.0
     land_kd_rot_per_s: float = 30.0
-    # The share of the planned rise the pelvis has at the apex, for the striker's arm plan: on
-    # the legwork bench (1x gains) the push ends short of its take-off speed and the legs fold
-    # in flight, so the pelvis is 0.021-0.024 m up at the apex of a 0.04-0.05 m plan.
+    # The share of the planned rise (extension_m + rise) the pelvis has at the apex, for the
+    # striker's arm plan: on the legwork bench (1x gains) the push ends short of its take-off
+    # speed, and the pelvis is 0.09-0.16 m up at the apex of the 0.17 m plan.
     realized_rise_fraction: float = 0.7
-    # In flight the feet are re-aimed every command tick (:func:`landing_foot_targets`) at
-    # where the CoM will be at touch-down plus this many times its capture offset v sqrt(z/g),
-    # with the leg IK on the measured pelvis pose; off (False), the planned landing posture is
-    # held, and a body pitched by the take-off's angular momentum swings the feet behind it.
-    land_reactive: bool = False
-    land_capture_gain: float = 0.0  # at 1.0 each hop moved the feet 1-2 cm more
+    # With land_reactive, in flight the leg IK puts the feet every command tick at their
+    # planned landing poses in W (``jump_landing.landing_foot_targets``), hanging from the
+    # measured pelvis, moved by land_follow_gain x the CoM's predicted touch-down offset and
+    # land_capture_gain x its capture offset v sqrt(z/g). Without it the landing posture is held
+    # in the pelvis frame, and the body's yaw in flight under the arm's swing (0.05-0.17 rad)
+    # turns the stance it lands on. Following the CoM (gain 1) fell in the rally (paper seed 0).
+    land_reactive: bool = True
+    land_follow_gain: float = 0.0
+    land_capture_gain: float = 0.0  # at 1.0 on the bench each jump moved the feet 1-2 cm more
     dt_s: float = 0.005
     ik_stride: int = 4
 
@@ -198,40 +208,6 @@ def pelvis_pitch_profile(ts: np.ndarray, z: np.ndarray, z0: float, tm: JumpTimin
     stroke = p.crouch_m + p.extension_m
     frac = np.clip((z0 + p.extension_m - np.asarray(z, float)) / stroke, 0.0, 1.0)
     return np.where(np.asarray(ts) < tm.t_takeoff_s, p.crouch_lean_rad * frac, 0.0)
-
-
-def touchdown_time_s(c_z_m: float, v_z_mps: float, z_touch_m: float) -> float:
-    """Time (s, >= 0) until a ballistic CoM at height ``c_z_m`` rising at ``v_z_mps`` comes down
-    through ``z_touch_m`` (0 when it is below and falling)."""
-    disc = v_z_mps**2 + 2.0 * GRAVITY_MPS2 * (c_z_m - z_touch_m)
-    if disc < 0.0:
-        return 0.0  # below that height and not rising back to it
-    return max(float((v_z_mps + np.sqrt(disc)) / GRAVITY_MPS2), 0.0)
-
-
-def landing_foot_targets(c_W: np.ndarray, v_W: np.ndarray, X_WF_planned, c_planned_W: np.ndarray,
-                         z_touch_m: float, capture_gain: float,
-                         feet_z_m: float | None = None) -> list[RigidTransform]:  # fmt: skip
-    """Where the feet should come down (W poses, left and right) for a body in flight with its
-    CoM at ``c_W`` moving at ``v_W``: the planned landing poses ``X_WF_planned`` (made around
-    the CoM ``c_planned_W``) moved with the CoM's predicted touch-down point (the flight to the
-    CoM height ``z_touch_m``) plus ``capture_gain`` times its capture offset v_xy sqrt(z / g),
-    the point where the linear inverted pendulum comes to rest (the landing stops the drift
-    instead of tipping with it). ``feet_z_m``: the feet's height while the body is still above
-    its touch-down height (the landing posture hanging from the pelvis), never below the
-    planned poses'."""
-    c, v = np.asarray(c_W, float), np.asarray(v_W, float)
-    T = touchdown_time_s(c[2], v[2], z_touch_m)
-    shift = c[:2] + v[:2] * T - np.asarray(c_planned_W, float)[:2]
-    shift += capture_gain * v[:2] * np.sqrt(max(z_touch_m, 0.0) / GRAVITY_MPS2)
-    out = []
-    for X in X_WF_planned:
-        p = np.array(X.translation(), float)
-        p[:2] += shift
-        if feet_z_m is not None:
-            p[2] = max(p[2], float(feet_z_m))
-        out.append(RigidTransform(X.rotation(), p))
-    return out
 
 
 def legs_for_com(plant, ctx, handles, model, X_WP0: RigidTransform, X_feet, c_W: np.ndarray,

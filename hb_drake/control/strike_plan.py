@@ -155,6 +155,8 @@ class StrikePlan:
         jump_apex_s: a jump return's apex time (the legs' jump is asked for it; the arm is
             planned on the standing body for the hit point lowered by the jump's rise), nan
             for a standing stroke.
+        last_jump_apex_s: the apex of the last serve's jump return before this serve (nan:
+            none): the legs are busy until it has landed and stood up.
     """
 
     traj: JointTrajectory
@@ -175,6 +177,7 @@ class StrikePlan:
     p_target_C_m: np.ndarray = field(default_factory=lambda: frozen_array(np.full(3, np.nan)))
     serve_number: int = 0
     jump_apex_s: float = float("nan")
+    last_jump_apex_s: float = float("nan")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

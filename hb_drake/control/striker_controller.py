@@ -57,6 +57,8 @@ import numpy as np
 
 from hb_drake.control import balance
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
+from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_config,
+                                         near_previous_hit)  # fmt: skip
 from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
 from hb_drake.control.placement import return_target_xy
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
@@ -70,9 +72,6 @@ CROSSING_SIZE = 5  # t_s, p_C (3), valid
 SHUTTLE_ESTIMATE_SIZE = 7  # p (3), v (3), valid
 _SAME_SERVE_S = 0.3  # crossing-time change below which a prediction is the same serve's
 _LIMIT_MARGIN_RAD = 0.02  # keep targets this far inside the joint limits
-# Feet farther than this from the configured stance re-place the hit-point search's frame B.
-STANCE_MOVED_M = 0.01
-STANCE_TURNED_RAD = 0.02
 
 
 @dataclass
@@ -121,17 +120,10 @@ class StrikerController:
         self._seed = int(config.seed)
         self._k_range = tuple(config.shuttle.drag_k_range_per_m)
         self._search = HitPointSearch.from_config(config, reach_indicator)
-        self._jump = _jump_hit(config, self.planning_period_s) if self._search else None
-        # Frame B from the feet: the configured stance's base in the feet's frame (x along
-        # their mean heading), for a search re-placed where a landing put the feet.
-        self._base_home = (np.asarray(config.robot.base_xy_m, float),
-                           float(config.robot.base_yaw_rad))  # fmt: skip
-        home = plant.CreateDefaultContext()
-        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
-        mid, yaw = self._feet_stance(home)
-        cy, sy = np.cos(yaw), np.sin(yaw)
-        d = self._base_home[0] - mid
-        self._base_in_feet = np.array([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])
+        self._jump = (jump_hit_from_config(config, self.planning_period_s) if self._search
+                      else None)  # fmt: skip
+        self._stance = FeetStance(plant, handles, config.robot.base_xy_m,
+                                  config.robot.base_yaw_rad)  # fmt: skip
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
@@ -213,20 +205,26 @@ class StrikerController:
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
         k = self._drag_k(k_per_m)
         search = self._search_at_feet(x) if self._search is not None else None
-        if same_serve and np.isfinite(plan.jump_apex_s):
-            # A jump return is not replanned: the legs' jump is timed to its apex, and the IK
-            # plans on the standing body, which the crouch has already left.
+        if (same_serve and np.isfinite(plan.jump_apex_s)
+                and t > plan.jump_apex_s - self._jump.lead_s):
+            # A jump return is replanned only before the crouch: after it the legs' jump is
+            # under way, and the IK plans on the standing body, which the crouch has left.
             return plan
+        prev_apex = plan.last_jump_apex_s  # the last serve's jump return, if any
+        if not same_serve and np.isfinite(plan.jump_apex_s):
+            prev_apex = plan.jump_apex_s
         jump_cands = []
         if (self._jump is not None and shuttle_estimate is not None
                 and not in_height_range(c, p_C)):
             jump_cands = search.jump_candidates(t, t_cross, shuttle_estimate, k,
-                                                self._jump.rise_m, self._jump.lead_s)
+                                                self._jump.rise_m,
+                                                self._jump.min_lead_s(t, prev_apex))
         cands = hit_candidates(c, search, t, t_cross, p_C, shuttle_estimate, k,
                                self._stroke.incoming_velocity)  # fmt: skip
         if same_serve and plan.swing and c.replan_hit_window_s > 0.0:
-            cands = _near_previous_hit(cands, plan.t_hit_s + c.timing_lead_s,
-                                       c.replan_hit_window_s)  # fmt: skip
+            t_prev = plan.t_hit_s + c.timing_lead_s
+            cands = near_previous_hit(cands, t_prev, c.replan_hit_window_s)
+            jump_cands = near_previous_hit(jump_cands, t_prev, c.replan_hit_window_s)
         if not cands and not jump_cands:
             return plan  # nothing along the flight the robot can reach in time
         wall0 = time.perf_counter()
@@ -238,57 +236,23 @@ class StrikerController:
             target = return_target_xy(c, self._seed, plan.serve_number)
         q_now, qd_now = self._sample(plan, t)
         args = (plan, t, x, q_now, qd_now, same_serve, target, (t_cross, p_C), k)
-        new = self._choose(jump_cands, *args) if jump_cands else None
+        new = best_swing(self._stroke, c, jump_cands, *args) if jump_cands else None
         if new is not None and new.swing:
             new = dataclasses.replace(new, jump_apex_s=new.t_hit_s + c.timing_lead_s)
         else:
-            new = self._choose(cands, *args) if cands else new
+            new = best_swing(self._stroke, c, cands, *args) if cands else new
+        new = dataclasses.replace(new, last_jump_apex_s=prev_apex)
         self.profile.plans += 1
         self.profile.wall_s += time.perf_counter() - wall0
         return self.with_table(new)
 
-    def _choose(self, cands, plan, t, x, q_now, qd_now, same_serve, target, crossing, k):
-        """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with
-        ``hit_choose_by_aim``, the swing aimed nearest its target — else the first no-swing
-        plan."""
-        c = self._cfg
-        new = None
-        for i, (t_hit, p_hit, v_in) in enumerate(cands):
-            cand = self._stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
-                                          q_seed_prev=same_serve, target_xy_m=target,
-                                          crossing=crossing, faces=6 if i == 0 else 2,
-                                          k_per_m=k)  # fmt: skip
-            if not cand.swing:
-                new = new if new is not None else cand
-                continue
-            if new is None or not new.swing or _aim_miss_m(cand) < _aim_miss_m(new):
-                new = cand
-            if not c.hit_choose_by_aim or _aim_miss_m(new) <= c.aim_tolerance_m:
-                break
-        return new
-
-    def _feet_stance(self, ctx) -> tuple[np.ndarray, float]:
-        """The feet's midpoint (2,) m and mean heading (rad) in ``ctx``."""
-        X = [self._plant.EvalBodyPoseInWorld(ctx, b) for b in self._handles.feet]
-        mid = 0.5 * (X[0].translation()[:2] + X[1].translation()[:2])
-        head = sum(x.rotation().matrix()[:2, 0] for x in X)
-        return mid, float(np.arctan2(head[1], head[0]))
-
     def _search_at_feet(self, x_robot):
-        """The hit-point search at the robot's stance: the configured one while the feet are
-        within ``STANCE_MOVED_M`` / ``STANCE_TURNED_RAD`` of it, else frame B re-placed on
-        the feet (a jump's landing moves them 1-5 cm)."""
+        """The hit-point search at the robot's stance: the configured one until the feet have
+        moved (:meth:`FeetStance.base`), then frame B re-placed on the feet."""
         self._plant.SetPositionsAndVelocities(self._scratch, self._handles.model_instance,
                                               x_robot)  # fmt: skip
-        mid, yaw = self._feet_stance(self._scratch)
-        c, s = np.cos(yaw), np.sin(yaw)
-        base = mid + np.array([c * self._base_in_feet[0] - s * self._base_in_feet[1],
-                               s * self._base_in_feet[0] + c * self._base_in_feet[1]])
-        home_xy, home_yaw = self._base_home
-        turned = abs((yaw - home_yaw + np.pi) % (2 * np.pi) - np.pi)
-        if np.linalg.norm(base - home_xy) < STANCE_MOVED_M and turned < STANCE_TURNED_RAD:
-            return self._search
-        return self._search.at_stance(base, yaw)
+        base, yaw, moved = self._stance.base(self._scratch)
+        return self._search.at_stance(base, yaw) if moved else self._search
 
     def _drag_k(self, k_per_m) -> float:
         """The drag k (1/m) to plan with: the estimate clipped to the shuttle's k range, or the
@@ -362,42 +326,3 @@ class StrikerController:
 
 
 __all__ = ["CROSSING_SIZE", "SHUTTLE_ESTIMATE_SIZE", "PlanningProfile", "StrikerController"]
-
-
-@dataclass(frozen=True)
-class JumpHit:
-    """A jump return's numbers for the hit-point search: the rise (m) the arm plan assumes at
-    the apex (the jump's expected pelvis rise) and the least time (s) from planning to the
-    apex (the crouch and push, plus two planning periods for the legs to take the request)."""
-
-    rise_m: float
-    lead_s: float
-
-
-def _jump_hit(config, planning_period_s: float) -> JumpHit | None:
-    """The jump return's numbers from ``legwork.jump``, None when ``legwork.jump_enabled`` is
-    off."""
-    if not config.legwork.jump_enabled:
-        return None
-    from hb_drake.control.jump import JumpParams, jump_timing, striker_shift_m
-
-    jp = JumpParams(**dataclasses.asdict(config.legwork.jump))
-    z = jp.standing_reach_m + jp.max_rise_m  # the rise is the same for every jump return
-    tm = jump_timing(z, 0.0, jp)
-    return JumpHit(striker_shift_m(z, jp), -tm.t_start_s + 2.0 * planning_period_s)
-
-
-def _aim_miss_m(plan: StrikePlan) -> float:
-    """The floor distance (m) from a swing's predicted landing to its target (inf: unknown)."""
-    land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
-    d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
-    return d if np.isfinite(d) else float("inf")
-
-
-def _near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:
-    """The candidates within ``window_s`` of the previous swing's hit time (the shuttle's time
-    ``t_prev_s``), nearest first; all of them when none is that near. A replan that jumps to a
-    point far along the flight re-targets the swing to a posture far from the one under way
-    (the waist swept 0.7 rad in one replan 0.4 s before a hit, and the robot fell)."""
-    near = [x for x in cands if abs(x[0] - t_prev_s) <= window_s]
-    return sorted(near, key=lambda x: abs(x[0] - t_prev_s)) if near else cands

@@ -43,8 +43,8 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import (JumpParams, landing_foot_targets, plan_jump, striker_shift_m,
-                                   wants_jump)  # fmt: skip
+from hb_drake.control.jump import JumpParams, plan_jump, striker_shift_m, wants_jump
+from hb_drake.control.jump_landing import landing_foot_targets
 from hb_drake.control.leg_plan import LegPlan, leg_ik
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
@@ -185,12 +185,19 @@ class Legwork(LeafSystem):
                          history))  # fmt: skip
 
     def _plan_requested_jump(self, context, state, st: LegworkState, t: float) -> bool:
-        """A jump for the striker's request (apex time, valid), once per apex; True when one
-        was planned. The striker has planned its swing for the risen body, so the crossing it
-        is handed is not moved."""
+        """A jump for the striker's request (apex time, valid), once per apex; True when a
+        requested jump is active. A request that changes or ends before the crouch starts drops
+        the jump planned for it. The striker has planned its swing for the risen body, so the
+        crossing it is handed is not moved."""
         req = self._jump_request.Eval(context)
+        if (st.on_request and st.plan is not None and t < st.plan.events["t_start_s"]
+                and (req[1] <= 0.5 or abs(req[0] - st.plan.events["t_apex_s"]) > 1e-3)):
+            # The striker replanned before the crouch: drop this jump (and plan the new one).
+            dropped = st.history[:-1] + ({**st.history[-1], "dropped": 1.0},)
+            st = LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped)
+            state.get_mutable_abstract_state(self._state_index).set_value(st)
         if not self._enable[1] or req[1] <= 0.5 or st.plan is not None:
-            return False
+            return st.plan is not None and st.on_request
         t_apex = float(req[0])
         if self._jumped(st, t_apex):
             return False
@@ -278,7 +285,8 @@ class Legwork(LeafSystem):
         z_floor = float(plan.landing_X_WF[0].translation()[2])
         z_touch = float(c[2]) - (hang - z_floor)
         targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
-                                       self._jp.land_capture_gain, feet_z_m=hang)  # fmt: skip
+                                       self._jp.land_capture_gain, self._jp.land_follow_gain,
+                                       feet_z_m=hang)  # fmt: skip
         q_legs, _ = leg_ik(plant, ctx, h, X_WP, targets, np.asarray(q_seed_legs, float))
         return q_legs
 

@@ -118,7 +118,7 @@ def test_landing_targets_follow_the_flying_com_to_touch_down():
     rest, they land 0.2 * sqrt(2 * 0.1 / g) further back (plus the capture offset at gain 1)."""
     from pydrake.math import RigidTransform
 
-    from hb_drake.control.jump import landing_foot_targets, touchdown_time_s
+    from hb_drake.control.jump_landing import landing_foot_targets, touchdown_time_s
 
     assert touchdown_time_s(0.8, 0.0, 0.7) == pytest.approx(np.sqrt(2 * 0.1 / GRAVITY_MPS2))
     assert touchdown_time_s(0.8, 1.0, 0.8) == pytest.approx(2 * 1.0 / GRAVITY_MPS2)
@@ -138,3 +138,11 @@ def test_landing_targets_follow_the_flying_com_to_touch_down():
                                        Y.translation() + [-0.2 * (T + extra), 0.0, 0.0],
                                        atol=1e-12)  # fmt: skip
             np.testing.assert_allclose(X.rotation().matrix(), Y.rotation().matrix())
+    # Not following the CoM (the rally's setting): the planned poses, hanging from the pelvis
+    # (feet_z_m) until they reach the floor.
+    held = landing_foot_targets(c, v, planned, c0, 0.7, 0.0, follow_gain=0.0, feet_z_m=0.2)
+    for X, Y in zip(held, planned):
+        np.testing.assert_allclose(X.translation(), Y.translation() * [1, 1, 0] + [0, 0, 0.2])
+    low = landing_foot_targets(c, v, planned, c0, 0.7, 0.0, follow_gain=0.0, feet_z_m=-0.1)
+    for X, Y in zip(low, planned):
+        np.testing.assert_allclose(X.translation(), Y.translation())

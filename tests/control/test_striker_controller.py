@@ -213,7 +213,7 @@ def test_hit_point_is_chosen_by_the_predicted_landing(setup):
     ``hit_choose_by_aim`` a later point of the flight is planned too and the swing landing
     nearest the target is kept. The predicted landing is in the plan and the decision row."""
     from hb_drake.control import strike_planning as sp
-    from hb_drake.control.striker_controller import _aim_miss_m
+    from hb_drake.control.hit_choice import aim_miss_m as _aim_miss_m
     from hb_drake.systems.model_based_striker import DecisionLog
 
     plant, handles, _, x = setup
@@ -282,7 +282,7 @@ def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
 def test_a_replan_keeps_to_the_last_swings_hit_time():
     """Replans choose among the points near the previous swing's hit time (nearest first) and
     fall back to the whole flight only when none is near."""
-    from hb_drake.control.striker_controller import _near_previous_hit
+    from hb_drake.control.hit_choice import near_previous_hit as _near_previous_hit
 
     cands = [(t, np.array([0.0, 0.0, t]), np.zeros(3)) for t in (2.00, 1.95, 2.05, 2.10, 2.30)]
     near = _near_previous_hit(cands, 2.09, 0.06)

@@ -107,3 +107,30 @@ def test_a_requested_jump_is_planned_once_for_its_apex_and_leaves_the_crossing_a
     sim.AdvanceTo(plan.end_s + 0.1)  # played out; the same request does not jump again
     assert legwork.state(ctx).plan is None
     assert sum(h["kind"] == "jump" for h in legwork.history(ctx)) == 1
+
+
+def test_a_request_changed_or_withdrawn_before_the_crouch_replaces_or_drops_its_jump():
+    """The striker replans before the crouch: a new apex replaces the jump (the old one marked
+    dropped), a withdrawn request drops it; once the crouch has started the jump stays."""
+    legwork, sim, ctx = _legwork_standing(np.array([1.5, -2.2, 0.0, 1.0, 1.0]))
+    port = legwork.GetInputPort("jump_request")
+    port.FixValue(ctx, np.array([1.8, 1.0]))
+    sim.AdvanceTo(0.05)
+    first = legwork.state(ctx).plan
+    assert first is not None and first.events["t_apex_s"] == 1.8
+    port.FixValue(ctx, np.array([1.85, 1.0]))
+    sim.AdvanceTo(0.1)
+    plan = legwork.state(ctx).plan
+    assert plan is not None and plan.events["t_apex_s"] == 1.85
+    hist = legwork.history(ctx)
+    assert [h.get("dropped", 0.0) for h in hist] == [1.0, 0.0]
+    port.FixValue(ctx, np.array([0.0, 0.0]))
+    sim.AdvanceTo(0.15)
+    assert legwork.state(ctx).plan is None and legwork.history(ctx)[-1]["dropped"]
+    port.FixValue(ctx, np.array([1.9, 1.0]))
+    sim.AdvanceTo(0.2)
+    plan = legwork.state(ctx).plan
+    sim.AdvanceTo(plan.events["t_start_s"] + 0.05)  # crouching: the request no longer counts
+    port.FixValue(ctx, np.array([0.0, 0.0]))
+    sim.AdvanceTo(plan.events["t_start_s"] + 0.1)
+    assert legwork.state(ctx).plan is plan

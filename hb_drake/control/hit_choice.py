@@ -1,0 +1,134 @@
+"""The striker's choice among hit candidates: the best swing of a candidate list, the jump
+return's numbers, the aim's miss, the replan window, and frame B placed on the feet.
+
+Pure functions and one small kinematic helper (:class:`FeetStance`, a finalized Drake plant on
+a scratch context), so ``StrikerController`` keeps to planning and command sampling.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from hb_drake.models.drake_plant import set_home_state
+
+# Feet farther than this from the configured stance re-place the hit-point search's frame B.
+STANCE_MOVED_M = 0.01
+STANCE_TURNED_RAD = 0.02
+
+
+@dataclass(frozen=True)
+class JumpHit:
+    """A jump return's numbers for the hit-point search: the rise (m) the arm plan assumes at
+    the apex (the jump's expected pelvis rise) and the least time (s) from planning to the
+    apex (the crouch and push, plus two planning periods for the legs to take the request)."""
+
+    rise_m: float
+    lead_s: float
+    after_s: float = 0.0  # from a jump's apex to the end of its landing (the legs are busy)
+
+    def min_lead_s(self, t_s: float, previous_apex_s: float) -> float:
+        """The least time (s) from ``t_s`` to a jump return's apex: ``lead_s``, and no crouch
+        before the previous jump (apex ``previous_apex_s``, nan: none) has landed and stood up."""
+        if not np.isfinite(previous_apex_s):
+            return self.lead_s
+        return max(self.lead_s, previous_apex_s + self.after_s + self.lead_s - t_s)
+
+
+def jump_hit_from_config(config, planning_period_s: float) -> JumpHit | None:
+    """The jump return's numbers from ``legwork.jump``, None when ``legwork.jump_enabled`` is
+    off."""
+    if not config.legwork.jump_enabled:
+        return None
+    from hb_drake.control.jump import JumpParams, jump_timing, striker_shift_m
+
+    jp = JumpParams(**dataclasses.asdict(config.legwork.jump))
+    z = jp.standing_reach_m + jp.max_rise_m  # the rise is the same for every jump return
+    tm = jump_timing(z, 0.0, jp)
+    return JumpHit(striker_shift_m(z, jp), -tm.t_start_s + 2.0 * planning_period_s,
+                   tm.t_end_s - tm.t_apex_s)
+
+
+def aim_miss_m(plan) -> float:
+    """The floor distance (m) from a swing's predicted landing to its target (inf: unknown)."""
+    land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
+    d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
+    return d if np.isfinite(d) else float("inf")
+
+
+def near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:
+    """The candidates within ``window_s`` of the previous swing's hit time (the shuttle's time
+    ``t_prev_s``), nearest first; all of them when none is that near. A replan that jumps to a
+    point far along the flight re-targets the swing to a posture far from the one under way
+    (the waist swept 0.7 rad in one replan 0.4 s before a hit, and the robot fell)."""
+    near = [x for x in cands if abs(x[0] - t_prev_s) <= window_s]
+    return sorted(near, key=lambda x: abs(x[0] - t_prev_s)) if near else cands
+
+
+def best_swing(stroke, striker_cfg, cands, plan, t, x, q_now, qd_now, same_serve, target,
+               crossing, k):  # fmt: skip
+    """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with
+    ``hit_choose_by_aim``, the swing aimed nearest its target, trying later candidates while
+    its miss is above ``aim_tolerance_m`` — else the first no-swing plan (None: no candidates).
+    ``stroke`` is the striker's ``StrokePlanner``; the other arguments are its ``make_plan``'s."""
+    c = striker_cfg
+    new = None
+    for i, (t_hit, p_hit, v_in) in enumerate(cands):
+        cand = stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
+                                q_seed_prev=same_serve, target_xy_m=target, crossing=crossing,
+                                faces=6 if i == 0 else 2, k_per_m=k)  # fmt: skip
+        if not cand.swing:
+            new = new if new is not None else cand
+            continue
+        if new is None or not new.swing or aim_miss_m(cand) < aim_miss_m(new):
+            new = cand
+        if not c.hit_choose_by_aim or aim_miss_m(new) <= c.aim_tolerance_m:
+            break
+    return new
+
+
+def _rot2(yaw: float, d) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+
+
+class FeetStance:
+    """Frame B (the hit-point search's robot frame) from where the feet are: the configured
+    base placement held in the feet's frame (their midpoint, x along their mean heading) at the
+    home posture, carried to the measured feet.
+
+    Args:
+        plant, handles: the striker's finalized plant and ``G1PlantHandles``.
+        base_xy_m, base_yaw_rad: the configured stance (``config.robot``).
+    """
+
+    def __init__(self, plant, handles, base_xy_m, base_yaw_rad: float):
+        self._plant, self._handles = plant, handles
+        self.home_xy_m = np.asarray(base_xy_m, float)
+        self.home_yaw_rad = float(base_yaw_rad)
+        ctx = plant.CreateDefaultContext()
+        set_home_state(plant, ctx, handles, base_xy_m, base_yaw_rad)
+        mid, yaw = self.feet(ctx)
+        self._base_in_feet = _rot2(-yaw, self.home_xy_m - mid)
+        self._yaw_in_feet = self.home_yaw_rad - yaw
+
+    def feet(self, ctx) -> tuple[np.ndarray, float]:
+        """The feet's midpoint (2,) m and mean heading (rad) in the plant context ``ctx``."""
+        X = [self._plant.EvalBodyPoseInWorld(ctx, b) for b in self._handles.feet]
+        mid = 0.5 * (X[0].translation()[:2] + X[1].translation()[:2])
+        head = sum(x.rotation().matrix()[:2, 0] for x in X)
+        return mid, float(np.arctan2(head[1], head[0]))
+
+    def base(self, ctx) -> tuple[np.ndarray, float, bool]:
+        """(base xy (2,) m, yaw rad, moved): frame B on the feet in ``ctx``; ``moved`` when it is
+        ``STANCE_MOVED_M`` / ``STANCE_TURNED_RAD`` or more from the configured stance (a jump's
+        landing moves the feet 1-5 cm and turns them up to ~0.2 rad)."""
+        mid, yaw = self.feet(ctx)
+        base = mid + _rot2(yaw, self._base_in_feet)
+        yaw_b = yaw + self._yaw_in_feet
+        turned = abs((yaw_b - self.home_yaw_rad + np.pi) % (2 * np.pi) - np.pi)
+        moved = bool(np.linalg.norm(base - self.home_xy_m) >= STANCE_MOVED_M
+                     or turned >= STANCE_TURNED_RAD)  # fmt: skip
+        return base, yaw_b, moved
