@@ -57,6 +57,7 @@ class StrokePlanner:
         self.k_nominal = float(np.mean(config.shuttle.drag_k_range_per_m))
         self._params = params
         self._q_ready = q_ready
+        self._legs_at_stance = bool(config.legwork.jump_enabled or config.legwork.footwork_enabled)
         self._posture_w = posture_weights
         self._clip = clip
         self._q_idx = handles.joint_position_indices(plant)
@@ -179,10 +180,13 @@ class StrokePlanner:
         v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
         qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
-        # The legs stay at the stance: the IK keeps them where they were measured, and a plan
-        # made while Legwork has them crouched (a jump) or stepping would command that posture
-        # on top of Legwork's own leg offsets.
-        q_hit[:12] = self._q_ready[:12]
+        if self._legs_at_stance:
+            # With Legwork the legs stay at the stance: the IK keeps them where they were
+            # measured, and a plan made while Legwork has them crouched (a jump) or stepping
+            # would command that posture on top of Legwork's own leg offsets (the legs folded
+            # 0.2 m in a jump's flight). Without it the measured legs are kept: commanding the
+            # exact stance instead put 2 falls into 1,000 serves that had none.
+            q_hit[:12] = self._q_ready[:12]
 
         # The swing is one cubic from rest at the ready posture (reached first, if there is
         # time) to the hit state (q_hit, qd_hit) over swing_duration_s: it winds up by itself
