@@ -178,10 +178,10 @@ balance:
   arm_kd_scale: 1.0
 
 # Legwork for the model-based player (hb_drake/systems/legwork.py), on top of the balance
-# controller. Jumps off: on the legwork bench the small hop lands standing, but in the rally it
-# reaches no high ball (a 3-5 cm rise), each hop moves the feet ~0.05 m back, and a landing under
-# a full-stretch swing falls (docs/whole-body-striker.md, Jumps). Footwork off: a side step lands
-# within 1 cm on the bench, but one foot move takes 1.0 s, longer than most serves' flight.
+# controller. Jumps off: on, the striker returns 6 % of serves from the air (SR-J 0.066 / 0.062
+# on the paper / bwf net, seeds 0-4), but SR drops from 0.75 / 0.66 to 0.69 / 0.64 and 2 of the
+# 1,000 serves fall (docs/whole-body-striker.md, Jumps). Footwork off: a side step lands within
+# 1 cm on the bench, but one foot move takes 1.0 s, longer than most serves' flight.
 legwork:
   jump_enabled: false
   footwork_enabled: false
@@ -189,7 +189,8 @@ legwork:
   drive_rate_hz: 200.0
   # The jump (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with
   # these angular gains; a 0.2 m planned rise from a 0.16 m crouch, taking off 3 cm below the
-  # standing height (the CoM rises 0.10-0.16 m on the legwork bench), the feet re-aimed in flight.
+  # standing height (the CoM rises 0.10-0.16 m on the legwork bench), the feet held at their
+  # landing poses in W in flight.
   jump:
     band_m: [1.95, 2.3]
     standing_reach_m: 2.0
