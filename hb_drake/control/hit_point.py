@@ -8,7 +8,9 @@ height is inside ``hit_height_range_m``. When no swing reaches it, or it is out 
 inside first (the reach margin), then nearest the crossing; each is then planned in full
 (face, IK, the aim's predicted landing, the gates), the first that swings is kept — or, with
 ``striker.hit_choose_by_aim``, the swing whose predicted landing is nearest the return target,
-trying later points only while that miss is above ``aim_tolerance_m``. The reachable
+trying later points only while that miss is above ``aim_tolerance_m``. With jumps on, a high
+ball's jump candidates (:meth:`HitPointSearch.jump_candidates`: out of the standing reach, in
+that of the body risen by the jump) are tried before these. The reachable
 set is the analytic verification's standing map (``hb_drake.verification.reachability``: the
 whole-body racket IK with the feet planted, on a grid in the robot frame B, trilinearly
 interpolated; inside = indicator >= 0.5), so the striker and the verification read one map. The
@@ -118,11 +120,12 @@ class HitPointSearch:
     def jump_candidates(self, t_s: float, t_cross_s: float, shuttle_estimate, k_per_m: float,
                         rise_m: float, min_lead_s: float) -> list:  # fmt: skip
         """[(t_hit_s, p_hit_C_m - rise (3,), v_in_C_mps (3,)), ...] best first, at most
-        ``MAX_EXTRA_CANDIDATES``: flight points at the offsets that the standing robot cannot
-        reach but a body risen by ``rise_m`` can (the point lowered by the rise inside the
-        standing set and ``hit_height_range_m``), at least ``min_lead_s`` ahead (a jump's
-        crouch and push); deepest inside first, then nearest the crossing. The points are
-        handed back lowered: the arm is planned on the standing body."""
+        ``MAX_EXTRA_CANDIDATES``: flight points every ``JUMP_SEARCH_STEP_S`` over
+        ``hit_search_s`` that the standing robot cannot reach (above ``hit_height_range_m`` or
+        outside the standing set) but a body risen by ``rise_m`` can (the point lowered by the
+        rise inside both), at least ``min_lead_s`` ahead (a jump's crouch and push); deepest
+        inside first, then nearest the crossing. The points are handed back lowered: the arm
+        is planned on the standing body."""
         c = self._cfg
         est = np.asarray(shuttle_estimate, float)
         if est[6] <= 0.5 or not np.all(np.isfinite(est[:6])):

@@ -29,7 +29,10 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
         (``striker.return_target_mode``: fixed ``return_target_xy_m`` or drawn per serve).
       Hit point: the predicted crossing (inside ``hit_height_range_m``), then points along the
       flight inside the standing reachable set (``hb_drake.control.hit_point``); the plan
-      records ``p_hit_C_m``, ``t_hit_s``, ``p_target_C_m`` and ``serve_number``.
+      records ``p_hit_C_m``, ``t_hit_s``, ``p_target_C_m`` and ``serve_number``. With
+      ``legwork.jump_enabled``, a high ball's jump candidates come first; a swing at one is a
+      jump return (``plan.jump_apex_s``: the legs are asked to jump with their apex at the
+      hit), replanned only until its crouch starts.
   offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
       call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
       [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
