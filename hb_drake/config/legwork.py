@@ -108,3 +108,8 @@ class LegworkConfig:
     jump: JumpConfig = param()
     drive: DriveConfig = param()
     footwork: FootworkConfig = param()
+
+    @property
+    def moves_feet(self) -> bool:
+        """Jumps or footwork on: the legs leave the stance the striker plans on."""
+        return bool(self.jump_enabled or self.footwork_enabled)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hb_drake.control.leg_plan import feet_heading_rad, foot_poses
 from hb_drake.models.drake_plant import set_home_state
 
 # Feet farther than this from the configured stance re-place the hit-point search's frame B.
@@ -42,10 +43,11 @@ def jump_hit_from_config(config, planning_period_s: float) -> JumpHit | None:
     off."""
     if not config.legwork.jump_enabled:
         return None
-    from hb_drake.control.jump import JumpParams, jump_timing, striker_shift_m
+    from hb_drake.control.jump import (JumpParams, full_rise_crossing_m, jump_timing,
+                                       striker_shift_m)  # fmt: skip
 
     jp = JumpParams(**dataclasses.asdict(config.legwork.jump))
-    z = jp.standing_reach_m + jp.max_rise_m  # the rise is the same for every jump return
+    z = full_rise_crossing_m(jp)
     tm = jump_timing(z, 0.0, jp)
     return JumpHit(striker_shift_m(z, jp), -tm.t_start_s + 2.0 * planning_period_s,
                    tm.t_end_s - tm.t_apex_s)
@@ -116,10 +118,8 @@ class FeetStance:
 
     def feet(self, ctx) -> tuple[np.ndarray, float]:
         """The feet's midpoint (2,) m and mean heading (rad) in the plant context ``ctx``."""
-        X = [self._plant.EvalBodyPoseInWorld(ctx, b) for b in self._handles.feet]
-        mid = 0.5 * (X[0].translation()[:2] + X[1].translation()[:2])
-        head = sum(x.rotation().matrix()[:2, 0] for x in X)
-        return mid, float(np.arctan2(head[1], head[0]))
+        X = foot_poses(self._plant, ctx, self._handles)
+        return 0.5 * (X[0].translation()[:2] + X[1].translation()[:2]), feet_heading_rad(X)
 
     def base(self, ctx) -> tuple[np.ndarray, float, bool]:
         """(base xy (2,) m, yaw rad, moved): frame B on the feet in ``ctx``; ``moved`` when it is

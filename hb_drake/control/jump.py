@@ -37,7 +37,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from scipy.interpolate import CubicSpline
 
-from hb_drake.control.leg_plan import LegPlan, foot_poses, leg_ik, smoothstep
+from hb_drake.control.leg_plan import LegPlan, feet_heading_rad, foot_poses, leg_ik, smoothstep
 
 GRAVITY_MPS2 = 9.81
 AUTO_SUPPORT = -1.0  # a support weight meaning "planted when the foot is on the floor"
@@ -94,8 +94,9 @@ class JumpParams:
     # planned landing poses in W (``jump_landing.landing_foot_targets``), hanging from the
     # measured pelvis, moved by land_follow_gain x the CoM's predicted touch-down offset and
     # land_capture_gain x its capture offset v sqrt(z/g). Without it the landing posture is held
-    # in the pelvis frame, and the body's yaw in flight under the arm's swing (0.05-0.17 rad)
-    # turns the stance it lands on. Following the CoM (gain 1) fell in the rally (paper seed 0).
+    # in the pelvis frame, and the body's yaw in flight under the arm's swing (0.1-0.25 rad per
+    # jump in the rally; 0.04-0.05 rad held in W) turns the stance it lands on. Following the
+    # CoM (gain 1) fell in the rally (paper seed 0).
     land_reactive: bool = True
     land_follow_gain: float = 0.0
     land_capture_gain: float = 0.0  # at 1.0 on the bench each jump moved the feet 1-2 cm more
@@ -122,6 +123,12 @@ class JumpTiming:
 def rise_m(z_cross_m: float, p: JumpParams) -> float:
     """The planned CoM rise (m) for a crossing at ``z_cross_m``."""
     return float(np.clip(z_cross_m - p.standing_reach_m, p.min_rise_m, p.max_rise_m))
+
+
+def full_rise_crossing_m(p: JumpParams) -> float:
+    """A crossing height whose planned rise is ``max_rise_m``: what a jump return (the
+    striker's request) is planned for."""
+    return p.standing_reach_m + p.max_rise_m
 
 
 def striker_shift_m(z_cross_m: float, p: JumpParams) -> float:
@@ -256,8 +263,7 @@ def plan_jump(plant, ctx, handles, z_cross_m: float, t_apex_s: float, p: JumpPar
     X_feet0 = foot_poses(plant, ctx, handles)
     # The pelvis upright at the feet's mean heading: the orientation the balance QP holds it
     # at (DrakeBalanceModel.pelvis_rotation_error), so the legs' PD and the QP agree.
-    heading = sum(X.rotation().matrix()[:2, 0] for X in X_feet0)
-    R_WP0 = RotationMatrix(RollPitchYaw(0.0, 0.0, float(np.arctan2(heading[1], heading[0]))))
+    R_WP0 = RotationMatrix(RollPitchYaw(0.0, 0.0, feet_heading_rad(X_feet0)))
     X_WP0 = RigidTransform(R_WP0,
                            plant.EvalBodyPoseInWorld(ctx, handles.pelvis).translation())
     # The landing posture reaches the feet forward of their take-off place (along the heading):

@@ -100,6 +100,13 @@ def foot_poses(plant, ctx, handles) -> list[RigidTransform]:
     return [plant.EvalBodyPoseInWorld(ctx, b) for b in handles.feet]
 
 
+def feet_heading_rad(X_feet) -> float:
+    """The feet's mean heading (rad, about z in W) from their poses (left, right): the
+    direction of the sum of their x axes."""
+    heading = sum(X.rotation().matrix()[:2, 0] for X in X_feet)
+    return float(np.arctan2(heading[1], heading[0]))
+
+
 def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs: np.ndarray,
            iterations: int = 12, tol_m: float = 1e-5) -> tuple[np.ndarray, float]:  # fmt: skip
     """Leg joints (12,) putting each foot body at ``X_WF_targets`` (left, right) with the pelvis

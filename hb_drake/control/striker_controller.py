@@ -126,9 +126,9 @@ class StrikerController:
         self._jump = (jump_hit_from_config(config, self.planning_period_s) if self._search
                       else None)  # fmt: skip
         # With Legwork the feet move (a landing, a step): frame B follows them.
-        legwork = config.legwork.jump_enabled or config.legwork.footwork_enabled
         self._stance = (FeetStance(plant, handles, config.robot.base_xy_m,
-                                   config.robot.base_yaw_rad) if legwork else None)  # fmt: skip
+                                   config.robot.base_yaw_rad) if config.legwork.moves_feet
+                        else None)  # fmt: skip
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
@@ -208,15 +208,15 @@ class StrikerController:
         x = np.asarray(x_robot, float)
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
-        k = self._drag_k(k_per_m)
-        search = self._search
-        if search is not None and self._stance is not None:
-            search = self._search_at_feet(x)
         if (same_serve and np.isfinite(plan.jump_apex_s)
                 and t > plan.jump_apex_s - self._jump.lead_s):
             # A jump return is replanned only before the crouch: after it the legs' jump is
             # under way, and the IK plans on the standing body, which the crouch has left.
             return plan
+        k = self._drag_k(k_per_m)
+        search = self._search
+        if search is not None and self._stance is not None:
+            search = self._search_at_feet(x)
         prev_apex = plan.last_jump_apex_s  # the last serve's jump return, if any
         if not same_serve and np.isfinite(plan.jump_apex_s):
             prev_apex = plan.jump_apex_s

@@ -57,7 +57,7 @@ class StrokePlanner:
         self.k_nominal = float(np.mean(config.shuttle.drag_k_range_per_m))
         self._params = params
         self._q_ready = q_ready
-        self._legs_at_stance = bool(config.legwork.jump_enabled or config.legwork.footwork_enabled)
+        self._legs_at_stance = config.legwork.moves_feet
         self._posture_w = posture_weights
         self._clip = clip
         self._q_idx = handles.joint_position_indices(plant)

@@ -122,7 +122,7 @@ def _add_model_based(builder, add, plant, robot, config, estimator, state_port) 
                   "model_based_striker")  # fmt: skip
     legs = None
     crossing = estimator.GetOutputPort("predicted_crossing")
-    if config.legwork.jump_enabled or config.legwork.footwork_enabled:
+    if config.legwork.moves_feet:
         from hb_drake.diagrams.legwork_wiring import add_legwork
 
         if not config.balance.enabled:

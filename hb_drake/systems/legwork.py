@@ -43,7 +43,8 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import JumpParams, plan_jump, striker_shift_m, wants_jump
+from hb_drake.control.jump import (JumpParams, full_rise_crossing_m, plan_jump, striker_shift_m,
+                                   wants_jump)  # fmt: skip
 from hb_drake.control.jump_landing import landing_foot_targets
 from hb_drake.control.leg_plan import LegPlan, leg_ik
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
@@ -140,8 +141,8 @@ class Legwork(LeafSystem):
             state.get_mutable_abstract_state(self._state_index).set_value(st)
         crossing = self._crossing.Eval(context)
         valid = crossing[4] > 0.5 and np.all(np.isfinite(crossing[:4]))
-        if self._jump_request.HasValue(context) and self._plan_requested_jump(context, state,
-                                                                               st, t):
+        by_request = self._jump_request.HasValue(context)
+        if by_request and self._plan_requested_jump(context, state, st, t):
             return
         if (st.plan is not None and st.plan.kind == "jump" and not st.on_request and valid
                 and t < st.plan.events["t_start_s"] and not self._wants_jump(crossing[3])
@@ -163,7 +164,6 @@ class Legwork(LeafSystem):
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
-        by_request = self._jump_request.HasValue(context)
         if self._wants_jump(p_C[2]) and not by_request:
             if self._enable[1]:
                 plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
@@ -203,8 +203,7 @@ class Legwork(LeafSystem):
             return False
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        z = self._jp.standing_reach_m + self._jp.max_rise_m  # the rise the striker plans for
-        plan = plan_jump(plant, ctx, h, z, t_apex, self._jp, t)
+        plan = plan_jump(plant, ctx, h, full_rise_crossing_m(self._jp), t_apex, self._jp, t)
         if plan is None:
             return False  # no time left for the crouch
         state.get_mutable_abstract_state(self._state_index).set_value(LegworkState(
@@ -274,7 +273,8 @@ class Legwork(LeafSystem):
 
     def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
         """Leg joints (12,) that put the feet where the flying body should land
-        (:func:`hb_drake.control.jump.landing_foot_targets`), on the measured pelvis pose."""
+        (:func:`hb_drake.control.jump_landing.landing_foot_targets`), on the measured pelvis
+        pose."""
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         c, v, _ = self._model.com_state(ctx)
