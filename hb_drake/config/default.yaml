@@ -88,6 +88,8 @@ striker:
   max_ik_error_m: 0.08
   max_prep_speed_radps: 10.0
   max_normal_error_deg: 60.0
+  max_swing_zmp_out_m: 0.15       # fixed-base ZMP past the soles (control/swing_balance.py); both
+                                  # falls in 1,000 serves with jumps followed swings of 0.52-0.53 m
   backhand_y_offset_m: 0.10
   command_rate_hz: 200.0         # joint targets + ankle balance; held between updates
   balance_gain: 0.2

@@ -70,17 +70,19 @@ def near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:
 
 
 def best_swing(stroke, striker_cfg, cands, plan, t, x, q_now, qd_now, same_serve, target,
-               crossing, k):  # fmt: skip
+               crossing, k, airborne: bool = False):  # fmt: skip
     """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with
     ``hit_choose_by_aim``, the swing aimed nearest its target, trying later candidates while
     its miss is above ``aim_tolerance_m`` — else the first no-swing plan (None: no candidates).
-    ``stroke`` is the striker's ``StrokePlanner``; the other arguments are its ``make_plan``'s."""
+    ``stroke`` is the striker's ``StrokePlanner``; the other arguments are its ``make_plan``'s
+    (``airborne``: jump returns)."""
     c = striker_cfg
     new = None
     for i, (t_hit, p_hit, v_in) in enumerate(cands):
         cand = stroke.make_plan(plan, t, t_hit, p_hit, x, v_in, q_now, qd_now,
                                 q_seed_prev=same_serve, target_xy_m=target, crossing=crossing,
-                                faces=6 if i == 0 else 2, k_per_m=k)  # fmt: skip
+                                faces=6 if i == 0 else 2, k_per_m=k,
+                                airborne=airborne)  # fmt: skip
         if not cand.swing:
             new = new if new is not None else cand
             continue

@@ -243,7 +243,7 @@ class StrikerController:
             target = return_target_xy(c, self._seed, plan.serve_number)
         q_now, qd_now = self._sample(plan, t)
         args = (plan, t, x, q_now, qd_now, same_serve, target, (t_cross, p_C), k)
-        new = best_swing(self._stroke, c, jump_cands, *args) if jump_cands else None
+        new = best_swing(self._stroke, c, jump_cands, *args, airborne=True) if jump_cands else None
         if new is not None and new.swing:
             new = dataclasses.replace(new, jump_apex_s=new.t_hit_s + c.timing_lead_s)
         else:

@@ -46,7 +46,7 @@ return_target   (S, 2)     the return's target on the floor (m, C)
 landing_p       (S, 2)     where the return (or the unreturned shuttle) landed (m, C)
 landing_error   (S,)       |landing_p - return_target| (m) of a successful return, else NaN
 striker_plan    (S,)       "swing", the gate that stopped it ("reach", "face_normal",
-                           "prep_speed"), or "none" (no plan for the serve)
+                           "prep_speed", "balance"), or "none" (no plan for the serve)
 =============== ========== =================================================================
 
 The writer rewrites the whole file atomically (temporary file + ``os.replace``) each time it is

@@ -14,8 +14,9 @@ import numpy as np
 def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
     decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), predicted_landing_xy_m (2;
-    NaN without a swing), plan ("swing", or the gate that
-    stopped it: "reach", "face_normal", "prep_speed"); {} for a serve without one."""
+    NaN without a swing), swing_zmp_out_m and swing_yaw_moment_Nm (the swing's support check;
+    NaN without one), plan ("swing", or the gate that stopped it: "reach", "face_normal",
+    "prep_speed", "balance"); {} for a serve without one."""
     t = np.asarray(t_launch_s, dtype=float)
     out: list[dict] = [{} for _ in range(len(t))]
     for row in decision_rows:
@@ -26,6 +27,8 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
                           return_target_xy_m=[float(x) for x in row["p_target_C_m"][:2]],
                           predicted_landing_xy_m=[float(x) for x in row.get(
                               "predicted_landing_xy_m", (np.nan, np.nan))],
+                          swing_zmp_out_m=float(row.get("swing_zmp_out_m", np.nan)),
+                          swing_yaw_moment_Nm=float(row.get("swing_yaw_moment_Nm", np.nan)),
                           plan=("swing" if row.get("swing") else
                                 row.get("no_swing_reason", "") or "rest"))  # fmt: skip
     return out

@@ -198,9 +198,10 @@ class DecisionLog:
     """The striker's per-serve decisions, read-only: ``rows`` is a tuple with one mapping per
     serve planned for (the latest plan of that serve): serve_number, t_planned_s, t_cross_s,
     p_cross_C_m, t_hit_s, p_hit_C_m, p_target_C_m, swing, face, planned_speed_mps,
-    no_swing_reason ("reach", "face_normal", "prep_speed"; "" for a swing),
+    no_swing_reason ("reach", "face_normal", "prep_speed", "balance"; "" for a swing),
     predicted_landing_xy_m (the string-bed model's landing of the planned stroke; NaN
-    without a swing)."""
+    without a swing), swing_zmp_out_m / swing_yaw_moment_Nm (the swing's support check,
+    ``hb_drake.control.swing_balance``; NaN where none was made)."""
 
     __slots__ = ("rows",)
 
@@ -230,7 +231,9 @@ class DecisionLog:
             if plan.swing else float("nan"),
             no_swing_reason="" if plan.swing else plan.ik_info.get("no_swing_reason", ""),
             predicted_landing_xy_m=tuple(map(float, plan.ik_info.get(
-                "predicted_landing_xy_m", (np.nan, np.nan))))))
+                "predicted_landing_xy_m", (np.nan, np.nan)))),
+            swing_zmp_out_m=float(plan.ik_info.get("swing_zmp_out_m", np.nan)),
+            swing_yaw_moment_Nm=float(plan.ik_info.get("swing_yaw_moment_Nm", np.nan))))
         rows = self.rows
         if rows and rows[-1]["serve_number"] == row["serve_number"]:
             rows = rows[:-1]

@@ -1,0 +1,118 @@
+"""Whether the floor can hold a planned swing: the zero-moment point (ZMP) and the yaw moment the
+swing's own momentum needs, with the stance held still (a fixed-base check, before the swing).
+
+For the robot's momentum about a fixed world point O on the floor (H_O angular, P linear), the
+floor's wrench (a force F at the ZMP z on the floor plus a free moment tau_z about the vertical)
+satisfies Newton-Euler:
+
+    F = P_dot - m g,     H_O_dot = (c - O) x m g + (z - O) x F + tau_z e_z
+
+so with M = H_O_dot - (c - O) x m g:  z_x = -M_y / F_z, z_y = M_x / F_z,
+tau_z = M_z - (z_x F_y - z_y F_x). A swing whose ZMP leaves the planted soles' support polygon
+would need a heel, toe or side to lift; one whose tau_z exceeds what the soles' friction can
+hold spins them. The balance controller meets both by letting the body sway (its QP keeps the
+centre of pressure inside). The striker's stroke planner rejects a swing whose ZMP leaves the
+polygon by more than ``StrikerConfig.max_swing_zmp_out_m``; tau_z is logged per serve.
+
+The momentum comes from Drake (``CalcSpatialMomentumInWorldAboutPoint``) at the sampled
+postures and joint velocities of the plan, the floating base at rest; the rates are finite
+differences of those samples (the plan is C1, its momentum rate piecewise smooth).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass(frozen=True)
+class SwingBalance:
+    """The check's result (W frame, SI units).
+
+    Attributes:
+        zmp_out_m: the largest signed distance of the ZMP outside the support polygon over the
+            window (negative: inside all the time, by that margin at the worst sample).
+        yaw_moment_Nm: the largest |tau_z|, the free moment about the vertical.
+        t_worst_s: the time of the largest ``zmp_out_m``.
+    """
+
+    zmp_out_m: float
+    yaw_moment_Nm: float
+    t_worst_s: float
+
+
+def zmp_from_momentum(ts, H_O, P, p_com, mass_kg: float) -> tuple[np.ndarray, np.ndarray]:
+    """(ZMP xy (N, 2), free moment tau_z (N,)) from samples at times ``ts`` (N,) of the angular
+    momentum about the floor origin H_O (N, 3), the linear momentum P (N, 3) and the CoM p_com
+    (N, 3) of a body of ``mass_kg`` (see the module docstring)."""
+    ts = np.asarray(ts, float)
+    if ts.ndim != 1 or ts.size < 3 or np.any(np.diff(ts) <= 0):
+        raise ValueError("ts must be increasing with at least 3 samples")
+    H_dot = np.gradient(np.asarray(H_O, float), ts, axis=0)
+    F = np.gradient(np.asarray(P, float), ts, axis=0) - mass_kg * GRAVITY_W_MPS2
+    M = H_dot - np.cross(np.asarray(p_com, float), mass_kg * GRAVITY_W_MPS2)
+    z_x, z_y = -M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]
+    tau_z = M[:, 2] - (z_x * F[:, 1] - z_y * F[:, 0])
+    return np.column_stack([z_x, z_y]), tau_z
+
+
+def support_halfplanes(corners_xy) -> np.ndarray:
+    """The support polygon of the planted corners (k, 2) as half-planes (m, 3): rows
+    (n_x, n_y, b) with unit outward n, a point p outside a row's edge when n . p + b > 0.
+    Written here (a counter-clockwise hull by Andrew's monotone chain) to keep the check
+    free of scipy's Qhull for the 8 corners of two soles."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(corners_xy, float)})
+    if len(pts) < 3:
+        raise ValueError("the support polygon needs at least 3 distinct corners")
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    hull = np.array(lower[:-1] + upper[:-1])
+    edges = np.roll(hull, -1, axis=0) - hull
+    n = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for a counter-clockwise hull
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return np.column_stack([n, -np.sum(n * hull, axis=1)])
+
+
+def outside_distance_m(halfplanes, p_xy) -> np.ndarray:
+    """The signed distance (N,) of points p_xy (N, 2) outside the polygon (negative inside:
+    exact there; outside, the distance past the farthest edge line, a lower bound)."""
+    A = np.asarray(halfplanes, float)
+    return (np.atleast_2d(p_xy) @ A[:, :2].T + A[:, 2]).max(axis=1)
+
+
+def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
+                  corners_xy, mass_kg: float) -> SwingBalance:  # fmt: skip
+    """The check over the sample times ``ts`` of the joint plan ``traj`` (a
+    ``JointTrajectory``): the robot's positions ``q_full`` with its joints (``q_idx``) from the
+    plan, the base at rest and the joint velocities (``v_idx``) from the plan; ``corners_xy``
+    the planted sole corners. Overwrites the positions and velocities in ``ctx``."""
+    ts = np.asarray(ts, float)
+    Q, Qd = traj.vector_values(ts)
+    q = np.array(q_full, float)
+    v = np.zeros(plant.num_velocities())
+    H, P, C = (np.zeros((ts.size, 3)) for _ in range(3))
+    for i in range(ts.size):
+        q[q_idx], v[v_idx] = Q[i], Qd[i]
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        C[i] = plant.CalcCenterOfMassPositionInWorld(ctx, [model_instance])
+        h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model_instance], np.zeros(3))
+        H[i], P[i] = h.rotational(), h.translational()
+    zmp, tau_z = zmp_from_momentum(ts, H, P, C, mass_kg)
+    d = outside_distance_m(support_halfplanes(corners_xy), zmp)
+    i = int(np.argmax(d))
+    return SwingBalance(float(d[i]), float(np.max(np.abs(tau_z))), float(ts[i]))
