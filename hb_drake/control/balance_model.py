@@ -45,12 +45,15 @@ class JointTracking:
 
 def balanced_striker_config(striker_cfg, balance_cfg):
     """The striker config with the stance gains the balance system runs with (``balance.*_scale``
-    in place of ``striker.*_scale``): the gains ``apply_stance_gains`` sets when it is on."""
+    in place of ``striker.*_scale``): the gains ``apply_stance_gains`` sets when it is on. The
+    striker's own feedforward is off: the balance QP's torques carry the arm's inverse dynamics
+    and replace it on the actuation input, so computing it every command tick (~0.3 ms) would
+    be wasted."""
     import dataclasses
 
     names = ("leg_kp_scale", "leg_kd_scale", "waist_kp_scale", "waist_kd_scale", "arm_kp_scale",
              "arm_kd_scale")  # fmt: skip
-    return dataclasses.replace(striker_cfg, balance_gain=0.0,
+    return dataclasses.replace(striker_cfg, balance_gain=0.0, feedforward=False,
                                **{n: getattr(balance_cfg, n) for n in names})
 
 

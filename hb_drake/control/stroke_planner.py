@@ -23,10 +23,9 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
-from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.racket_inversion import racket_for_exit, speed_along
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
-from hb_drake.control.swing_balance import swing_balance
+from hb_drake.control.swing_balance import SwingSupportCheck
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
 
@@ -36,10 +35,6 @@ _SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
                  "right_shoulder_roll_joint": 1.0, "right_shoulder_yaw_joint": 1.0,
                  "right_elbow_joint": 1.0, "right_wrist_roll_joint": 2.0,
                  "right_wrist_pitch_joint": 8.0, "right_wrist_yaw_joint": 8.0}  # fmt: skip
-
-
-# Sample spacing of the swing's support check (s): the momentum rates are finite differences.
-_BALANCE_STEP_S = 0.02
 
 
 def other_face(face: str) -> str:
@@ -71,8 +66,7 @@ class StrokePlanner:
         self._swing_cols = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
         self._swing_w = np.array(list(_SWING_JOINTS.values()))
         self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
-        self._balance_model = DrakeBalanceModel(plant, handles)  # the planted sole corners
-        self._mass_kg = plant.CalcTotalMass(self._ctx, [handles.model_instance])
+        self._support = SwingSupportCheck(plant, handles)
         # The hit posture's waist yaw stays within ik_waist_yaw_travel_rad of the ready one:
         # the waist twists the 20 kg upper body, and the one fall of 500 BWF serves followed
         # hits whose waist swept 3.7 rad (+1.32 to -2.38) from one stroke to the next.
@@ -226,10 +220,10 @@ class StrokePlanner:
                               dict(best.info, prep_speed_radps=prep_speed,
                                    no_swing_reason="prep_speed"))  # fmt: skip
         # Gate: the planted soles must hold the swing and its follow-through (standing hits).
-        held = None if airborne else self._floor_holds(x, traj, max(k0, k_w), k_f)
-        support = {} if held is None else dict(swing_zmp_out_m=held[1].zmp_out_m,
-                                               swing_yaw_moment_Nm=held[1].yaw_moment_Nm)
-        if held is not None and not held[0]:
+        held = None if airborne else self._support(x, traj, max(k0, k_w), k_f)
+        support = {} if held is None else dict(swing_zmp_out_m=held.zmp_out_m,
+                                               swing_yaw_moment_Nm=held.yaw_moment_Nm)
+        if held is not None and held.zmp_out_m > c.max_swing_zmp_out_m:
             return self._rest(t, q_now, qd_now, t_hit_cmd, common,
                               dict(best.info, no_swing_reason="balance", **support))
         return StrikePlan(traj=traj, t_hit_s=t_hit_cmd, face=face, n_hit_W=n_ik,
@@ -239,24 +233,6 @@ class StrokePlanner:
                                        **support),
                           swing=True,
                           **common)  # fmt: skip
-
-    def _floor_holds(self, x, traj, t0_s: float, t1_s: float):
-        """(whether the planted soles can hold the swing ``traj`` over [t0_s, t1_s], its
-        ``SwingBalance``) from the robot state ``x`` (:mod:`hb_drake.control.swing_balance`);
-        None when fewer than one foot is planted."""
-        c = self._cfg
-        plant, ctx = self._plant, self._ctx
-        plant.SetPositionsAndVelocities(ctx, self._h.model_instance, x)
-        corners = self._balance_model.corners_W(ctx)
-        planted = self._balance_model.planted(ctx, corners)
-        if not any(planted):
-            return None
-        corners_xy = np.vstack([k[:, :2] for k, on in zip(corners, planted) if on])
-        n = max(3, int(np.ceil((t1_s - t0_s) / _BALANCE_STEP_S)) + 1)
-        sb = swing_balance(plant, ctx, self._h.model_instance, plant.GetPositions(ctx),
-                           self._q_idx, self._v_idx, traj, np.linspace(t0_s, t1_s, n),
-                           corners_xy, self._mass_kg)  # fmt: skip
-        return sb.zmp_out_m <= c.max_swing_zmp_out_m, sb
 
     def _achieved(self, q_full, face: str, v_in, v_out):
         """(face normal n_W, racket speed along it) of a hit posture for the exit ``v_out``.

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+# Sample spacing of the check along the plan (s): the momentum rates are finite differences.
+SAMPLE_STEP_S = 0.02
 
 
 @dataclass(frozen=True)
@@ -116,3 +118,35 @@ def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
     d = outside_distance_m(support_halfplanes(corners_xy), zmp)
     i = int(np.argmax(d))
     return SwingBalance(float(d[i]), float(np.max(np.abs(tau_z))), float(ts[i]))
+
+
+class SwingSupportCheck:
+    """:func:`swing_balance` from a robot state, on a scratch context of ``plant``: the support
+    polygon of the feet planted in that state (``DrakeBalanceModel``'s sole corners)."""
+
+    def __init__(self, plant, handles, step_s: float = SAMPLE_STEP_S):
+        from hb_drake.control.balance_model import DrakeBalanceModel
+
+        if not step_s > 0.0:
+            raise ValueError(f"step_s must be positive, got {step_s}")
+        self._plant, self._h, self._step_s = plant, handles, float(step_s)
+        self._ctx = plant.CreateDefaultContext()
+        self._model = DrakeBalanceModel(plant, handles)
+        self._mass_kg = plant.CalcTotalMass(self._ctx, [handles.model_instance])
+        self._q_idx = handles.joint_position_indices(plant)
+        self._v_idx = handles.joint_velocity_indices(plant)
+
+    def __call__(self, x_robot, traj, t0_s: float, t1_s: float) -> SwingBalance | None:
+        """The check of ``traj`` over [t0_s, t1_s] from the robot state ``x_robot`` (its
+        positions and velocities); None when no foot is planted."""
+        plant, ctx = self._plant, self._ctx
+        plant.SetPositionsAndVelocities(ctx, self._h.model_instance, x_robot)
+        corners = self._model.corners_W(ctx)
+        planted = self._model.planted(ctx, corners)
+        if not any(planted):
+            return None
+        corners_xy = np.vstack([k[:, :2] for k, on in zip(corners, planted) if on])
+        n = max(3, int(np.ceil((t1_s - t0_s) / self._step_s)) + 1)
+        return swing_balance(plant, ctx, self._h.model_instance, plant.GetPositions(ctx),
+                             self._q_idx, self._v_idx, traj, np.linspace(t0_s, t1_s, n),
+                             corners_xy, self._mass_kg)  # fmt: skip

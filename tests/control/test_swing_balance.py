@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.systems.framework import DiagramBuilder
 
 from hb_drake.config import load_config
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.strike_plan import JointTrajectory
 from hb_drake.control.striker_controller import StrikerController
-from hb_drake.control.swing_balance import (outside_distance_m, support_halfplanes,
-                                            swing_balance, zmp_from_momentum)  # fmt: skip
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.control.swing_balance import (SwingSupportCheck, outside_distance_m,
+                                            support_halfplanes, swing_balance,
+                                            zmp_from_momentum)  # fmt: skip
+from hb_drake.models.drake_plant import set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES
 
 G = 9.81
@@ -64,12 +63,10 @@ def test_support_polygon_of_two_soles():
 
 
 @pytest.fixture(scope="module")
-def standing():
+def standing(drake_plant):
+    """(config, plant, handles, context) with the robot standing at its home pose."""
+    plant, _, handles, _ = drake_plant
     cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
-    builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-    handles = add_g1_racket(plant, sg, cfg)
-    plant.Finalize()
     ctx = plant.CreateDefaultContext()
     set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
     return cfg, plant, handles, ctx
@@ -117,3 +114,19 @@ def test_the_stroke_planner_rejects_a_swing_the_soles_cannot_hold(standing):
     rejected = _swing_plan(strict, plant, handles, ctx)
     assert not rejected.swing and rejected.ik_info["no_swing_reason"] == "balance"
     assert rejected.ik_info["swing_zmp_out_m"] > -0.2
+
+
+def test_the_check_needs_a_planted_foot(standing):
+    """From a state with both feet 0.3 m off the floor there is no support: no check (None);
+    standing, the same still plan's ZMP lies inside the soles' hull."""
+    cfg, plant, handles, ctx = standing
+    check = SwingSupportCheck(plant, handles)
+    x = plant.GetPositionsAndVelocities(ctx, handles.model_instance)
+    q0 = plant.GetPositions(ctx)[handles.joint_position_indices(plant)]
+    still = JointTrajectory.rest_to_rest(q0, q0, 0.0, 0.5)
+    assert check(x, still, 0.0, 0.5).zmp_out_m < -0.02
+    lifted = x.copy()
+    lifted[6] += 0.3  # the floating base's z (quaternion first, then xyz)
+    assert check(lifted, still, 0.0, 0.5) is None
+    with pytest.raises(ValueError, match="positive"):
+        SwingSupportCheck(plant, handles, step_s=0.0)
