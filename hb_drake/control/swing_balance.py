@@ -61,39 +61,24 @@ def zmp_from_momentum(ts, H_O, P, p_com, mass_kg: float) -> tuple[np.ndarray, np
     return np.column_stack([z_x, z_y]), tau_z
 
 
-def support_halfplanes(corners_xy) -> np.ndarray:
-    """The support polygon of the planted corners (k, 2) as half-planes (m, 3): rows
-    (n_x, n_y, b) with unit outward n, a point p outside a row's edge when n . p + b > 0.
-    Written here (a counter-clockwise hull by Andrew's monotone chain) to keep the check
-    free of scipy's Qhull for the 8 corners of two soles."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(corners_xy, float)})
-    if len(pts) < 3:
-        raise ValueError("the support polygon needs at least 3 distinct corners")
+def hull_halfplanes(points_xy) -> tuple[np.ndarray, np.ndarray]:
+    """The convex hull of points (k, 2) as ``A p <= b``: (A (m, 2) outward unit normals,
+    b (m,)), by scipy's Qhull (as ``hb_drake.kinematics.racket_ik.support_polygon_W`` builds
+    the IK's support polygon)."""
+    from scipy.spatial import ConvexHull
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    hull = np.array(lower[:-1] + upper[:-1])
-    edges = np.roll(hull, -1, axis=0) - hull
-    n = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for a counter-clockwise hull
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return np.column_stack([n, -np.sum(n * hull, axis=1)])
+    xy = np.asarray(points_xy, float)
+    if len(np.unique(xy, axis=0)) < 3:
+        raise ValueError("a support polygon needs at least 3 distinct points")
+    hull = ConvexHull(xy)
+    return hull.equations[:, :2], -hull.equations[:, 2]
 
 
-def outside_distance_m(halfplanes, p_xy) -> np.ndarray:
-    """The signed distance (N,) of points p_xy (N, 2) outside the polygon (negative inside:
-    exact there; outside, the distance past the farthest edge line, a lower bound)."""
-    A = np.asarray(halfplanes, float)
-    return (np.atleast_2d(p_xy) @ A[:, :2].T + A[:, 2]).max(axis=1)
+def outside_distance_m(A, b, p_xy) -> np.ndarray:
+    """The signed distance (N,) of points p_xy (N, 2) outside the polygon ``A p <= b`` with
+    unit rows of A (:func:`hull_halfplanes`): negative inside, exact there; outside, the
+    distance past the farthest edge line, a lower bound."""
+    return (np.atleast_2d(p_xy) @ np.asarray(A, float).T - np.asarray(b, float)).max(axis=1)
 
 
 def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
@@ -115,7 +100,7 @@ def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
         h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model_instance], np.zeros(3))
         H[i], P[i] = h.rotational(), h.translational()
     zmp, tau_z = zmp_from_momentum(ts, H, P, C, mass_kg)
-    d = outside_distance_m(support_halfplanes(corners_xy), zmp)
+    d = outside_distance_m(*hull_halfplanes(corners_xy), zmp)
     i = int(np.argmax(d))
     return SwingBalance(float(d[i]), float(np.max(np.abs(tau_z))), float(ts[i]))
 

@@ -10,8 +10,8 @@ from hb_drake.config import load_config
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.strike_plan import JointTrajectory
 from hb_drake.control.striker_controller import StrikerController
-from hb_drake.control.swing_balance import (SwingSupportCheck, outside_distance_m,
-                                            support_halfplanes, swing_balance,
+from hb_drake.control.swing_balance import (SwingSupportCheck, hull_halfplanes,
+                                            outside_distance_m, swing_balance,
                                             zmp_from_momentum)  # fmt: skip
 from hb_drake.models.drake_plant import set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES
@@ -55,11 +55,11 @@ def test_support_polygon_of_two_soles():
     """Two 0.2 x 0.1 m soles side by side, 0.2 m apart: the hull is 0.2 m x 0.3 m."""
     sole = np.array([[-0.1, -0.05], [0.1, -0.05], [0.1, 0.05], [-0.1, 0.05]])
     corners = np.vstack([sole + [0.0, 0.1], sole - [0.0, 0.1]])
-    A = support_halfplanes(corners)
-    d = outside_distance_m(A, np.array([[0.0, 0.0], [0.3, 0.0], [0.0, -0.25], [0.09, 0.0]]))
+    A, b = hull_halfplanes(corners)
+    d = outside_distance_m(A, b, np.array([[0.0, 0.0], [0.3, 0.0], [0.0, -0.25], [0.09, 0.0]]))
     np.testing.assert_allclose(d, [-0.1, 0.2, 0.1, -0.01], atol=1e-12)
     with pytest.raises(ValueError, match="3 distinct"):
-        support_halfplanes(corners[:2])
+        hull_halfplanes(corners[:2])
 
 
 @pytest.fixture(scope="module")
