@@ -227,7 +227,7 @@ def add_runtime_plant(builder, config):
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=config.sim.time_step_s,
+        MultibodyPlantConfig(time_step=config.sim.time_step_s, contact_model="point",
                              discrete_contact_approximation="sap"), builder)  # fmt: skip
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
