@@ -13,6 +13,7 @@ would need a heel, toe or side to lift; one whose tau_z exceeds what the soles' 
 hold spins them. The balance controller meets both by letting the body sway (its QP keeps the
 centre of pressure inside). The striker's stroke planner rejects a swing whose ZMP leaves the
 polygon by more than ``StrikerConfig.max_swing_zmp_out_m``; tau_z is logged per serve.
+The shuttle's free body shares the robot's model instance; the check takes it out.
 
 The momentum comes from Drake (``CalcSpatialMomentumInWorldAboutPoint``) at the sampled
 postures and joint velocities of the plan, the floating base at rest; the rates are finite
@@ -82,12 +83,17 @@ def outside_distance_m(A, b, p_xy) -> np.ndarray:
 
 
 def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
-                  corners_xy, mass_kg: float) -> SwingBalance:  # fmt: skip
+                  corners_xy, mass_kg: float, exclude_body=None) -> SwingBalance:  # fmt: skip
     """The check over the sample times ``ts`` of the joint plan ``traj`` (a
     ``JointTrajectory``): the robot's positions ``q_full`` with its joints (``q_idx``) from the
     plan, the base at rest and the joint velocities (``v_idx``) from the plan; ``corners_xy``
-    the planted sole corners. Overwrites the positions and velocities in ``ctx``."""
+    the planted sole corners. Overwrites the positions and velocities in ``ctx``.
+
+    ``exclude_body``: a body of ``model_instance`` that is not the robot's (the shuttle's free
+    body), taken out of the CoM and the momentum as a point mass; ``mass_kg`` is then the
+    instance's mass without it."""
     ts = np.asarray(ts, float)
+    m_x = 0.0 if exclude_body is None else float(exclude_body.default_mass())
     Q, Qd = traj.vector_values(ts)
     q = np.array(q_full, float)
     v = np.zeros(plant.num_velocities())
@@ -99,6 +105,12 @@ def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
         C[i] = plant.CalcCenterOfMassPositionInWorld(ctx, [model_instance])
         h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model_instance], np.zeros(3))
         H[i], P[i] = h.rotational(), h.translational()
+        if m_x > 0.0:
+            p_x = plant.EvalBodyPoseInWorld(ctx, exclude_body).translation()
+            v_x = plant.EvalBodySpatialVelocityInWorld(ctx, exclude_body).translational()
+            C[i] = ((mass_kg + m_x) * C[i] - m_x * p_x) / mass_kg
+            H[i] -= np.cross(p_x, m_x * v_x)
+            P[i] -= m_x * v_x
     zmp, tau_z = zmp_from_momentum(ts, H, P, C, mass_kg)
     d = outside_distance_m(*hull_halfplanes(corners_xy), zmp)
     i = int(np.argmax(d))
@@ -117,7 +129,7 @@ class SwingSupportCheck:
         self._plant, self._h, self._step_s = plant, handles, float(step_s)
         self._ctx = plant.CreateDefaultContext()
         self._model = DrakeBalanceModel(plant, handles)
-        self._mass_kg = plant.CalcTotalMass(self._ctx, [handles.model_instance])
+        self._mass_kg = self._model.mass_kg  # the robot's, without the shuttle
         self._q_idx = handles.joint_position_indices(plant)
         self._v_idx = handles.joint_velocity_indices(plant)
 
@@ -134,4 +146,4 @@ class SwingSupportCheck:
         n = max(3, int(np.ceil((t1_s - t0_s) / self._step_s)) + 1)
         return swing_balance(plant, ctx, self._h.model_instance, plant.GetPositions(ctx),
                              self._q_idx, self._v_idx, traj, np.linspace(t0_s, t1_s, n),
-                             corners_xy, self._mass_kg)  # fmt: skip
+                             corners_xy, self._mass_kg, exclude_body=self._h.shuttle)  # fmt: skip

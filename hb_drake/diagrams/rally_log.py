@@ -47,6 +47,9 @@ landing_p       (S, 2)     where the return (or the unreturned shuttle) landed (
 landing_error   (S,)       |landing_p - return_target| (m) of a successful return, else NaN
 striker_plan    (S,)       "swing", the gate that stopped it ("reach", "face_normal",
                            "prep_speed", "balance"), or "none" (no plan for the serve)
+swing_zmp_out   (S,)       the support check of the serve's last plan: how far (m) the swing's
+                           fixed-base ZMP leaves the planted soles' hull (<= 0 inside; NaN
+                           without a check: no standing swing, a jump)
 =============== ========== =================================================================
 
 The writer rewrites the whole file atomically (temporary file + ``os.replace``) each time it is
@@ -72,7 +75,7 @@ SERIES_KEYS = ("t", "q", "v", "shuttle_p", "shuttle_v", "estimate_p", "estimate_
 OPTIONAL_SERIES_KEYS = ("z",)
 SERVE_KEYS = ("serve_t", "serve_p0", "serve_v0", "serve_k", "contact_t", "outcome", "stroke")
 STRIKER_SERVE_KEYS = ("hit_t", "hit_p", "return_target", "landing_p", "landing_error",
-                      "striker_plan")  # fmt: skip
+                      "striker_plan", "swing_zmp_out")  # fmt: skip
 NAME_KEYS = ("q_names",)
 ALL_KEYS = SERIES_KEYS + OPTIONAL_SERIES_KEYS + SERVE_KEYS + STRIKER_SERVE_KEYS + NAME_KEYS
 
@@ -83,7 +86,7 @@ TRAILING_SHAPES = {
     "racket_R": (3, 3), "z": (8,), "joint_targets": (29,), "tau": (29,),
     "serve_t": (), "serve_p0": (3,), "serve_v0": (3,), "serve_k": (), "contact_t": (),
     "outcome": (), "stroke": (), "hit_t": (), "hit_p": (3,), "return_target": (2,),
-    "landing_p": (2,), "landing_error": (), "striker_plan": (),
+    "landing_p": (2,), "landing_error": (), "striker_plan": (), "swing_zmp_out": (),
 }  # fmt: skip
 PENDING = "pending"
 
@@ -154,6 +157,7 @@ class RallyLogWriter:
         out["landing_error"] = landing_errors_m(out["outcome"], out["landing_p"],
                                                 out["return_target"])  # fmt: skip
         out["striker_plan"] = np.array([r.get("plan", "none") for r in s], dtype=np.str_)
+        out["swing_zmp_out"] = np.array([r.get("swing_zmp_out_m", np.nan) for r in s], dtype=float)
         out["q_names"] = np.array(self.q_names, dtype=np.str_)
         return out
 

@@ -116,12 +116,18 @@ def render_plots(log: dict, out_dir: Path, kin: Kinematics, extent: str) -> dict
              "({:.1f}, {:.1f}, {:.1f})".format(*log["serve_v0"][k]), f"{log['serve_k'][k]:.3f}",
              "-" if not np.isfinite(log["contact_t"][k]) else f"{log['contact_t'][k]:.3f}",
              str(log["stroke"][k]), str(log["outcome"][k])] for k in range(S)]  # fmt: skip
-    fig, ax = plt.subplots(figsize=(9, 0.9 + 0.25 * max(S, 1)))
+    labels = ["serve", "t (s)", "p0 (m)", "v0 (m/s)", "k (1/m)", "contact t (s)", "stroke",
+              "outcome"]  # fmt: skip
+    if "striker_plan" in log:  # the model-based striker's plan and its swing's support check
+        labels += ["plan", "ZMP out (m)"]
+        zmp = log.get("swing_zmp_out", np.full(S, np.nan))
+        for k, row in enumerate(rows):
+            row += [str(log["striker_plan"][k]),
+                    "-" if not np.isfinite(zmp[k]) else f"{zmp[k]:+.2f}"]  # fmt: skip
+    fig, ax = plt.subplots(figsize=(9 + 1.5 * (len(labels) > 8), 0.9 + 0.25 * max(S, 1)))
     ax.axis("off")
     if rows:
-        tab = ax.table(cellText=rows, colLabels=["serve", "t (s)", "p0 (m)", "v0 (m/s)", "k (1/m)",
-                                                 "contact t (s)", "stroke", "outcome"],
-                       loc="center", cellLoc="center")  # fmt: skip
+        tab = ax.table(cellText=rows, colLabels=labels, loc="center", cellLoc="center")
         tab.auto_set_font_size(False)
         tab.set_fontsize(7)
     else:

@@ -14,12 +14,6 @@ Holding the legs and base makes "feet planted" exact and leaves the stance the c
 known to hold; the posture cost keeps the waist near upright (it twists the 20 kg upper body)
 and the arm near the ready posture (the smaller the swing, the smaller the reaction on the
 stance). Constraints besides the racket's: joint limits; every other q held.
-
-The program is solved on the racket's chain from the pelvis (:mod:`hb_drake.kinematics.
-swing_chain`: the same model with only the waist and right-arm joints, the pelvis as its world),
-the target carried into the pelvis frame: the held joints, base and shuttle are then exactly
-held by not being decision variables (10 of them instead of the full plant's 43), which halves
-the solve time on the striker's targets.
 """
 
 from __future__ import annotations
@@ -31,7 +25,6 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import SnoptSolver, SolverOptions, Solve
 
 from hb_drake.kinematics.racket_ik import _FACE_NORMAL_R, RacketIkResult, _add_common
-from hb_drake.kinematics.swing_chain import CHAIN_JOINT_NAMES, swing_chain
 from hb_drake.models.robot_table import JOINT_NAMES
 
 # The joints the striker's IK may move (the rest of q is held).
@@ -65,38 +58,41 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
     t0 = time.perf_counter()
     if face not in _FACE_NORMAL_R:
         raise ValueError(f"face must be forehand or backhand, got {face!r}")
-    chain = swing_chain(plant, plant_context, handles)
-    cq = chain.q_index
-    q_ref = plant.GetPositions(plant_context).copy()
-    q_idx = handles.joint_position_indices(plant)
-    # The program lives on the chain (10 q, world = the pelvis frame P): the stance, the base and
-    # the shuttle are held exactly by not being variables.
-    X_PW = plant.EvalBodyPoseInWorld(plant_context, handles.pelvis).inverse()
-    p_P_target = X_PW @ np.asarray(p_W_target, float)
-    n_P_target = X_PW.rotation() @ np.asarray(n_W_target, float)
-    ik = InverseKinematics(chain.plant, chain.context, with_joint_limits=True)
+    ik = InverseKinematics(plant, with_joint_limits=True)
+    ik.get_mutable_context().SetTimeStateAndParametersFrom(plant_context)
     q = ik.q()
     prog = ik.get_mutable_prog()
-    q_chain_ref = chain.chain_q(q_ref[q_idx])
-    held = np.array([cq[n] for n in CHAIN_JOINT_NAMES if n not in SWING_JOINT_NAMES])
-    prog.AddBoundingBoxConstraint(q_chain_ref[held], q_chain_ref[held], q[held])
+    q_ref = plant.GetPositions(plant_context).copy()
+    # The held floating-base quaternions must be exactly unit: InverseKinematics adds a
+    # unit-norm constraint on them, which a simulated state's (1e-9-off) quaternion held by the
+    # bounding box below would make infeasible.
+    for body in (handles.pelvis, handles.shuttle):
+        i = body.floating_positions_start()
+        q_ref[i:i + 4] /= np.linalg.norm(q_ref[i:i + 4])
+    q_idx = handles.joint_position_indices(plant)
+    free = np.zeros(plant.num_positions(), bool)
+    for name in SWING_JOINT_NAMES:
+        free[q_idx[JOINT_NAMES.index(name)]] = True
+    held = np.nonzero(~free)[0]
+    prog.AddBoundingBoxConstraint(q_ref[held], q_ref[held], q[held])
     ranges = {}
     for name, (lo, hi) in (joint_ranges_rad or {}).items():
         if name not in SWING_JOINT_NAMES:
             raise ValueError(f"joint_ranges_rad: {name!r} is not a swing joint")
         if not lo <= hi:
             raise ValueError(f"joint_ranges_rad[{name!r}]: empty range ({lo}, {hi})")
-        ranges[cq[name]] = (float(lo), float(hi))
-        prog.AddBoundingBoxConstraint(lo, hi, q[cq[name]])
-    _add_common(ik, chain.plant, chain, p_P_target, n_P_target, face, normal_tol_deg,
-                position_tol_m)  # fmt: skip
-    swing = [JOINT_NAMES.index(n) for n in SWING_JOINT_NAMES]
-    fi = np.array([cq[n] for n in SWING_JOINT_NAMES])
-    prog.AddQuadraticErrorCost(np.diag(np.asarray(joint_weights, float)[swing]),
-                               np.asarray(q_nominal_joints, float)[swing], q[fi])  # fmt: skip
-    q0_full = np.asarray(q_seed if q_seed is not None else q_ref, float)
-    q0 = chain.chain_q(q0_full[q_idx])
-    q0[held] = q_chain_ref[held]
+        i = int(q_idx[JOINT_NAMES.index(name)])
+        ranges[i] = (float(lo), float(hi))
+        prog.AddBoundingBoxConstraint(lo, hi, q[i])
+    _add_common(ik, plant, handles, p_W_target, n_W_target, face, normal_tol_deg, position_tol_m)
+    fi = np.nonzero(free)[0]
+    w_full = np.zeros(plant.num_positions())
+    q_nom_full = q_ref.copy()
+    w_full[q_idx] = joint_weights
+    q_nom_full[q_idx] = q_nominal_joints
+    prog.AddQuadraticErrorCost(np.diag(w_full[fi]), q_nom_full[fi], q[fi])
+    q0 = np.asarray(q_seed if q_seed is not None else q_ref, float).copy()
+    q0[held] = q_ref[held]
     for i, (lo, hi) in ranges.items():
         q0[i] = min(max(q0[i], lo), hi)
     opts = SolverOptions()
@@ -104,8 +100,8 @@ def solve_arm_pose(plant, plant_context, handles, p_W_target, n_W_target, face: 
     if optimality_tol is not None:
         opts.SetOption(SnoptSolver.id(), "Major optimality tolerance", float(optimality_tol))
     result = Solve(prog, q0, opts)
-    q_sol = q_ref.copy()
-    q_sol[q_idx[swing]] = result.GetSolution(q)[fi]
+    q_sol = result.GetSolution(q)
+    q_sol[held] = q_ref[held]
     # Forward-kinematics check of the returned q (not the solver's word).
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q_sol)

@@ -100,7 +100,8 @@ def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
     w.serves = [dict(base, t_s=0.0, outcome="success", landing_xy_m=[2.0, 0.4],
                      return_target_xy_m=[1.5, 0.0], hit_t_s=0.8, hit_p_C_m=[-2.1, 0.0, 1.3]),
                 dict(base, t_s=3.0, outcome="net", landing_xy_m=[-0.1, 0.0],
-                     return_target_xy_m=[1.5, 0.0], hit_t_s=3.7, hit_p_C_m=[-2.1, 0.1, 1.2]),
+                     return_target_xy_m=[1.5, 0.0], hit_t_s=3.7, hit_p_C_m=[-2.1, 0.1, 1.2],
+                     plan="swing", swing_zmp_out_m=-0.05),
                 dict(base, t_s=6.0)]
     log = load_rally_log(w.flush())
     assert log["landing_error"][0] == pytest.approx(np.hypot(0.5, 0.4))
@@ -108,7 +109,9 @@ def test_rally_log_carries_target_landing_and_hit_point(tmp_path):
     np.testing.assert_allclose(log["hit_p"][1], [-2.1, 0.1, 1.2])
     np.testing.assert_allclose(log["return_target"][:2], [[1.5, 0.0], [1.5, 0.0]])
     assert np.isnan(log["hit_t"][2]) and np.all(np.isnan(log["landing_p"][2]))
-    assert list(log["striker_plan"]) == ["none", "none", "none"]  # no plan field given
+    assert list(log["striker_plan"]) == ["none", "swing", "none"]  # "none": no plan field
+    assert log["swing_zmp_out"][1] == -0.05  # the support check's figure, as given
+    assert np.isnan(log["swing_zmp_out"][0]) and np.isnan(log["swing_zmp_out"][2])
 
 
 @pytest.mark.slow  # a few dozen whole-body IK solves

@@ -130,3 +130,28 @@ def test_the_check_needs_a_planted_foot(standing):
     assert check(lifted, still, 0.0, 0.5) is None
     with pytest.raises(ValueError, match="positive"):
         SwingSupportCheck(plant, handles, step_s=0.0)
+
+
+def test_the_check_leaves_the_shuttle_out(standing):
+    """The shuttle's free body belongs to the robot's model instance; the check takes it out:
+    the same swing gives the same ZMP with the shuttle 6 m away at 20 m/s as with it parked at
+    the feet (5 g at 6 m would move the CoM by ~1 mm)."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+
+    cfg, plant, handles, ctx = standing
+    check = SwingSupportCheck(plant, handles)
+    q_idx = handles.joint_position_indices(plant)
+    q0 = plant.GetPositions(ctx)[q_idx]
+    q1 = q0.copy()
+    q1[JOINT_NAMES.index("waist_yaw_joint")] += 0.8
+    traj = JointTrajectory.rest_to_rest(q0, q1, 0.0, 0.4)
+    out = []
+    for p_W, v_W in (([4.0, 0.0, 3.0], [-20.0, 0.0, 0.0]), ([-2.0, 0.0, 0.02], [0.0, 0.0, 0.0])):
+        c = plant.CreateDefaultContext()
+        plant.SetPositionsAndVelocities(c, plant.GetPositionsAndVelocities(ctx))
+        plant.SetFreeBodyPose(c, handles.shuttle, RigidTransform(p_W))
+        plant.SetFreeBodySpatialVelocity(c, handles.shuttle, SpatialVelocity(np.zeros(3), v_W))
+        out.append(check(plant.GetPositionsAndVelocities(c, handles.model_instance), traj, 0.0, 0.4))
+    assert out[0].zmp_out_m == pytest.approx(out[1].zmp_out_m, abs=1e-6)
+    assert out[0].yaw_moment_Nm == pytest.approx(out[1].yaw_moment_Nm, abs=1e-3)
