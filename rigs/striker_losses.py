@@ -5,7 +5,8 @@
 (``rally_log.npz``; there the classes are the referee's outcomes, a ``miss`` split by the logged
 ``striker_plan`` into ``no_swing`` and a swing that missed; logs without it count every miss as
 ``miss``) or evaluator run directories (``serves.csv`` of ``python -m training.evaluate``: its
-outcomes, ``fall`` where the serve fell), pooled over every run given.
+outcomes, ``fall`` where the serve fell, a ``miss`` split the same way by its ``striker_plan``
+column where it has one), pooled over every run given.
 
 Each serve of the striker bench (``rigs.striker_harness``) is put in one class: ``success``,
 ``no_swing`` (no stroke was planned for it: out of the hitting height range, unreachable, or
@@ -131,11 +132,14 @@ def rally_rows(log: dict, config) -> list[dict]:
 
 def evaluation_rows(run: Path) -> list[dict]:
     """Per-serve rows of an evaluator run (its ``serves.csv``): the judged outcome as the class
-    (``fall`` for a serve that fell), the incoming height and lateral offset it records."""
+    (``fall`` for a serve that fell; ``no_swing`` for a miss without a planned swing, where the
+    file has the ``striker_plan`` column), the incoming height and lateral offset it records."""
     rows = []
     with open(run / "serves.csv", newline="") as f:
         for r in csv.DictReader(f):
             cls = "fall" if int(r["fell"]) else r["outcome"]
+            if cls == "miss" and r.get("striker_plan") not in (None, "", "swing"):
+                cls = "no_swing"
             rows.append(dict(serve_index=int(r["serve_index"]), cross_z_m=float(r["incoming_z_m"]),
                              lateral_m=float(r["lateral_offset_m"]),
                              loss_class=cls if cls in CLASSES else "pending",

@@ -39,7 +39,9 @@ def test_loss_table_counts_every_serve_once_per_axis():
 
 def test_evaluator_runs_are_pooled_into_one_table(tmp_path):
     """Evaluator run directories (serves.csv) pool into one table; a fallen serve is a fall
-    whatever its outcome, and a directory that is neither kind of run is refused."""
+    whatever its outcome, a miss without a planned swing is no_swing where the file says so
+    (its striker_plan column; a file without the column counts it as a miss), and a directory
+    that is neither kind of run is refused."""
     import csv
 
     import pytest
@@ -60,6 +62,18 @@ def test_evaluator_runs_are_pooled_into_one_table(tmp_path):
     assert main([*runs, "--out", str(tmp_path / "pooled")]) == 0
     table = json.loads((tmp_path / "pooled" / "losses.json").read_text())
     assert table["total"] == {"success": 1, "no_swing": 0, "miss": 0, "net": 1, "out": 0,
+                              "fall": 1}  # fmt: skip
+    d = tmp_path / "c"
+    d.mkdir()
+    with open(d / "serves.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([*cols, "striker_plan"])
+        w.writerows([(0, 1.2, 0.0, "none", "miss", 0, "reach"),
+                     (1, 1.3, 0.1, "none", "miss", 0, "swing"),
+                     (2, 1.1, 0.2, "none", "miss", 0, "none")])  # fmt: skip
+    assert main([str(d), runs[1], "--out", str(tmp_path / "split")]) == 0
+    table = json.loads((tmp_path / "split" / "losses.json").read_text())
+    assert table["total"] == {"success": 0, "no_swing": 2, "miss": 1, "net": 0, "out": 0,
                               "fall": 1}  # fmt: skip
     with pytest.raises(FileNotFoundError, match="neither a rally run"):
         main([str(tmp_path)])
