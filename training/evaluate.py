@@ -8,7 +8,7 @@ Outputs in DIR (default ``runs/eval-<engine>-<protocol>-<UTC time>/``): ``serves
 and one joint-sample file per finished serve), ``serves.csv`` and ``metrics.json`` (SR, SR-F/B/J,
 AC, joint acceleration / jerk / torque at the stated sample rate, JFID and its reference set,
 serves, hits, falls, protocol, engine, player, seed, config, code version), rewritten after every
-block and on Ctrl-C or a crash. Protocol and metric definitions: docs/evaluation.md.
+block and on Ctrl-C, SIGTERM or a crash. Protocol and metric definitions: docs/evaluation.md.
 """
 
 from __future__ import annotations
@@ -75,7 +75,9 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
 
     from hb_drake.config import load_config
     from training.evaluation.reference import load_reference
-    from training.evaluation.runner import BlockTask, make_engine, pending_blocks, run_blocks
+    from training.evaluation.runner import (
+        BlockTask, make_engine, pending_blocks, run_blocks, sigterm_stops,
+    )  # fmt: skip
     from training.evaluation.summary import code_version, write_outputs
 
     proto = get_protocol(protocol)
@@ -118,7 +120,8 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
         write_outputs(out, info, reference, eng.sample_rate_hz)
 
     try:
-        run_blocks(tasks, workers, on_progress, on_block_done)
+        with sigterm_stops():
+            run_blocks(tasks, workers, on_progress, on_block_done)
         info["complete"], info["stopped_by"] = True, "finished"
     except BaseException as e:
         info["stopped_by"] = ("KeyboardInterrupt" if isinstance(e, KeyboardInterrupt)
@@ -135,6 +138,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
 def main(argv: list[str] | None = None) -> int:
     from hb_drake.config import ConfigError
     from hb_drake.policies.checkpoint import CheckpointError
+    from training.evaluation.runner import Terminated
 
     p = argparse.ArgumentParser(prog="python -m training.evaluate", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
@@ -164,6 +168,10 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted: every finished serve is kept (serves.csv, metrics.json)",
               file=sys.stderr)
         return 130
+    except Terminated:
+        print("terminated (SIGTERM): every finished serve is kept (serves.csv, metrics.json)",
+              file=sys.stderr)
+        return 143
     print(f"{doc['engine']} / {doc['protocol']} / {doc['player']}: {doc['serves']} serves "
           f"(of {doc['serves_planned']}), SR {doc['sr']:.3f} (F {doc['sr_f']:.3f} B "
           f"{doc['sr_b']:.3f} J {doc['sr_j']:.3f}), AC {doc['ac']:.2f}, falls {doc['falls']}, "

@@ -95,3 +95,90 @@ def test_resume_refuses_another_evaluation(tmp_path):
     with pytest.raises(ValueError, match="differs in protocol"):
         evaluate(player="model-based", engine="mujoco", serves=1, seed=0, protocol="paper",
                  out=out, progress=False)  # fmt: skip
+
+
+_ORPHAN_SCRIPT = '''
+import os, signal, sys, time
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+
+from training.evaluation.runner import _exit_with_parent
+
+
+def work(path):
+    with open(path + ".tmp", "w") as f:
+        f.write(str(os.getpid()))
+    os.replace(path + ".tmp", path)
+    time.sleep(60)
+
+
+if __name__ == "__main__":
+    pool = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"),
+                               initializer=_exit_with_parent, initargs=(os.getpid(),))
+    pool.submit(work, sys.argv[1])
+    while not os.path.exists(sys.argv[1]):
+        time.sleep(0.05)
+    os.kill(os.getpid(), signal.SIGKILL)  # no clean-up of any kind runs
+'''
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and has not exited (a zombie has)."""
+    import os
+
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            state = next(line for line in f if line.startswith("State:"))
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return "Z" not in state.split()[1] and os.path.exists(f"/proc/{pid}")
+
+
+@pytest.mark.skipif(not __import__("os").path.isdir("/proc"), reason="reads /proc")
+def test_a_worker_ends_when_the_evaluation_is_killed_outright(tmp_path):
+    """A pool worker of an evaluation killed with SIGKILL (no clean-up runs) stops within a few
+    seconds instead of playing on into the run directory."""
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "orphan.py"
+    script.write_text(_ORPHAN_SCRIPT)
+    pid_file = tmp_path / "worker.pid"
+    proc = subprocess.run([sys.executable, str(script), str(pid_file)], timeout=120)
+    assert proc.returncode == -9
+    pid = int(pid_file.read_text())
+    deadline = time.monotonic() + 10.0
+    while _running(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _running(pid), "the orphaned worker is still running"
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_workers_and_keeps_the_finished_serves(tmp_path):
+    """SIGTERM to a pooled evaluation: exit code 143, metrics.json says how it stopped and
+    counts what finished, and no worker writes a serve after the exit."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "training.evaluate", "--player", "model-based",
+                             "--engine", "mujoco", "--serves", "40", "--block-serves", "2",
+                             "--workers", "2", "--out", str(out), "--no-progress"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            cwd=os.path.dirname(os.path.dirname(os.path.dirname(__file__))))
+    deadline = time.monotonic() + 300.0
+    while time.monotonic() < deadline and not list((out / "serves").glob("serve_*.json")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err.decode()[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["stopped_by"] == "Terminated: SIGTERM" and not m["complete"]
+    n = len(list((out / "serves").glob("serve_*.json")))
+    assert 1 <= m["serves"] == n < 40
+    time.sleep(3.0)
+    assert len(list((out / "serves").glob("serve_*.json"))) == n

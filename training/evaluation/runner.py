@@ -8,8 +8,12 @@ Blocks whose serves are all in the run directory already are skipped (a stopped 
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
+import os
 import queue as queue_mod
+import signal
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -20,6 +24,42 @@ from hb_drake.evaluation.records import load_rows, write_serve
 
 ENGINES = ("drake", "mujoco")
 _ENGINE_CACHE: dict = {}
+_PARENT_POLL_S = 1.0  # how often a worker checks that the evaluation that started it is alive
+
+
+class Terminated(BaseException):
+    """The evaluation got SIGTERM: raised in its main thread so the stop runs the same path as
+    Ctrl-C (workers stopped, outputs written with every finished serve)."""
+
+
+@contextlib.contextmanager
+def sigterm_stops():
+    """While inside, SIGTERM raises :class:`Terminated` (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _raise(signum, frame):
+        raise Terminated("SIGTERM")
+
+    previous = signal.signal(signal.SIGTERM, _raise)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Worker initializer: end this worker when the evaluation process is gone (killed outright,
+    so its own clean-up never ran) instead of playing on into its run directory."""
+
+    def watch():
+        while True:
+            time.sleep(_PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(3)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def make_engine(engine: str, config, player: str):
@@ -86,7 +126,8 @@ def run_blocks(tasks: list[BlockTask], workers: int, on_progress, on_block_done)
     ctx = mp.get_context("spawn")  # no forked copies of the parent's Drake/MuJoCo objects
     with ctx.Manager() as manager:
         q = manager.Queue()
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                   initializer=_exit_with_parent, initargs=(os.getpid(),))
         try:
             futures = {pool.submit(play_block, t, q) for t in tasks}
             while futures:
