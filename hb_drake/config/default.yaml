@@ -180,13 +180,12 @@ balance:
   arm_kd_scale: 1.0
 
 # Legwork for the model-based player (hb_drake/systems/legwork.py), on top of the balance
-# controller. Jumps off: on, the striker returns 6 % of serves from the air (SR-J 0.064 / 0.058
-# on the paper / bwf net, seeds 0-4, 0 falls in 1,000 serves), but SR drops from 0.74 / 0.66 to
-# 0.70 / 0.63 and the rally runs slower (the demo at 0.87x real time against 1.02x, back to
-# back; docs/whole-body-striker.md, Jumps). Footwork off: a side step lands within 1 cm on the
-# bench, but one foot move takes 1.0 s, longer than most serves' flight.
+# controller. Jumps on: the striker returns high serves from the air at the apex of a jump
+# (docs/whole-body-striker.md, Jumps; the evaluator's figures with and without jumps are in
+# docs/benchmarks.md). Footwork off: a side step lands within 1 cm on the bench, but one foot
+# move takes 1.0 s, longer than most serves' flight.
 legwork:
-  jump_enabled: false
+  jump_enabled: true
   footwork_enabled: false
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
   drive_rate_hz: 200.0

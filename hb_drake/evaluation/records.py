@@ -59,8 +59,8 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     return_target_xy_m (2), predicted_landing_xy_m (2), swing_zmp_out_m, swing_yaw_moment_Nm,
     plan ("swing" or the gate that stopped it); ``hb_drake.diagrams.serve_decisions``),
     None or {} without one: the hit, target and predicted-landing columns are then NaN
-    (``striker_plan`` "none"), and so is ``landing_error_m``, the floor-plane distance between landing point and target of a
-    successful return.
+    (``striker_plan`` "none"), and so is ``landing_error_m``, the floor-plane distance between
+    landing point and target of a successful return.
     """
     p0, v0, tgt = (np.asarray(a, float) for a in (record.p0_C_m, record.v0_C_mps,
                                                   record.target_p_C_m))  # fmt: skip

@@ -152,6 +152,7 @@ def test_the_check_leaves_the_shuttle_out(standing):
         plant.SetPositionsAndVelocities(c, plant.GetPositionsAndVelocities(ctx))
         plant.SetFreeBodyPose(c, handles.shuttle, RigidTransform(p_W))
         plant.SetFreeBodySpatialVelocity(c, handles.shuttle, SpatialVelocity(np.zeros(3), v_W))
-        out.append(check(plant.GetPositionsAndVelocities(c, handles.model_instance), traj, 0.0, 0.4))
+        x = plant.GetPositionsAndVelocities(c, handles.model_instance)
+        out.append(check(x, traj, 0.0, 0.4))
     assert out[0].zmp_out_m == pytest.approx(out[1].zmp_out_m, abs=1e-6)
     assert out[0].yaw_moment_Nm == pytest.approx(out[1].yaw_moment_Nm, abs=1e-3)

@@ -37,7 +37,8 @@ def test_jump_flag_wires_legwork_between_estimator_striker_balance_and_plant():
 
 
 def test_flags_off_build_no_legwork():
-    diagram, h = build_rally_diagram(load_config())
+    off = {"legwork": {"jump_enabled": False, "footwork_enabled": False}}
+    diagram, h = build_rally_diagram(load_config(overrides=off))
     names = {s.get_name() for s in diagram.GetSystems()}
     assert not names & {"legwork", "legwork_desired", "stance_drive"} and h.legwork is None
 

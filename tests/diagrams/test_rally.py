@@ -164,6 +164,8 @@ def test_every_subsystem_is_named():
                      "shuttle_forces",
                      "model_based_striker", "log_state", "log_estimate", "log_crossing",
                      "log_desired", "log_tau"} | ({"balance_controller"} if config.balance.enabled
-                                                  else set())  # fmt: skip
+                                                  else set()) | (
+        {"legwork", "legwork_desired", "stance_drive"} if config.legwork.moves_feet
+        else set())  # fmt: skip
     assert h.plant.time_step() == pytest.approx(1e-3)
     assert h.plant.get_discrete_contact_approximation().name == "kSap"
