@@ -39,3 +39,13 @@ def assign_decisions(serves: list[dict], decision_rows) -> None:
     for rec, fields in zip(serves, decision_for_serves([r["t_s"] for r in serves],
                                                         decision_rows)):  # fmt: skip
         rec.update(fields)
+
+
+def striker_decision(striker, root_context, t0_s: float, t1_s: float) -> dict:
+    """The striker's latest decision planned in a serve's window [t0_s, t1_s) of the diagram
+    whose root context is ``root_context`` (:func:`decision_for_serves`' fields; {} without a
+    striker or a plan in the window)."""
+    if striker is None:
+        return {}
+    rows = striker.decisions(striker.GetMyContextFromRoot(root_context))
+    return decision_for_serves([t0_s, t1_s], rows)[0]

@@ -23,7 +23,7 @@ import numpy as np
 from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.player_diagram import reset_player
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
-from hb_drake.diagrams.serve_decisions import decision_for_serves
+from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.physics.flight import launch_time_s
 
@@ -85,7 +85,7 @@ class DrakeEngine:
                                        1.0 / self.sample_rate_hz, motion["segment"])
                     row = serve_row(rec, block_index, cfg.robot.base_xy_m,
                                     judged_from_outcome(o), sums,
-                                    self._decision(h, root, t0, t1))  # fmt: skip
+                                    striker_decision(h.striker, root, t0, t1))  # fmt: skip
                     emitted.add(j)
                     on_serve(ServeResult(row, motion))
 
@@ -114,15 +114,6 @@ class DrakeEngine:
         if missing:
             raise RuntimeError(f"serves {missing} were not judged by the end of block "
                                f"{block_index}")  # fmt: skip
-
-    @staticmethod
-    def _decision(h, root, t0_s: float, t1_s: float) -> dict:
-        """The striker's latest decision planned in the serve's window [t0, t1) ({} without
-        a striker or a plan; ``hb_drake.diagrams.serve_decisions``)."""
-        if h.striker is None:
-            return {}
-        rows = h.striker.decisions(h.striker.GetMyContextFromRoot(root))
-        return decision_for_serves([t0_s, t1_s], rows)[0]
 
     def _reset_robot(self, rs) -> None:
         """Back to the ready stance after a fall (module docstring); the shuttle is kept."""

@@ -1,5 +1,6 @@
 """The evaluator end to end: a refused checkpoint, fall -> reset -> next serve, worker-count
-invariance, the same seed twice, Ctrl-C keeping the finished serves."""
+invariance, the same seed twice, Ctrl-C and SIGTERM keeping the finished serves, workers ending
+with their evaluation."""
 
 from __future__ import annotations
 
@@ -54,6 +55,8 @@ def test_worker_count_invariance_and_same_seed(tmp_path):
         assert {k: d[k] for k in _SAME} == {k: one[k] for k in _SAME}
     rows = [read_csv(tmp_path / n / "serves.csv") for n in ("w1", "w2", "w1b")]
     assert rows[0] == rows[1] == rows[2]
+    # The striker's plan per serve reaches the MuJoCo engine's records too.
+    assert any(r["striker_plan"] == "swing" and r["hit_t_s"] not in ("", "nan") for r in rows[0])
     files = report([tmp_path / "w1", tmp_path / "w2"], tmp_path / "rep")
     text = files["md"].read_text()
     assert "PUBLISHED (reference design): Ours" in text and "mujoco" in text

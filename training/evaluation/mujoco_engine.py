@@ -34,6 +34,7 @@ from hb_drake.evaluation.player_diagram import (
     build_player_diagram, home_instance_state, reset_player,
 )  # fmt: skip
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
+from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, g1_racket_mjcf
 from hb_drake.models.mjcf_writer import FLOOR_GEOM_NAME, SHUTTLE_BODY_NAME, SHUTTLE_JOINT_NAME
@@ -209,7 +210,8 @@ class MujocoEngine:
                 judge.update(d.qpos[s_qa:s_qa + 3], d.qvel[s_da:s_da + 3], on_feet, other,
                              float(d.xpos[pelvis][2]), hits["count"], hits["t_s"],
                              hits["side"])  # fmt: skip
-                self._emit(judge, records, windows, emitted, samples, block_index, on_serve)
+                self._emit(judge, records, windows, emitted, samples, block_index, on_serve,
+                           lambda t0, t1: striker_decision(h.striker, root, t0, t1))
             if (k + 1) % _FALL_CHECK_STEPS == 0 and judge.fallen:
                 d.qpos[robot_qpos] = qpos_home[robot_qpos]
                 d.qvel[robot_dof] = 0.0
@@ -221,7 +223,10 @@ class MujocoEngine:
             raise RuntimeError(f"serves {missing} were not judged by the end of block "
                                f"{block_index}")  # fmt: skip
 
-    def _emit(self, judge, records, windows, emitted, samples, block_index, on_serve) -> None:
+    def _emit(self, judge, records, windows, emitted, samples, block_index, on_serve,
+              decision) -> None:  # fmt: skip
+        """Write every newly judged serve; ``decision(t0, t1)``: the striker's plan for the
+        serve's window (``hb_drake.diagrams.serve_decisions.striker_decision``)."""
         for j, judged in judge.outcomes.items():
             if j in emitted or j not in records or windows[j][1] is None:
                 continue
@@ -238,4 +243,4 @@ class MujocoEngine:
                                motion["segment"])  # fmt: skip
             emitted.add(j)
             on_serve(ServeResult(serve_row(records[j], block_index, self.config.robot.base_xy_m,
-                                           judged, sums), motion))  # fmt: skip
+                                           judged, sums, decision(t0, t1)), motion))  # fmt: skip
