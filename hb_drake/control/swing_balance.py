@@ -13,7 +13,8 @@ would need a heel, toe or side to lift; one whose tau_z exceeds what the soles' 
 hold spins them. The balance controller meets both by letting the body sway (its QP keeps the
 centre of pressure inside). The striker's stroke planner rejects a swing whose ZMP leaves the
 polygon by more than ``StrikerConfig.max_swing_zmp_out_m``; tau_z is logged per serve.
-The shuttle's free body shares the robot's model instance; the check takes it out.
+The shuttle's free body shares the robot's model instance; the check leaves it out
+(``DrakeBalanceModel.com_state``).
 
 The momentum comes from Drake (``CalcSpatialMomentumInWorldAboutPoint``) at the sampled
 postures and joint velocities of the plan, the floating base at rest; the rates are finite
@@ -25,6 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from hb_drake.control.balance_qp import NUM_BASE_V
 
 GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
 # Sample spacing of the check along the plan (s): the momentum rates are finite differences.
@@ -82,18 +85,16 @@ def outside_distance_m(A, b, p_xy) -> np.ndarray:
     return (np.atleast_2d(p_xy) @ np.asarray(A, float).T - np.asarray(b, float)).max(axis=1)
 
 
-def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
-                  corners_xy, mass_kg: float, exclude_body=None) -> SwingBalance:  # fmt: skip
+def swing_balance(model, ctx, q_full, traj, ts, corners_xy) -> SwingBalance:
     """The check over the sample times ``ts`` of the joint plan ``traj`` (a
-    ``JointTrajectory``): the robot's positions ``q_full`` with its joints (``q_idx``) from the
-    plan, the base at rest and the joint velocities (``v_idx``) from the plan; ``corners_xy``
-    the planted sole corners. Overwrites the positions and velocities in ``ctx``.
-
-    ``exclude_body``: a body of ``model_instance`` that is not the robot's (the shuttle's free
-    body), taken out of the CoM and the momentum as a point mass; ``mass_kg`` is then the
-    instance's mass without it."""
+    ``JointTrajectory``): the robot's positions ``q_full`` with its joints from the plan, the
+    base at rest and the joint velocities from the plan; ``corners_xy`` the planted sole
+    corners. ``model``: the ``DrakeBalanceModel`` of the plant, whose ``com_state`` gives the
+    robot's CoM and momentum without the shuttle. Overwrites the positions and velocities in
+    ``ctx``."""
+    plant, mass_kg = model.plant, model.mass_kg
+    q_idx, v_idx = model.q_idx, model.v_idx[NUM_BASE_V:]
     ts = np.asarray(ts, float)
-    m_x = 0.0 if exclude_body is None else float(exclude_body.default_mass())
     Q, Qd = traj.vector_values(ts)
     q = np.array(q_full, float)
     v = np.zeros(plant.num_velocities())
@@ -102,15 +103,9 @@ def swing_balance(plant, ctx, model_instance, q_full, q_idx, v_idx, traj, ts,
         q[q_idx], v[v_idx] = Q[i], Qd[i]
         plant.SetPositions(ctx, q)
         plant.SetVelocities(ctx, v)
-        C[i] = plant.CalcCenterOfMassPositionInWorld(ctx, [model_instance])
-        h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model_instance], np.zeros(3))
-        H[i], P[i] = h.rotational(), h.translational()
-        if m_x > 0.0:
-            p_x = plant.EvalBodyPoseInWorld(ctx, exclude_body).translation()
-            v_x = plant.EvalBodySpatialVelocityInWorld(ctx, exclude_body).translational()
-            C[i] = ((mass_kg + m_x) * C[i] - m_x * p_x) / mass_kg
-            H[i] -= np.cross(p_x, m_x * v_x)
-            P[i] -= m_x * v_x
+        c, cd, L = model.com_state(ctx)
+        C[i], P[i] = c, mass_kg * cd
+        H[i] = L + np.cross(c, P[i])  # about the world origin
     zmp, tau_z = zmp_from_momentum(ts, H, P, C, mass_kg)
     d = outside_distance_m(*hull_halfplanes(corners_xy), zmp)
     i = int(np.argmax(d))
@@ -129,9 +124,6 @@ class SwingSupportCheck:
         self._plant, self._h, self._step_s = plant, handles, float(step_s)
         self._ctx = plant.CreateDefaultContext()
         self._model = DrakeBalanceModel(plant, handles)
-        self._mass_kg = self._model.mass_kg  # the robot's, without the shuttle
-        self._q_idx = handles.joint_position_indices(plant)
-        self._v_idx = handles.joint_velocity_indices(plant)
 
     def __call__(self, x_robot, traj, t0_s: float, t1_s: float) -> SwingBalance | None:
         """The check of ``traj`` over [t0_s, t1_s] from the robot state ``x_robot`` (its
@@ -144,6 +136,5 @@ class SwingSupportCheck:
             return None
         corners_xy = np.vstack([k[:, :2] for k, on in zip(corners, planted) if on])
         n = max(3, int(np.ceil((t1_s - t0_s) / self._step_s)) + 1)
-        return swing_balance(plant, ctx, self._h.model_instance, plant.GetPositions(ctx),
-                             self._q_idx, self._v_idx, traj, np.linspace(t0_s, t1_s, n),
-                             corners_xy, self._mass_kg, exclude_body=self._h.shuttle)  # fmt: skip
+        return swing_balance(self._model, ctx, plant.GetPositions(ctx), traj,
+                             np.linspace(t0_s, t1_s, n), corners_xy)  # fmt: skip

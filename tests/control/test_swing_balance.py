@@ -74,21 +74,18 @@ def standing(drake_plant):
 
 def test_a_fast_waist_twist_is_flagged_and_a_slow_one_is_not(standing):
     cfg, plant, handles, ctx = standing
-    q_idx = handles.joint_position_indices(plant)
-    v_idx = handles.joint_velocity_indices(plant)
+    model = DrakeBalanceModel(plant, handles)
     q_full = plant.GetPositions(ctx)
-    corners = np.vstack([k[:, :2] for k in DrakeBalanceModel(plant, handles).corners_W(ctx)])
-    mass = plant.CalcTotalMass(ctx, [handles.model_instance])
-    q0 = q_full[q_idx]
+    corners = np.vstack([k[:, :2] for k in model.corners_W(ctx)])
+    q0 = q_full[model.q_idx]
     q1 = q0.copy()
     q1[JOINT_NAMES.index("waist_yaw_joint")] += 1.2
     q1[JOINT_NAMES.index("right_shoulder_pitch_joint")] -= 1.0
 
     def check(duration_s):
         traj = JointTrajectory.rest_to_rest(q0, q1, 0.0, duration_s)
-        return swing_balance(plant, plant.CreateDefaultContext(), handles.model_instance,
-                             q_full, q_idx, v_idx, traj, np.linspace(0.0, duration_s, 41),
-                             corners, mass)  # fmt: skip
+        return swing_balance(model, plant.CreateDefaultContext(), q_full, traj,
+                             np.linspace(0.0, duration_s, 41), corners)  # fmt: skip
 
     slow, fast = check(2.0), check(0.15)
     assert slow.zmp_out_m < -0.02 and slow.yaw_moment_Nm < 3.0

@@ -28,13 +28,13 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.judge import ServeJudge
 from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.player_diagram import (
     build_player_diagram, home_instance_state, reset_player,
 )  # fmt: skip
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
-from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, g1_racket_mjcf
 from hb_drake.models.mjcf_writer import FLOOR_GEOM_NAME, SHUTTLE_BODY_NAME, SHUTTLE_JOINT_NAME
@@ -158,6 +158,9 @@ class MujocoEngine:
                     other = True
             return on_feet, other
 
+        def decision(t0_s, t1_s):
+            return striker_decision(h.striker, root, t0_s, t1_s)
+
         for k in range(n_steps):
             t = k * dt
             if next_launch < len(launch_steps) and k == launch_steps[next_launch]:
@@ -211,7 +214,7 @@ class MujocoEngine:
                              float(d.xpos[pelvis][2]), hits["count"], hits["t_s"],
                              hits["side"])  # fmt: skip
                 self._emit(judge, records, windows, emitted, samples, block_index, on_serve,
-                           lambda t0, t1: striker_decision(h.striker, root, t0, t1))
+                           decision)
             if (k + 1) % _FALL_CHECK_STEPS == 0 and judge.fallen:
                 d.qpos[robot_qpos] = qpos_home[robot_qpos]
                 d.qvel[robot_dof] = 0.0
