@@ -59,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control import balance
+from hb_drake.control.aerial_aim import AerialAim, AerialAimParams
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
 from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_config,
                                          near_previous_hit)  # fmt: skip
@@ -131,6 +132,9 @@ class StrikerController:
                         else None)  # fmt: skip
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
+        self._aerial = (AerialAim(plant, handles, AerialAimParams(
+            window_s=c.aerial_aim_window_s, max_miss_m=c.aerial_aim_max_miss_m))
+            if self._jump is not None and c.aerial_aim_window_s > 0.0 else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
                                      self._posture_w, self._clip)  # fmt: skip
 
@@ -320,7 +324,29 @@ class StrikerController:
         delta = ankle_offset_rad
         if self._cfg.balance_gain > 0.0:
             delta = self.balance_step(ankle_offset_rad, x_robot)
-        return delta, self.command_at(plan, t_s + self.command_lead_s, delta)
+        command = self.command_at(plan, t_s + self.command_lead_s, delta)
+        if self._aerial is not None and plan.swing and np.isfinite(plan.jump_apex_s):
+            command = self._aim_in_flight(plan, t_s + self.command_lead_s, command, x_robot)
+        return delta, command
+
+    def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
+        """``command`` with a jump return's in-flight aim (``hb_drake.control.aerial_aim``):
+        weighted in over the first half of the window before the shuttle's hit time, held to
+        it, and out over the window's length after it (no steps in the arm's targets)."""
+        window = self._aerial.params.window_s
+        t_shuttle = plan.t_hit_s + self._cfg.timing_lead_s
+        before = t_shuttle - t_s
+        if not -window < before <= window:
+            return command
+        w = min(2.0 * (window - before) / window, 1.0) if before > 0.0 else 1.0 + before / window
+        p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
+        dq = self._aerial.correction(x_robot, plan.traj.value(plan.t_hit_s).ravel(), p_shuttle,
+                                     max(before, 0.0))  # fmt: skip
+        if dq is None:
+            return command
+        out = command.copy()
+        out[:NUM_JOINTS] = np.clip(command[:NUM_JOINTS] + w * dq, self.q_lo, self.q_hi)
+        return out
 
     def feedforward_torque(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
         """tau_ff (29,) N·m for the command of the tick at ``t_s`` (zeros when

@@ -1,0 +1,86 @@
+"""The in-flight aim of a jump return: off on the floor, zero on a body already on its path,
+and a step that takes out most of a racket miss on the ballistic body."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+
+from hb_drake.config import load_config
+from hb_drake.control.aerial_aim import GRAVITY_W_MPS2, AerialAim, AerialAimParams
+from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+
+
+@pytest.fixture(scope="module")
+def rig():
+    cfg = load_config()
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    handles = add_g1_racket(plant, sg, cfg)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, handles, base_xy_m=cfg.robot.base_xy_m)
+    aim = AerialAim(plant, handles, AerialAimParams(window_s=0.12))
+    return plant, handles, ctx, aim
+
+
+def _state(plant, handles, ctx, rise_m: float, v_z_mps: float) -> np.ndarray:
+    """The home stance raised by ``rise_m`` and rising at ``v_z_mps`` (the instance's q, v)."""
+    work = ctx.Clone()
+    X = plant.EvalBodyPoseInWorld(work, handles.pelvis)
+    X.set_translation(X.translation() + np.array([0.0, 0.0, rise_m]))
+    plant.SetFreeBodyPose(work, handles.pelvis, X)
+    plant.SetFreeBodySpatialVelocity(work, handles.pelvis,
+                                     SpatialVelocity(np.zeros(3), np.array([0.0, 0.0, v_z_mps])))
+    return plant.GetPositionsAndVelocities(work, handles.model_instance)
+
+
+def _racket_at(plant, handles, ctx, x, q_joints, shift=np.zeros(3)) -> np.ndarray:
+    work = ctx.Clone()
+    plant.SetPositionsAndVelocities(work, handles.model_instance, x)
+    q = plant.GetPositions(work)
+    q[handles.joint_position_indices(plant)] = q_joints
+    plant.SetPositions(work, q)
+    return plant.EvalBodyPoseInWorld(work, handles.racket).translation() + shift
+
+
+def test_no_correction_with_a_foot_on_the_floor(rig):
+    plant, handles, ctx, aim = rig
+    x = plant.GetPositionsAndVelocities(ctx, handles.model_instance)
+    q = plant.GetPositions(ctx)[handles.joint_position_indices(plant)]
+    target = _racket_at(plant, handles, ctx, x, q) + np.array([0.05, 0.0, 0.0])
+    assert aim.correction(x, q, target, 0.1) is None
+
+
+def test_a_racket_on_the_ballistic_path_needs_no_correction(rig):
+    plant, handles, ctx, aim = rig
+    x = _state(plant, handles, ctx, 0.15, 1.0)
+    q = plant.GetPositions(ctx)[handles.joint_position_indices(plant)]
+    dt = 0.1
+    work = ctx.Clone()
+    plant.SetPositionsAndVelocities(work, handles.model_instance, x)
+    v_com = plant.CalcCenterOfMassTranslationalVelocityInWorld(work, [handles.model_instance])
+    shift = v_com * dt + 0.5 * GRAVITY_W_MPS2 * dt * dt
+    assert shift[2] == pytest.approx(0.1 - 0.5 * 9.81 * 0.01, abs=5e-3)
+    target = _racket_at(plant, handles, ctx, x, q, shift)
+    dq = aim.correction(x, q, target, dt)
+    assert dq is not None
+    assert np.max(np.abs(dq)) < 1e-9
+
+
+def test_the_step_takes_out_most_of_a_miss_on_the_swing_joints_only(rig):
+    plant, handles, ctx, aim = rig
+    x = _state(plant, handles, ctx, 0.15, 0.0)
+    q = plant.GetPositions(ctx)[handles.joint_position_indices(plant)]
+    miss = np.array([0.04, -0.03, 0.05])
+    target = _racket_at(plant, handles, ctx, x, q) + miss
+    dq = aim.correction(x, q, target, 0.0)
+    assert dq is not None
+    assert np.all(dq[:12] == 0.0)  # the legs are the jump's
+    residual = np.linalg.norm(target - _racket_at(plant, handles, ctx, x, q + dq))
+    assert residual < 0.3 * np.linalg.norm(miss)
+    # A miss beyond max_miss_m is not the aim's to fix.
+    assert aim.correction(x, q, target + np.array([0.0, 0.0, 0.3]), 0.0) is None
