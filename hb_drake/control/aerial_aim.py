@@ -7,9 +7,12 @@ and yaw in flight on the rally's jumps), and the racket centre passed 1-5 cm out
 string bed on most missed jump returns. Once both feet are off the floor the body's path to the
 hit is ballistic: its CoM moves as v t + g t^2 / 2. So on each command tick of the last
 ``window_s`` before the hit, the planned hit posture is placed on the measured body moved by
-that path, and the racket centre's miss of the shuttle's planned point is taken out by a
-damped least-squares step of the swing joints (waist yaw and right arm) on the racket centre's
-translational Jacobian there.
+that path, and the racket centre's miss of the shuttle's planned point, together with the
+turn from the face's normal there to the planned one, is taken out by a damped least-squares
+step of the swing joints (waist yaw and right arm) on the racket's spatial Jacobian. The normal
+is part of the step because the position alone, corrected on 11 jump returns (paper net, seed
+0), moved the faces enough to put those returns 0.63 m from their targets on average, against
+0.43 m for the 8 returned without the correction.
 """
 
 from __future__ import annotations
@@ -29,12 +32,16 @@ GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
 class AerialAimParams:
     """``window_s``: the correction acts this long before the shuttle's hit time (0: off);
     ``max_miss_m``: a predicted miss beyond this is left alone (the prediction is off, not the
-    aim); ``damping_m``: the least-squares damping; ``airborne_foot_z_m``: both foot bodies
-    above this height (m, W) count as off the floor."""
+    aim); ``damping_m``: the least-squares damping; ``normal_length_m``: the racket length that
+    weighs a radian of the face normal's error against a metre of the centre's;
+    ``iterations``: Gauss-Newton steps; ``airborne_foot_z_m``: both foot bodies above this height
+    (m, W) count as off the floor."""
 
     window_s: float = 0.0
     max_miss_m: float = 0.2
     damping_m: float = 0.05
+    normal_length_m: float = 0.2
+    iterations: int = 2
     airborne_foot_z_m: float = 0.05
 
 
@@ -50,11 +57,12 @@ class AerialAim:
         self._v_cols = v_idx[self._cols]
 
     def correction(self, x_robot, q_hit: np.ndarray, p_shuttle_W_m: np.ndarray,
-                   dt_to_hit_s: float) -> np.ndarray | None:
+                   dt_to_hit_s: float, n_hit_W=None, face: str = "forehand") -> np.ndarray | None:
         """dq (29,) rad on the swing joints that moves the racket centre of the hit posture
         ``q_hit`` (29,) onto ``p_shuttle_W_m`` at the hit ``dt_to_hit_s`` from now, on the body
-        of state ``x_robot`` (the instance's q, v) flying ballistically until then; None while
-        a foot is on the floor or when the predicted miss exceeds ``max_miss_m``."""
+        of state ``x_robot`` (the instance's q, v) flying ballistically until then, and turns
+        the ``face``'s normal onto ``n_hit_W`` (3,; None: the position only); None while a foot
+        is on the floor or when the predicted miss exceeds ``max_miss_m``."""
         plant, h, ctx, p = self._plant, self._h, self._ctx, self.params
         plant.SetPositionsAndVelocities(ctx, h.model_instance, np.asarray(x_robot, float))
         if min(plant.EvalBodyPoseInWorld(ctx, f).translation()[2] for f in h.feet) <= (
@@ -65,19 +73,42 @@ class AerialAim:
         shift = v_com * dt + 0.5 * GRAVITY_W_MPS2 * dt * dt
         q = plant.GetPositions(ctx)
         q[self._q_idx] = q_hit
-        plant.SetPositions(ctx, q)
-        frame = h.racket.body_frame()
-        p_racket = plant.EvalBodyPoseInWorld(ctx, h.racket).translation() + shift
-        miss = np.asarray(p_shuttle_W_m, float) - p_racket
-        if not np.all(np.isfinite(miss)) or np.linalg.norm(miss) > p.max_miss_m:
-            return None
-        world = plant.world_frame()
-        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame,
-                                                    np.zeros(3), world, world)[:, self._v_cols]
-        step = J.T @ np.linalg.solve(J @ J.T + p.damping_m**2 * np.eye(3), miss)
+        target = np.asarray(p_shuttle_W_m, float) - shift  # on the body as it is now
+        n_want = None
+        if n_hit_W is not None and np.all(np.isfinite(n_hit_W)):
+            n_want = np.asarray(n_hit_W, float) / np.linalg.norm(n_hit_W)
+        sign = 1.0 if face == "forehand" else -1.0  # z_R is the forehand face's normal
+        step = np.zeros(len(self._cols))
+        for i in range(p.iterations):
+            q[self._q_idx[self._cols]] = q_hit[self._cols] + step
+            plant.SetPositions(ctx, q)
+            miss, rows = self._residual(target, n_want, sign)
+            if i == 0 and (not np.all(np.isfinite(miss)) or np.linalg.norm(miss[:3]) > p.max_miss_m):
+                return None
+            step = step + rows.T @ np.linalg.solve(rows @ rows.T + p.damping_m**2 * np.eye(len(miss)),
+                                                   miss)
         dq = np.zeros(len(JOINT_NAMES))
         dq[self._cols] = step
         return dq
+
+    def _residual(self, target_W_m: np.ndarray, n_want, sign: float):
+        """(error, Jacobian rows) of the racket on the scratch context: the centre's miss of
+        ``target_W_m`` (3 rows), then, with ``n_want``, the turn that takes the face's normal
+        onto it (small angles, the spin about the normal left out: the face does not care) in
+        metres at ``normal_length_m``."""
+        plant, h, ctx, p = self._plant, self._h, self._ctx, self.params
+        X = plant.EvalBodyPoseInWorld(ctx, h.racket)
+        world = plant.world_frame()
+        J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, h.racket.body_frame(),
+                                               np.zeros(3), world, world)[:, self._v_cols]  # [w; v]
+        miss = target_W_m - X.translation()
+        if n_want is None:
+            return miss, J6[3:]
+        n_now = sign * X.rotation().matrix()[:, 2]
+        P = np.eye(3) - np.outer(n_now, n_now)
+        L = p.normal_length_m
+        return (np.concatenate([miss, L * np.cross(n_now, n_want)]),
+                np.vstack([J6[3:], L * P @ J6[:3]]))
 
 
 __all__ = ["AerialAim", "AerialAimParams"]

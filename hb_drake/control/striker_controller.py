@@ -341,7 +341,7 @@ class StrikerController:
         w = min(2.0 * (window - before) / window, 1.0) if before > 0.0 else 1.0 + before / window
         p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
         dq = self._aerial.correction(x_robot, plan.traj.value(plan.t_hit_s).ravel(), p_shuttle,
-                                     max(before, 0.0))  # fmt: skip
+                                     max(before, 0.0), plan.n_hit_W, plan.face)  # fmt: skip
         if dq is None:
             return command
         out = command.copy()

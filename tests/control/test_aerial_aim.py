@@ -84,3 +84,30 @@ def test_the_step_takes_out_most_of_a_miss_on_the_swing_joints_only(rig):
     assert residual < 0.3 * np.linalg.norm(miss)
     # A miss beyond max_miss_m is not the aim's to fix.
     assert aim.correction(x, q, target + np.array([0.0, 0.0, 0.3]), 0.0) is None
+
+
+def _normal_at(plant, handles, ctx, x, q_joints) -> np.ndarray:
+    work = ctx.Clone()
+    plant.SetPositionsAndVelocities(work, handles.model_instance, x)
+    q = plant.GetPositions(work)
+    q[handles.joint_position_indices(plant)] = q_joints
+    plant.SetPositions(work, q)
+    return plant.EvalBodyPoseInWorld(work, handles.racket).rotation().matrix()[:, 2]
+
+
+def test_the_step_holds_the_planned_face_normal(rig):
+    plant, handles, ctx, aim = rig
+    x = _state(plant, handles, ctx, 0.15, 0.0)
+    q = plant.GetPositions(ctx)[handles.joint_position_indices(plant)]
+    n0 = _normal_at(plant, handles, ctx, x, q)
+    miss = np.array([0.04, -0.03, 0.05])
+    target = _racket_at(plant, handles, ctx, x, q) + miss
+    turn = {}
+    for name, n_want in (("free", None), ("held", n0)):
+        dq = aim.correction(x, q, target, 0.0, n_want, "forehand")
+        residual = np.linalg.norm(target - _racket_at(plant, handles, ctx, x, q + dq))
+        assert residual < 0.4 * np.linalg.norm(miss)
+        turn[name] = np.degrees(np.arccos(np.clip(
+            _normal_at(plant, handles, ctx, x, q + dq) @ n0, -1.0, 1.0)))
+    assert turn["held"] < 0.5 * turn["free"]
+    assert turn["free"] > 2.0  # the position alone does turn the face
