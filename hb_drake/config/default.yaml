@@ -70,6 +70,7 @@ striker:
   timing_lead_s: 0.0
   aerial_aim_window_s: 0.0
   aerial_aim_max_miss_m: 0.2
+  aerial_aim_from_estimate: false
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.0
   net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net

@@ -3,16 +3,19 @@
 The arm plan of a jump return is made on the standing body before the crouch, for a pelvis
 risen by the expected rise (``JumpHit.rise_m``) and turned as it stood. The body that flies is
 another: its rise varies from jump to jump and the arm's swing turns it (0.05-0.1 rad of pitch
-and yaw in flight on the rally's jumps), and the racket centre passed 1-5 cm outside the 0.1 m
-string bed on most missed jump returns. Once both feet are off the floor the body's path to the
-hit is ballistic: its CoM moves as v t + g t^2 / 2. So on each command tick of the last
-``window_s`` before the hit, the planned hit posture is placed on the measured body moved by
-that path, and the racket centre's miss of the shuttle's planned point, together with the
-turn from the face's normal there to the planned one, is taken out by a damped least-squares
-step of the swing joints (waist yaw and right arm) on the racket's spatial Jacobian. The normal
-is part of the step because the position alone, corrected on 11 jump returns (paper net, seed
-0), moved the faces enough to put those returns 0.63 m from their targets on average, against
-0.43 m for the 8 returned without the correction.
+and yaw in flight on the rally's jumps). On the two missed jump returns traced (paper net, seed
+0, serves 44 and 74) the racket centre passed the shuttle 0.11-0.14 m from it, just outside the
+0.1 m string bed. Once both feet are off the floor the body's path to the hit is ballistic: its
+CoM moves as v t + g t^2 / 2. So on the first command tick of the last ``window_s`` before the
+hit, the planned hit posture is placed on the measured body moved along that path, and the
+racket centre's miss of the shuttle's point, with the turn from the face's normal there to the
+planned one, is taken out by damped least-squares steps of the swing joints (waist yaw and
+right arm) on the racket's spatial Jacobian. The correction is made once and held, weighted in
+before the hit and out after it.
+
+The normal is part of the step because the centre alone (paper net, seed 0) moved the faces
+enough to put the 11 jump returns 0.63 m from their targets on average, against 0.43 m for the
+8 returned without a correction.
 """
 
 from __future__ import annotations
@@ -90,6 +93,28 @@ class AerialAim:
         dq = np.zeros(len(JOINT_NAMES))
         dq[self._cols] = step
         return dq
+
+    def opens(self, t_cmd_s: float, t_shuttle_s: float) -> bool:
+        """Whether the command for ``t_cmd_s`` is in the window before the hit at
+        ``t_shuttle_s`` where the correction is made (once, then held: made again on the body
+        its own swing has turned, it chased that turn and grew to 0.3 rad in 50 ms)."""
+        return 0.0 < t_shuttle_s - t_cmd_s <= self.params.window_s
+
+    def apply(self, command, dq, t_cmd_s: float, t_shuttle_s: float, q_lo, q_hi) -> np.ndarray:
+        """The striker's ``command`` (58,) for ``t_cmd_s`` with the latched ``dq`` (29,) added
+        (clipped to ``q_lo`` / ``q_hi``): weighted in by a quintic over the window before the
+        hit at ``t_shuttle_s`` and out by one over the window after it, so the arm's targets
+        have no steps."""
+        window = self.params.window_s
+        before = t_shuttle_s - t_cmd_s
+        if not -window < before < window:
+            return command
+        s = 1.0 - abs(before) / window
+        w = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        n = len(JOINT_NAMES)
+        out = np.array(command, float)
+        out[:n] = np.clip(out[:n] + w * np.asarray(dq, float), q_lo, q_hi)
+        return out
 
     def _residual(self, target_W_m: np.ndarray, n_want, sign: float):
         """(error, Jacobian rows) of the racket on the scratch context: the centre's miss of

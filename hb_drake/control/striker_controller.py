@@ -59,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control import balance
+from hb_drake.control import strike_planning as sp
 from hb_drake.control.aerial_aim import AerialAim, AerialAimParams
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
 from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_config,
@@ -319,34 +320,43 @@ class StrikerController:
         return balance.ankle_pitch_update(ankle_offset_rad, err[0], z_c, c.balance_gain,
                                           c.balance_max_rad)  # fmt: skip
 
-    def command_tick(self, plan: StrikePlan, t_s: float, ankle_offset_rad: float, x_robot):
-        """(new ankle offset rad, command (58,)) of the command tick at ``t_s``."""
+    def command_tick(self, plan: StrikePlan, t_s: float, ankle_offset_rad: float, x_robot,
+                     shuttle_now=None, aim=None):
+        """(new ankle offset rad, command (58,)) of the command tick at ``t_s``. For a jump
+        return's in-flight aim: ``shuttle_now`` = (estimate (7,) [p_C, v_C, valid] at ``t_s``,
+        drag k 1/m or None; None: the plan's point), ``aim`` the latched correction (30,:
+        [hit time, dq (29)], updated in place when it latches; None: no aim)."""
         delta = ankle_offset_rad
         if self._cfg.balance_gain > 0.0:
             delta = self.balance_step(ankle_offset_rad, x_robot)
         command = self.command_at(plan, t_s + self.command_lead_s, delta)
-        if self._aerial is not None and plan.swing and np.isfinite(plan.jump_apex_s):
-            command = self._aim_in_flight(plan, t_s + self.command_lead_s, command, x_robot)
+        if (self._aerial is not None and aim is not None and plan.swing
+                and np.isfinite(plan.jump_apex_s)):
+            command = self._aim_in_flight(plan, t_s, command, x_robot, shuttle_now, aim)
         return delta, command
 
-    def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
-        """``command`` with a jump return's in-flight aim (``hb_drake.control.aerial_aim``):
-        weighted in over the first half of the window before the shuttle's hit time, held to
-        it, and out over the window's length after it (no steps in the arm's targets)."""
-        window = self._aerial.params.window_s
+    def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now,
+                       aim) -> np.ndarray:
+        """``command`` with a jump return's in-flight aim (``AerialAim``), latched into ``aim``
+        on the window's first tick that has one. The shuttle's point at the hit: ``shuttle_now``
+        flown there with ``striker.aerial_aim_from_estimate``, else the plan's (made before the
+        crouch)."""
         t_shuttle = plan.t_hit_s + self._cfg.timing_lead_s
-        before = t_shuttle - t_s
-        if not -window < before <= window:
+        t_cmd = t_s + self.command_lead_s
+        if aim[0] != t_shuttle and self._aerial.opens(t_cmd, t_shuttle):
+            p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
+            if self._cfg.aerial_aim_from_estimate and shuttle_now is not None:
+                est = np.asarray(shuttle_now[0], float)
+                if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
+                    p_shuttle, _ = sp.fly(est[:3], est[3:6], self._drag_k(shuttle_now[1]),
+                                          t_shuttle - t_s)  # fmt: skip
+            dq = self._aerial.correction(x_robot, plan.traj.value(plan.t_hit_s).ravel(),
+                                         p_shuttle, t_shuttle - t_cmd, plan.n_hit_W, plan.face)
+            if dq is not None:
+                aim[0], aim[1:] = t_shuttle, dq
+        if aim[0] != t_shuttle:
             return command
-        w = min(2.0 * (window - before) / window, 1.0) if before > 0.0 else 1.0 + before / window
-        p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
-        dq = self._aerial.correction(x_robot, plan.traj.value(plan.t_hit_s).ravel(), p_shuttle,
-                                     max(before, 0.0), plan.n_hit_W, plan.face)  # fmt: skip
-        if dq is None:
-            return command
-        out = command.copy()
-        out[:NUM_JOINTS] = np.clip(command[:NUM_JOINTS] + w * dq, self.q_lo, self.q_hi)
-        return out
+        return self._aerial.apply(command, aim[1:], t_cmd, t_shuttle, self.q_lo, self.q_hi)
 
     def feedforward_torque(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
         """tau_ff (29,) N·m for the command of the tick at ``t_s`` (zeros when

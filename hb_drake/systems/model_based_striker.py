@@ -97,6 +97,10 @@ class ModelBasedStriker(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(ctl.command_period_s, 0.0, self._update_command)
         self.DeclareStateOutputPort("desired_state", self._command_index)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
+        # A jump return's in-flight aim, latched once per hit: [shuttle hit time s (NaN: none),
+        # swing-joint offsets (29) rad] (hb_drake.control.aerial_aim).
+        self._aim_index = self.DeclareDiscreteState(np.concatenate([[np.nan],
+                                                                    np.zeros(NUM_JOINTS)]))
         self.DeclareStateOutputPort("feedforward_torque", self._tau_index)
         self.DeclareVectorOutputPort("arm_plan", 3 * NUM_JOINTS, self._calc_arm_plan,
                                      prerequisites_of_calc={self.abstract_state_ticket(
@@ -121,6 +125,8 @@ class ModelBasedStriker(LeafSystem):
         context.SetAbstractState(self._plan_index, plan)
         context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
         context.get_mutable_discrete_state(self._tau_index).SetFromVector(np.zeros(NUM_JOINTS))
+        context.get_mutable_discrete_state(self._aim_index).SetFromVector(
+            np.concatenate([[np.nan], np.zeros(NUM_JOINTS)]))
         context.get_mutable_discrete_state(self._command_index).SetFromVector(
             self.controller.command_at(plan, t, 0.0))
 
@@ -157,12 +163,27 @@ class ModelBasedStriker(LeafSystem):
     def _update_command(self, context, discrete_state) -> None:
         ctl = self.controller
         plan, t, x = self.plan(context), context.get_time(), self._robot_state.Eval(context)
-        delta, command = ctl.command_tick(plan, t, self.ankle_offset_rad(context), x)
+        aim = np.array(context.get_discrete_state(self._aim_index).get_value())
+        delta, command = ctl.command_tick(plan, t, self.ankle_offset_rad(context), x,
+                                          self._shuttle_now(context, plan), aim)  # fmt: skip
+        discrete_state.get_mutable_vector(self._aim_index).SetFromVector(aim)
         discrete_state.get_mutable_vector(self._ankle_index).SetAtIndex(0, delta)
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
         if ctl.feedforward is not None:
             discrete_state.get_mutable_vector(self._tau_index).SetFromVector(
                 ctl.feedforward_torque(plan, t, command, x))
+
+    def _shuttle_now(self, context, plan: StrikePlan):
+        """(shuttle estimate (7,), fitted drag k or None) for a jump return's in-flight aim;
+        None for other plans (the ports are read only then)."""
+        if not (plan.swing and np.isfinite(plan.jump_apex_s)
+                and self._shuttle_estimate.HasValue(context)):
+            return None
+        k = None
+        if self._status.HasValue(context):
+            status = EstimatorStatusView(self._status.Eval(context))
+            k = float(status.k_per_m) if status.segment_samples >= 2 else None
+        return self._shuttle_estimate.Eval(context), k
 
     def _update_plan(self, context, state) -> None:
         plan = self.plan(context)

@@ -111,3 +111,20 @@ def test_the_step_holds_the_planned_face_normal(rig):
             _normal_at(plant, handles, ctx, x, q + dq) @ n0, -1.0, 1.0)))
     assert turn["held"] < 0.5 * turn["free"]
     assert turn["free"] > 2.0  # the position alone does turn the face
+
+
+def test_the_correction_is_weighted_in_and_out_without_steps(rig):
+    plant, handles, ctx, aim = rig
+    window = aim.params.window_s
+    command = np.zeros(58)
+    dq = np.zeros(29)
+    dq[20] = 0.1
+    lo, hi = np.full(29, -10.0), np.full(29, 10.0)
+    t_hit = 5.0
+    ts = np.linspace(t_hit - 1.5 * window, t_hit + 1.5 * window, 301)
+    w = np.array([aim.apply(command, dq, t, t_hit, lo, hi)[20] / 0.1 for t in ts])
+    assert np.all(w[np.abs(ts - t_hit) >= window] == 0.0)
+    assert w.max() == pytest.approx(1.0, abs=1e-3)
+    assert np.max(np.abs(np.diff(w))) < 0.05  # no step anywhere
+    assert aim.opens(t_hit - 0.5 * window, t_hit) and not aim.opens(t_hit + 0.01, t_hit)
+    assert not aim.opens(t_hit - 1.5 * window, t_hit)
