@@ -6,12 +6,15 @@ another: its rise varies from jump to jump and the arm's swing turns it (0.05-0.
 and yaw in flight on the rally's jumps). On the two missed jump returns traced (paper net, seed
 0, serves 44 and 74) the racket centre passed the shuttle 0.11-0.14 m from it, just outside the
 0.1 m string bed. Once both feet are off the floor the body's path to the hit is ballistic: its
-CoM moves as v t + g t^2 / 2. So on the first command tick of the last ``window_s`` before the
+CoM moves as v t + g t^2 / 2. So on each command tick of the last ``window_s`` before the
 hit, the planned hit posture is placed on the measured body moved along that path, and the
 racket centre's miss of the shuttle's point, with the turn from the face's normal there to the
 planned one, is taken out by damped least-squares steps of the swing joints (waist yaw and
-right arm) on the racket's spatial Jacobian. The correction is made once and held, weighted in
-before the hit and out after it.
+right arm) on the racket's spatial Jacobian. The correction is made again on every tick up to
+the hit (the body turns under the swing; made once at the window's start and held, it missed 14
+of 19 high serves on the paper net, seed 0), weighted in before the hit and out after it, and
+held where none can be made: a correction that dropped out in flight snapped the arm back by
+0.3 rad, the body pitched 0.65 rad, and it fell on the next serve (paper seed 4).
 
 The normal is part of the step because the centre alone (paper net, seed 0) moved the faces
 enough to put the 11 jump returns 0.63 m from their targets on average, against 0.43 m for the
@@ -34,8 +37,8 @@ GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
 @dataclass(frozen=True)
 class AerialAimParams:
     """``window_s``: the correction acts this long before the shuttle's hit time (0: off);
-    ``max_miss_m``: a predicted miss beyond this is left alone (the prediction is off, not the
-    aim); ``damping_m``: the least-squares damping; ``normal_length_m``: the racket length that
+    ``max_miss_m``: a predicted miss is taken out up to this far (a larger one is shortened to
+    it, so the step stays bounded); ``damping_m``: the least-squares damping; ``normal_length_m``: the racket length that
     weighs a radian of the face normal's error against a metre of the centre's;
     ``iterations``: Gauss-Newton steps; ``airborne_foot_z_m``: both foot bodies above this height
     (m, W) count as off the floor."""
@@ -65,7 +68,7 @@ class AerialAim:
         ``q_hit`` (29,) onto ``p_shuttle_W_m`` at the hit ``dt_to_hit_s`` from now, on the body
         of state ``x_robot`` (the instance's q, v) flying ballistically until then, and turns
         the ``face``'s normal onto ``n_hit_W`` (3,; None: the position only); None while a foot
-        is on the floor or when the predicted miss exceeds ``max_miss_m``."""
+        is on the floor."""
         plant, h, ctx, p = self._plant, self._h, self._ctx, self.params
         plant.SetPositionsAndVelocities(ctx, h.model_instance, np.asarray(x_robot, float))
         if min(plant.EvalBodyPoseInWorld(ctx, f).translation()[2] for f in h.feet) <= (
@@ -86,8 +89,12 @@ class AerialAim:
             q[self._q_idx[self._cols]] = q_hit[self._cols] + step
             plant.SetPositions(ctx, q)
             miss, rows = self._residual(target, n_want, sign)
-            if i == 0 and (not np.all(np.isfinite(miss)) or np.linalg.norm(miss[:3]) > p.max_miss_m):
+            if not np.all(np.isfinite(miss)):
                 return None
+            d = np.linalg.norm(miss[:3])
+            if i == 0 and d > p.max_miss_m:  # taken out up to max_miss_m: the step is bounded
+                target = target - miss[:3] * (1.0 - p.max_miss_m / d)
+                miss[:3] *= p.max_miss_m / d
             step = step + rows.T @ np.linalg.solve(rows @ rows.T + p.damping_m**2 * np.eye(len(miss)),
                                                    miss)
         dq = np.zeros(len(JOINT_NAMES))
@@ -96,12 +103,11 @@ class AerialAim:
 
     def opens(self, t_cmd_s: float, t_shuttle_s: float) -> bool:
         """Whether the command for ``t_cmd_s`` is in the window before the hit at
-        ``t_shuttle_s`` where the correction is made (once, then held: made again on the body
-        its own swing has turned, it chased that turn and grew to 0.3 rad in 50 ms)."""
+        ``t_shuttle_s``, where the correction is made."""
         return 0.0 < t_shuttle_s - t_cmd_s <= self.params.window_s
 
     def apply(self, command, dq, t_cmd_s: float, t_shuttle_s: float, q_lo, q_hi) -> np.ndarray:
-        """The striker's ``command`` (58,) for ``t_cmd_s`` with the latched ``dq`` (29,) added
+        """The striker's ``command`` (58,) for ``t_cmd_s`` with the correction ``dq`` (29,) added
         (clipped to ``q_lo`` / ``q_hi``): weighted in by a quintic over the window before the
         hit at ``t_shuttle_s`` and out by one over the window after it, so the arm's targets
         have no steps."""

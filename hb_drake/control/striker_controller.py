@@ -324,8 +324,8 @@ class StrikerController:
                      shuttle_now=None, aim=None):
         """(new ankle offset rad, command (58,)) of the command tick at ``t_s``. For a jump
         return's in-flight aim: ``shuttle_now`` = (estimate (7,) [p_C, v_C, valid] at ``t_s``,
-        drag k 1/m or None; None: the plan's point), ``aim`` the latched correction (30,:
-        [hit time, dq (29)], updated in place when it latches; None: no aim)."""
+        drag k 1/m or None; None: the plan's point), ``aim`` the last correction (30,:
+        [hit time, dq (29)], updated in place; None: no aim)."""
         delta = ankle_offset_rad
         if self._cfg.balance_gain > 0.0:
             delta = self.balance_step(ankle_offset_rad, x_robot)
@@ -337,13 +337,14 @@ class StrikerController:
 
     def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now,
                        aim) -> np.ndarray:
-        """``command`` with a jump return's in-flight aim (``AerialAim``), latched into ``aim``
-        on the window's first tick that has one. The shuttle's point at the hit: ``shuttle_now``
-        flown there with ``striker.aerial_aim_from_estimate``, else the plan's (made before the
-        crouch)."""
+        """``command`` with a jump return's in-flight aim (``AerialAim``): made again on every
+        tick of the window before the hit and kept in ``aim``, which holds the last one where
+        none can be made (a foot down) and after the hit. The shuttle's point at the hit:
+        ``shuttle_now`` flown there with ``striker.aerial_aim_from_estimate``, else the plan's
+        (made before the crouch)."""
         t_shuttle = plan.t_hit_s + self._cfg.timing_lead_s
         t_cmd = t_s + self.command_lead_s
-        if aim[0] != t_shuttle and self._aerial.opens(t_cmd, t_shuttle):
+        if self._aerial.opens(t_cmd, t_shuttle):
             p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
             if self._cfg.aerial_aim_from_estimate and shuttle_now is not None:
                 est = np.asarray(shuttle_now[0], float)

@@ -97,7 +97,7 @@ class ModelBasedStriker(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(ctl.command_period_s, 0.0, self._update_command)
         self.DeclareStateOutputPort("desired_state", self._command_index)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
-        # A jump return's in-flight aim, latched once per hit: [shuttle hit time s (NaN: none),
+        # A jump return's in-flight aim, the last one made: [shuttle hit time s (NaN: none),
         # swing-joint offsets (29) rad] (hb_drake.control.aerial_aim).
         self._aim_index = self.DeclareDiscreteState(np.concatenate([[np.nan],
                                                                     np.zeros(NUM_JOINTS)]))

@@ -1,5 +1,6 @@
 """The in-flight aim of a jump return: off on the floor, zero on a body already on its path,
-and a step that takes out most of a racket miss on the ballistic body."""
+a bounded step that takes out most of a racket miss on the ballistic body, the face normal
+held, and weights without steps."""
 
 from __future__ import annotations
 
@@ -82,8 +83,12 @@ def test_the_step_takes_out_most_of_a_miss_on_the_swing_joints_only(rig):
     assert np.all(dq[:12] == 0.0)  # the legs are the jump's
     residual = np.linalg.norm(target - _racket_at(plant, handles, ctx, x, q + dq))
     assert residual < 0.3 * np.linalg.norm(miss)
-    # A miss beyond max_miss_m is not the aim's to fix.
-    assert aim.correction(x, q, target + np.array([0.0, 0.0, 0.3]), 0.0) is None
+    # A miss beyond max_miss_m is taken out only that far: the step stays bounded.
+    far = _racket_at(plant, handles, ctx, x, q) + np.array([0.0, 0.0, 0.5])
+    dq_far = aim.correction(x, q, far, 0.0)
+    moved = np.linalg.norm(_racket_at(plant, handles, ctx, x, q + dq_far)
+                           - _racket_at(plant, handles, ctx, x, q))
+    assert 0.5 * aim.params.max_miss_m < moved < 1.2 * aim.params.max_miss_m
 
 
 def _normal_at(plant, handles, ctx, x, q_joints) -> np.ndarray:
