@@ -68,7 +68,9 @@ striker:
   recover_s: 1.50
   prepare_min_s: 0.30
   timing_lead_s: 0.0
-  aerial_aim_window_s: 0.0
+  # Jump returns re-aimed in flight over the last 0.12 s before the hit (hb_drake/control/
+  # aerial_aim.py): 5 x 100 serves per net, SR-J 0.064 -> see docs/benchmarks.md (Evaluation).
+  aerial_aim_window_s: 0.12
   aerial_aim_max_miss_m: 0.2
   aerial_aim_from_estimate: false
   return_target_xy_m: [1.5, 0.0]

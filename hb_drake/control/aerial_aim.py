@@ -9,12 +9,12 @@ and yaw in flight on the rally's jumps). On the two missed jump returns traced (
 CoM moves as v t + g t^2 / 2. So on each command tick of the last ``window_s`` before the
 hit, the planned hit posture is placed on the measured body moved along that path, and the
 racket centre's miss of the shuttle's point, with the turn from the face's normal there to the
-planned one, is taken out by damped least-squares steps of the swing joints (waist yaw and
-right arm) on the racket's spatial Jacobian. The correction is made again on every tick up to
-the hit (the body turns under the swing; made once at the window's start and held, it missed 14
-of 19 high serves on the paper net, seed 0), weighted in before the hit and out after it, and
-held where none can be made: a correction that dropped out in flight snapped the arm back by
-0.3 rad, the body pitched 0.65 rad, and it fell on the next serve (paper seed 4).
+planned one, is taken out by damped least-squares steps of the racket arm's joints on the
+racket's spatial Jacobian. The correction is made again on every tick up to the hit (the body
+turns under the swing: made once at the window's start and held, it missed 14 of 19 high
+serves on the paper net, seed 0), weighted in before the hit and out after it, and held where
+none can be made (one that dropped out in flight snapped the arm back by 0.3 rad, the body
+pitched 0.65 rad, and it fell on the next serve: paper seed 4).
 
 The normal is part of the step because the centre alone (paper net, seed 0) moved the faces
 enough to put the 11 jump returns 0.63 m from their targets on average, against 0.43 m for the
@@ -32,6 +32,12 @@ from hb_drake.kinematics.racket_arm_ik import SWING_JOINT_NAMES
 from hb_drake.models.robot_table import JOINT_NAMES
 
 GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+
+# The joints the correction moves: the racket arm's. Not the waist yaw the striker's IK may use:
+# in flight a waist turn turns the legs the other way (nothing holds them), and a 0.145 rad turn
+# at the hit landed the body yawed 0.26-0.43 rad on feet held straight; the feet slid and it
+# fell before the next serve (bwf seed 3, serve 13).
+AIM_JOINT_NAMES = tuple(n for n in SWING_JOINT_NAMES if n.startswith("right_"))
 
 
 @dataclass(frozen=True)
@@ -52,19 +58,19 @@ class AerialAimParams:
 
 
 class AerialAim:
-    """The swing joints' correction (29,) rad for a jump return's hit (module docstring)."""
+    """The racket arm's correction (29,) rad for a jump return's hit (module docstring)."""
 
     def __init__(self, plant, handles, params: AerialAimParams):
         self._plant, self._h, self.params = plant, handles, params
         self._ctx = plant.CreateDefaultContext()  # overwritten on every use
         self._q_idx = handles.joint_position_indices(plant)
-        self._cols = np.array([JOINT_NAMES.index(n) for n in SWING_JOINT_NAMES])
+        self._cols = np.array([JOINT_NAMES.index(n) for n in AIM_JOINT_NAMES])
         v_idx = handles.joint_velocity_indices(plant)
         self._v_cols = v_idx[self._cols]
 
     def correction(self, x_robot, q_hit: np.ndarray, p_shuttle_W_m: np.ndarray,
                    dt_to_hit_s: float, n_hit_W=None, face: str = "forehand") -> np.ndarray | None:
-        """dq (29,) rad on the swing joints that moves the racket centre of the hit posture
+        """dq (29,) rad on the racket arm's joints that moves the racket centre of the hit posture
         ``q_hit`` (29,) onto ``p_shuttle_W_m`` at the hit ``dt_to_hit_s`` from now, on the body
         of state ``x_robot`` (the instance's q, v) flying ballistically until then, and turns
         the ``face``'s normal onto ``n_hit_W`` (3,; None: the position only); None while a foot
@@ -142,4 +148,4 @@ class AerialAim:
                 np.vstack([J6[3:], L * P @ J6[:3]]))
 
 
-__all__ = ["AerialAim", "AerialAimParams"]
+__all__ = ["AIM_JOINT_NAMES", "AerialAim", "AerialAimParams"]
