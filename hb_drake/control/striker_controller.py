@@ -335,6 +335,14 @@ class StrikerController:
             command = self._aim_in_flight(plan, t_s, command, x_robot, shuttle_now, aim)
         return delta, command
 
+    def aims_from_estimate(self, plan: StrikePlan, t_s: float) -> bool:
+        """Whether the command tick at ``t_s`` aims a jump return from the shuttle's estimate
+        (``striker.aerial_aim_from_estimate``, inside the aim's window)."""
+        return (self._aerial is not None and self._cfg.aerial_aim_from_estimate and plan.swing
+                and np.isfinite(plan.jump_apex_s)
+                and self._aerial.opens(t_s + self.command_lead_s,
+                                       plan.t_hit_s + self._cfg.timing_lead_s))
+
     def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now,
                        aim) -> np.ndarray:
         """``command`` with a jump return's in-flight aim (``AerialAim``): made again on every

@@ -174,9 +174,9 @@ class ModelBasedStriker(LeafSystem):
                 ctl.feedforward_torque(plan, t, command, x))
 
     def _shuttle_now(self, context, plan: StrikePlan):
-        """(shuttle estimate (7,), fitted drag k or None) for a jump return's in-flight aim;
-        None for other plans (the ports are read only then)."""
-        if not (plan.swing and np.isfinite(plan.jump_apex_s)
+        """(shuttle estimate (7,), fitted drag k or None) for a jump return's in-flight aim from
+        the estimate; None on the other ticks (the ports are read only then)."""
+        if not (self.controller.aims_from_estimate(plan, context.get_time())
                 and self._shuttle_estimate.HasValue(context)):
             return None
         k = None
