@@ -73,6 +73,7 @@ striker:
   aerial_aim_window_s: 0.12
   aerial_aim_max_miss_m: 0.2
   aerial_aim_from_estimate: false
+  aerial_aim_fade_out_s: 0.4
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.0
   net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net
@@ -223,6 +224,7 @@ legwork:
     land_k_ang_per_s: 5.0
     land_kp_rot_per_s2: 200.0
     land_kd_rot_per_s: 30.0
+    land_kp_yaw_per_s2: 200.0
     realized_rise_fraction: 0.7
     dt_s: 0.005
     ik_stride: 4

@@ -130,6 +130,7 @@ class StrikerConfig:
                                        doc="jump returns re-aimed in flight this long; 0 off")
     aerial_aim_max_miss_m: float = param(0.0, 1.0, unit="m", doc="larger predicted misses left")
     aerial_aim_from_estimate: bool = param(doc="aim at the latest estimate, not the plan's point")
+    aerial_aim_fade_out_s: float = param(0.0, 2.0, unit="s", doc="held past the hit; 0: window")
     return_target_xy_m: tuple[float, float] = param(-3.05, 6.7, unit="m", doc="court frame")
     return_flight_time_s: float = param(0.3, 3.0, unit="s", doc="hit to landing")
     net_clearance_m: float = param(0.0, 2.0, unit="m", doc="over the net top")

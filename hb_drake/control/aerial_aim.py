@@ -46,14 +46,16 @@ class AerialAimParams:
     ``max_miss_m``: a predicted miss is taken out up to this far (a larger one is shortened to
     it, so the step stays bounded); ``damping_m``: the least-squares damping; ``normal_length_m``: the racket length that
     weighs a radian of the face normal's error against a metre of the centre's;
-    ``iterations``: Gauss-Newton steps; ``airborne_foot_z_m``: both foot bodies above this height
-    (m, W) count as off the floor."""
+    ``iterations``: Gauss-Newton steps; ``fade_out_s``: the correction is weighted out over this
+    long after the hit (0: ``window_s``), through the landing; ``airborne_foot_z_m``: both foot
+    bodies above this height (m, W) count as off the floor."""
 
     window_s: float = 0.0
     max_miss_m: float = 0.2
     damping_m: float = 0.05
     normal_length_m: float = 0.2
     iterations: int = 2
+    fade_out_s: float = 0.0
     airborne_foot_z_m: float = 0.05
 
 
@@ -115,13 +117,17 @@ class AerialAim:
     def apply(self, command, dq, t_cmd_s: float, t_shuttle_s: float, q_lo, q_hi) -> np.ndarray:
         """The striker's ``command`` (58,) for ``t_cmd_s`` with the correction ``dq`` (29,) added
         (clipped to ``q_lo`` / ``q_hi``): weighted in by a quintic over the window before the
-        hit at ``t_shuttle_s`` and out by one over the window after it, so the arm's targets
-        have no steps."""
+        hit at ``t_shuttle_s`` and out by one over ``fade_out_s`` after it, so the arm's targets
+        have no steps. Weighted out over the 0.12 s window, the arm moved back in the descent
+        and the body touched down pitched 0.28 rad back (0.10 without the aim; paper seed 0,
+        serve 23), slid and fell; held through the landing (0.4 s), the same three jumps that
+        fell (paper seeds 0 and 4, bwf seed 3) land and stand."""
         window = self.params.window_s
+        fade = self.params.fade_out_s if self.params.fade_out_s > 0.0 else window
         before = t_shuttle_s - t_cmd_s
-        if not -window < before < window:
+        if not -fade < before < window:
             return command
-        s = 1.0 - abs(before) / window
+        s = 1.0 - (before / window if before >= 0.0 else -before / fade)
         w = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
         n = len(JOINT_NAMES)
         out = np.array(command, float)

@@ -134,7 +134,8 @@ class StrikerController:
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._aerial = (AerialAim(plant, handles, AerialAimParams(
-            window_s=c.aerial_aim_window_s, max_miss_m=c.aerial_aim_max_miss_m))
+            window_s=c.aerial_aim_window_s, max_miss_m=c.aerial_aim_max_miss_m,
+            fade_out_s=c.aerial_aim_fade_out_s))
             if self._jump is not None and c.aerial_aim_window_s > 0.0 else None)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
                                      self._posture_w, self._clip)  # fmt: skip

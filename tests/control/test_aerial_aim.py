@@ -133,3 +133,14 @@ def test_the_correction_is_weighted_in_and_out_without_steps(rig):
     assert np.max(np.abs(np.diff(w))) < 0.05  # no step anywhere
     assert aim.opens(t_hit - 0.5 * window, t_hit) and not aim.opens(t_hit + 0.01, t_hit)
     assert not aim.opens(t_hit - 1.5 * window, t_hit)
+
+
+def test_a_longer_fade_out_holds_the_correction_through_the_landing(rig):
+    plant, handles, ctx, _ = rig
+    held = AerialAim(plant, handles, AerialAimParams(window_s=0.12, fade_out_s=0.4))
+    command, dq = np.zeros(58), np.zeros(29)
+    dq[20] = 0.1
+    lo, hi = np.full(29, -10.0), np.full(29, 10.0)
+    w = [held.apply(command, dq, 5.0 + d, 5.0, lo, hi)[20] / 0.1 for d in (0.1, 0.2, 0.39, 0.4)]
+    assert w[0] > w[1] > w[2] > 0.0 == w[3]
+    assert w[1] > 0.5  # half-way through the 0.4 s fade
