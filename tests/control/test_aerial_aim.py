@@ -143,4 +143,4 @@ def test_a_longer_fade_out_holds_the_correction_through_the_landing(rig):
     lo, hi = np.full(29, -10.0), np.full(29, 10.0)
     w = [held.apply(command, dq, 5.0 + d, 5.0, lo, hi)[20] / 0.1 for d in (0.1, 0.2, 0.39, 0.4)]
     assert w[0] > w[1] > w[2] > 0.0 == w[3]
-    assert w[1] > 0.5  # half-way through the 0.4 s fade
+    assert w[1] == pytest.approx(0.5)  # half-way through the 0.4 s fade
