@@ -224,7 +224,6 @@ legwork:
     land_k_ang_per_s: 5.0
     land_kp_rot_per_s2: 200.0
     land_kd_rot_per_s: 30.0
-    land_kp_yaw_per_s2: 200.0
     realized_rise_fraction: 0.7
     dt_s: 0.005
     ik_stride: 4

@@ -35,7 +35,6 @@ class JumpConfig:
     land_k_ang_per_s: float = param(0.0, 200.0, unit="1/s", doc="flight and landing")
     land_kp_rot_per_s2: float = param(0.0, 2000.0, unit="1/s^2")
     land_kd_rot_per_s: float = param(0.0, 200.0, unit="1/s")
-    land_kp_yaw_per_s2: float = param(0.0, 2000.0, unit="1/s^2", doc="its yaw part")
     realized_rise_fraction: float = param(0.0, 1.0, doc="pelvis rise at the apex / planned rise")
     land_reactive: bool = param(doc="the feet held at their landing poses in W in flight")
     land_follow_gain: float = param(0.0, 1.0, doc="x the CoM's touch-down offset followed")

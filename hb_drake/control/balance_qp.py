@@ -69,7 +69,6 @@ class BalanceQpParams:
     k_ang_per_s: float = 5.0
     kp_rot_per_s2: float = 60.0
     kd_rot_per_s: float = 12.0
-    kp_yaw_per_s2: float = float("nan")  # the pelvis yaw error's stiffness (NaN: kp_rot_per_s2)
     inertia_kgm2: float = 2.0  # scalar stand-in for the body's inertia about its CoM
     w_com: float = 1.0
     w_ang: float = 1.0
@@ -260,10 +259,8 @@ class BalanceQp:
         A_ang[1, :, 0], A_ang[1, :, 2] = r[:, 2], -r[:, 0]
         A_ang[2, :, 0], A_ang[2, :, 1] = -r[:, 1], r[:, 0]
         A_ang = A_ang.reshape(3, 3 * k)
-        kp = p.kp_rot_per_s2
-        kp_rot = np.array([kp, kp, p.kp_yaw_per_s2 if np.isfinite(p.kp_yaw_per_s2) else kp])
         r_ang = -p.k_ang_per_s * d.L_com_W - p.inertia_kgm2 * (
-            kp_rot * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
+            p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
         lim = np.asarray(d.planted_cols, int)
         T_l, t_l = T[lim], t0[lim]
         prog, f, cost, torque, AtA_lin, G_f, h_f = self._program(k, len(lim))

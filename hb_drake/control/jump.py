@@ -86,9 +86,6 @@ class JumpParams:
     land_k_ang_per_s: float = 5.0
     land_kp_rot_per_s2: float = 200.0
     land_kd_rot_per_s: float = 30.0
-    # The yaw part of the flight's and landing's orientation hold (the reference yaw is the
-    # feet's heading, which in flight is wherever the legs hold them).
-    land_kp_yaw_per_s2: float = 200.0
     # The share of the planned rise (extension_m + rise) the pelvis has at the apex, for the
     # striker's arm plan: on the legwork bench (1x gains) the push ends short of its take-off
     # speed, and the pelvis is 0.09-0.16 m up at the apex of the 0.17 m plan.

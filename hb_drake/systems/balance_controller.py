@@ -29,8 +29,7 @@ Ports:
           "com_reference" (10: p (3), v (3), a (3) in W, active (> 0.5)) — optional: the CoM
           trajectory to track (a jump's crouch and push, a landing); inactive or unconnected:
           the support target at the standing height,
-          "momentum_gains" (4: k_ang_per_s, kp_rot_per_s2, kd_rot_per_s, kp_yaw_per_s2 — the
-          yaw error's stiffness, about W's z) — optional: the
+          "momentum_gains" (3: k_ang_per_s, kp_rot_per_s2, kd_rot_per_s) — optional: the
           angular terms of Ldot_des for this tick (a jump's push regulates the centroidal
           angular momentum to zero with the pelvis free); a NaN entry keeps ``balance``'s value.
   outputs "actuation" (29, N·m) -> plant.get_actuation_input_port(model_instance),
@@ -96,7 +95,7 @@ class BalanceController(LeafSystem):
         self._support = self.DeclareVectorInputPort("support", 2)
         self._com_ref = self.DeclareVectorInputPort("com_reference", COM_REFERENCE_SIZE)
         self._arm_plan = self.DeclareVectorInputPort("arm_plan", 3 * NUM_JOINTS)
-        self._gains = self.DeclareVectorInputPort("momentum_gains", 4)
+        self._gains = self.DeclareVectorInputPort("momentum_gains", 3)
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
         info0 = np.zeros(INFO_SIZE)
@@ -147,7 +146,7 @@ class BalanceController(LeafSystem):
         params = None
         if self._gains.HasValue(context):
             g = np.asarray(self._gains.Eval(context), float)
-            names = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s", "kp_yaw_per_s2")
+            names = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")
             params = dataclasses.replace(
                 self._qp.params, **{n: float(x) for n, x in zip(names, g) if np.isfinite(x)})
         f_prev = context.get_discrete_state(self._f_index).get_value()

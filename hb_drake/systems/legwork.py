@@ -27,7 +27,7 @@ Ports:
           planned take-off, then flight until a foot is on the floor again, then the landing
           until the plan ends; in the landing the CoM reference is the standing CoM at rest),
           "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward),
-          "momentum_gains" (4: the balance QP's k_ang, kp_rot, kd_rot, kp_yaw for the jump's phase —
+          "momentum_gains" (3: the balance QP's k_ang, kp_rot, kd_rot for the jump's phase —
           the push regulates the centroidal angular momentum to zero with the pelvis free, the
           flight and landing hold the pelvis upright; NaN outside a jump: the QP's own)
 """
@@ -115,7 +115,7 @@ class Legwork(LeafSystem):
         self.DeclareStateOutputPort("com_reference", self._com_index)
         self.DeclareStateOutputPort("jump_phase", self._phase_index)
         self.DeclareStateOutputPort("pelvis_pitch", self._pitch_index)
-        self.DeclareVectorOutputPort("momentum_gains", 4, self._calc_gains,
+        self.DeclareVectorOutputPort("momentum_gains", 3, self._calc_gains,
                                      {self.discrete_state_ticket(self._phase_index)})
 
     # ---- state access ------------------------------------------------------------------
@@ -264,12 +264,11 @@ class Legwork(LeafSystem):
         phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
         p = self._jp
         if phase == PHASE_PUSH:
-            g = (p.push_k_ang_per_s, p.push_kp_rot_per_s2, p.push_kd_rot_per_s, np.nan)
+            g = (p.push_k_ang_per_s, p.push_kp_rot_per_s2, p.push_kd_rot_per_s)
         elif phase in (PHASE_FLIGHT, PHASE_LAND):
-            g = (p.land_k_ang_per_s, p.land_kp_rot_per_s2, p.land_kd_rot_per_s,
-                 p.land_kp_yaw_per_s2)
+            g = (p.land_k_ang_per_s, p.land_kp_rot_per_s2, p.land_kd_rot_per_s)
         else:
-            g = (np.nan, np.nan, np.nan, np.nan)
+            g = (np.nan, np.nan, np.nan)
         output.SetFromVector(g)
 
     def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:

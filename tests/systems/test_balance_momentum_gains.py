@@ -1,6 +1,5 @@
 """BalanceController's optional momentum_gains input: NaN keeps the config's angular gains, a
-value replaces them for the tick (a jump's push: the pelvis free, the angular momentum held),
-and the yaw stiffness acts on the yaw error alone."""
+value replaces them for the tick (a jump's push: the pelvis free, the angular momentum held)."""
 
 from __future__ import annotations
 
@@ -9,7 +8,7 @@ import numpy as np
 from hb_drake.config import load_config
 
 
-def _tick(gains, rpy=(0.0, 0.1, 0.0), hip_yaw_rad: float = 0.0):
+def _tick(gains):
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.multibody.plant import MultibodyPlant
 
@@ -23,13 +22,10 @@ def _tick(gains, rpy=(0.0, 0.1, 0.0), hip_yaw_rad: float = 0.0):
     ctx = plant.CreateDefaultContext()
     set_home_state(plant, ctx, h)
     X = plant.GetFreeBodyPose(ctx, h.pelvis)
-    # The pelvis turned about its own origin (pitched forward 0.1 rad by default): an
-    # orientation error to hold.
+    # The pelvis pitched forward 0.1 rad about its own origin: an orientation error to hold.
     plant.SetFreeBodyPose(ctx, h.pelvis, RigidTransform(
-        RollPitchYaw(*rpy).ToRotationMatrix() @ X.rotation(), X.translation()))
+        RollPitchYaw(0.0, 0.1, 0.0).ToRotationMatrix() @ X.rotation(), X.translation()))
     plant.SetFreeBodyPose(ctx, h.shuttle, RigidTransform([6.0, 0.0, 3.0]))
-    for side in ("left", "right"):  # the feet turned under the pelvis: a yaw error
-        plant.GetJointByName(f"{side}_hip_yaw_joint").set_angle(ctx, hip_yaw_rad)
     ctrl = BalanceController(plant, h, load_config().balance)
     cctx = ctrl.CreateDefaultContext()
     ctrl.GetInputPort("robot_state").FixValue(cctx, plant.GetPositionsAndVelocities(
@@ -47,18 +43,8 @@ def _tick(gains, rpy=(0.0, 0.1, 0.0), hip_yaw_rad: float = 0.0):
 def test_nan_gains_keep_the_config_and_values_replace_it():
     cfg = load_config().balance
     unconnected = _tick(None)
-    np.testing.assert_allclose(_tick([np.nan] * 4), unconnected, atol=1e-9)
-    same = _tick([cfg.k_ang_per_s, cfg.kp_rot_per_s2, cfg.kd_rot_per_s, cfg.kp_rot_per_s2])
+    np.testing.assert_allclose(_tick([np.nan] * 3), unconnected, atol=1e-9)
+    same = _tick([cfg.k_ang_per_s, cfg.kp_rot_per_s2, cfg.kd_rot_per_s])
     np.testing.assert_allclose(same, unconnected, atol=1e-9)
-    free = _tick([cfg.k_ang_per_s, 0.0, 0.0, np.nan])  # the pitch error no longer corrected
+    free = _tick([cfg.k_ang_per_s, 0.0, 0.0])  # the pelvis's pitch error no longer corrected
     assert np.abs(free[:12] - unconnected[:12]).max() > 0.5
-
-
-def test_the_yaw_stiffness_acts_on_the_yaw_error_only():
-    cfg = load_config().balance
-    g = [cfg.k_ang_per_s, cfg.kp_rot_per_s2, cfg.kd_rot_per_s]
-    held = _tick(g + [np.nan], (0.0, 0.0, 0.0), 0.2)
-    free = _tick(g + [0.0], (0.0, 0.0, 0.0), 0.2)
-    assert np.abs(free[:12] - held[:12]).max() > 0.5  # the yaw error no longer corrected
-    # A pitch error alone is held the same whatever the yaw stiffness.
-    np.testing.assert_allclose(_tick(g + [0.0]), _tick(g + [np.nan]), atol=1e-6)

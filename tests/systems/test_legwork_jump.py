@@ -72,7 +72,7 @@ def test_the_crouch_and_push_carry_the_push_gains():
     sim.AdvanceTo(plan.events["t_start_s"] + 0.05)  # in the crouch
     np.testing.assert_allclose(legwork.GetOutputPort("momentum_gains").Eval(ctx),
                                [jp.push_k_ang_per_s, jp.push_kp_rot_per_s2,
-                                jp.push_kd_rot_per_s, np.nan])  # fmt: skip
+                                jp.push_kd_rot_per_s])  # fmt: skip
 
 
 def test_no_jump_under_a_ball_the_striker_will_not_swing_at():
