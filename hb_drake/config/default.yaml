@@ -68,8 +68,9 @@ striker:
   recover_s: 1.50
   prepare_min_s: 0.30
   timing_lead_s: 0.0
-  # Jump returns re-aimed in flight over the last 0.12 s before the hit (hb_drake/control/
-  # aerial_aim.py): 5 x 100 serves per net, SR-J 0.064 -> see docs/benchmarks.md (Evaluation).
+  # Jump returns re-aimed in flight over the last 0.12 s before the hit, held through the
+  # landing (hb_drake/control/aerial_aim.py): 5 x 100 serves per net, SR 0.698 / 0.630 ->
+  # 0.740 / 0.666, SR-J 0.064 / 0.058 -> 0.120 / 0.122, 0 falls (docs/benchmarks.md).
   aerial_aim_window_s: 0.12
   aerial_aim_max_miss_m: 0.2
   aerial_aim_from_estimate: false
