@@ -7,23 +7,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.systems.framework import DiagramBuilder
 
 from hb_drake.config import load_config
 from hb_drake.control.aerial_aim import GRAVITY_W_MPS2, AerialAim, AerialAimParams
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import set_home_state
 
 
 @pytest.fixture(scope="module")
-def rig():
-    cfg = load_config()
-    builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-    handles = add_g1_racket(plant, sg, cfg)
-    plant.Finalize()
+def rig(drake_plant):
+    plant, _, handles, _ = drake_plant
     ctx = plant.CreateDefaultContext()
-    set_home_state(plant, ctx, handles, base_xy_m=cfg.robot.base_xy_m)
+    set_home_state(plant, ctx, handles, base_xy_m=load_config().robot.base_xy_m)
     aim = AerialAim(plant, handles, AerialAimParams(window_s=0.12))
     return plant, handles, ctx, aim
 
