@@ -59,12 +59,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control import balance
-from hb_drake.control import strike_planning as sp
 from hb_drake.control.aerial_aim import AerialAim, AerialAimParams
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
 from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_config,
                                          near_previous_hit)  # fmt: skip
 from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
+from hb_drake.control.jump_return_aim import JumpReturnAim
 from hb_drake.control.placement import return_target_xy
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
 from hb_drake.control.stroke_planner import StrokePlanner
@@ -133,10 +133,14 @@ class StrikerController:
                         else None)  # fmt: skip
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
-        self._aerial = (AerialAim(plant, handles, AerialAimParams(
-            window_s=c.aerial_aim_window_s, max_miss_m=c.aerial_aim_max_miss_m,
-            fade_out_s=c.aerial_aim_fade_out_s))
-            if self._jump is not None and c.aerial_aim_window_s > 0.0 else None)  # fmt: skip
+        self._aim = None  # jump returns re-aimed in flight (hb_drake.control.jump_return_aim)
+        if self._jump is not None and c.aerial_aim_window_s > 0.0:
+            self._aim = JumpReturnAim(
+                AerialAim(plant, handles, AerialAimParams(
+                    window_s=c.aerial_aim_window_s, max_miss_m=c.aerial_aim_max_miss_m,
+                    fade_out_s=c.aerial_aim_fade_out_s)),
+                self._jump.rise_m, c.timing_lead_s, self.command_lead_s,
+                c.aerial_aim_from_estimate, self._drag_k)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
                                      self._posture_w, self._clip)  # fmt: skip
 
@@ -331,42 +335,15 @@ class StrikerController:
         if self._cfg.balance_gain > 0.0:
             delta = self.balance_step(ankle_offset_rad, x_robot)
         command = self.command_at(plan, t_s + self.command_lead_s, delta)
-        if (self._aerial is not None and aim is not None and plan.swing
-                and np.isfinite(plan.jump_apex_s)):
-            command = self._aim_in_flight(plan, t_s, command, x_robot, shuttle_now, aim)
+        if self._aim is not None and aim is not None:
+            command = self._aim.command(plan, t_s, command, x_robot, shuttle_now, aim, self.q_lo,
+                                        self.q_hi)  # fmt: skip
         return delta, command
 
     def aims_from_estimate(self, plan: StrikePlan, t_s: float) -> bool:
         """Whether the command tick at ``t_s`` aims a jump return from the shuttle's estimate
         (``striker.aerial_aim_from_estimate``, inside the aim's window)."""
-        return (self._aerial is not None and self._cfg.aerial_aim_from_estimate and plan.swing
-                and np.isfinite(plan.jump_apex_s)
-                and self._aerial.opens(t_s + self.command_lead_s,
-                                       plan.t_hit_s + self._cfg.timing_lead_s))
-
-    def _aim_in_flight(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now,
-                       aim) -> np.ndarray:
-        """``command`` with a jump return's in-flight aim (``AerialAim``): made again on every
-        tick of the window before the hit and kept in ``aim``, which holds the last one where
-        none can be made (a foot down) and after the hit. The shuttle's point at the hit:
-        ``shuttle_now`` flown there with ``striker.aerial_aim_from_estimate``, else the plan's
-        (made before the crouch)."""
-        t_shuttle = plan.t_hit_s + self._cfg.timing_lead_s
-        t_cmd = t_s + self.command_lead_s
-        if self._aerial.opens(t_cmd, t_shuttle):
-            p_shuttle = plan.p_hit_C_m + np.array([0.0, 0.0, self._jump.rise_m])
-            if self._cfg.aerial_aim_from_estimate and shuttle_now is not None:
-                est = np.asarray(shuttle_now[0], float)
-                if est[6] > 0.5 and np.all(np.isfinite(est[:6])):
-                    p_shuttle, _ = sp.fly(est[:3], est[3:6], self._drag_k(shuttle_now[1]),
-                                          t_shuttle - t_s)  # fmt: skip
-            dq = self._aerial.correction(x_robot, plan.traj.value(plan.t_hit_s).ravel(),
-                                         p_shuttle, t_shuttle - t_cmd, plan.n_hit_W, plan.face)
-            if dq is not None:
-                aim[0], aim[1:] = t_shuttle, dq
-        if aim[0] != t_shuttle:
-            return command
-        return self._aerial.apply(command, aim[1:], t_cmd, t_shuttle, self.q_lo, self.q_hi)
+        return self._aim is not None and self._aim.from_estimate_at(plan, t_s)
 
     def feedforward_torque(self, plan: StrikePlan, t_s: float, command, x_robot) -> np.ndarray:
         """tau_ff (29,) N·m for the command of the tick at ``t_s`` (zeros when
