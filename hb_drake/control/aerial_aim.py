@@ -30,8 +30,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.kinematics.racket_arm_ik import SWING_JOINT_NAMES
 from hb_drake.models.robot_table import JOINT_NAMES
-
-GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+from hb_drake.physics.drag import GRAVITY_C_MPS2  # the court frame is the world frame
 
 # The joints the correction moves: the racket arm's. Not the waist yaw the striker's IK may use:
 # in flight a waist turn turns the legs the other way (nothing holds them), and a 0.145 rad turn
@@ -44,8 +43,9 @@ AIM_JOINT_NAMES = tuple(n for n in SWING_JOINT_NAMES if n.startswith("right_"))
 class AerialAimParams:
     """``window_s``: the correction acts this long before the shuttle's hit time (0: off);
     ``max_miss_m``: a predicted miss is taken out up to this far (a larger one is shortened to
-    it, so the step stays bounded); ``damping_m``: the least-squares damping; ``normal_length_m``: the racket length that
-    weighs a radian of the face normal's error against a metre of the centre's;
+    it, so the step stays bounded); ``damping_m``: the least-squares damping;
+    ``normal_length_m``: the racket length that weighs a radian of the face normal's error
+    against a metre of the centre's;
     ``iterations``: Gauss-Newton steps; ``fade_out_s``: the correction is weighted out over this
     long after the hit (0: ``window_s``), through the landing; ``airborne_foot_z_m``: both foot
     bodies above this height (m, W) count as off the floor."""
@@ -84,7 +84,7 @@ class AerialAim:
             return None
         v_com = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx, [h.model_instance])
         dt = max(float(dt_to_hit_s), 0.0)
-        shift = v_com * dt + 0.5 * GRAVITY_W_MPS2 * dt * dt
+        shift = v_com * dt + 0.5 * GRAVITY_C_MPS2 * dt * dt
         q = plant.GetPositions(ctx)
         q[self._q_idx] = q_hit
         target = np.asarray(p_shuttle_W_m, float) - shift  # on the body as it is now
@@ -103,8 +103,8 @@ class AerialAim:
             if i == 0 and d > p.max_miss_m:  # taken out up to max_miss_m: the step is bounded
                 target = target - miss[:3] * (1.0 - p.max_miss_m / d)
                 miss[:3] *= p.max_miss_m / d
-            step = step + rows.T @ np.linalg.solve(rows @ rows.T + p.damping_m**2 * np.eye(len(miss)),
-                                                   miss)
+            damped = rows @ rows.T + p.damping_m**2 * np.eye(len(miss))
+            step = step + rows.T @ np.linalg.solve(damped, miss)
         dq = np.zeros(len(JOINT_NAMES))
         dq[self._cols] = step
         return dq

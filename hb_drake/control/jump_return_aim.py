@@ -39,8 +39,9 @@ class JumpReturnAim:
 
     def from_estimate_at(self, plan: StrikePlan, t_s: float) -> bool:
         """Whether the tick at ``t_s`` aims ``plan`` from the shuttle's estimate."""
+        t_shuttle = plan.t_hit_s + self._timing_lead_s
         return (self._from_estimate and self.applies(plan)
-                and self.aim.opens(t_s + self._command_lead_s, plan.t_hit_s + self._timing_lead_s))
+                and self.aim.opens(t_s + self._command_lead_s, t_shuttle))
 
     def command(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now, state,
                 q_lo, q_hi) -> np.ndarray:

@@ -28,8 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control.balance_qp import NUM_BASE_V
-
-GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+from hb_drake.physics.drag import GRAVITY_C_MPS2 as GRAVITY_W_MPS2  # court frame = world frame
 # Sample spacing of the check along the plan (s): the momentum rates are finite differences.
 SAMPLE_STEP_S = 0.02
 

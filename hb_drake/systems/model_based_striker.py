@@ -63,6 +63,11 @@ from hb_drake.systems.mocap_estimator import EstimatorStatusView
 ESTIMATOR_STATUS_SIZE = len(EstimatorStatusView.get_fields())
 
 
+def _no_aim() -> np.ndarray:
+    """The in-flight aim's state with none made: [hit time NaN, offsets 0 (29)]."""
+    return np.concatenate([[np.nan], np.zeros(NUM_JOINTS)])
+
+
 class ModelBasedStriker(LeafSystem):
     """Model-based badminton striker for the G1 (see the module docstring)."""
 
@@ -99,8 +104,7 @@ class ModelBasedStriker(LeafSystem):
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         # A jump return's in-flight aim, the last one made: [shuttle hit time s (NaN: none),
         # swing-joint offsets (29) rad] (hb_drake.control.aerial_aim).
-        self._aim_index = self.DeclareDiscreteState(np.concatenate([[np.nan],
-                                                                    np.zeros(NUM_JOINTS)]))
+        self._aim_index = self.DeclareDiscreteState(_no_aim())
         self.DeclareStateOutputPort("feedforward_torque", self._tau_index)
         self.DeclareVectorOutputPort("arm_plan", 3 * NUM_JOINTS, self._calc_arm_plan,
                                      prerequisites_of_calc={self.abstract_state_ticket(
@@ -125,8 +129,7 @@ class ModelBasedStriker(LeafSystem):
         context.SetAbstractState(self._plan_index, plan)
         context.get_mutable_discrete_state(self._ankle_index).SetFromVector([0.0])
         context.get_mutable_discrete_state(self._tau_index).SetFromVector(np.zeros(NUM_JOINTS))
-        context.get_mutable_discrete_state(self._aim_index).SetFromVector(
-            np.concatenate([[np.nan], np.zeros(NUM_JOINTS)]))
+        context.get_mutable_discrete_state(self._aim_index).SetFromVector(_no_aim())
         context.get_mutable_discrete_state(self._command_index).SetFromVector(
             self.controller.command_at(plan, t, 0.0))
 
@@ -179,11 +182,15 @@ class ModelBasedStriker(LeafSystem):
         if not (self.controller.aims_from_estimate(plan, context.get_time())
                 and self._shuttle_estimate.HasValue(context)):
             return None
-        k = None
-        if self._status.HasValue(context):
-            status = EstimatorStatusView(self._status.Eval(context))
-            k = float(status.k_per_m) if status.segment_samples >= 2 else None
-        return self._shuttle_estimate.Eval(context), k
+        return self._shuttle_estimate.Eval(context), self._fitted_k(context)
+
+    def _fitted_k(self, context) -> float | None:
+        """The estimator's fitted drag k (1/m), None before its fit has two samples or without
+        the status input."""
+        if not self._status.HasValue(context):
+            return None
+        status = EstimatorStatusView(self._status.Eval(context))
+        return float(status.k_per_m) if status.segment_samples >= 2 else None
 
     def _update_plan(self, context, state) -> None:
         plan = self.plan(context)
@@ -196,13 +203,9 @@ class ModelBasedStriker(LeafSystem):
         if self._target.HasValue(context):
             tgt = self._target.Eval(context)
             target = tgt[:2].copy() if tgt[2] > 0.5 else None
-        k = None
-        if self._status.HasValue(context):
-            status = EstimatorStatusView(self._status.Eval(context))
-            k = float(status.k_per_m) if status.segment_samples >= 2 else None
         new = self.controller.update_plan(plan, context.get_time(), crossing,
                                           self._robot_state.Eval(context), est, target,
-                                          k)  # fmt: skip
+                                          self._fitted_k(context))  # fmt: skip
         if new is not plan:
             state.get_mutable_abstract_state(self._plan_index).set_value(new)
             log = context.get_abstract_state(self._decisions_index).get_value()

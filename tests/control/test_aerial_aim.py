@@ -9,8 +9,9 @@ import pytest
 from pydrake.multibody.math import SpatialVelocity
 
 from hb_drake.config import load_config
-from hb_drake.control.aerial_aim import GRAVITY_W_MPS2, AerialAim, AerialAimParams
+from hb_drake.control.aerial_aim import AerialAim, AerialAimParams
 from hb_drake.models.drake_plant import set_home_state
+from hb_drake.physics.drag import GRAVITY_C_MPS2
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +59,7 @@ def test_a_racket_on_the_ballistic_path_needs_no_correction(rig):
     work = ctx.Clone()
     plant.SetPositionsAndVelocities(work, handles.model_instance, x)
     v_com = plant.CalcCenterOfMassTranslationalVelocityInWorld(work, [handles.model_instance])
-    shift = v_com * dt + 0.5 * GRAVITY_W_MPS2 * dt * dt
+    shift = v_com * dt + 0.5 * GRAVITY_C_MPS2 * dt * dt
     assert shift[2] == pytest.approx(0.1 - 0.5 * 9.81 * 0.01, abs=5e-3)
     target = _racket_at(plant, handles, ctx, x, q, shift)
     dq = aim.correction(x, q, target, dt)
