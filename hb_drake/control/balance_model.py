@@ -25,6 +25,14 @@ LEG_COLS = (np.arange(0, 6), np.arange(6, 12))
 _ORIGIN = np.zeros(3)  # a body frame's origin, in that frame
 
 
+def _selector(idx: np.ndarray):
+    """``idx`` as a slice when it is a contiguous ascending range (indexing then takes a view,
+    not a gather), else ``idx`` itself."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 @dataclass(frozen=True)
 class JointTracking:
     """The plan's joint-acceleration reference vdot_ref = a_d + kp (q_d - q) + kd (v_d - v)
@@ -70,7 +78,11 @@ class DrakeBalanceModel:
         self.v_idx = np.concatenate([np.arange(s0, s0 + NUM_BASE_V),
                                      handles.joint_velocity_indices(plant)])  # fmt: skip
         self.q_idx = handles.joint_position_indices(plant)
-        self._ix_vv = np.ix_(self.v_idx, self.v_idx)  # the mass matrix's robot block
+        # The robot's entries of v and q (in the rally plant, v's first 35 and q's 7-36: slices).
+        self._v_sel, self._q_sel = _selector(self.v_idx), _selector(self.q_idx)
+        self._v_joints_sel = _selector(self.v_idx[NUM_BASE_V:])
+        self._ix_vv = ((self._v_sel, self._v_sel) if isinstance(self._v_sel, slice)
+                       else np.ix_(self.v_idx, self.v_idx))  # the mass matrix's robot block
         self._foot_frames = [b.body_frame() for b in handles.feet]
         table = robot_table()
         self.tau_max_Nm = table.effort_limits_Nm().astype(float)
@@ -80,7 +92,8 @@ class DrakeBalanceModel:
         self.p_F = [pts[b.name()].T.copy() for b in handles.feet]  # (3, 4) per foot
         self.m_shuttle = float(handles.shuttle.default_mass())
         ctx = plant.CreateDefaultContext()
-        self.mass_kg = plant.CalcTotalMass(ctx, [handles.model_instance]) - self.m_shuttle
+        self._instances = [handles.model_instance]
+        self.mass_kg = plant.CalcTotalMass(ctx, self._instances) - self.m_shuttle
 
     def corners_W(self, ctx) -> list[np.ndarray]:
         """Each foot's sole corners (4, 3) in W: the sphere centres less the radius in z."""
@@ -102,7 +115,7 @@ class DrakeBalanceModel:
     def com_state(self, ctx) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The robot's CoM p (3,), v (3,) and angular momentum about it L (3,) in W, without
         the shuttle (5 g, but up to ~8 m away at ~20 m/s: ~1 kg m^2/s about the robot's CoM)."""
-        plant, h, mi = self.plant, self.handles, [self.handles.model_instance]
+        plant, h, mi = self.plant, self.handles, self._instances
         m_tot = self.mass_kg + self.m_shuttle
         X_s = plant.EvalBodyPoseInWorld(ctx, h.shuttle).translation()
         V_s = plant.EvalBodySpatialVelocityInWorld(ctx, h.shuttle).translational()
@@ -140,8 +153,8 @@ class DrakeBalanceModel:
         ``corners``: :meth:`corners_W` at ``ctx``, when the caller has them already.
         """
         plant, W = self.plant, self.plant.world_frame()
-        vi = self.v_idx
-        M = plant.CalcMassMatrix(ctx)[self._ix_vv]
+        vi = self._v_sel
+        M = np.ascontiguousarray(plant.CalcMassMatrix(ctx)[self._ix_vv])  # its own array
         h = (plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx))[vi]
         if corners is None:
             corners = self.corners_W(ctx)
@@ -154,8 +167,8 @@ class DrakeBalanceModel:
                 continue
             Jf.append(plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, F, _ORIGIN,
                                                         W, W)[:, vi])  # fmt: skip
-            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, _ORIGIN, W, W)
-            af.append(np.concatenate([a.rotational(), a.translational()]))
+            af.append(plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, F, _ORIGIN,
+                                                        W, W).get_coeffs())  # (rot, trans)
             # At the corners on the floor (the sphere bottoms, where the QP's moments act),
             # fixed in the foot at this instant.
             X_WF = plant.EvalBodyPoseInWorld(ctx, body)
@@ -164,26 +177,28 @@ class DrakeBalanceModel:
                 ctx, JacobianWrtVariable.kV, F, p_F_bottom, W, W)[:, vi])
             pts.append(p_W)
             cols.append(LEG_COLS[i])
-        n = len(vi)
+        n = len(self.v_idx)
         c, cd, L = self.com_state(ctx)
-        p_c = np.vstack(pts) if pts else np.zeros((0, 3))
-        c_ref = np.array([*c[:2], c_ref_z_m])
+        p_c = np.concatenate(pts) if pts else np.zeros((0, 3))
+        c_ref = np.array([c[0], c[1], c_ref_z_m])
         if pts:
             w = np.array([1.0 if weights is None else max(float(weights[i]), 1e-6)
                           for i, on in enumerate(planted) if on])  # fmt: skip
-            c_ref[:2] = (w[:, None] * np.array([p[:, :2].mean(axis=0) for p in pts])).sum(0) / w.sum()
+            # Each planted foot's corner centroid (xy), then their weighted mean.
+            centroids = p_c[:, :2].reshape(len(pts), -1, 2).mean(axis=1)
+            c_ref[:2] = (w[:, None] * centroids).sum(0) / w.sum()
         v_ref = a_ref = np.zeros(3)
         if com_reference is not None:
             c_ref, v_ref, a_ref = (np.asarray(x, float) for x in com_reference)
         e_rot = self.pelvis_rotation_error(ctx)
         w_P = plant.EvalBodySpatialVelocityInWorld(ctx, self.handles.pelvis).rotational()
-        q = plant.GetPositions(ctx)[self.q_idx]
-        v = plant.GetVelocities(ctx)[vi[NUM_BASE_V:]]
+        q = plant.GetPositions(ctx)[self._q_sel]
+        v = plant.GetVelocities(ctx)[self._v_joints_sel]
         return BalanceInputs(
-            M=M, h=h, J_feet=np.vstack(Jf) if Jf else np.zeros((0, n)),
+            M=M, h=h, J_feet=np.concatenate(Jf) if Jf else np.zeros((0, n)),
             Jdot_v_feet=np.concatenate(af) if af else np.zeros(0),
             planted_cols=np.concatenate(cols) if cols else np.zeros(0, int),
-            J_c=np.vstack(Jc) if Jc else np.zeros((0, n)), p_c_W=p_c, mass_kg=self.mass_kg,
+            J_c=np.concatenate(Jc) if Jc else np.zeros((0, n)), p_c_W=p_c, mass_kg=self.mass_kg,
             p_com_W=c, v_com_W=cd, L_com_W=L, e_rot_W=e_rot,
             w_base_W=w_P, c_ref_W=c_ref, v_ref_W=v_ref, a_ref_W=a_ref,
             vdot_ref=self.tracking.reference(q, v, q_d, v_d, a_d), tau_max_Nm=self.tau_max_Nm)
