@@ -45,6 +45,7 @@ is checked); OSQP runs only when that check fails. The MuJoCo side can fill
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
@@ -141,9 +142,29 @@ class BalanceSolution:
 def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
     """The CoP of point forces on the floor: sum p_i f_zi / sum f_zi (nan if unloaded)."""
     fz = f_W_N[:, 2] if len(f_W_N) else np.zeros(0)
-    if len(fz) == 0 or fz.sum() <= 1e-9:
+    fz_sum = fz.sum()
+    if len(fz) == 0 or fz_sum <= 1e-9:
         return np.full(3, np.nan)
-    return (p_c_W * fz[:, None]).sum(axis=0) / fz.sum()
+    return (p_c_W * fz[:, None]).sum(axis=0) / fz_sum
+
+
+@dataclass(frozen=True)
+class _Program:
+    """The QP for one contact set (``BalanceQp._program``): the program, its forces, its cost
+    and torque-limit bindings; A_lin^T A_lin of the linear-momentum rows A_lin = [I ... I] and
+    ``lin_rows``, the entry of r each entry of A_lin^T r is (r tiled); G_in x <= h_in, all the
+    inequalities in the form :mod:`qp_active_set` takes: the force constraints (the pyramid,
+    then f_z <= f_max, then -f_z <= -f_min; filled once), then T_l f <= tau_max - t_l and
+    -T_l f <= tau_max + t_l (written per tick)."""
+
+    prog: Any
+    f: Any
+    cost: Any
+    torque: Any
+    AtA_lin: np.ndarray
+    lin_rows: np.ndarray
+    G_in: np.ndarray
+    h_in: np.ndarray
 
 
 class BalanceQp:
@@ -165,10 +186,9 @@ class BalanceQp:
                            ("verbose", 0)):  # fmt: skip
             self._options.SetOption(self._solver.id(), key, value)
 
-    def _program(self, k: int, n_tau: int):
-        """(prog, f, cost, torque binding, A_lin^T A_lin, G_f, h_f) for k corners and n_tau
-        limited torques, built once; G_f f <= h_f are the force constraints (the pyramid, then
-        f_z <= f_max, then -f_z <= -f_min) in the form :mod:`qp_active_set` takes."""
+    def _program(self, k: int, n_tau: int) -> _Program:
+        """The program for k corners and n_tau limited torques, built once (the same few contact
+        sets recur every tick)."""
         key = (k, n_tau)
         if key not in self._progs:
             p = self.params
@@ -184,9 +204,13 @@ class BalanceQp:
             S = np.kron(np.eye(k), [[0.0, 0.0, 1.0]])  # picks each f_z
             G_f = np.vstack([cone, S, -S])
             h_f = np.concatenate([np.zeros(4 * k), np.full(k, p.f_max_N), np.full(k, -p.f_min_N)])
+            n_f = len(h_f)
+            G_in, h_in = np.empty((n_f + 2 * n_tau, 3 * k)), np.empty(n_f + 2 * n_tau)
+            G_in[:n_f], h_in[:n_f] = G_f, h_f
             # The linear-momentum rows A_lin = [I I ... I] (3, 3k): A_lin^T A_lin = 1 (x) I.
-            self._progs[key] = (prog, f, cost, torque, np.kron(np.ones((k, k)), np.eye(3)), G_f,
-                                h_f)  # fmt: skip
+            self._progs[key] = _Program(prog, f, cost, torque,
+                                        np.kron(np.ones((k, k)), np.eye(3)),
+                                        np.tile(np.arange(3), k), G_in, h_in)
         return self._progs[key]
 
     def _split(self, planted_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,13 +230,15 @@ class BalanceQp:
         U, K = self._split(np.asarray(d.planted_cols, int))
         vdot_K = d.vdot_ref[K - NUM_BASE_V]
         p6 = len(d.planted_cols)
-        A = np.vstack([d.J_feet[:, U], d.M[:NUM_BASE_V][:, U]]) if p6 else d.M[:NUM_BASE_V][:, U]
-        b0 = -d.h[:NUM_BASE_V] - d.M[:NUM_BASE_V][:, K] @ vdot_K
-        B = np.zeros((len(U), 3 * k))
+        # The rows: the planted feet's (J_feet), then the floating base's (M's first rows).
+        JM = np.concatenate([d.J_feet, d.M[:NUM_BASE_V]]) if p6 else d.M[:NUM_BASE_V]
+        A, JM_K = JM[:, U], JM[:, K]
+        # rhs = [b0, B]: the constant column, then the forces' (only the base rows have them).
+        rhs = np.zeros((len(U), 1 + 3 * k))
+        rhs[p6:, 0] = -d.h[:NUM_BASE_V] - JM_K[p6:] @ vdot_K
         if p6:
-            b0 = np.concatenate([-d.Jdot_v_feet - d.J_feet[:, K] @ vdot_K, b0])
-            B[p6:] = d.J_c[:, :NUM_BASE_V].T
-        rhs = np.column_stack([b0, B])
+            rhs[:p6, 0] = -d.Jdot_v_feet - JM_K[:p6] @ vdot_K
+            rhs[p6:, 1:] = d.J_c[:, :NUM_BASE_V].T
         try:  # square: 6 + 6 per planted foot equations and unknowns
             sol = np.linalg.solve(A, rhs)
         except np.linalg.LinAlgError:  # a straight-kneed (singular) leg
@@ -263,10 +289,10 @@ class BalanceQp:
             p.kp_rot_per_s2 * d.e_rot_W + p.kd_rot_per_s * d.w_base_W)
         lim = np.asarray(d.planted_cols, int)
         T_l, t_l = T[lim], t0[lim]
-        prog, f, cost, torque, AtA_lin, G_f, h_f = self._program(k, len(lim))
-        Q = 2.0 * (p.w_com * AtA_lin + p.w_ang * A_ang.T @ A_ang + p.w_tau * T_l.T @ T_l)
+        pr = self._program(k, len(lim))
+        Q = 2.0 * (p.w_com * pr.AtA_lin + p.w_ang * A_ang.T @ A_ang + p.w_tau * T_l.T @ T_l)
         Q.flat[:: 3 * k + 1] += 2.0 * p.w_reg
-        b = -2.0 * (p.w_com * np.tile(r_lin, k) + p.w_ang * A_ang.T @ r_ang
+        b = -2.0 * (p.w_com * r_lin[pr.lin_rows] + p.w_ang * A_ang.T @ r_ang
                     - p.w_tau * T_l.T @ t_l)  # fmt: skip
         if p.w_post:  # the planted legs' posture (off by default)
             G_l = G[NUM_BASE_V + lim]
@@ -276,16 +302,20 @@ class BalanceQp:
         guess = f_guess if f_guess is not None and len(f_guess) == 3 * k else None
         fs = None
         if guess is not None:  # the last tick's active set, checked (see qp_active_set)
-            G_in = np.vstack([G_f, T_l, -T_l])
-            h_in = np.concatenate([h_f, tau_l - t_l, tau_l + t_l])
+            G_in, h_in, n_tau = pr.G_in, pr.h_in, len(lim)
+            n_f = len(h_in) - 2 * n_tau  # the force rows
+            G_in[n_f:n_f + n_tau] = T_l
+            np.negative(T_l, out=G_in[n_f + n_tau:])
+            np.subtract(tau_l, t_l, out=h_in[n_f:n_f + n_tau])
+            np.add(tau_l, t_l, out=h_in[n_f + n_tau:])
             fs = solve_on_active_set(Q, b, G_in, h_in, active_guess(G_in, h_in, guess))
         if fs is not None:
             ok, status = True, ACTIVE_SET_STATUS
         else:
-            cost.evaluator().UpdateCoefficients(Q, b)
-            torque.evaluator().UpdateCoefficients(T_l, -tau_l - t_l, tau_l - t_l)
-            result = self._solver.Solve(prog, guess, self._options)
-            fs = result.GetSolution(f)
+            pr.cost.evaluator().UpdateCoefficients(Q, b)
+            pr.torque.evaluator().UpdateCoefficients(T_l, -tau_l - t_l, tau_l - t_l)
+            result = self._solver.Solve(pr.prog, guess, self._options)
+            fs = result.GetSolution(pr.f)
             ok = bool(result.is_success() and np.all(np.isfinite(fs)))
             status = str(result.get_solution_result())
         if not ok:  # keep the torques finite: the weight shared evenly, as standing
