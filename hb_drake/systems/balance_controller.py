@@ -52,6 +52,7 @@ INFO_FIELDS = ("cop_x_m", "cop_y_m", "left_planted", "right_planted", "qp_succes
                "normal_force_N", "com_x_m", "com_y_m")  # fmt: skip
 INFO_SIZE = len(INFO_FIELDS)
 COM_REFERENCE_SIZE = 10
+_GAIN_NAMES = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")  # the momentum_gains input
 
 
 def qp_params(balance_cfg) -> BalanceQpParams:
@@ -82,6 +83,8 @@ class BalanceController(LeafSystem):
                                         JointTracking.critically_damped(balance_cfg.tracking_hz),
                                         balance_cfg.planted_height_m)  # fmt: skip
         self._qp = BalanceQp(len(self._model.v_idx), qp_params(balance_cfg))
+        # The QP's parameters for the last momentum_gains value (it holds for many ticks).
+        self._gains_params: tuple[bytes, BalanceQpParams] | None = None
         # Scratch context: fully overwritten from robot_state every tick (no state kept in it).
         self._scratch = plant.CreateDefaultContext()
         set_home_state(plant, self._scratch, handles)
@@ -114,6 +117,15 @@ class BalanceController(LeafSystem):
     def com_height_target_m(self) -> float:
         return self._c_ref_z_m
 
+    def _params_for_gains(self, g: np.ndarray) -> BalanceQpParams:
+        """The QP's parameters with the momentum gains g (3; a NaN keeps ``balance``'s)."""
+        key = g.tobytes()
+        if self._gains_params is None or self._gains_params[0] != key:
+            params = dataclasses.replace(
+                self._qp.params, **{n: float(x) for n, x in zip(_GAIN_NAMES, g) if np.isfinite(x)})
+            self._gains_params = (key, params)
+        return self._gains_params[1]
+
     def _update(self, context, discrete_state) -> None:
         plant, mi = self._plant, self._handles.model_instance
         plant.SetPositionsAndVelocities(self._scratch, mi, self._robot_state.Eval(context))
@@ -130,10 +142,11 @@ class BalanceController(LeafSystem):
         corners = self._model.corners_W(self._scratch)
         detected = self._model.planted(self._scratch, corners)
         if self._support.HasValue(context):
+            support = self._support.Eval(context)
             # A negative weight: that foot is planted when it is on the floor, weight 1.
-            weights = [1.0 if w < 0.0 else float(w) for w in self._support.Eval(context)]
+            weights = [1.0 if w < 0.0 else float(w) for w in support]
             planted = tuple(bool(on) if w < 0.0 else bool(w > 0.0)
-                            for w, on in zip(self._support.Eval(context), detected))  # fmt: skip
+                            for w, on in zip(support, detected))  # fmt: skip
         else:
             planted = detected
         com_ref = None
@@ -145,10 +158,7 @@ class BalanceController(LeafSystem):
                                com_ref, corners)  # fmt: skip
         params = None
         if self._gains.HasValue(context):
-            g = np.asarray(self._gains.Eval(context), float)
-            names = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")
-            params = dataclasses.replace(
-                self._qp.params, **{n: float(x) for n, x in zip(names, g) if np.isfinite(x)})
+            params = self._params_for_gains(np.asarray(self._gains.Eval(context), float))
         f_prev = context.get_discrete_state(self._f_index).get_value()
         n_f = 3 * len(d.p_c_W)
         sol = self._qp.solve(d, f_prev[1:1 + n_f] if int(f_prev[0]) == n_f > 0 else None,
