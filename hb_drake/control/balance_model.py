@@ -185,7 +185,8 @@ class DrakeBalanceModel:
             w = np.array([1.0 if weights is None else max(float(weights[i]), 1e-6)
                           for i, on in enumerate(planted) if on])  # fmt: skip
             # Each planted foot's corner centroid (xy), then their weighted mean.
-            centroids = p_c[:, :2].reshape(len(pts), -1, 2).mean(axis=1)
+            per_foot = p_c[:, :2].reshape(len(pts), -1, 2)
+            centroids = per_foot.sum(axis=1) / per_foot.shape[1]
             c_ref[:2] = (w[:, None] * centroids).sum(0) / w.sum()
         v_ref = a_ref = np.zeros(3)
         if com_reference is not None:

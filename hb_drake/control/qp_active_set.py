@@ -54,8 +54,8 @@ def solve_on_active_set(Q: np.ndarray, b: np.ndarray, G: np.ndarray, h: np.ndarr
     except np.linalg.LinAlgError:
         return None
     x, lam = sol[:n], sol[n:]
-    if not np.all(np.isfinite(sol)) or (a and lam.min() < -MULTIPLIER_TOL):
+    if not np.isfinite(sol).all() or (a and lam.min() < -MULTIPLIER_TOL):
         return None
-    if np.any(G @ x - h > FEASIBILITY_TOL * (1.0 + np.abs(h))):
+    if (G @ x - h > FEASIBILITY_TOL * (1.0 + np.abs(h))).any():
         return None
     return x
