@@ -139,9 +139,9 @@ class RacketImpact(LeafSystem):
         layout = RobotStateLayout.from_plant(plant, handles)
         self._x_p_WS = [int(i) for i in layout.shuttle_p_W]
         self._x_v_WS = [int(i) for i in layout.shuttle_v_W]
-        self._x_p_WB = [int(i) for i in layout.p_WB]
-        self._x_v_WB = [int(i) for i in layout.v_WB_W]
-        self._x_w_WB = [int(i) for i in layout.w_WB_W]
+        # The broad phase's reads, one gather: shuttle p, v, then pelvis p, v, w (3 each).
+        self._x_far = np.concatenate([layout.shuttle_p_W, layout.shuttle_v_W, layout.p_WB,
+                                      layout.v_WB_W, layout.w_WB_W]).astype(int)
         self._x_qdot = layout.joint_v
         # The racket origin is within this of the pelvis origin for any joint angles.
         self._reach_from_pelvis_m = chain_length_bound_m(plant, handles.pelvis, handles.racket)
@@ -185,18 +185,16 @@ class RacketImpact(LeafSystem):
         from the instance state ``x`` alone. It is implied by the narrow check below being
         false: |p_WS - p_WR| >= |p_WS - p_WB| - L and the bound on the racket's travel is at
         least the one used there, so results are unchanged."""
-        p_S, v_S = x[self._x_p_WS], x[self._x_v_WS]
-        p_B, v_B, w_B = x[self._x_p_WB], x[self._x_v_WB], x[self._x_w_WB]
-        d_SB = math.sqrt((p_S[0] - p_B[0]) ** 2 + (p_S[1] - p_B[1]) ** 2
-                         + (p_S[2] - p_B[2]) ** 2)  # fmt: skip
+        (sx, sy, sz, svx, svy, svz, bx, by, bz, bvx, bvy, bvz, wx, wy,
+         wz) = x[self._x_far].tolist()  # fmt: skip
+        d_SB = math.sqrt((sx - bx) ** 2 + (sy - by) ** 2 + (sz - bz) ** 2)
         L = self._reach_from_pelvis_m
         reach = self._reach_m
         # |w_WR| <= |w_WB| + sum |qdot|; |v_WR| <= |v_WB| + (|w_WB| + sum |qdot|) L.
-        w_bound = math.sqrt(w_B[0] ** 2 + w_B[1] ** 2 + w_B[2] ** 2) + \
-            float(np.abs(x[self._x_qdot]).sum())
-        v_bound = math.sqrt(v_B[0] ** 2 + v_B[1] ** 2 + v_B[2] ** 2) + w_bound * L
+        w_bound = math.sqrt(wx ** 2 + wy ** 2 + wz ** 2) + float(np.abs(x[self._x_qdot]).sum())
+        v_bound = math.sqrt(bvx ** 2 + bvy ** 2 + bvz ** 2) + w_bound * L
         T = self._window * self._dt_s
-        speed = math.sqrt(v_S[0] ** 2 + v_S[1] ** 2 + v_S[2] ** 2)
+        speed = math.sqrt(svx ** 2 + svy ** 2 + svz ** 2)
         # The shuttle's own speed change over the window (gravity + drag) and the racket's
         # (an acceleration bound far above a swing's ~100 m/s^2) on top.
         travel = T * (speed + v_bound + w_bound * reach) + T * T * (
