@@ -65,8 +65,9 @@ def _node_plan(t_s: np.ndarray, max_step_s: float):
 
     Returns:
         (steps: [(j, n, dt_s)] per node after the first: its sample index, model steps, span;
+        nodes: the sample index of each node after the first (the steps' j);
         inner, lo, hi: sample indices between nodes and their segment's node sample indices;
-        seg_dt: the segment lengths (s) per inner sample).
+        seg_dt: the segment lengths (s) per inner sample; all but steps as arrays, for indexing).
     """
     t = t_s.tolist()  # Python floats: a scalar loop
     n_s = len(t)
@@ -84,7 +85,9 @@ def _node_plan(t_s: np.ndarray, max_step_s: float):
             hi += [j] * (j - i - 1)
             seg_dt += [dt] * (j - i - 1)
         i = j
-    return steps, inner, lo, hi, seg_dt
+    nodes = np.array([j for j, _, _ in steps], dtype=np.intp)
+    return (steps, nodes, np.array(inner, dtype=np.intp), np.array(lo, dtype=np.intp),
+            np.array(hi, dtype=np.intp), np.array(seg_dt, dtype=float))
 
 
 def _window_node_spacing_s(theta: np.ndarray) -> float:
@@ -125,19 +128,18 @@ def _flights(theta_batch: np.ndarray, t_s: np.ndarray, max_step_s: float | None 
     """
     if max_step_s is None:  # one spacing for the batch: its finite differences see one grid
         max_step_s = _window_node_spacing_s(theta_batch[0])
-    steps, inner, lo, hi, seg_dt = _node_plan(t_s, max_step_s)
+    steps, nodes, inner, lo, hi, seg_dt = _node_plan(t_s, max_step_s)
     n_b, n_s = theta_batch.shape[0], len(t_s)
     out = np.empty((n_b, n_s, 3))
     v_at = np.empty_like(out)  # velocities, filled at the nodes only
     k_col = theta_batch[:, 6:7]
     out[:, 0], v_at[:, 0] = theta_batch[:, 0:3], theta_batch[:, 3:6]
-    nodes = [j for j, _, _ in steps]
-    for i, row in enumerate(theta_batch.tolist() if nodes else ()):  # one flight at a time
-        pv = _fly_nodes(row, steps, float(law_step_s))
-        out[i, nodes], v_at[i, nodes] = pv[:, 0:3], pv[:, 3:6]
+    if len(nodes):  # one flight at a time: (B, nodes, 6)
+        pv = np.array([_fly_nodes(row, steps, float(law_step_s)) for row in theta_batch.tolist()])
+        out[:, nodes], v_at[:, nodes] = pv[:, :, 0:3], pv[:, :, 3:6]
     v = v_at[:, -1]
-    if inner:
-        dt = np.array(seg_dt)[None, :, None]
+    if len(inner):
+        dt = seg_dt[None, :, None]
         s = ((t_s[inner] - t_s[lo]) / dt[0, :, 0])[None, :, None]
         s2, s3 = s * s, s * s * s
         out[:, inner] = ((2 * s3 - 3 * s2 + 1) * out[:, lo]
