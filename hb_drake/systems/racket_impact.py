@@ -240,9 +240,8 @@ class RacketImpact(LeafSystem):
         w = w + t_col * alpha
         # Cheap rejection first: no sub-step's shuttle centre can reach the string-bed slab.
         reach = self._reach_m
-        travel = h * (np.linalg.norm(v_S, axis=1) + np.linalg.norm(v_R, axis=1)
-                      + np.linalg.norm(w, axis=1) * reach)  # fmt: skip
-        near = np.linalg.norm(p_S - p_R, axis=1) <= reach + travel + 1e-3
+        travel = h * (_row_norms(v_S) + _row_norms(v_R) + _row_norms(w) * reach)
+        near = _row_norms(p_S - p_R) <= reach + travel + 1e-3
         if not near.any():
             return None, _NO_HIT
         # Orientation after tau at constant angular acceleration: the rotation vector
@@ -289,6 +288,12 @@ class RacketImpact(LeafSystem):
         armed.v_C_W_x, armed.v_C_W_y, armed.v_C_W_z = hit.v_C_W_mps
         armed.v_in_W_x, armed.v_in_W_y, armed.v_in_W_z = hit.v_in_W_mps
         armed.v_out_W_x, armed.v_out_W_y, armed.v_out_W_z = hit.v_out_W_mps
+
+
+def _row_norms(a: np.ndarray) -> np.ndarray:
+    """|a_i| per row of a (W, 3): np.linalg.norm(a, axis=1)'s own formula, without its
+    wrapper (which costs more than the arithmetic on a few rows)."""
+    return np.sqrt(np.add.reduce(a * a, axis=1))
 
 
 class _Hit:
