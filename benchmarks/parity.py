@@ -12,6 +12,7 @@ from tqdm import tqdm
 
 from benchmarks.registry import Figure, benchmark
 from hb_drake.config import load_config
+from hb_drake.models.robot_table import robot_table
 from rigs.parity import scenarios
 
 
@@ -79,6 +80,7 @@ def run(config_path: str | None = None) -> list[Figure]:
                f"{100 * tg.base_gap_end_m:.1f} cm at 2.5 s"),
     ]  # fmt: skip
     fs = scenarios.foot_slide(cfg)
+    table = robot_table()
     figs += [
         Figure("foot slide onset (per foot), Drake", fs.slide_force_drake_N, "N",
                f"Coulomb mu M g / 2 = {fs.coulomb_force_N:.1f} N"),
@@ -86,7 +88,7 @@ def run(config_path: str | None = None) -> list[Figure]:
         Figure("foot slide onset gap", 100 * fs.gap_rel, "%", "bound 10 %"),
         Figure("foot creep below 75 % of the limit, Drake", 1000 * fs.creep_drake_mps, "mm/s"),
         Figure("foot creep below 75 % of the limit, MuJoCo", 1000 * fs.creep_mujoco_mps, "mm/s",
-               "soft friction (elliptic cone, impratio 1)"),
+               f"soft friction ({table.friction_cone} cone, impratio {table.impratio:g})"),
     ]  # fmt: skip
     assert np.isfinite([f.value for f in figs]).all()
     return figs

@@ -37,15 +37,18 @@ model_name: g1_29dof_rev_1_0_racket
 # under the standing load as MuJoCo's soft constraint, and the same damping ratio.
 # Friction cone: Drake's is the isotropic Coulomb cone; MuJoCo's default pyramidal cone with
 # soft friction lets a pushed foot creep at ~2 cm/s well below mu N and slide ~6 % early (12 %
-# before Drake's foot), so MuJoCo uses the elliptic (isotropic) cone. impratio stays at MuJoCo's
-# default 1: 10 cuts the creep further (6.6 -> 0.7 mm/s) but changed the short stage-1 training
-# outcome; measured by tests/parity (foot_slide).
+# before Drake's foot), so MuJoCo uses the elliptic (isotropic) cone. impratio (MuJoCo's ratio of
+# the friction to the normal constraint's impedance; > 1 makes friction harder without stiffening
+# the normal contact) at 10: at MuJoCo's default 1 a pushed foot creeps at 6.6 mm/s below the
+# limit (Drake's SAP: 0.005-0.06 mm/s), and in the model-based player's MuJoCo evaluation a
+# landing jump's feet slid and twisted under the body (3 falls in 500 paper-net serves; 0 at 10,
+# SR 0.716 -> 0.714). Measured by tests/parity (foot_slide) and docs/benchmarks.md.
 contact:
   friction: 0.8
   solref: [0.02, 1.0]
   solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
   cone: elliptic
-  impratio: 1.0
+  impratio: 10.0
 
 # Racket string bed <-> shuttle impact (hb_drake.physics.impact; sources in its docstring):
 # normal coefficient of restitution of the racket-frame model (infinitely heavy racket) and

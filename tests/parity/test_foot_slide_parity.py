@@ -14,9 +14,9 @@ GAP_REL = 0.10  # the parity bound: within 10 %
 # Onset = feet faster than 5 cm/s while the push ramps at 100 N/s: the detection lags the true
 # Coulomb limit by the time to accelerate, ~8 N (6 %) in both engines alike.
 VS_COULOMB_REL = 0.12
-# MuJoCo's soft friction creeps below the limit (elliptic cone, impratio 1): measured 6.6 mm/s
-# (Drake, SAP: 0.005 mm/s), 2026-12-14; with the pyramidal cone it was ~19 mm/s.
-CREEP_MPS = 0.010
+# MuJoCo's soft friction creeps below the limit (elliptic cone, impratio 10): measured 0.65 mm/s
+# (Drake, SAP: 0.005 mm/s), 2026-12-24; 6.6 mm/s at impratio 1, ~19 mm/s with the pyramidal cone.
+CREEP_MPS = 0.002
 
 
 def test_slide_onset_agrees():

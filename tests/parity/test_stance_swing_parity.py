@@ -42,8 +42,9 @@ def test_stance_then_forehand_with_feedforward_agree_and_track_better():
 
 def test_table_gains_fall_alike_in_both_engines():
     """Reported difference: with the table's own 10 Hz gains the PD-only stance falls in both
-    engines (measured 1.25 / 1.24 s); until the fall they agree (2 mrad over the first second),
-    through it they drift apart (base 1.8 cm apart at 2.5 s with SAP, 4.3 cm with lagged)."""
+    engines (measured 1.25 / 1.25 s); until the fall they agree (2 mrad over the first second),
+    through it they drift apart (base 1.1 cm apart at 2.5 s with SAP; with MuJoCo's impratio 1
+    it was 1.8 cm, and 4.3 cm with Drake's lagged approximation)."""
     from rigs.parity.scenarios import table_gain_stance
 
     r = table_gain_stance(load_config())

@@ -4,12 +4,13 @@ clips' consecutive-frame transitions. The least-squares discriminator learns to 
 policy's transitions from the clips', the logged mean r_style (under the discriminator of its
 iteration) rises from its trough, and under the final discriminator the trained deterministic
 policy's r_style (its Gaussian's samples) exceeds the untrained one's. Measured (seeded,
-repeats exactly): logged 5-iteration mean r_style from its trough 0.239 to 0.407 at the end;
-under the final D 0.088 -> 0.406; 44 s on 2 cores.
+repeats exactly; 2026-12-24): logged 5-iteration mean r_style from its trough 0.235 to 0.362 at
+the end; under the final D 0.101 -> 0.383; 23-44 s on 2 cores.
 
 The discriminator learns at 1e-3 and the style reward is normalized (``style_learning``): with
-stage3.yaml's 1e-4 the reference-class accuracy stayed below 0.25 for 40 iterations (measured),
-so the logged reward's rise (0.08 -> 0.34 -> 0.23) followed the discriminator, not the policy.
+stage3.yaml's 1e-4 the reference-class accuracy stayed below 0.25 for 40 iterations (measured
+with MuJoCo's impratio 1), so the logged reward's rise (0.08 -> 0.34 -> 0.23) followed the
+discriminator, not the policy.
 """
 
 from __future__ import annotations
@@ -60,8 +61,8 @@ def test_amp_style_reward_rises_on_the_robot_env():
                                model_cfg=model, env_cfg=env_cfg)  # fmt: skip
 
     e0, e1 = env(), env()
-    # the policies' Gaussians (their mean actions both hold the clips' mean pose, measured:
-    # 0.707 vs 0.710 under the final D)
+    # the policies' Gaussians (their mean actions both hold the clips' mean pose, measured with
+    # MuJoCo's impratio 1: 0.707 vs 0.710 under the final D)
     before = style_under(alg, untrained, e0, sample_seed=5)
     after = style_under(alg, alg.get_policy(), e1, sample_seed=5)
     std = [s.get("Model/mean_policy_std", float("nan")) for s in stats]
@@ -73,5 +74,5 @@ def test_amp_style_reward_rises_on_the_robot_env():
           f"-> trained {after:.3f} (sampled actions); action std {std[0]:.3f} -> {std[-1]:.3f}; "
           f"{time.perf_counter() - t0:.0f} s")
     assert max(acc_r) > 0.9 and max(acc_p) > 0.9  # the discriminator separated the classes
-    assert final > trough + 0.08  # measured 0.239 -> 0.407
-    assert after > before + 0.15  # measured 0.088 -> 0.406
+    assert final > trough + 0.08  # measured 0.235 -> 0.362
+    assert after > before + 0.15  # measured 0.101 -> 0.383

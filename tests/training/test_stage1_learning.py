@@ -3,8 +3,8 @@ deterministic policy's tracking return clearly above the untrained policy's, sam
 
 The figure: r_track (weighted tracking terms, max 6.5 per step) summed over 50 policy steps
 (1 s) from 16 fixed seeded starts, 0 after a fall (``training.tasks.stage1_eval``).
-Measured on a 2-core machine shared with other jobs (2026-12-14): 68.9 untrained -> 78.0,
-85.7, 86.8 after 10, 20, 30 iterations (x1.26; survival over the horizon 25 % -> 38 %), 55-110 s.
+Measured on a 2-core machine shared with other jobs (2026-12-24): 68.6 untrained -> 76.9,
+84.7, 90.5 after 10, 20, 30 iterations (x1.32; survival over the horizon 25 % -> 44 %), 14-110 s.
 The asserted margin (x1.15 and +10) leaves room for float differences between machines; the
 run itself is seeded and repeats exactly here.
 """

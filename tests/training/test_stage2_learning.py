@@ -1,6 +1,6 @@
 """Stage 2 learns (on CPU): a planner over a small fixture low level (z steers the right arm,
 ``stage2_fixtures.arm_low_level``) raises its pre-contact racket-shuttle reward and brings the
-racket closer to the incoming shuttle over 60 PPO iterations on 16 worlds, against the
+racket closer to the incoming shuttle over 120 PPO iterations on 16 worlds, against the
 untrained planner from the same seeds.
 
 The setting keeps every episode informative on a CPU budget: the first serve comes at once
@@ -8,9 +8,12 @@ The setting keeps every episode informative on a CPU budget: the first serve com
 fixture (which holds the home posture and sags) falls; episodes are 1.4 s. The figure: the
 deterministic planner's racket_distance term exp(-d^2 / sigma) summed over 70 steps of 16 fixed
 seeded worlds, and the mean closest racket-shuttle distance of the serve's incoming flight.
-The run is seeded and repeats exactly here. Measured: return 4.85 -> 6.22 (iteration 20) ->
-6.96 (40) -> 9.91 (60); closest distance 1.008 -> 0.705 -> 0.931 -> 0.557 m (at 40 iterations
-the distance had only fallen to 0.931 m, hence 60); 67 s on 2 cores.
+The run is seeded and repeats exactly here. Measured (2026-12-24, 2 cores, ~70 s): return
+4.86 -> 5.73 (iteration 20) -> 7.56 (40) -> 9.34 (60) -> 14.27 (80) -> 13.66 (100) -> 14.15
+(120); closest distance 1.007 -> 0.83 -> 0.903 -> 0.817 -> 0.449 -> 0.343 -> 0.283 m. The
+curve is not monotonic before ~80 iterations, hence 120: with the training seed 5 or 6 in
+place of 4 the run passes too (return 6.15 -> 11.29 and 6.82 -> 11.04, distance 0.847 ->
+0.467 and 0.662 -> 0.347 m), where at 60 iterations neither of them did.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from training.networks.frozen_low_level import FrozenLowLevel
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner
 
-ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 60, 16, 16, 70, 321
+ITERATIONS, NUM_ENVS, EVAL_ENVS, EVAL_STEPS, EVAL_SEED = 120, 16, 16, 70, 321
 CFG = {
     "seed": 4,
     # the objective alone: the fixture holds the home posture and sags whatever z does, so the
@@ -87,5 +90,5 @@ def test_stage2_planner_improves_pre_contact_reward(tmp_path):
     (_, before, d_before), (_, after, d_after) = curve[0], curve[-1]
     # The objective (the pre-contact racket-distance return) and the closest distance, which the
     # return rewards only through exp(-d^2 / sigma), each by a margin.
-    assert after > 1.5 * before and after > before + 2.0  # measured 4.85 -> 9.91
-    assert d_after < 0.8 * d_before and d_after < d_before - 0.2  # measured 1.008 -> 0.557 m
+    assert after > 1.5 * before and after > before + 2.0  # measured 4.86 -> 14.15
+    assert d_after < 0.8 * d_before and d_after < d_before - 0.2  # measured 1.007 -> 0.283 m

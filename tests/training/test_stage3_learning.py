@@ -4,19 +4,20 @@ of the env driven at z* = (0.6, -0.6, 0.5, -0.4, 0, ...) (+ 0.1 noise): a skill 
 arm pose. The discriminator learns to flag the planner's samples, the logged mean r_style (under
 the discriminator of its iteration) recovers from the trough where the discriminator caught up,
 and under the final discriminator the trained deterministic planner's r_style exceeds the
-untrained one's, its latent nearer z*. Measured (seeded, repeats exactly): r_style under the
-final D 0.137 -> 0.558, |z - z*| on the arm latents 1.203 -> 0.183, the logged 5-iteration mean
-from its trough 0.421 to 0.552 at the end; 33 s on 2 cores.
+untrained one's, its latent nearer z*. Measured (seeded, repeats exactly; 2026-12-24): r_style
+under the final D 0.145 -> 0.698, |z - z*| on the arm latents 1.203 -> 0.242, the logged
+5-iteration mean from its trough 0.493 to 0.599 at the end; 22-33 s on 2 cores.
 
 Why the robot run rose only with the normalized style reward (stage3.yaml's
-``reward_normalization``): this test with w_style r_style added raw (all else equal, measured)
+``reward_normalization``): this test with w_style r_style added raw (all else equal, measured
+with MuJoCo's impratio 1)
 left the planner where it was (under the final D 0.121 -> 0.166, |z - z*| 1.203 -> 0.990)
 although its discriminator was as accurate. With gamma 0.99 the raw reward's offset
 (~w_style 0.5 per step) is a new return of ~50 that the critic must absorb first, and the
 latent-dependent part of r_style (~0.1-0.2 per step) is small beside it; standardized over
 each rollout, the style reward is all signal. The discriminator learns at 1e-3: at
 stage3.yaml's 1e-4 (a 10^4-iteration budget) its planner-class accuracy was 0.2 after 30
-iterations (measured) and the reward followed its drift, not the planner.
+iterations (measured, impratio 1) and the reward followed its drift, not the planner.
 """
 
 from __future__ import annotations
@@ -83,6 +84,6 @@ def test_stage3_style_reward_rises_on_the_robot_env(tmp_path):
           f"{max(acc_n):.2f}; under the final D untrained {before:.3f} -> trained {after:.3f}; "
           f"|z - z*| (arm) {gap0:.3f} -> {gap1:.3f}; {time.perf_counter() - t0:.0f} s")
     assert max(acc_n) > 0.9  # the discriminator told the planner's samples apart
-    assert final > trough + 0.06  # measured 0.421 -> 0.552: the planner catches up with the D
-    assert after > before + 0.2  # measured 0.137 -> 0.558
-    assert gap1 < 0.4 * gap0  # measured 1.203 -> 0.183
+    assert final > trough + 0.06  # measured 0.493 -> 0.599: the planner catches up with the D
+    assert after > before + 0.2  # measured 0.145 -> 0.698
+    assert gap1 < 0.4 * gap0  # measured 1.203 -> 0.242
