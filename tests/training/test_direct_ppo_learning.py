@@ -1,7 +1,12 @@
 """Direct PPO learns (on CPU): joint-space actions (Stage 1's action map), the planner's
-observation plus proprioception, no motion prior; 40 PPO iterations on 16 worlds raise the
+observation plus proprioception, no motion prior; 80 PPO iterations on 16 worlds raise the
 deterministic policy's task return (stage2.yaml's reward, all five groups and the alive bonus,
-summed over each world's first episode) above the untrained policy's, same seeds."""
+summed over each world's first episode) above the untrained policy's, same seeds.
+
+Measured (seeded, repeats exactly; 2026-12-24, ~45 s on 2 cores): 24.02 -> 40.08. With the
+training seed 5 or 6 in place of 4: 30.23 -> 45.51 and 30.26 -> 40.22. At 40 iterations the
+margin did not hold across seeds (seed 4: 24.02 -> 28.53; seed 5: 30.23 -> 34.16, under the
+asserted 34.25)."""
 
 from __future__ import annotations
 
@@ -17,7 +22,7 @@ from training.config import load_stage2_config
 from training.tasks.stage2_env import make_stage2_env
 from training.tasks.stage2_runner import build_stage2_runner, stage1_action_map
 
-ITERATIONS = 40
+ITERATIONS = 80
 CFG = {"seed": 4, "networks": {"planner_hidden_dims": [128, 128],
                                "critic_hidden_dims": [128, 128], "init_noise_std": 0.3},
        "ppo": {"num_steps_per_env": 24, "num_learning_epochs": 5, "num_mini_batches": 2,
@@ -57,4 +62,4 @@ def test_direct_ppo_improves_task_return():
     runner.env.close()
     print(f"\ndirect PPO task return over {EVAL_STEPS} steps: {before:.2f} (untrained) -> "
           f"{after:.2f} after {ITERATIONS} iterations; {time.perf_counter() - t0:.0f} s")
-    assert after > before + 0.1 * abs(before) + 1.0
+    assert after > before + 0.1 * abs(before) + 1.0  # measured 24.02 -> 40.08
