@@ -51,8 +51,8 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
 from hb_drake.control.qp_active_set import active_guess, solve_on_active_set
+from hb_drake.physics.drag import GRAVITY_C_MPS2 as GRAVITY_W_MPS2  # court frame = world frame
 
-GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
 NUM_BASE_V = 6
 # BalanceSolution.status of a tick answered on the last tick's active set (exact optimum).
 ACTIVE_SET_STATUS = "optimal on the previous active set"

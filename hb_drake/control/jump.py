@@ -38,8 +38,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from scipy.interpolate import CubicSpline
 
 from hb_drake.control.leg_plan import LegPlan, feet_heading_rad, foot_poses, leg_ik, smoothstep
+from hb_drake.physics.drag import GRAVITY_C_MPS2
 
-GRAVITY_MPS2 = 9.81
+GRAVITY_MPS2 = -float(GRAVITY_C_MPS2[2])  # its magnitude, m/s^2
 AUTO_SUPPORT = -1.0  # a support weight meaning "planted when the foot is on the floor"
 
 

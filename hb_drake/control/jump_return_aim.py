@@ -33,14 +33,10 @@ class JumpReturnAim:
         self._timing_lead_s, self._command_lead_s = float(timing_lead_s), float(command_lead_s)
         self._from_estimate, self._drag_k = bool(from_estimate), drag_k
 
-    @staticmethod
-    def applies(plan: StrikePlan) -> bool:
-        return plan.swing and bool(np.isfinite(plan.jump_apex_s))
-
     def from_estimate_at(self, plan: StrikePlan, t_s: float) -> bool:
         """Whether the tick at ``t_s`` aims ``plan`` from the shuttle's estimate."""
         t_shuttle = plan.t_hit_s + self._timing_lead_s
-        return (self._from_estimate and self.applies(plan)
+        return (self._from_estimate and plan.jump_return
                 and self.aim.opens(t_s + self._command_lead_s, t_shuttle))
 
     def command(self, plan: StrikePlan, t_s: float, command, x_robot, shuttle_now, state,
@@ -49,7 +45,7 @@ class JumpReturnAim:
         window before the hit and kept in ``state`` (30,: [hit time s, dq (29)], updated in
         place), which holds the last one where none can be made (a foot down) and after the
         hit. ``shuttle_now``: (estimate (7,), fitted k or None) or None."""
-        if not self.applies(plan):
+        if not plan.jump_return:
             return command
         t_shuttle = plan.t_hit_s + self._timing_lead_s
         t_cmd = t_s + self._command_lead_s

@@ -38,8 +38,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control.balance_model import LEG_COLS, DrakeBalanceModel
-
-GRAVITY_W_MPS2 = np.array([0.0, 0.0, -9.81])
+from hb_drake.physics.drag import GRAVITY_C_MPS2 as GRAVITY_W_MPS2  # court frame = world frame
 
 
 @dataclass(frozen=True)

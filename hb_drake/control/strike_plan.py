@@ -190,3 +190,9 @@ class StrikePlan:
     def __deepcopy__(self, memo):
         # Immutable (see the module docstring): a copy may share this object.
         return self
+
+    @property
+    def jump_return(self) -> bool:
+        """A swing from the air: the legs are asked to jump with their apex at
+        ``jump_apex_s``."""
+        return self.swing and bool(np.isfinite(self.jump_apex_s))

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.models.string_bed import StringBedParams
+from hb_drake.physics.drag import GRAVITY_C_MPS2
 from hb_drake.physics.flight import fast_step_xyz
 from hb_drake.physics.impact import impact_velocity
 
@@ -133,8 +134,7 @@ def launch_velocity(p0_C_m, target_C_m, flight_time_s: float, k_per_m: float,
     """
     p0 = np.asarray(p0_C_m, float)
     target = np.asarray(target_C_m, float)
-    g = np.array([0.0, 0.0, -9.81])
-    v = (target - p0 - 0.5 * g * flight_time_s**2) / flight_time_s
+    v = (target - p0 - 0.5 * GRAVITY_C_MPS2 * flight_time_s**2) / flight_time_s
     eps = 1e-5  # m/s: forward-difference step (the landing moves ~T eps: far above rounding)
     offsets = eps * np.eye(3)
     p0s = np.broadcast_to(p0, (3, 3))

@@ -156,7 +156,7 @@ class ModelBasedStriker(LeafSystem):
 
     def _calc_jump_request(self, context, output) -> None:
         plan = self.plan(context)
-        want = plan.swing and np.isfinite(plan.jump_apex_s)
+        want = plan.jump_return
         output.SetFromVector([plan.jump_apex_s if want else 0.0, 1.0 if want else 0.0])
 
     def _calc_arm_plan(self, context, output) -> None:
