@@ -4,7 +4,9 @@
 the robot standing home; :func:`launch_serve` puts each serve's shuttle in flight;
 :func:`run_rally` simulates N serves, writing ``rally_log.npz`` (see
 :mod:`hb_drake.diagrams.rally_log`) and ``summary.json`` after every serve and on every exit
-path (exception, Ctrl-C), then renders the replay (:mod:`hb_drake.diagrams.replay`).
+path (exception, Ctrl-C), then renders the replay (:mod:`hb_drake.diagrams.replay`). A fall
+fails the serve and resets the robot to its ready stance (:mod:`hb_drake.diagrams.fall_reset`,
+the evaluator's rule), so a long rally goes on after one; the summary lists the resets.
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from hb_drake.atomic_file import atomic_write
-from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
 from hb_drake.control.placement import landing_error_summary
+from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
+from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
 from hb_drake.diagrams.rally_log import RallyLogWriter
 from hb_drake.diagrams.serve_decisions import assign_decisions
 from hb_drake.models.drake_plant import set_home_state
@@ -217,7 +220,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
                             with_z=h.low_level is not None)  # fmt: skip
     summary_path = out / "summary.json"
-    state = {"wall_s": 0.0, "complete": False, "stopped_by": "running"}
+    state = {"wall_s": 0.0, "complete": False, "stopped_by": "running", "resets_t_s": []}
 
     io = {"last_write": -np.inf, "write_s": 0.0}
 
@@ -247,6 +250,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             "serves_launched": len(writer.serves), "complete": state["complete"],
             "stopped_by": state["stopped_by"], "log_rate_hz": config.rally.log_rate_hz,
             "build_time_s": build_time_s,
+            "resets": len(state["resets_t_s"]), "reset_t_s": list(state["resets_t_s"]),
             **landing_error_summary(writer.arrays()["landing_error"]),
         }  # fmt: skip
         with atomic_write(summary_path, "w") as f:
@@ -265,12 +269,16 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
                           "{postfix}]")  # fmt: skip
 
     def advance(t_target: float, serve_label: str) -> None:
-        # Short AdvanceTo chunks only to move the bar; the simulation is the same.
+        # Short AdvanceTo chunks for the fall check and the bar (the simulation is the same).
         while root.get_time() < t_target - 1e-12:
-            t_next = min(t_target, root.get_time() + _PROGRESS_CHUNK_S)
+            t_next = min(t_target, root.get_time() + FALL_CHECK_S)
             w0 = time.perf_counter()
             simulator.AdvanceTo(t_next)
             state["wall_s"] += time.perf_counter() - w0
+            if check_and_reset(rs, config):
+                state["resets_t_s"].append(round(float(root.get_time()), 6))
+            if t_next - bar.n < _PROGRESS_CHUNK_S and t_next < t_target:
+                continue
             bar.update(min(t_next, bar.total) - bar.n)
             bar.set_postfix_str(f"serve {serve_label}, "
                                 f"rtf {root.get_time() / max(state['wall_s'], 1e-9):.2f}")

@@ -2,12 +2,10 @@
 
 Each block (``hb_drake.evaluation.protocol``) builds the rally diagram for the player, stands the
 robot at home at t = 0 and launches serves ``first .. stop-1`` at the protocol's drawn times
-(serve j is the serve machine's draw j). The rally referee judges every serve. A fall (the
-referee's: pelvis below ``robot.fall_pelvis_height_m`` or a non-foot body on the floor) fails the serve and resets the
-robot to its ready stance: the robot's joints and base back to the home posture at rest at
-``config.robot``'s placement (the shuttle keeps flying), the player's state back to start-up
-(the striker's home -> ready move; a learned policy's initial command), and the samples after
-the reset start a new segment. The block ends with the launch of serve ``stop`` (not recorded),
+(serve j is the serve machine's draw j). The rally referee judges every serve. A fall fails the
+serve and resets the robot to its ready stance and the player to start-up
+(:mod:`hb_drake.diagrams.fall_reset`, the rally runner's rule too); the samples after the reset
+start a new segment. The block ends with the launch of serve ``stop`` (not recorded),
 so the block's last serve is judged exactly like the others: at its landing or at the next
 launch.
 
@@ -20,14 +18,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hb_drake.evaluation.metrics import motion_sums
-from hb_drake.evaluation.player_diagram import reset_player
-from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
+from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
 from hb_drake.diagrams.serve_decisions import striker_decision
+from hb_drake.evaluation.metrics import motion_sums
+from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.physics.flight import launch_time_s
-
-_CHECK_S = 0.05  # simulated time between fall checks (s)
 
 
 def judged_from_outcome(o) -> dict:
@@ -91,10 +87,9 @@ class DrakeEngine:
 
         def advance(t_target):
             while root.get_time() < t_target - 1e-12:
-                sim.AdvanceTo(min(t_target, root.get_time() + _CHECK_S))
+                sim.AdvanceTo(min(t_target, root.get_time() + FALL_CHECK_S))
                 samples.drain(root)
-                if h.referee.fallen(referee_ctx):
-                    self._reset_robot(rs)
+                if check_and_reset(rs, cfg):
                     samples.segment += 1
                 emit_judged()
 
@@ -114,19 +109,6 @@ class DrakeEngine:
         if missing:
             raise RuntimeError(f"serves {missing} were not judged by the end of block "
                                f"{block_index}")  # fmt: skip
-
-    def _reset_robot(self, rs) -> None:
-        """Back to the ready stance after a fall (module docstring); the shuttle is kept."""
-        from hb_drake.models.drake_plant import set_home_state
-
-        h, cfg = rs.handles, self.config
-        plant, pc = h.plant, rs.plant_context
-        X_S = plant.GetFreeBodyPose(pc, h.robot.shuttle)
-        V_S = plant.EvalBodySpatialVelocityInWorld(pc, h.robot.shuttle)
-        set_home_state(plant, pc, h.robot, cfg.robot.base_xy_m, cfg.robot.base_yaw_rad)
-        plant.SetFreeBodyPose(pc, h.robot.shuttle, X_S)
-        plant.SetFreeBodySpatialVelocity(pc, h.robot.shuttle, V_S)
-        reset_player(h, rs.root)
 
 
 class _Samples:

@@ -102,18 +102,3 @@ def home_instance_state(h: PlayerHandles, config) -> np.ndarray:
     ctx = h.plant.CreateDefaultContext()
     set_home_state(h.plant, ctx, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     return h.plant.GetPositionsAndVelocities(ctx, h.robot.model_instance).copy()
-
-
-def reset_player(h, root_context) -> None:
-    """The player's state back to start-up (after a fall): the striker's home -> ready move, every
-    other player system's state (policies, balance, legwork) at its default. ``h``:
-    :class:`PlayerHandles` or the rally's ``RallyHandles`` (both name the player systems as
-    ``hb_drake.diagrams.player_stack.PLAYER_SYSTEMS``)."""
-    from hb_drake.diagrams.player_stack import PLAYER_SYSTEMS
-
-    if h.striker is not None:
-        h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
-    for name in PLAYER_SYSTEMS:
-        system = getattr(h, name, None)
-        if system is not None and name != "striker":
-            system.SetDefaultContext(system.GetMyMutableContextFromRoot(root_context))

@@ -100,6 +100,33 @@ def test_crash_mid_rally_keeps_completed_serves(tmp_path):
     assert s["serves_launched"] == 2 and s["serves_planned"] == 4
 
 
+def test_a_fall_resets_the_robot_and_the_rally_goes_on(tmp_path, standing_policy):
+    """The standing-still policy topples the robot within ~2 s; each fall puts it back in the
+    home posture (the pelvis at its standing height on the next sample) and the referee counts
+    one fall per reset."""
+    from hb_drake.models.drake_plant import set_home_state
+    from hb_drake.models.robot_table import robot_table
+
+    cfg = load_config(overrides={"serve": {"interval_range_s": [3.0, 3.0]},
+                                 "rally": {"tail_s": 3.0}})  # fmt: skip
+    res = run_rally(cfg, serves=2, policy=standing_policy, out_dir=tmp_path, progress=False,
+                    render=False)  # fmt: skip
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["resets"] >= 2 and s["resets"] == len(s["reset_t_s"]) == s["falls"]
+    log = load_rally_log(res.log_path)
+    _, h = build_rally_diagram(cfg, policy=standing_policy)
+    ctx = h.plant.CreateDefaultContext()
+    set_home_state(h.plant, ctx, h.robot, cfg.robot.base_xy_m, cfg.robot.base_yaw_rad)
+    z_home = h.plant.EvalBodyPoseInWorld(ctx, h.robot.pelvis).translation()[2]
+    for t_reset in s["reset_t_s"]:
+        before = np.searchsorted(log["t"], t_reset - 1e-9) - 1  # the last sample before it
+        assert log["q"][before, 6] < z_home - 0.1  # down (or going down)
+        after = np.searchsorted(log["t"], t_reset + 1e-9)  # the first one after: at home
+        assert abs(log["q"][after, 6] - z_home) < 0.01
+        np.testing.assert_allclose(log["q"][after, 7:], robot_table().home_q_rad(), atol=0.02)
+    assert len(s["reset_t_s"]) == len(set(s["reset_t_s"]))
+
+
 def _checkpoint_dir(path, rate=50.0, with_planner=True, nz=8):
     rng = np.random.default_rng(0)
     names = obs_names(("z", "joint_pos_rel", "joint_vel", "projected_gravity_B", "last_action"),

@@ -28,12 +28,11 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from hb_drake.diagrams.fall_reset import reset_player
 from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.judge import ServeJudge
 from hb_drake.evaluation.metrics import motion_sums
-from hb_drake.evaluation.player_diagram import (
-    build_player_diagram, home_instance_state, reset_player,
-)  # fmt: skip
+from hb_drake.evaluation.player_diagram import build_player_diagram, home_instance_state
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.models import FOOT_BODY_NAMES, JOINT_NAMES, g1_racket_mjcf

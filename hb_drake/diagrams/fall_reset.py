@@ -1,0 +1,54 @@
+"""After a fall: the robot back to its ready stance and the player back to start-up.
+
+One rule for every runner of the rally diagram (the rally runner, the evaluator's Drake engine)
+and for the MuJoCo engine's player: a fall (the rally referee's: the pelvis below
+``robot.fall_pelvis_height_m``, or a robot body other than the feet on the floor) fails the serve
+and resets the robot, as the reference evaluation does. The check runs every
+``FALL_CHECK_S`` of simulated time, between ``Simulator.AdvanceTo`` calls.
+
+The reset puts the robot's joints and base back in the home posture at rest at
+``config.robot``'s placement (the shuttle keeps flying), the striker back to its home -> ready
+move and every other player system (balance, legwork, policies) to its default state.
+"""
+
+from __future__ import annotations
+
+FALL_CHECK_S = 0.05  # simulated time between fall checks (s)
+
+
+def reset_player(h, root_context) -> None:
+    """The player's state back to start-up (after a fall): the striker's home -> ready move, every
+    other player system's state (policies, balance, legwork) at its default. ``h``: the
+    evaluation's ``PlayerHandles`` or the rally's ``RallyHandles`` (both name the player systems
+    as ``hb_drake.diagrams.player_stack.PLAYER_SYSTEMS``)."""
+    from hb_drake.diagrams.player_stack import PLAYER_SYSTEMS
+
+    if h.striker is not None:
+        h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
+    for name in PLAYER_SYSTEMS:
+        system = getattr(h, name, None)
+        if system is not None and name != "striker":
+            system.SetDefaultContext(system.GetMyMutableContextFromRoot(root_context))
+
+
+def reset_robot(rs, config) -> None:
+    """Back to the ready stance after a fall (module docstring); the shuttle is kept.
+    ``rs``: the ``RallySimulation`` of ``hb_drake.diagrams.rally_run.start_rally``."""
+    from hb_drake.models.drake_plant import set_home_state
+
+    h, plant, pc = rs.handles, rs.handles.plant, rs.plant_context
+    X_S = plant.GetFreeBodyPose(pc, h.robot.shuttle)
+    V_S = plant.EvalBodySpatialVelocityInWorld(pc, h.robot.shuttle)
+    set_home_state(plant, pc, h.robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    plant.SetFreeBodyPose(pc, h.robot.shuttle, X_S)
+    plant.SetFreeBodySpatialVelocity(pc, h.robot.shuttle, V_S)
+    reset_player(h, rs.root)
+
+
+def check_and_reset(rs, config) -> bool:
+    """Reset the robot if the referee saw it down at its last judging tick; True if it did."""
+    h = rs.handles
+    if not h.referee.fallen(h.referee.GetMyContextFromRoot(rs.root)):
+        return False
+    reset_robot(rs, config)
+    return True
