@@ -33,6 +33,39 @@ def test_same_file_and_deterministic_generation():
     assert "ctrlrange" not in g1_racket_mjcf_text()  # Drake would read it as the effort limit
 
 
+def test_kinematic_fingerprint_ignores_contact_and_actuation_only():
+    """Contact, actuation and solver settings leave the kinematic fingerprint (the reachability
+    maps' key) unchanged; a joint range, a mass or a body offset changes it, as it changes the
+    whole-model fingerprint."""
+    import re
+
+    from hb_drake.models.mjcf_writer import kinematic_fingerprint, model_fingerprint
+
+    text = g1_racket_mjcf_text()
+
+    def first(pattern, repl, s):
+        out, n = re.subn(pattern, repl, s, count=1)
+        assert n == 1, pattern
+        return out
+
+    same = [first(r'impratio="[^"]*"', 'impratio="1.0"', text),
+            first(r'friction="[^"]*"', 'friction="0.3"', text),
+            first(r'solref="[^"]*"', 'solref="0.01 1.0"', text),
+            first(r'armature="[^"]*"', 'armature="0.5"', text),
+            first(r' kp="[^"]*"', ' kp="999"', text),
+            re.sub(r"<actuator>.*</actuator>", "", text, flags=re.S)]
+    other = [first(r'range="[^"]*"', 'range="-1.0 1.0"', text),
+             first(r'mass="[^"]*"', 'mass="9.0"', text),
+             first(r'<body name="left_hip_pitch_link" pos="[^"]*"',
+                   '<body name="left_hip_pitch_link" pos="0.0 0.07 -0.1027"', text)]
+    k0 = kinematic_fingerprint(text)
+    for t in same:
+        assert model_fingerprint(t) != model_fingerprint(text)
+        assert kinematic_fingerprint(t) == k0
+    for t in other:
+        assert kinematic_fingerprint(t) != k0
+
+
 def test_joint_names_and_order_identical(mj_model, drake_plant):
     plant, _, handles, _ = drake_plant
     mj_hinges = [mj_model.joint(i).name for i in range(mj_model.njnt)

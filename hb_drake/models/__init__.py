@@ -14,7 +14,7 @@ from hb_drake.config.court import (
 )  # fmt: skip
 from hb_drake.models.mjcf_writer import (
     FLOOR_GEOM_NAME, NET_GEOM_NAME, SHUTTLE_BODY_NAME, SHUTTLE_GEOM_NAME, SHUTTLE_JOINT_NAME,
-    build_mjcf_string, model_fingerprint, write_cached,
+    build_mjcf_string, kinematic_fingerprint, model_fingerprint, write_cached,
 )  # fmt: skip
 from hb_drake.models.robot_table import (
     BASE_BODY_NAME, BASE_JOINT_NAME, FOOT_BODY_NAMES, HAND_BODY_NAME, JOINT_NAMES, NUM_JOINTS,
@@ -48,10 +48,18 @@ def g1_racket_fingerprint(config=None) -> str:
     return model_fingerprint(g1_racket_mjcf_text(config))
 
 
+def g1_racket_kinematic_fingerprint(config=None) -> str:
+    """Short hash of the generated model's kinematics and mass properties (key for caches of
+    results that do not depend on contact, actuation or solver settings: the reachability
+    maps)."""
+    return kinematic_fingerprint(g1_racket_mjcf_text(config))
+
+
 __all__ = [
     "BASE_BODY_NAME", "BASE_JOINT_NAME", "BWF_NET_HEIGHT_CENTRE_M", "CourtGeometry",
     "FLOOR_GEOM_NAME", "FOOT_BODY_NAMES", "HAND_BODY_NAME", "JOINT_NAMES", "NET_GEOM_NAME",
     "NUM_JOINTS", "RACKET_BODY_NAME", "RACKET_NET_GEOM", "REFERENCE_SIM_NET_HEIGHT_M",
     "RobotTable", "SHUTTLE_BODY_NAME", "SHUTTLE_GEOM_NAME", "SHUTTLE_JOINT_NAME",
-    "g1_racket_fingerprint", "g1_racket_mjcf", "g1_racket_mjcf_text", "robot_table",
+    "g1_racket_fingerprint", "g1_racket_kinematic_fingerprint", "g1_racket_mjcf",
+    "g1_racket_mjcf_text", "robot_table",
 ]  # fmt: skip

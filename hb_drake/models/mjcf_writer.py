@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -160,3 +161,29 @@ def write_cached(text: str, stem: str) -> Path:
 def model_fingerprint(text: str) -> str:
     """A short hash identifying a generated model (for caches keyed by model)."""
     return hashlib.sha256(f"{WRITER_VERSION}\n{text}".encode()).hexdigest()[:16]
+
+
+# Attributes that carry only contact, actuation or solver settings. Results that depend on the
+# kinematics and mass properties alone (the reachability maps) are keyed without them, so a
+# friction or solver change keeps those caches. Anything not listed counts as kinematic (an
+# attribute added to the writer later included): at worst an unneeded recompute, never a stale
+# result.
+DYNAMICS_ONLY_ATTRIBUTES = frozenset({
+    "friction", "solref", "solimp", "contype", "conaffinity", "armature", "kp", "kv",
+    "forcelimited", "forcerange", "timestep", "gravity", "cone", "impratio",
+})  # fmt: skip
+DYNAMICS_ONLY_ELEMENTS = frozenset({"actuator"})
+
+
+def kinematic_fingerprint(text: str) -> str:
+    """:func:`model_fingerprint` of the model's kinematics and mass properties only: the MJCF
+    without its ``DYNAMICS_ONLY_ELEMENTS`` and ``DYNAMICS_ONLY_ATTRIBUTES``."""
+    root = ET.fromstring(text)
+    for parent in list(root.iter()):
+        for child in [c for c in parent if c.tag in DYNAMICS_ONLY_ELEMENTS]:
+            parent.remove(child)
+    for element in root.iter():
+        for name in DYNAMICS_ONLY_ATTRIBUTES.intersection(element.attrib):
+            del element.attrib[name]
+        element.text = element.tail = None  # layout only: the writer emits no text content
+    return model_fingerprint(ET.tostring(root, encoding="unicode"))

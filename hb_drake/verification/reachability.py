@@ -12,8 +12,10 @@ modes:
 
 Columns of the grid (fixed x, y; z ascending) are solved in order with the previous success as
 the warm start (neighbouring postures are close), falling back to the home posture, so each
-point gets up to two starts. Results are cached on disk, keyed by the model fingerprint
-(``hb_drake.models.g1_racket_fingerprint``), the grid, the IK settings and the jump estimate.
+point gets up to two starts. Results are cached on disk, keyed by the fingerprint of the
+model's kinematics and mass properties (``hb_drake.models.g1_racket_kinematic_fingerprint``:
+contact, actuation and solver settings do not change a map), the grid, the IK settings and the
+jump estimate.
 """
 
 from __future__ import annotations
@@ -242,11 +244,11 @@ def compute_reachability(config, *, apex_com_height_m: float, use_cache: bool = 
     Returns:
         (map, cache_hit).
     """
-    from hb_drake.models import g1_racket_fingerprint
+    from hb_drake.models import g1_racket_kinematic_fingerprint
 
     vcfg = config.verification
     axes = grid_axes(vcfg)
-    key = map_key(g1_racket_fingerprint(config), axes, vcfg, apex_com_height_m)
+    key = map_key(g1_racket_kinematic_fingerprint(config), axes, vcfg, apex_com_height_m)
     path = cache_root() / f"reachability-{key}.npz"
     if use_cache:
         for found in (path, SHIPPED_MAPS_DIR / path.name):

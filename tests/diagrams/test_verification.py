@@ -138,11 +138,11 @@ def test_tiny_grid_end_to_end_and_cache_hit(tmp_path, monkeypatch):
     cfg3 = load_config(overrides={"verification": {
         "grid_x_range_m": [0.2, 0.5], "grid_y_range_m": [-0.5, -0.2],
         "grid_z_range_m": [1.0, 1.3], "grid_step_m": 0.3, "normal_tol_deg": 20.0}})  # fmt: skip
-    from hb_drake.models import g1_racket_fingerprint
+    from hb_drake.models import g1_racket_kinematic_fingerprint as fingerprint
     from hb_drake.verification.reachability import grid_axes, map_key
 
-    k1 = map_key(g1_racket_fingerprint(cfg), grid_axes(cfg.verification), cfg.verification, 1.0)
-    k3 = map_key(g1_racket_fingerprint(cfg3), grid_axes(cfg3.verification), cfg3.verification, 1.0)
+    k1 = map_key(fingerprint(cfg), grid_axes(cfg.verification), cfg.verification, 1.0)
+    k3 = map_key(fingerprint(cfg3), grid_axes(cfg3.verification), cfg3.verification, 1.0)
     assert k1 != k3
 
 
