@@ -52,7 +52,9 @@ INFO_FIELDS = ("cop_x_m", "cop_y_m", "left_planted", "right_planted", "qp_succes
                "normal_force_N", "com_x_m", "com_y_m")  # fmt: skip
 INFO_SIZE = len(INFO_FIELDS)
 COM_REFERENCE_SIZE = 10
-_GAIN_NAMES = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")  # the momentum_gains input
+# The momentum_gains input's entries, in order: BalanceQpParams fields (a source names its own
+# values after them, as Legwork's jump phases do with JumpParams' push_* / land_* fields).
+MOMENTUM_GAIN_NAMES = ("k_ang_per_s", "kp_rot_per_s2", "kd_rot_per_s")
 
 
 def qp_params(balance_cfg) -> BalanceQpParams:
@@ -121,8 +123,8 @@ class BalanceController(LeafSystem):
         """The QP's parameters with the momentum gains g (3; a NaN keeps ``balance``'s)."""
         key = g.tobytes()
         if self._gains_params is None or self._gains_params[0] != key:
-            params = dataclasses.replace(
-                self._qp.params, **{n: float(x) for n, x in zip(_GAIN_NAMES, g) if np.isfinite(x)})
+            given = {n: float(x) for n, x in zip(MOMENTUM_GAIN_NAMES, g) if np.isfinite(x)}
+            params = dataclasses.replace(self._qp.params, **given)
             self._gains_params = (key, params)
         return self._gains_params[1]
 

@@ -48,6 +48,7 @@ from hb_drake.control.jump import (JumpParams, full_rise_crossing_m, plan_jump, 
 from hb_drake.control.jump_landing import landing_foot_targets
 from hb_drake.control.leg_plan import LegPlan, leg_ik
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
+from hb_drake.systems.balance_controller import MOMENTUM_GAIN_NAMES
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
 
 _SAME_SERVE_S = 0.3
@@ -264,11 +265,11 @@ class Legwork(LeafSystem):
         phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
         p = self._jp
         if phase == PHASE_PUSH:
-            g = (p.push_k_ang_per_s, p.push_kp_rot_per_s2, p.push_kd_rot_per_s)
+            g = [getattr(p, f"push_{n}") for n in MOMENTUM_GAIN_NAMES]
         elif phase in (PHASE_FLIGHT, PHASE_LAND):
-            g = (p.land_k_ang_per_s, p.land_kp_rot_per_s2, p.land_kd_rot_per_s)
+            g = [getattr(p, f"land_{n}") for n in MOMENTUM_GAIN_NAMES]
         else:
-            g = (np.nan, np.nan, np.nan)
+            g = [np.nan] * len(MOMENTUM_GAIN_NAMES)
         output.SetFromVector(g)
 
     def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
