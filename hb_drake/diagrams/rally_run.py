@@ -27,9 +27,9 @@ from hb_drake.control.placement import landing_error_summary
 from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
 from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
 from hb_drake.diagrams.rally_log import RallyLogWriter
+from hb_drake.diagrams.rally_series import SeriesDrain
 from hb_drake.diagrams.serve_decisions import assign_decisions
 from hb_drake.models.drake_plant import set_home_state
-from hb_drake.models.robot_table import NUM_JOINTS
 
 _PROGRESS_CHUNK_S = 0.25  # simulated seconds between progress-bar updates
 _WRITE_BUDGET_INV = 10.0  # a log write may take at most ~1/10 of the wall time between writes
@@ -38,59 +38,6 @@ _WRITE_BUDGET_INV = 10.0  # a log write may take at most ~1/10 of the wall time 
 def default_run_dir() -> Path:
     """``runs/rally-<UTC timestamp>/`` (relative to the working directory)."""
     return Path("runs") / ("rally-" + datetime.now(UTC).strftime("%Y%m%d-%H%M%S"))
-
-
-
-class _Chunker:
-    """Drains the loggers into log chunks (q, v, shuttle, estimate, racket by FK, ...)."""
-
-    def __init__(self, diagram, handles: RallyHandles):
-        self.h = handles
-        plant, robot = handles.plant, handles.robot
-        self._fk_ctx = plant.CreateDefaultContext()
-        inst = robot.model_instance
-        L = handles.layout
-        nq = plant.num_positions(inst)
-        sq = robot.shuttle.floating_positions_start()
-        sv = robot.shuttle.floating_velocities_start_in_v()
-        local_q = plant.GetPositionsFromArray(inst, np.arange(plant.num_positions(), dtype=float))
-        local_v = plant.GetVelocitiesFromArray(inst, np.arange(plant.num_velocities(), dtype=float))
-        self._shuttle_p = np.array([int(np.nonzero(local_q == sq + 4 + i)[0][0]) for i in range(3)])
-        self._shuttle_v = nq + np.array([int(np.nonzero(local_v == sv + 3 + i)[0][0])
-                                         for i in range(3)])  # fmt: skip
-        self._nq = nq
-        self._L = L
-
-    def drain(self, root_context) -> dict[str, np.ndarray] | None:
-        logs = {n: self.h.loggers[n].FindMutableLog(root_context) for n in self.h.loggers}
-        times = logs["state"].sample_times().copy()
-        data = {n: lg.data().copy() for n, lg in logs.items()}
-        for lg in logs.values():
-            lg.Clear()
-        n = min(d.shape[1] for d in data.values())
-        if n == 0:
-            return None
-        data = {k: d[:, :n].T for k, d in data.items()}
-        x = data["state"]
-        plant, robot = self.h.plant, self.h.robot
-        racket_p = np.empty((n, 3))
-        racket_R = np.empty((n, 3, 3))
-        for i in range(n):
-            plant.SetPositions(self._fk_ctx, robot.model_instance, x[i, :self._nq])
-            X = plant.EvalBodyPoseInWorld(self._fk_ctx, robot.racket)
-            racket_p[i] = X.translation()
-            racket_R[i] = X.rotation().matrix()
-        chunk = {
-            "t": times[:n], "q": x[:, self._L.robot_q], "v": x[:, self._L.robot_v],
-            "shuttle_p": x[:, self._shuttle_p], "shuttle_v": x[:, self._shuttle_v],
-            "estimate_p": data["estimate"][:, 0:3], "estimate_v": data["estimate"][:, 3:6],
-            "pred_cross_t": data["crossing"][:, 0], "pred_cross_p": data["crossing"][:, 1:4],
-            "pred_valid": data["crossing"][:, 4], "racket_p": racket_p, "racket_R": racket_R,
-            "joint_targets": data["desired"][:, :NUM_JOINTS], "tau": data["tau"],
-        }  # fmt: skip
-        if "z" in data:
-            chunk["z"] = data["z"]
-        return chunk
 
 
 def _config_dict(config) -> dict:
@@ -216,7 +163,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     out.mkdir(parents=True, exist_ok=True)
     diagram, h, simulator, root = rs.diagram, rs.handles, rs.simulator, rs.root
     machine_ctx = rs.machine_context
-    chunker = _Chunker(diagram, h)
+    series = SeriesDrain(h)
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,
                             with_z=h.low_level is not None)  # fmt: skip
     summary_path = out / "summary.json"
@@ -225,7 +172,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     io = {"last_write": -np.inf, "write_s": 0.0}
 
     def flush(force: bool = True):
-        chunk = chunker.drain(root)
+        chunk = series.drain(root)
         if chunk is not None:
             writer.append_series(chunk)
         _merge_outcomes(writer.serves, _outcomes(h, root))
