@@ -41,6 +41,7 @@ mocap:
   fit_window_samples: 60          # 0.5 s at 120 Hz: drag-model fit of (p, v, k)
   fit_every_frames: 2             # refit at 60 Hz, flown in between (crossing error unchanged)
   prediction_horizon_s: 2.5
+  noise_stream: 0                 # evaluator only: 1, 2, ... replay the same serves with other noise
 
 robot:
   base_xy_m: [-2.5, 0.0]

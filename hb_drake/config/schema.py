@@ -90,6 +90,8 @@ class MocapConfig:
     fit_every_frames: int = param(1, 12, doc="refit every N measured frames (flown in between)")
     prediction_horizon_s: float = param(0.1, 5.0, unit="s",
                                         doc="how far ahead a crossing is searched")
+    noise_stream: int = param(0, 2**31 - 1, doc="evaluator: which noise draw each block gets "
+                              "(0: the default; another value, the same serves with other noise)")
 
 
 @dataclass(frozen=True)

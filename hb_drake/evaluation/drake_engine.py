@@ -62,7 +62,8 @@ class DrakeEngine:
         from hb_drake.diagrams.rally_run import launch_serve, start_rally
 
         cfg = self.config
-        rs = start_rally(cfg, self.player, mocap_seed=mocap_seed(cfg.seed, block_index))
+        rs = start_rally(cfg, self.player,
+                         mocap_seed=mocap_seed(cfg.seed, block_index, cfg.mocap.noise_stream))
         h, sim, root = rs.handles, rs.simulator, rs.root
         sim.Initialize()
         referee_ctx = h.referee.GetMyContextFromRoot(root)

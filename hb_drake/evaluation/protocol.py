@@ -94,6 +94,8 @@ def block_launch_times_s(seed: int, first: int, stop: int, serve_cfg) -> np.ndar
     return np.cumsum(waits)
 
 
-def mocap_seed(seed: int, block_index: int) -> int:
-    """The mocap noise seed of a block (its own stream, so blocks do not repeat the noise)."""
-    return int(np.random.default_rng([int(seed), int(block_index), 7]).integers(0, 2**31 - 1))
+def mocap_seed(seed: int, block_index: int, noise_stream: int = 0) -> int:
+    """The mocap noise seed of a block (its own stream, so blocks do not repeat the noise);
+    ``noise_stream`` > 0 (``mocap.noise_stream``) draws another one for the same block."""
+    key = [int(seed), int(block_index), 7] + ([int(noise_stream)] if noise_stream else [])
+    return int(np.random.default_rng(key).integers(0, 2**31 - 1))

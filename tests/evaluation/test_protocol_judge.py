@@ -61,6 +61,19 @@ def _fly(judge, p0, v0, t0, steps, hit_at=None, feet=(True, True), pelvis=0.78, 
             break
 
 
+def test_mocap_seeds_per_block_and_noise_stream():
+    from hb_drake.evaluation.protocol import mocap_seed
+
+    seeds = {mocap_seed(0, b) for b in range(50)}
+    assert len(seeds) == 50  # every block its own noise
+    assert mocap_seed(3, 4) == mocap_seed(3, 4, 0)  # stream 0 is the default draw
+    others = [mocap_seed(3, 4, k) for k in (1, 2, 3)]
+    assert len(set(others) | {mocap_seed(3, 4)}) == 4
+    assert all(0 <= s < 2**31 - 1 for s in others)
+    assert load_config().mocap.noise_stream == 0
+    assert load_config(overrides={"mocap": {"noise_stream": 2}}).mocap.noise_stream == 2
+
+
 def test_judge_outcomes():
     _HITS[0] = 0
     j = ServeJudge(_Court(), 0.014)

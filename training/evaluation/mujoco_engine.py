@@ -85,7 +85,8 @@ class MujocoEngine:
 
         cfg = self.config
         diagram, h = build_player_diagram(cfg, self.player,
-                                          mocap_seed=mocap_seed(cfg.seed, block_index))
+                                          mocap_seed=mocap_seed(cfg.seed, block_index,
+                                                               cfg.mocap.noise_stream))
         sim = Simulator(diagram)
         root = sim.get_mutable_context()
         in_port = diagram.GetInputPort("instance_state")
