@@ -17,12 +17,13 @@ can replace it.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 from pathlib import Path
 
 import numpy as np
+
+from rigs.csv_rows import write_rows
 
 _POLL_S = 0.005  # simulated time between reads of the hit output (s)
 
@@ -150,11 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = collect(cfg, args.serves)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if rows:
-        with open(out / "hits.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+    write_rows(out / "hits.csv", rows)
     summary = summarize(rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     a = summary["all"]

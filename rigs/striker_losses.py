@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hb_drake.systems.rally_referee import Outcome
+from rigs.csv_rows import write_rows
 
 CLASSES = ("success", "no_swing", "miss", "net", "out", "fall")
 HEIGHT_EDGES_M = (0.0, 0.7, 1.2, 1.6, 1.9, 2.1, 3.0)
@@ -98,11 +99,7 @@ def loss_table_markdown(table: dict) -> str:
 def write_run(out_dir: Path, rows: list[dict], summary: dict) -> None:
     """serves.csv, summary.json and losses.md in ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    if rows:
-        with open(out_dir / "serves.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+    write_rows(out_dir / "serves.csv", rows)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     (out_dir / "losses.md").write_text(loss_table_markdown(summary["losses"]))
 
