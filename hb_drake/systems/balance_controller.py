@@ -100,7 +100,8 @@ class BalanceController(LeafSystem):
         self._support = self.DeclareVectorInputPort("support", 2)
         self._com_ref = self.DeclareVectorInputPort("com_reference", COM_REFERENCE_SIZE)
         self._arm_plan = self.DeclareVectorInputPort("arm_plan", 3 * NUM_JOINTS)
-        self._gains = self.DeclareVectorInputPort("momentum_gains", 3)
+        self._gains = self.DeclareVectorInputPort("momentum_gains",
+                                                   len(MOMENTUM_GAIN_NAMES))
         self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
         self._vd_index = self.DeclareDiscreteState(np.full(NUM_JOINTS, np.nan))
         info0 = np.zeros(INFO_SIZE)

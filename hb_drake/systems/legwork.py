@@ -88,6 +88,12 @@ class Legwork(LeafSystem):
         # Unset: the config's legwork.footwork / legwork.jump.
         self._fw = footwork or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
         self._jp = jump or JumpParams(**dataclasses.asdict(config.legwork.jump))
+        # The balance QP's momentum gains per jump phase (JumpParams' push_* / land_* values).
+        self._phase_gains = {
+            phase: np.array([getattr(self._jp, f"{prefix}_{n}") for n in MOMENTUM_GAIN_NAMES])
+            for phase, prefix in ((PHASE_PUSH, "push"), (PHASE_FLIGHT, "land"),
+                                  (PHASE_LAND, "land"))}  # fmt: skip
+        self._no_gains = np.full(len(MOMENTUM_GAIN_NAMES), np.nan)
         self._enable = (enable_footwork, enable_jump)
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
         self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
@@ -116,7 +122,7 @@ class Legwork(LeafSystem):
         self.DeclareStateOutputPort("com_reference", self._com_index)
         self.DeclareStateOutputPort("jump_phase", self._phase_index)
         self.DeclareStateOutputPort("pelvis_pitch", self._pitch_index)
-        self.DeclareVectorOutputPort("momentum_gains", 3, self._calc_gains,
+        self.DeclareVectorOutputPort("momentum_gains", len(MOMENTUM_GAIN_NAMES), self._calc_gains,
                                      {self.discrete_state_ticket(self._phase_index)})
 
     # ---- state access ------------------------------------------------------------------
@@ -263,14 +269,7 @@ class Legwork(LeafSystem):
 
     def _calc_gains(self, context, output) -> None:
         phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
-        p = self._jp
-        if phase == PHASE_PUSH:
-            g = [getattr(p, f"push_{n}") for n in MOMENTUM_GAIN_NAMES]
-        elif phase in (PHASE_FLIGHT, PHASE_LAND):
-            g = [getattr(p, f"land_{n}") for n in MOMENTUM_GAIN_NAMES]
-        else:
-            g = [np.nan] * len(MOMENTUM_GAIN_NAMES)
-        output.SetFromVector(g)
+        output.SetFromVector(self._phase_gains.get(phase, self._no_gains))
 
     def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
         """Leg joints (12,) that put the feet where the flying body should land
