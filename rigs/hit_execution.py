@@ -65,7 +65,7 @@ def collect(config, serves: int) -> list[dict]:
     """Play ``serves`` serves; one ``hit_row`` per racket contact, with its serve's outcome.
     The simulation is the rally runner's to the bit: the same serve loop, and the fall check at
     the same times (every ``FALL_CHECK_S`` from each launch), read between shorter polls."""
-    from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
+    from hb_drake.diagrams.fall_reset import advance_with_fall_checks
     from hb_drake.diagrams.rally_run import launch_serve, start_rally
     from hb_drake.systems.racket_impact import RacketHit
 
@@ -88,12 +88,7 @@ def collect(config, serves: int) -> list[dict]:
                 rows.append({"serve_index": state["serve"], **hit_row(hit, plan)})
 
     def advance(t_target: float) -> None:
-        while root.get_time() < t_target - 1e-12:
-            t_check = min(t_target, root.get_time() + FALL_CHECK_S)
-            while root.get_time() < t_check - 1e-12:
-                sim.AdvanceTo(min(t_check, root.get_time() + _POLL_S))
-                poll()
-            check_and_reset(rs, config)
+        advance_with_fall_checks(rs, config, t_target, poll_s=_POLL_S, on_poll=poll)
 
     for j in range(serves):
         advance(h.serve_machine.next_serve_time_s(rs.machine_context))

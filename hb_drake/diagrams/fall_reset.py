@@ -4,7 +4,9 @@ One rule for every runner of the rally diagram (the rally runner, the evaluator'
 and for the MuJoCo engine's player: a fall (the rally referee's: the pelvis below
 ``robot.fall_pelvis_height_m``, or a robot body other than the feet on the floor) fails the serve
 and resets the robot, as the reference evaluation does. The check runs every
-``FALL_CHECK_S`` of simulated time, between ``Simulator.AdvanceTo`` calls.
+``FALL_CHECK_S`` of simulated time, between ``Simulator.AdvanceTo`` calls
+(:func:`advance_with_fall_checks`, the loop every Drake runner advances the rally with, so they
+all check at the same simulated times and simulate the same rally).
 
 The reset puts the robot's joints and base back in the home posture at rest at
 ``config.robot``'s placement (the shuttle keeps flying), the striker back to its home -> ready
@@ -12,6 +14,8 @@ move and every other player system (balance, legwork, policies) to its default s
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 FALL_CHECK_S = 0.05  # simulated time between fall checks (s)
 
@@ -52,3 +56,32 @@ def check_and_reset(rs, config) -> bool:
         return False
     reset_robot(rs, config)
     return True
+
+
+def advance_with_fall_checks(rs, config, t_target_s: float,
+                             on_chunk: Callable[[float, bool], None] | None = None, *,
+                             poll_s: float | None = None,
+                             on_poll: Callable[[], None] | None = None,
+                             advance_to: Callable[[float], None] | None = None) -> None:  # fmt: skip
+    """Advance the rally ``rs`` to ``t_target_s`` (s) in ``FALL_CHECK_S`` chunks, checking for a
+    fall (:func:`check_and_reset`) after each; then ``on_chunk(t_s, reset)`` with the chunk's
+    end time and whether it reset the robot. ``poll_s``: each chunk advanced in steps of at
+    most this, ``on_poll()`` after each (the chunks, and so the simulation, are unchanged).
+    ``advance_to``: what advances the simulator (default ``rs.simulator.AdvanceTo``; a runner
+    timing the simulation wraps it)."""
+    if poll_s is not None and not poll_s > 0.0:
+        raise ValueError(f"poll_s must be > 0, got {poll_s}")
+    advance_to = advance_to or rs.simulator.AdvanceTo
+    root = rs.root
+    while root.get_time() < t_target_s - 1e-12:
+        t_check = min(t_target_s, root.get_time() + FALL_CHECK_S)
+        if poll_s is None:
+            advance_to(t_check)
+        else:
+            while root.get_time() < t_check - 1e-12:
+                advance_to(min(t_check, root.get_time() + poll_s))
+                if on_poll is not None:
+                    on_poll()
+        reset = check_and_reset(rs, config)
+        if on_chunk is not None:
+            on_chunk(t_check, reset)

@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 
 from hb_drake.atomic_file import atomic_write
 from hb_drake.control.placement import landing_error_summary
-from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
+from hb_drake.diagrams.fall_reset import advance_with_fall_checks
 from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
 from hb_drake.diagrams.rally_log import RallyLogWriter
 from hb_drake.diagrams.rally_series import SeriesDrain
@@ -215,20 +215,22 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}"
                           "{postfix}]")  # fmt: skip
 
+    def timed_advance_to(t_s: float) -> None:  # the simulation's own wall time, for the RTF
+        w0 = time.perf_counter()
+        simulator.AdvanceTo(t_s)
+        state["wall_s"] += time.perf_counter() - w0
+
     def advance(t_target: float, serve_label: str) -> None:
-        # Short AdvanceTo chunks for the fall check and the bar (the simulation is the same).
-        while root.get_time() < t_target - 1e-12:
-            t_next = min(t_target, root.get_time() + FALL_CHECK_S)
-            w0 = time.perf_counter()
-            simulator.AdvanceTo(t_next)
-            state["wall_s"] += time.perf_counter() - w0
-            if check_and_reset(rs, config):
+        def on_chunk(t_next: float, reset: bool) -> None:
+            if reset:
                 state["resets_t_s"].append(round(float(root.get_time()), 6))
             if t_next - bar.n < _PROGRESS_CHUNK_S and t_next < t_target:
-                continue
+                return
             bar.update(min(t_next, bar.total) - bar.n)
             bar.set_postfix_str(f"serve {serve_label}, "
                                 f"rtf {root.get_time() / max(state['wall_s'], 1e-9):.2f}")
+
+        advance_with_fall_checks(rs, config, t_target, on_chunk, advance_to=timed_advance_to)
 
     try:
         for j in range(serves):

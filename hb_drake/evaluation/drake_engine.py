@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hb_drake.diagrams.fall_reset import FALL_CHECK_S, check_and_reset
+from hb_drake.diagrams.fall_reset import advance_with_fall_checks
 from hb_drake.diagrams.serve_decisions import striker_decision
 from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
@@ -86,13 +86,14 @@ class DrakeEngine:
                     emitted.add(j)
                     on_serve(ServeResult(row, motion))
 
+        def on_chunk(_t_s: float, reset: bool) -> None:
+            samples.drain(root)  # the chunk's samples, logged before any reset
+            if reset:
+                samples.segment += 1
+            emit_judged()
+
         def advance(t_target):
-            while root.get_time() < t_target - 1e-12:
-                sim.AdvanceTo(min(t_target, root.get_time() + FALL_CHECK_S))
-                samples.drain(root)
-                if check_and_reset(rs, cfg):
-                    samples.segment += 1
-                emit_judged()
+            advance_with_fall_checks(rs, cfg, t_target, on_chunk)
 
         h_s = float(cfg.sim.time_step_s)
         for i, j in enumerate(range(first, stop + 1)):
