@@ -58,11 +58,11 @@ def check_and_reset(rs, config) -> bool:
     return True
 
 
-def advance_with_fall_checks(rs, config, t_target_s: float,
-                             on_chunk: Callable[[float, bool], None] | None = None, *,
-                             poll_s: float | None = None,
-                             on_poll: Callable[[], None] | None = None,
-                             advance_to: Callable[[float], None] | None = None) -> None:  # fmt: skip
+def advance_with_fall_checks(
+    rs, config, t_target_s: float, on_chunk: Callable[[float, bool], None] | None = None, *,
+    poll_s: float | None = None, on_poll: Callable[[], None] | None = None,
+    advance_to: Callable[[float], None] | None = None,
+) -> None:
     """Advance the rally ``rs`` to ``t_target_s`` (s) in ``FALL_CHECK_S`` chunks, checking for a
     fall (:func:`check_and_reset`) after each; then ``on_chunk(t_s, reset)`` with the chunk's
     end time and whether it reset the robot. ``poll_s``: each chunk advanced in steps of at

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 from pydrake.systems.primitives import Adder
 
-from hb_drake.systems.racket_impact import RacketImpact, make_impact_gate
+from hb_drake.systems.impact_gate import make_impact_gate
+from hb_drake.systems.racket_impact import RacketImpact
 from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 
 

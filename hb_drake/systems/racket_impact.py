@@ -27,7 +27,7 @@ its current spatial velocity and, when ``body_spatial_accelerations`` is connect
 acceleration over the last step (without it a swing's ~100 m/s^2 would make the racket up to
 0.4 m/s slow at the end of a 4 ms extrapolation, ~10 % of a stroke's speed; with it what is left
 is the jerk term, ~0.02 m/s); the first hit's force and step start time go to the ``armed_force`` output,
-which ``make_impact_gate`` (C++) applies on exactly that step. The next update (which sees the
+which ``hb_drake.systems.impact_gate.make_impact_gate`` (C++) applies on exactly that step. The next update (which sees the
 result) publishes the hit on the "hit" output. W = 1 (the default) is the exact per-step test.
 
 Why not a Python update at every 1 kHz step: a Python call inside the simulation costs 20-60 us
@@ -68,6 +68,7 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hb_drake.kinematics.chain_length import chain_length_bound_m
 from hb_drake.models.string_bed import StringBedParams, default_string_bed_params
 from hb_drake.physics.impact import impact_force_N, predict_step_hit, rotation_step
 from hb_drake.systems.robot_state_layout import RobotStateLayout
@@ -314,52 +315,3 @@ class _NoHit:
 
 
 _NO_HIT = _NoHit()
-
-
-def chain_length_bound_m(plant: MultibodyPlant, base_body, tip_body) -> float:
-    """An upper bound (m) on |p_BT| (tip body origin from the base body origin) over all joint
-    angles: the sum of the fixed offsets along the kinematic chain (joint frames on the parent
-    and child bodies, weld offsets). Only revolute and weld joints may lie on the chain (their
-    mobilizers do not move the joint origin)."""
-    inboard = {int(plant.get_joint(j).child_body().index()): plant.get_joint(j)
-               for j in plant.GetJointIndices()}  # fmt: skip
-    total, body = 0.0, tip_body
-    while int(body.index()) != int(base_body.index()):
-        joint = inboard.get(int(body.index()))
-        if joint is None:
-            raise ValueError(f"{tip_body.name()} is not outboard of {base_body.name()}")
-        kind = joint.type_name()
-        if kind not in ("revolute", "weld"):
-            raise ValueError(f"chain_length_bound_m: joint {joint.name()} is {kind}; only "
-                             "revolute and weld joints keep the bound valid")  # fmt: skip
-        total += np.linalg.norm(joint.frame_on_parent().GetFixedPoseInBodyFrame().translation())
-        total += np.linalg.norm(joint.frame_on_child().GetFixedPoseInBodyFrame().translation())
-        if kind == "weld":
-            total += np.linalg.norm(joint.X_FM().translation())
-        body = joint.parent_body()
-    return float(total)
-
-
-def make_impact_gate(plant, shuttle_body, *, name: str = "impact_gate"):
-    """C++ system (``SymbolicVectorSystem``) turning RacketImpact's ``armed_force``
-    [t_on_s, F_W (3)] into the plant's generalized force: F_W on the shuttle's linear-velocity
-    entries during the plant step that starts at t_on, zero at every other step (so a force
-    armed for one step of a W-step window acts on that step only, evaluated in C++ each step).
-
-    Why the generalized-force port: see ``ShuttleAerodynamics`` (a quaternion floating joint's
-    generalized forces on its linear entries are the world-frame force at the body origin).
-    """
-    from pydrake.symbolic import Expression, Variable, if_then_else, logical_and
-    from pydrake.systems.primitives import SymbolicVectorSystem
-
-    h = float(plant.time_step())
-    t = Variable("t_s")
-    u = [Variable(n) for n in ("t_on_s", "fx_N", "fy_N", "fz_N")]
-    on = logical_and(t > u[0] - 0.5 * h, t < u[0] + 0.5 * h)
-    out = [Expression(0.0)] * plant.num_velocities()
-    start = int(shuttle_body.floating_velocities_start_in_v()) + 3
-    for i in range(3):
-        out[start + i] = if_then_else(on, u[1 + i], 0.0)
-    gate = SymbolicVectorSystem(time=t, input=u, output=out)
-    gate.set_name(name)
-    return gate

@@ -16,8 +16,9 @@ from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.physics.drag import drag_force_N
 from hb_drake.models.string_bed import default_string_bed_params
 from hb_drake.physics.impact import impact_velocity
+from hb_drake.systems.impact_gate import make_impact_gate
 from hb_drake.systems.racket_impact import (
-    RACKET_HIT_FIELDS, RacketHit, RacketImpact, make_impact_gate,
+    RACKET_HIT_FIELDS, RacketHit, RacketImpact,
 )  # fmt: skip
 from hb_drake.systems.shuttle_aerodynamics import make_shuttle_aerodynamics
 

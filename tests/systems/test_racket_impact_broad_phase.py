@@ -3,7 +3,7 @@ distance from the pelvis, and the early-out never rejects a step the narrow chec
 
 import numpy as np
 
-from hb_drake.systems.racket_impact import chain_length_bound_m
+from hb_drake.kinematics.chain_length import chain_length_bound_m
 
 
 def test_chain_bound_covers_random_postures(drake_plant):
