@@ -1,5 +1,6 @@
-"""The striker's choice among hit candidates: the best swing of a candidate list, the jump
-return's numbers, the aim's miss, the replan window, and frame B placed on the feet.
+"""The striker's choice among hit candidates: whether a tick replans at all, the best swing of a
+candidate list, the jump return's numbers, the aim's miss, the replan window, and frame B placed
+on the feet.
 
 Pure functions and one small kinematic helper (:class:`FeetStance`, a finalized Drake plant on
 a scratch context), so ``StrikerController`` keeps to planning and command sampling.
@@ -58,6 +59,28 @@ def aim_miss_m(plan) -> float:
     land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
     d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
     return d if np.isfinite(d) else float("inf")
+
+
+def replan_wanted(plan, t_s: float, t_cross_s: float, p_cross_C_m, striker_cfg,
+                  same_serve_s: float) -> tuple[bool, bool]:  # fmt: skip
+    """(replan, same serve) for a planning tick at ``t_s`` with the crossing (``t_cross_s``,
+    ``p_cross_C_m``): the same serve's crossing (within ``same_serve_s`` of the plan's) is
+    replanned only before ``commit_before_hit_s``, at most every ``replan_min_interval_s``, and
+    only once the crossing has moved (``replan_position_m``) or been retimed
+    (``replan_time_s``); another serve's waits for this stroke's follow-through."""
+    c = striker_cfg
+    same = bool(np.isfinite(plan.t_hit_s) and abs(t_cross_s - plan.t_cross_s) < same_serve_s)
+    if same:
+        if plan.t_hit_s - t_s < c.commit_before_hit_s:
+            return False, same  # committed: the swing is under way
+        if t_s - plan.t_planned_s < c.replan_min_interval_s - 1e-9:
+            return False, same  # bounds the IK solves per serve (the estimate converges meanwhile)
+        moved = np.linalg.norm(np.asarray(p_cross_C_m) - plan.p_cross_C_m) > c.replan_position_m
+        retimed = abs(t_cross_s - plan.t_cross_s) > c.replan_time_s
+        return bool(moved or retimed), same
+    if np.isfinite(plan.t_hit_s) and t_s < plan.t_hit_s + c.follow_through_s:
+        return False, same  # finish this stroke's swing before planning the next
+    return True, same
 
 
 def near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:

@@ -191,6 +191,30 @@ class StrikePlan:
         # Immutable (see the module docstring): a copy may share this object.
         return self
 
+    def sample(self, t):
+        """(q (29,), v (29,)) of the trajectory at ``t``, or (q (N, 29), v (N, 29)) at times
+        (N,); held at rest after the trajectory's end."""
+        traj = self.traj
+        if np.ndim(t) == 1:
+            tt = np.clip(t, traj.start_time(), traj.end_time())
+            q, v = traj.vector_values(tt)
+            v[np.asarray(t) >= traj.end_time()] = 0.0
+            return q, v
+        t_end = traj.end_time()
+        if t >= t_end:
+            return traj.value(t_end), np.zeros(NUM_JOINTS)
+        t = max(t, traj.start_time())
+        return traj.value(t), traj.derivative(t)
+
+    def reference(self, t_s: float):
+        """(q (29,) rad, v (29,) rad/s, vdot (29,) rad/s^2) of the trajectory at ``t_s``: the
+        arm plan a whole-body controller tracks (rest outside the span)."""
+        q, v = self.sample(t_s)
+        traj = self.traj
+        inside = traj.start_time() <= t_s < traj.end_time()
+        vdot = traj.second_derivative(t_s) if inside else np.zeros(NUM_JOINTS)
+        return q, v, vdot
+
     @property
     def jump_return(self) -> bool:
         """A swing from the air: the legs are asked to jump with their apex at

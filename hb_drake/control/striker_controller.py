@@ -62,7 +62,7 @@ from hb_drake.control import balance
 from hb_drake.control.aerial_aim import AerialAim, AerialAimParams
 from hb_drake.control.feedforward import InverseDynamicsFeedforward
 from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_config,
-                                         near_previous_hit)  # fmt: skip
+                                         near_previous_hit, replan_wanted)  # fmt: skip
 from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
 from hb_drake.control.jump_return_aim import JumpReturnAim
 from hb_drake.control.placement import return_target_xy
@@ -180,7 +180,7 @@ class StrikerController:
         t0 = np.floor(plan.traj.start_time() / period + 1e-9) * period + self.command_lead_s
         n = int(np.ceil((plan.traj.end_time() - t0) / period)) + 2
         ts = t0 + period * np.arange(max(n, 1))
-        q, v = self._sample(plan, ts)
+        q, v = plan.sample(ts)
         return dataclasses.replace(plan, table=CommandTable(t0, period, frozen_array(q),
                                                             frozen_array(v)))  # fmt: skip
 
@@ -203,18 +203,9 @@ class StrikerController:
         c = self._cfg
         if not in_height_range(c, p_C) and self._search is None:
             return plan  # out of the standing reach: do not swing at it
-        same_serve = np.isfinite(plan.t_hit_s) and abs(t_cross - plan.t_cross_s) < _SAME_SERVE_S
-        if same_serve:
-            if plan.t_hit_s - t < c.commit_before_hit_s:
-                return plan  # committed: the swing is under way
-            if t - plan.t_planned_s < c.replan_min_interval_s - 1e-9:
-                return plan  # bounds the IK solves per serve (the estimate converges meanwhile)
-            moved = np.linalg.norm(p_C - plan.p_cross_C_m) > c.replan_position_m
-            retimed = abs(t_cross - plan.t_cross_s) > c.replan_time_s
-            if not (moved or retimed):
-                return plan
-        elif np.isfinite(plan.t_hit_s) and t < plan.t_hit_s + c.follow_through_s:
-            return plan  # finish this stroke's swing before planning the next
+        replan, same_serve = replan_wanted(plan, t, t_cross, p_C, c, _SAME_SERVE_S)
+        if not replan:
+            return plan
         x = np.asarray(x_robot, float)
         if x.shape != (self.state_size,):
             raise ValueError(f"x_robot must have shape ({self.state_size},), got {x.shape}")
@@ -251,7 +242,7 @@ class StrikerController:
             target = np.asarray(return_target_xy_m, float)
         else:
             target = return_target_xy(c, self._seed, plan.serve_number)
-        q_now, qd_now = self._sample(plan, t)
+        q_now, qd_now = plan.sample(t)
         args = (plan, t, x, q_now, qd_now, same_serve, target, (t_cross, p_C), k)
         new = best_swing(self._stroke, c, jump_cands, *args, airborne=True) if jump_cands else None
         if new is not None and new.swing:
@@ -279,36 +270,17 @@ class StrikerController:
         return float(np.clip(k_per_m, *self._k_range))
 
     # ---- commands ------------------------------------------------------------------------
-    def _sample(self, plan: StrikePlan, t):
-        """(q (29,), v (29,)) of ``plan`` at ``t``, or (q (N, 29), v (N, 29)) at times (N,);
-        held at rest after the trajectory's end."""
-        traj = plan.traj
-        if np.ndim(t) == 1:
-            tt = np.clip(t, traj.start_time(), traj.end_time())
-            q, v = traj.vector_values(tt)
-            v[np.asarray(t) >= traj.end_time()] = 0.0
-            return q, v
-        t_end = traj.end_time()
-        if t >= t_end:
-            return traj.value(t_end), np.zeros(NUM_JOINTS)
-        t = max(t, traj.start_time())
-        return traj.value(t), traj.derivative(t)
-
     def reference_at(self, plan: StrikePlan, t_s: float):
-        """(q (29,) rad, v (29,) rad/s, vdot (29,) rad/s^2) of the plan's trajectory at
-        ``t_s``: the arm plan a whole-body controller tracks (rest outside the span)."""
-        q, v = self._sample(plan, t_s)
-        traj = plan.traj
-        inside = traj.start_time() <= t_s < traj.end_time()
-        vdot = traj.second_derivative(t_s) if inside else np.zeros(NUM_JOINTS)
-        return q, v, vdot
+        """(q, v, vdot) (29 each) of the plan's joint reference at ``t_s``
+        (:meth:`StrikePlan.reference`)."""
+        return plan.reference(t_s)
 
     def command_at(self, plan: StrikePlan, t_s: float, ankle_offset_rad: float = 0.0) -> np.ndarray:
         """[q_d (29), v_d (29)] of ``plan`` at ``t_s``: the trajectory (the table's row on a
         tick), the ankle offset added when the balance loop is on, clipped to the limits."""
         q, v = plan.table.lookup(t_s) if plan.table is not None else (None, None)
         if q is None:  # off the command ticks: evaluate the trajectory
-            q, v = self._sample(plan, t_s)
+            q, v = plan.sample(t_s)
         if self._cfg.balance_gain > 0.0:
             q = q.copy()
             q[self._ankle_pitch_cols] += ankle_offset_rad
@@ -351,7 +323,7 @@ class StrikerController:
         plan's acceleration at the command's sample time (``hb_drake.control.feedforward``)."""
         if self.feedforward is None:
             return np.zeros(NUM_JOINTS)
-        _, _, vdot = self.reference_at(plan, t_s + self.command_lead_s)
+        _, _, vdot = plan.reference(t_s + self.command_lead_s)
         return self.feedforward.torque(x_robot, command[:NUM_JOINTS], command[NUM_JOINTS:], vdot)
 
 

@@ -288,3 +288,31 @@ def test_a_replan_keeps_to_the_last_swings_hit_time():
     near = _near_previous_hit(cands, 2.09, 0.06)
     assert [round(x[0], 2) for x in near] == [2.10, 2.05]
     assert _near_previous_hit(cands, 3.0, 0.06) is cands
+
+
+def test_a_serve_is_replanned_only_when_its_crossing_moves_and_before_the_commit(cfg):
+    """The replan gate: the same serve's crossing replans when it moved or was retimed, not
+    after the commit time, not twice within the minimum interval; another serve's crossing waits
+    for the follow-through; a first plan is always made."""
+    import dataclasses
+
+    from hb_drake.control.hit_choice import replan_wanted
+    from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
+
+    c = cfg.striker
+    q = np.zeros(NUM_JOINTS)
+    rest = StrikePlan(JointTrajectory.rest_to_rest(q, q, 0.0, 1.0))
+    p = np.array([-2.0, 0.2, 1.2])
+    assert replan_wanted(rest, 0.5, 1.5, p, c, 0.3) == (True, False)
+    plan = dataclasses.replace(rest, t_hit_s=1.5, t_cross_s=1.5, p_cross_C_m=p, t_planned_s=1.0)
+    t = 1.0 + c.replan_min_interval_s
+    moved = p + [0.0, 0.0, 2 * c.replan_position_m]
+    assert replan_wanted(plan, t, 1.5, moved, c, 0.3) == (True, True)
+    assert replan_wanted(plan, t, 1.5 + 2 * c.replan_time_s, p, c, 0.3) == (True, True)
+    assert replan_wanted(plan, t, 1.5, p, c, 0.3) == (False, True)  # nothing changed
+    assert replan_wanted(plan, 1.0 + 0.5 * c.replan_min_interval_s, 1.5, moved, c, 0.3)[0] is False
+    assert replan_wanted(plan, 1.5 - 0.5 * c.commit_before_hit_s, 1.5, moved, c, 0.3)[0] is False
+    t_next = 1.5 + 1.0  # the next serve's crossing
+    assert replan_wanted(plan, 1.5 + 0.5 * c.follow_through_s, t_next, p, c, 0.3) == (False,
+                                                                                       False)
+    assert replan_wanted(plan, 1.5 + 1.1 * c.follow_through_s, t_next, p, c, 0.3) == (True, False)
