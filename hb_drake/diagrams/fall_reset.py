@@ -21,18 +21,22 @@ FALL_CHECK_S = 0.05  # simulated time between fall checks (s)
 
 
 def reset_player(h, root_context) -> None:
-    """The player's state back to start-up (after a fall): the striker's home -> ready move, every
-    other player system's state (policies, balance, legwork) at its default. ``h``: the
+    """The player's state back to start-up (after a fall): the striker's home -> ready move and
+    Legwork without a plan (both by their ``restart``, which keep their logs of decisions and
+    plans), every other player system's state (policies, balance) at its default. ``h``: the
     evaluation's ``PlayerHandles`` or the rally's ``RallyHandles`` (both name the player systems
     as ``hb_drake.diagrams.player_stack.PLAYER_SYSTEMS``)."""
     from hb_drake.diagrams.player_stack import PLAYER_SYSTEMS
 
-    if h.striker is not None:
-        h.striker.restart(h.striker.GetMyMutableContextFromRoot(root_context))
     for name in PLAYER_SYSTEMS:
         system = getattr(h, name, None)
-        if system is not None and name != "striker":
-            system.SetDefaultContext(system.GetMyMutableContextFromRoot(root_context))
+        if system is None:
+            continue
+        context = system.GetMyMutableContextFromRoot(root_context)
+        if name in ("striker", "legwork"):
+            system.restart(context)
+        else:
+            system.SetDefaultContext(context)
 
 
 def reset_robot(rs, config) -> None:

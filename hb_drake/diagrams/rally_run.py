@@ -25,6 +25,7 @@ from pydrake.systems.analysis import Simulator
 from hb_drake.atomic_file import atomic_write
 from hb_drake.control.placement import landing_error_summary
 from hb_drake.diagrams.fall_reset import advance_with_fall_checks
+from hb_drake.diagrams.legwork_log import legwork_counts, legwork_records, write_legwork_log
 from hb_drake.diagrams.rally_build import MODEL_BASED, RallyHandles, build_rally_diagram
 from hb_drake.diagrams.rally_log import RallyLogWriter
 from hb_drake.diagrams.rally_series import SeriesDrain
@@ -185,6 +186,12 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
         if not (force or now - io["last_write"] >= _WRITE_BUDGET_INV * io["write_s"]):
             return None
         writer.flush()
+        legwork = {}
+        if h.legwork is not None:
+            records = legwork_records(h.legwork.history(h.legwork.GetMyContextFromRoot(root)),
+                                      [r["t_s"] for r in writer.serves])  # fmt: skip
+            write_legwork_log(out / "legwork.json", records)
+            legwork = legwork_counts(records)
         metrics = _metrics(h, root)
         sim_t = float(root.get_time())
         summary = {
@@ -198,7 +205,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
             "stopped_by": state["stopped_by"], "log_rate_hz": config.rally.log_rate_hz,
             "build_time_s": build_time_s,
             "resets": len(state["resets_t_s"]), "reset_t_s": list(state["resets_t_s"]),
-            **landing_error_summary(writer.arrays()["landing_error"]),
+            **landing_error_summary(writer.arrays()["landing_error"]), **legwork,
         }  # fmt: skip
         with atomic_write(summary_path, "w") as f:
             f.write(json.dumps(summary, indent=2, default=json_default))

@@ -133,6 +133,13 @@ class Legwork(LeafSystem):
         """Every plan made so far (kind, times, foot placements, jump numbers)."""
         return list(self.state(context).history)
 
+    def restart(self, context) -> None:
+        """Back to start-up (after a fall): no plan, the default commands; the plans made so far
+        stay in the history."""
+        history = self.state(context).history
+        self.SetDefaultContext(context)
+        context.SetAbstractState(self._state_index, LegworkState(history=history))
+
     def set_plan(self, context, plan: LegPlan, shift_W=(0.0, 0.0, 0.0)) -> None:
         """Make ``plan`` the active one (benches)."""
         st = self.state(context)

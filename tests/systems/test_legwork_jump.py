@@ -134,3 +134,17 @@ def test_a_request_changed_or_withdrawn_before_the_crouch_replaces_or_drops_its_
     port.FixValue(ctx, np.array([0.0, 0.0]))
     sim.AdvanceTo(plan.events["t_start_s"] + 0.1)
     assert legwork.state(ctx).plan is plan
+
+
+def test_a_restart_drops_the_plan_and_keeps_the_plans_made():
+    """After a fall the player restarts: no plan and default commands, the history kept for the
+    rally's legwork.json."""
+    jp = _jump_params()
+    legwork, sim, ctx = _legwork_standing(np.array([1.5, -2.2, 0.0, jp.band_m[0] + 0.05, 1.0]))
+    sim.AdvanceTo(0.05)
+    assert legwork.state(ctx).plan is not None
+    made = legwork.history(ctx)
+    legwork.restart(ctx)
+    assert legwork.state(ctx).plan is None
+    assert legwork.history(ctx) == made and made[-1]["kind"] == "jump"
+    np.testing.assert_array_equal(legwork.GetOutputPort("leg_offset").Eval(ctx), 0.0)

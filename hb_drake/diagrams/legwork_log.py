@@ -1,0 +1,60 @@
+"""The legs' plans of a rally (``legwork.json`` in the run directory): every side step and jump
+``Legwork`` planned, matched to the serve it was planned for.
+
+One record per plan, in planning order (``hb_drake.systems.legwork.Legwork.history``):
+
+  serve_index      the serve launched last at or before the plan's start (-1: before the first)
+  kind             "step" (footwork) or "jump"
+  t_start_s, t_end_s, t_contact_s   the plan's span and the hit time it was planned for (s)
+  shift_W_m        the body's planned displacement at the hit (3, m, W)
+  steps            footwork's foot moves: foot ("left" / "right"), t_lift_s, t_land_s,
+                   from_W_m, to_W_m (3, m, W: the foot body's origin)
+  dropped          1.0 when the plan was dropped before its crouch (the estimate left the jump
+                   band, or the striker replanned)
+  and the plan's named numbers: a jump's rise_m, takeoff_speed_mps, push_accel_mps2,
+  t_takeoff_s, t_apex_s, t_land_s (planned), apex_com_z_m; a step's t_back_s (the return to
+  the ready stance starts); both plans' ik_residual (m + rad, the worst leg IK residual).
+
+The file is rewritten whole and atomically with the rally log, so it always matches a whole
+serve table.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hb_drake.atomic_file import atomic_write
+
+
+def legwork_records(history, t_launch_s) -> list[dict]:
+    """The plans of ``history`` (Legwork's dicts) with their ``serve_index`` (launch times
+    ``t_launch_s`` ascending)."""
+    t = np.asarray(t_launch_s, dtype=float)
+    out = []
+    for plan in history:
+        j = int(np.searchsorted(t, float(plan["t_start_s"]), side="right")) - 1
+        out.append({"serve_index": j, **plan})
+    return out
+
+
+def legwork_counts(records) -> dict:
+    """Plans kept (not dropped) by kind: {"legwork_steps": n, "legwork_jumps": n}."""
+    kept = [r for r in records if not r.get("dropped")]
+    return {"legwork_steps": sum(r["kind"] == "step" for r in kept),
+            "legwork_jumps": sum(r["kind"] == "jump" for r in kept)}  # fmt: skip
+
+
+def write_legwork_log(path: str | Path, records) -> Path:
+    """Write ``records`` (:func:`legwork_records`) to ``path`` atomically, as JSON."""
+    path = Path(path)
+    with atomic_write(path, "w") as f:
+        f.write(json.dumps(records, indent=1, default=float))
+    return path
+
+
+def load_legwork_log(path: str | Path) -> list[dict]:
+    """The records of a ``legwork.json``."""
+    return json.loads(Path(path).read_text())
