@@ -7,7 +7,8 @@ pelvis (robot frame B, +y left):
     lateral position (y_B = ``forehand_y_m``, right of the body);
   - out of the standing reach (|y_B| > ``reach_y_m``): the body moves toward it until it is at
     ``reach_y_m`` - ``reach_margin_m``.
-The body offset is clipped at what two steps reach (``2 * max_step_m`` / 2 + ``max_step_m``).
+The body offset is clipped at what two steps reach with neither longer than ``max_step_m``:
+``max_step_m`` (both feet moved by it).
 
 How (:func:`plan_side_step`): one step (the lead foot, on the side of the move, by twice the
 body offset, at most ``max_step_m``) or two (the lead foot, then the trailing foot, each by the
@@ -69,11 +70,18 @@ def side_step_offset(y_B_m: float, p: FootworkParams) -> float:
         d = y_B_m - np.sign(y_B_m) * (p.reach_y_m - p.reach_margin_m)
     else:
         return 0.0
-    return float(np.clip(d, -1.5 * p.max_step_m, 1.5 * p.max_step_m))
+    return float(np.clip(d, -p.max_step_m, p.max_step_m))
 
 
 def step_moves(offset_m: float, p: FootworkParams) -> list[tuple[int, float]]:
-    """[(foot 0 left | 1 right, lateral move m)] for a body move ``offset_m`` (+ = left)."""
+    """[(foot 0 left | 1 right, lateral move m)] for a body move ``offset_m`` (+ = left,
+    |offset_m| <= ``max_step_m``, as :func:`side_step_offset` clips it): one move of twice the
+    offset, or the lead foot by up to 4/3 of it and the trailing foot by the rest, each at most
+    ``max_step_m``; the trailing foot never moves farther than the lead, so the feet never
+    cross and the stance only widens."""
+    if abs(offset_m) > p.max_step_m + 1e-12:
+        raise ValueError(f"a body move of {offset_m:+.3f} m needs steps longer than "
+                         f"max_step_m = {p.max_step_m} m")  # fmt: skip
     if offset_m == 0.0:
         return []
     lead, trail = (0, 1) if offset_m > 0 else (1, 0)

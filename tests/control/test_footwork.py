@@ -23,12 +23,15 @@ def robot():
 def test_when_to_step():
     p = FootworkParams()
     # In front of the body centre: move left until the crossing is at the forehand position.
-    assert side_step_offset(0.05, p) == pytest.approx(0.05 - p.forehand_y_m)
+    assert side_step_offset(0.05, FootworkParams(max_step_m=0.5)) == pytest.approx(
+        0.05 - p.forehand_y_m)
+    assert side_step_offset(0.05, p) == pytest.approx(p.max_step_m)  # at most two full steps
     # Inside the standing reach: stay.
     assert side_step_offset(0.3, p) == 0.0 and side_step_offset(-0.4, p) == 0.0
     # Out of reach: toward it, by what brings it back inside with the margin.
     assert side_step_offset(-0.8, p) == pytest.approx(-0.8 + p.reach_y_m - p.reach_margin_m)
-    assert abs(side_step_offset(3.0, p)) <= 1.5 * p.max_step_m
+    assert side_step_offset(3.0, p) == pytest.approx(p.max_step_m)
+    assert side_step_offset(-3.0, p) == pytest.approx(-p.max_step_m)
 
 
 def test_one_or_two_steps_and_their_length():
@@ -38,6 +41,22 @@ def test_one_or_two_steps_and_their_length():
     assert [f for f, _ in two] == [1, 0]  # right foot leads a move right, then the left
     assert sum(d for _, d in two) == pytest.approx(-0.5)  # each foot ends 0.25 m over
     assert all(abs(d) <= p.max_step_m + 1e-12 for _, d in two)
+    with pytest.raises(ValueError, match="max_step_m"):
+        step_moves(0.31, p)
+
+
+def test_no_step_is_longer_than_the_limit_and_the_feet_never_cross():
+    """Every body move the offset rule can ask for (the whole lateral range, both signs): each
+    foot move within max_step_m, the body moved by the offset, the stance never narrower."""
+    p = FootworkParams(max_step_m=0.3)
+    for y_B in np.linspace(-1.5, 1.5, 301):
+        d = side_step_offset(float(y_B), p)
+        feet = np.array([0.119, -0.119])  # left, right (m, lateral)
+        for foot, dy in step_moves(d, p):
+            assert abs(dy) <= p.max_step_m + 1e-12
+            feet[foot] += dy
+            assert feet[0] - feet[1] >= 0.238 - 1e-9  # left stays left of right, as wide
+        assert feet.mean() == pytest.approx(d)
 
 
 def _foot_at(plant, h, plan, t_s, side):
