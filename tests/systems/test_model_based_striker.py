@@ -96,7 +96,7 @@ def test_ports_shapes_limits_and_plan(cfg, striker_setup):
     for t in ticks:
         q_tab, v_tab = table.lookup(t)
         assert q_tab is not None
-        q_dir, v_dir = striker.controller._sample(striker.plan(ctx), t)
+        q_dir, v_dir = striker.plan(ctx).sample(t)
         np.testing.assert_allclose(q_tab, q_dir, atol=1e-12)
         np.testing.assert_allclose(v_tab, v_dir, atol=1e-12)
     assert table.lookup(ticks[0] + 1e-4) == (None, None)
