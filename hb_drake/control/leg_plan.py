@@ -80,6 +80,16 @@ class LegPlan:
         """The grid sample held at ``t_s`` (the last at or before it, clamped)."""
         return int(np.clip(np.searchsorted(self.t_s, t_s + 1e-9) - 1, 0, len(self.t_s) - 1))
 
+    def summary(self, shift_W=(0.0, 0.0, 0.0)) -> dict:
+        """The plan's record for the log (``Legwork.history``): kind, its span and hit time (s),
+        the body's planned displacement at the hit ``shift_W`` (m, W), the foot moves and the
+        named events."""
+        d = {"kind": self.kind, "t_contact_s": self.t_contact_s, "t_start_s": float(self.t_s[0]),
+             "t_end_s": self.end_s, "shift_W_m": [float(x) for x in shift_W],
+             "steps": [s.as_log_dict() for s in self.steps]}  # fmt: skip
+        d.update({k: float(v) for k, v in self.events.items() if v is not None})
+        return d
+
     def pelvis_pitch(self, t_s: float) -> float:
         """The planned pelvis pitch (rad, + leaning forward) at ``t_s`` (0: upright)."""
         if self.pelvis_pitch_rad is None:

@@ -69,14 +69,6 @@ class LegworkState:
         return self
 
 
-def _summary(plan: LegPlan, shift_W) -> dict:
-    d = {"kind": plan.kind, "t_contact_s": plan.t_contact_s, "t_start_s": float(plan.t_s[0]),
-         "t_end_s": plan.end_s, "shift_W_m": [float(x) for x in shift_W],
-         "steps": [s.as_log_dict() for s in plan.steps]}  # fmt: skip
-    d.update({k: float(v) for k, v in plan.events.items() if v is not None})
-    return d
-
-
 class Legwork(LeafSystem):
     """Footwork and jumps for the model-based player (see the module docstring)."""
 
@@ -144,7 +136,7 @@ class Legwork(LeafSystem):
         """Make ``plan`` the active one (benches)."""
         st = self.state(context)
         context.SetAbstractState(self._state_index, LegworkState(
-            plan, tuple(shift_W), plan.t_contact_s, st.history + (_summary(plan, shift_W),)))
+            plan, tuple(shift_W), plan.t_contact_s, st.history + (plan.summary(shift_W),)))
 
     # ---- planning ----------------------------------------------------------------------
     def _plan(self, context, state) -> None:
@@ -193,7 +185,7 @@ class Legwork(LeafSystem):
                 plan = plan_side_step(plant, ctx, h, t, d, t_c, self._fw)
                 if plan is not None:
                     shift = d * y_W
-        history = st.history + ((_summary(plan, shift),) if plan is not None else ())
+        history = st.history + ((plan.summary(shift),) if plan is not None else ())
         state.get_mutable_abstract_state(self._state_index).set_value(
             LegworkState(plan, tuple(shift) if plan is not None else (0.0, 0.0, 0.0), t_c,
                          history))  # fmt: skip
@@ -221,7 +213,7 @@ class Legwork(LeafSystem):
         if plan is None:
             return False  # no time left for the crouch
         state.get_mutable_abstract_state(self._state_index).set_value(LegworkState(
-            plan, (0.0, 0.0, 0.0), t_apex, st.history + (_summary(plan, (0.0, 0.0, 0.0)),),
+            plan, (0.0, 0.0, 0.0), t_apex, st.history + (plan.summary((0.0, 0.0, 0.0)),),
             True))
         return True
 
