@@ -21,9 +21,9 @@ FALL_CHECK_S = 0.05  # simulated time between fall checks (s)
 
 
 def reset_player(h, root_context) -> None:
-    """The player's state back to start-up (after a fall): the striker's home -> ready move and
-    Legwork without a plan (both by their ``restart``, which keep their logs of decisions and
-    plans), every other player system's state (policies, balance) at its default. ``h``: the
+    """The player's state back to start-up (after a fall): a system with a ``restart`` (the
+    striker: its home -> ready move; Legwork: no plan) by it, which keeps its log of decisions
+    or plans; every other player system's state (policies, balance) at its default. ``h``: the
     evaluation's ``PlayerHandles`` or the rally's ``RallyHandles`` (both name the player systems
     as ``hb_drake.diagrams.player_stack.PLAYER_SYSTEMS``)."""
     from hb_drake.diagrams.player_stack import PLAYER_SYSTEMS
@@ -33,8 +33,9 @@ def reset_player(h, root_context) -> None:
         if system is None:
             continue
         context = system.GetMyMutableContextFromRoot(root_context)
-        if name in ("striker", "legwork"):
-            system.restart(context)
+        restart = getattr(system, "restart", None)
+        if restart is not None:
+            restart(context)
         else:
             system.SetDefaultContext(context)
 

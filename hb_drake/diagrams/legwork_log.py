@@ -3,7 +3,8 @@
 
 One record per plan, in planning order (``hb_drake.systems.legwork.Legwork.history``):
 
-  serve_index      the serve launched last at or before the plan's start (-1: before the first)
+  serve_index      the serve launched last at or before the plan's start (-1: before the first;
+                   the rule of the striker's decisions, ``serve_decisions.serve_index_at``)
   kind             "step" (footwork) or "jump"
   t_start_s, t_end_s, t_contact_s   the plan's span and the hit time it was planned for (s)
   shift_W_m        the body's planned displacement at the hit (3, m, W)
@@ -27,17 +28,14 @@ from pathlib import Path
 import numpy as np
 
 from hb_drake.atomic_file import atomic_write
+from hb_drake.diagrams.serve_decisions import serve_index_at
 
 
 def legwork_records(history, t_launch_s) -> list[dict]:
     """The plans of ``history`` (Legwork's dicts) with their ``serve_index`` (launch times
     ``t_launch_s`` ascending)."""
     t = np.asarray(t_launch_s, dtype=float)
-    out = []
-    for plan in history:
-        j = int(np.searchsorted(t, float(plan["t_start_s"]), side="right")) - 1
-        out.append({"serve_index": j, **plan})
-    return out
+    return [{"serve_index": serve_index_at(t, plan["t_start_s"]), **plan} for plan in history]
 
 
 def legwork_counts(records) -> dict:

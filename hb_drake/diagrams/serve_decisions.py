@@ -11,6 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 
+def serve_index_at(t_launch_s, t_s: float) -> int:
+    """The serve launched last at or before ``t_s`` (launch times ``t_launch_s`` ascending; -1
+    before the first): the serve a decision made at ``t_s`` belongs to."""
+    return int(np.searchsorted(np.asarray(t_launch_s, dtype=float), float(t_s), side="right")) - 1
+
+
 def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
     decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), predicted_landing_xy_m (2;
@@ -20,7 +26,7 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     t = np.asarray(t_launch_s, dtype=float)
     out: list[dict] = [{} for _ in range(len(t))]
     for row in decision_rows:
-        j = int(np.searchsorted(t, row["t_planned_s"], side="right")) - 1
+        j = serve_index_at(t, row["t_planned_s"])
         if 0 <= j < len(t):
             out[j] = dict(hit_t_s=float(row["t_hit_s"]),
                           hit_p_C_m=[float(x) for x in row["p_hit_C_m"]],

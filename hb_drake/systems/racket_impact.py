@@ -26,9 +26,10 @@ by the plant's own step law (v' = v + dt (g - k|v|v), p' = p + dt v': exact), th
 its current spatial velocity and, when ``body_spatial_accelerations`` is connected, its
 acceleration over the last step (without it a swing's ~100 m/s^2 would make the racket up to
 0.4 m/s slow at the end of a 4 ms extrapolation, ~10 % of a stroke's speed; with it what is left
-is the jerk term, ~0.02 m/s); the first hit's force and step start time go to the ``armed_force`` output,
-which ``hb_drake.systems.impact_gate.make_impact_gate`` (C++) applies on exactly that step. The next update (which sees the
-result) publishes the hit on the "hit" output. W = 1 (the default) is the exact per-step test.
+is the jerk term, ~0.02 m/s); the first hit's force and step start time go to the
+``armed_force`` output, which ``hb_drake.systems.impact_gate.make_impact_gate`` (C++) applies on
+exactly that step. The next update (which sees the result) publishes the hit on the "hit"
+output. W = 1 (the default) is the exact per-step test.
 
 Why not a Python update at every 1 kHz step: a Python call inside the simulation costs 20-60 us
 (cold caches after the plant's C++ step, measured by ``benchmarks.rally_rtf``), and the impact
