@@ -219,6 +219,54 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
             "ik_residual": plan.events.get("ik_residual")}
 
 
+def run_stance_return(config, offset_m: float = 0.03, gain_scale: float = 1.0,
+                      t_plan_s: float = 0.5, params=None) -> dict:  # fmt: skip
+    """Stand, side-step the body ``offset_m`` (no return: the stance is left off home), then plan
+    the stance return from where the feet stand and play it; report each foot's distance (m)
+    and heading error (rad) from its home pose before and after, and falls."""
+    from hb_drake.control.footwork import FootworkParams
+    from hb_drake.control.leg_plan import foot_poses
+    from hb_drake.control.stance_return import (StanceReturnParams, plan_stance_return,
+                                                stance_errors)  # fmt: skip
+    from hb_drake.models.drake_plant import set_home_state
+
+    fw = params or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
+    bench = build_legwork_bench(config, gain_scale)
+    plant, robot = bench.plant, bench.robot
+    home = plant.CreateDefaultContext()
+    set_home_state(plant, home, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
+    X_home = foot_poses(plant, home, robot)
+    sim, root, pctx = _start(bench, config)
+    sim.AdvanceTo(t_plan_s)
+    lw_ctx = bench.legwork.GetMyMutableContextFromRoot(root)
+    fell = False
+
+    def play(plan):
+        nonlocal fell
+        bench.legwork.set_plan(lw_ctx, plan)
+        t = root.get_time()
+        while t < plan.end_s + 0.5 and not fell:
+            t += 0.01
+            sim.AdvanceTo(t)
+            fell = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M
+
+    from hb_drake.control.footwork import moves_duration_s, plan_side_step, step_moves
+
+    t_hit = t_plan_s + moves_duration_s(len(step_moves(offset_m, fw)), fw) + fw.settle_before_hit_s
+    play(plan_side_step(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, fw,
+                        with_return=False))  # fmt: skip
+    before = stance_errors(foot_poses(plant, pctx, robot), X_home)
+    plan = None
+    if not fell:
+        plan = plan_stance_return(plant, _scratch_at(bench, pctx), robot, root.get_time(),
+                                  X_home, fw, StanceReturnParams())  # fmt: skip
+        if plan is not None:
+            play(plan)
+    after = stance_errors(foot_poses(plant, pctx, robot), X_home)
+    return {"plan": plan, "before": before, "after": after, "fell": fell,
+            "ik_residual": plan.events.get("ik_residual") if plan else None}
+
+
 @benchmark("legwork")
 def run(config_path: str | None = None) -> list[Figure]:
     from hb_drake.config import load_config

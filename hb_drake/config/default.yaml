@@ -195,6 +195,8 @@ balance:
 legwork:
   jump_enabled: true
   footwork_enabled: false
+  stance_return_enabled: false
+  jump_gate_enabled: false
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
   drive_rate_hz: 200.0
   # The jump (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with
@@ -257,8 +259,8 @@ legwork:
     reach_y_m: 0.6
     reach_margin_m: 0.1
     max_step_m: 0.3
-    shift_s: 0.25
-    swing_s: 0.3
+    shift_s: 0.4              # 0.25: the foot taking the weight slides 2-3 cm (stance return bench)
+    swing_s: 0.4              # 0.3: the right foot lands 2 cm short of a 6 cm move (same bench)
     clearance_m: 0.05
     crouch_m: 0.07
     light_weight: 0.05
@@ -269,3 +271,15 @@ legwork:
     com_model: lipm            # static (the CoM on the support path): the 3 cm step falls
     hold_s: 0.1                # 0.2: 3.5-7.1 mm on the legwork bench; 0.1: 0.9-4.0 mm
     swing_reach_fraction: 0.7
+  # Back to the ready stance (hb_drake/control/stance_return.py StanceReturnParams): a landing
+  # leaves the feet off their home poses and the drift adds up; a foot off by more than these is
+  # stepped back (with the footwork's timing) when that ends before the next hit, and no jump
+  # starts from a stance farther off or with a leg plan that misses its IK targets.
+  stance_return:
+    pos_tol_m: 0.04
+    yaw_tol_rad: 0.15
+    after_hit_s: 0.3
+    settle_before_hit_s: 0.1
+    jump_pos_tol_m: 0.04
+    jump_yaw_tol_rad: 0.15
+    max_jump_ik_residual_m: 0.01

@@ -96,6 +96,19 @@ class FootworkConfig:
 
 
 @dataclass(frozen=True)
+class StanceReturnConfig:
+    """hb_drake.control.stance_return.StanceReturnParams: the feet back home, jumps refused."""
+
+    pos_tol_m: float = param(0.0, 0.5, unit="m", doc="a foot this far from home is moved back")
+    yaw_tol_rad: float = param(0.0, 1.0, unit="rad", doc="or turned this far")
+    after_hit_s: float = param(0.0, 5.0, unit="s", doc="earliest start after the last crossing")
+    settle_before_hit_s: float = param(0.0, 2.0, unit="s", doc="ends this long before a hit")
+    jump_pos_tol_m: float = param(0.0, 0.5, unit="m", doc="no jump with a foot farther off")
+    jump_yaw_tol_rad: float = param(0.0, 1.0, unit="rad", doc="or turned farther")
+    max_jump_ik_residual_m: float = param(0.0, 0.5, unit="m", doc="no jump missing its IK more")
+
+
+@dataclass(frozen=True)
 class LegworkConfig:
     """The model-based player's legs (hb_drake.systems.legwork: side steps and jumps; the jump's
     push and landing by the balance QP, hb_drake.systems.stance_drive in flight); needs
@@ -103,11 +116,14 @@ class LegworkConfig:
 
     jump_enabled: bool = param(doc="a crossing in the jump band gets a jump timed to its apex")
     footwork_enabled: bool = param(doc="a crossing out of reach or in front gets a side step")
+    stance_return_enabled: bool = param(doc="feet off their home poses are stepped back")
+    jump_gate_enabled: bool = param(doc="no jump from a stance off home or a missed leg plan")
     planted_height_m: float = param(0.0, 0.1, unit="m", doc="a foot is down below this (landing)")
     drive_rate_hz: float = param(10.0, 2000.0, unit="Hz", doc="stance drive ticks per second")
     jump: JumpConfig = param()
     drive: DriveConfig = param()
     footwork: FootworkConfig = param()
+    stance_return: StanceReturnConfig = param()
 
     @property
     def moves_feet(self) -> bool:

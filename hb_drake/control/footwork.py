@@ -98,7 +98,7 @@ def moves_duration_s(n_moves: int, p: FootworkParams) -> float:
     return n_moves * (p.shift_s + p.swing_s) + p.shift_s + 2.0 * p.hold_s if n_moves else 0.0
 
 
-def _upright(X_WP: RigidTransform) -> RigidTransform:
+def upright_pelvis(X_WP: RigidTransform) -> RigidTransform:
     """The pelvis pose with its roll and pitch removed (its heading kept): the orientation the
     balance QP holds the pelvis at (``DrakeBalanceModel.pelvis_rotation_error``), so the leg
     joints planned for it put the feet where planned on the body the QP holds."""
@@ -127,7 +127,7 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     t_start = max(t0_s, t_hit_s - p.settle_before_hit_s - t_out)
     if t_start + t_out > t_hit_s - p.settle_before_hit_s + 1e-9:
         return None
-    X_WP0 = _upright(plant.EvalBodyPoseInWorld(ctx, handles.pelvis))
+    X_WP0 = upright_pelvis(plant.EvalBodyPoseInWorld(ctx, handles.pelvis))
     X_feet0 = foot_poses(plant, ctx, handles)
     q_idx = handles.joint_position_indices(plant)
     q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
@@ -168,16 +168,29 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
         back = [(f, -dy) for f, dy in reversed(moves)]
         # The reverse order is lead-last; for the return the trailing foot (now the lead).
         t, feet = add_moves(back, t_back, feet)
-    return _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s,
-                  t_back)  # fmt: skip
+    return build_leg_plan(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s,
+                          t_back)  # fmt: skip
 
 
-def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s, t_back):
+def build_leg_plan(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s,
+                   t_back, kind: str = "step") -> LegPlan:  # fmt: skip
+    """The LegPlan through keyframes ``keys``: (time s, foot positions (2, 3) W, support weights
+    (2), the swinging foot or -1[, the feet's yaw (2, rad) about W z from ``X_feet0``'s]). Between
+    keys the feet and weights follow a smoothstep (a swinging foot over its placement by
+    ``swing_reach_fraction`` of the swing, lifted by ``clearance_m``), the CoM the support path
+    (as the pendulum's ZMP with ``com_model`` "lipm"), the legs the IK on the pelvis moved with
+    the CoM."""
     cents = [_centroid_F(b.name()) for b in handles.feet]
-    R_feet = [X.rotation() for X in X_feet0]
+    R0 = [X.rotation() for X in X_feet0]
 
-    def centroid_xy(feet, w):
-        c = [feet[i] + R_feet[i].matrix() @ cents[i] for i in range(2)]
+    def yaws(key):
+        return np.asarray(key[4], float) if len(key) > 4 else np.zeros(2)
+
+    def rotations(dyaw):
+        return [RotationMatrix.MakeZRotation(float(dyaw[j])) @ R0[j] for j in range(2)]
+
+    def centroid_xy(feet, w, R):
+        c = [feet[i] + R[i].matrix() @ cents[i] for i in range(2)]
         return (w[0] * c[0][:2] + w[1] * c[1][:2]) / (w[0] + w[1])
 
     c0 = plant.CalcCenterOfMassPositionInWorld(ctx, [handles.model_instance])
@@ -189,14 +202,17 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
     com = np.tile(c0, (n, 1))
     feet_W = []  # the feet's poses per grid time
     q_seed = q_legs0
-    cxy0 = centroid_xy(keys[0][1], keys[0][2])
+    cxy0 = centroid_xy(keys[0][1], keys[0][2], rotations(yaws(keys[0])))
+    t_keys = [kk[0] for kk in keys]
     for i, t in enumerate(ts):
-        k = max(0, min(len(keys) - 2, int(np.searchsorted([kk[0] for kk in keys], t, "right")) - 1))
-        (ta, fa, wa, _), (tb, fb, wb, swing) = keys[k], keys[k + 1]
+        k = max(0, min(len(keys) - 2, int(np.searchsorted(t_keys, t, "right")) - 1))
+        (ta, fa, wa, _), (tb, fb, wb, swing) = keys[k][:4], keys[k + 1][:4]
+        ya, yb = yaws(keys[k]), yaws(keys[k + 1])
         s = (t - ta) / max(tb - ta, 1e-9)
         y = smoothstep(np.array([s]))[0][0]
         w = wa + (wb - wa) * y
         feet = fa + (fb - fa) * y
+        dyaw = ya + (yb - ya) * y
         if swing >= 0:
             support[i] = w
             support[i, swing] = 0.0
@@ -204,17 +220,29 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
             # that lags its path still lands at the placement, not short of it.
             y_f = smoothstep(np.array([s / p.swing_reach_fraction]))[0][0]
             feet[swing] = fa[swing] + (fb[swing] - fa[swing]) * y_f
+            dyaw[swing] = ya[swing] + (yb[swing] - ya[swing]) * y_f
             feet[swing, 2] = fa[swing, 2] + p.clearance_m * 4 * s * (1 - s)
         else:
             support[i] = w
-        com[i, :2] = c0[:2] + centroid_xy(feet, np.maximum(w, 1e-6)) - cxy0
+        R = rotations(dyaw)
+        com[i, :2] = c0[:2] + centroid_xy(feet, np.maximum(w, 1e-6), R) - cxy0
         # Down over the first shift, up over the last one.
         down = min(smoothstep(np.array([(t - ts[0]) / p.shift_s]))[0][0],
                    smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
         com[i, 2] = c0[2] - p.crouch_m * down
-        feet_W.append([RigidTransform(R_feet[j], feet[j]) for j in range(2)])
+        feet_W.append([RigidTransform(R[j], feet[j]) for j in range(2)])
     if p.com_model == "lipm":  # the support path is the ZMP; the CoM is the pendulum's
-        com[:, :2] = lipm_com_path(com[:, :2], p.dt_s, float(c0[2]) - p.crouch_m)
+        end_xy = com[-1, :2].copy()  # where the support path ends
+        path = lipm_com_path(com[:, :2], p.dt_s, float(c0[2]) - p.crouch_m)
+        # The pendulum's CoM moves before its ZMP does and arrives after it, so the path is off
+        # the measured CoM at the start (~2 cm for a weight shift onto one foot) and off the
+        # support's centre at the end: blended in from the CoM at rest over the first hold and
+        # shift, and out to the centre at rest over the last, so the leg targets do not jump.
+        blend_s = p.hold_s + p.shift_s
+        w0 = smoothstep((ts - ts[0]) / blend_s)[0][:, None]
+        w1 = smoothstep((ts[-1] - ts) / blend_s)[0][:, None]
+        path = c0[:2] + w0 * (path - c0[:2])
+        com[:, :2] = end_xy + w1 * (path - end_xy)
     # (pelvis, feet) IK targets: the pelvis upright, moved with the CoM.
     knots = [(RigidTransform(X_WP0.rotation(), X_WP0.translation() + (com[i] - c0)), F)
              for i, F in enumerate(feet_W)]  # fmt: skip
@@ -232,7 +260,7 @@ def _build(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s
     events = {"ik_residual": worst_ik}
     if t_back is not None:
         events["t_back_s"] = t_back
-    return LegPlan(kind="step", t_s=ts, q_legs=q_legs, v_legs=spline(ts, 1),
+    return LegPlan(kind=kind, t_s=ts, q_legs=q_legs, v_legs=spline(ts, 1),
                    support=support, com_p_W=com, com_v_W=v, com_a_W=a, t_contact_s=t_hit_s,
                    steps=tuple(steps), events=events)  # fmt: skip
 

@@ -140,6 +140,7 @@ class FeetStance:
         mid, yaw = self.feet(ctx)
         self._base_in_feet = _rot2(-yaw, self.home_xy_m - mid)
         self._yaw_in_feet = self.home_yaw_rad - yaw
+        self.X_home_feet = foot_poses(plant, ctx, handles)  # (left, right) W at the home stance
 
     def feet(self, ctx) -> tuple[np.ndarray, float]:
         """The feet's midpoint (2,) m and mean heading (rad) in the plant context ``ctx``."""
@@ -157,3 +158,11 @@ class FeetStance:
         moved = bool(np.linalg.norm(base - self.home_xy_m) >= STANCE_MOVED_M
                      or turned >= STANCE_TURNED_RAD)  # fmt: skip
         return base, yaw_b, moved
+
+    def jump_allowed(self, ctx, gate) -> bool:
+        """Whether the legs' jump gate (``StanceReturnParams`` ``gate``) lets a jump start from
+        the feet in ``ctx`` (each within its jump tolerances of its home pose)."""
+        from hb_drake.control.stance_return import jump_allowed, stance_errors
+
+        X = foot_poses(self._plant, ctx, self._handles)
+        return jump_allowed(stance_errors(X, self.X_home_feet), gate)

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from hb_drake.control.jump import GRAVITY_MPS2
+from hb_drake.control.leg_plan import leg_ik
 
 
 def touchdown_time_s(c_z_m: float, v_z_mps: float, z_touch_m: float) -> float:
@@ -43,3 +44,22 @@ def landing_foot_targets(c_W: np.ndarray, v_W: np.ndarray, X_WF_planned, c_plann
             p[2] = max(p[2], float(feet_z_m))
         out.append(RigidTransform(X.rotation(), p))
     return out
+
+
+def landing_leg_joints(plant, ctx, handles, model, plan, jp, q_seed_legs) -> np.ndarray:
+    """Leg joints (12,) that put the feet where the flying body in ``ctx`` (a scratch context at
+    the measured state; its positions end at the IK's) should land (:func:`landing_foot_targets`
+    for the jump ``plan`` with ``jp``'s gains), on the measured pelvis pose; ``model`` a
+    ``DrakeBalanceModel`` for the CoM."""
+    c, v, _ = model.com_state(ctx)
+    X_WP = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    # Heights from the pelvis, not the CoM (the arm's swing moves the CoM in the body): the
+    # landing posture hangs from it until the feet reach the floor.
+    hang = float(X_WP.translation()[2]) - plan.landing_pelvis_height_m
+    z_floor = float(plan.landing_X_WF[0].translation()[2])
+    z_touch = float(c[2]) - (hang - z_floor)
+    targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
+                                   jp.land_capture_gain, jp.land_follow_gain,
+                                   feet_z_m=hang)  # fmt: skip
+    q_legs, _ = leg_ik(plant, ctx, handles, X_WP, targets, np.asarray(q_seed_legs, float))
+    return q_legs

@@ -66,6 +66,7 @@ from hb_drake.control.hit_choice import (FeetStance, best_swing, jump_hit_from_c
 from hb_drake.control.hit_point import HitPointSearch, hit_candidates, in_height_range
 from hb_drake.control.jump_return_aim import JumpReturnAim
 from hb_drake.control.placement import return_target_xy
+from hb_drake.control.stance_return import StanceReturnParams
 from hb_drake.control.strike_plan import CommandTable, JointTrajectory, StrikePlan, frozen_array
 from hb_drake.control.stroke_planner import StrokePlanner
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
@@ -127,10 +128,14 @@ class StrikerController:
         self._search = HitPointSearch.from_config(config, reach_indicator)
         self._jump = (jump_hit_from_config(config, self.planning_period_s) if self._search
                       else None)  # fmt: skip
-        # With Legwork the feet move (a landing, a step): frame B follows them.
+        # With Legwork the feet move (a landing, a step): frame B follows them. With its jump
+        # gate, no jump return is planned from a stance the legs would refuse to jump from.
         self._stance = (FeetStance(plant, handles, config.robot.base_xy_m,
                                    config.robot.base_yaw_rad) if config.legwork.moves_feet
                         else None)  # fmt: skip
+        lw = config.legwork
+        self._gate = (StanceReturnParams(**dataclasses.asdict(lw.stance_return))
+                      if lw.jump_gate_enabled and self._stance is not None else None)  # fmt: skip
         self.feedforward = (InverseDynamicsFeedforward(plant, handles) if c.feedforward
                             else None)  # fmt: skip
         self._aim = None  # jump returns re-aimed in flight (hb_drake.control.jump_return_aim)
@@ -221,9 +226,10 @@ class StrikerController:
         prev_apex = plan.last_jump_apex_s  # the last serve's jump return, if any
         if not same_serve and np.isfinite(plan.jump_apex_s):
             prev_apex = plan.jump_apex_s
-        jump_cands = []
+        jump_cands = []  # (the gate reads the scratch context: _search_at_feet set it to x)
         if (self._jump is not None and shuttle_estimate is not None
-                and not in_height_range(c, p_C)):
+                and not in_height_range(c, p_C)
+                and (self._gate is None or self._stance.jump_allowed(self._scratch, self._gate))):
             jump_cands = search.jump_candidates(t, t_cross, shuttle_estimate, k,
                                                 self._jump.rise_m,
                                                 self._jump.min_lead_s(t, prev_apex))

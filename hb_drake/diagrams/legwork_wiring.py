@@ -43,7 +43,9 @@ def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -
 
     c = config.legwork
     legwork = Legwork(plant, robot, config, enable_footwork=c.footwork_enabled,
-                      enable_jump=c.jump_enabled, planted_height_m=c.planted_height_m)
+                      enable_jump=c.jump_enabled, planted_height_m=c.planted_height_m,
+                      enable_stance_return=c.stance_return_enabled,
+                      enable_jump_gate=c.jump_gate_enabled)
     legwork.set_name("legwork")
     builder.AddSystem(legwork)
     drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m,

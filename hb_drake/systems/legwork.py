@@ -35,7 +35,6 @@ Ports:
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -45,36 +44,25 @@ from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
 from hb_drake.control.jump import (JumpParams, full_rise_crossing_m, plan_jump, striker_shift_m,
                                    wants_jump)  # fmt: skip
-from hb_drake.control.jump_landing import landing_foot_targets
-from hb_drake.control.leg_plan import LegPlan, leg_ik
+from hb_drake.control.jump_landing import landing_leg_joints
+from hb_drake.control.leg_plan import LegPlan, foot_poses
+from hb_drake.control.stance_return import KIND as RETURN_KIND
+from hb_drake.control.stance_return import (StanceReturnParams, jump_refusal, planned_return,
+                                            refusal_record)  # fmt: skip
+from hb_drake.models.drake_plant import set_home_state
+from hb_drake.systems.legwork_state import (SAME_SERVE_S as _SAME_SERVE_S, LegworkState,
+                                            jump_decided, last_dropped)  # fmt: skip
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.balance_controller import MOMENTUM_GAIN_NAMES
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
-
-_SAME_SERVE_S = 0.3
-
-
-@dataclass(frozen=True)
-class LegworkState:
-    """The abstract state: the active plan (or None), the body's planned displacement at the
-    hit (W, m) and the crossing time it was planned for, and the plans made so far."""
-
-    plan: LegPlan | None = None
-    shift_W: tuple = (0.0, 0.0, 0.0)
-    t_cross_s: float = float("nan")
-    history: tuple = ()
-    on_request: bool = False  # the active plan is a jump the striker asked for
-
-    def __deepcopy__(self, memo):
-        return self
-
 
 class Legwork(LeafSystem):
     """Footwork and jumps for the model-based player (see the module docstring)."""
 
     def __init__(self, plant, handles, config, footwork: FootworkParams | None = None,
                  jump: JumpParams | None = None, enable_footwork: bool = True,
-                 enable_jump: bool = True, planted_height_m: float = 0.025):  # fmt: skip
+                 enable_jump: bool = True, planted_height_m: float = 0.025,
+                 enable_stance_return: bool = False, enable_jump_gate: bool = False):  # fmt: skip
         super().__init__()
         self._plant, self._handles = plant, handles
         # Unset: the config's legwork.footwork / legwork.jump.
@@ -87,6 +75,11 @@ class Legwork(LeafSystem):
                                   (PHASE_LAND, "land"))}  # fmt: skip
         self._no_gains = np.full(len(MOMENTUM_GAIN_NAMES), np.nan)
         self._enable = (enable_footwork, enable_jump)
+        self._return_on, self._gate_on = enable_stance_return, enable_jump_gate
+        self._sr = StanceReturnParams(**dataclasses.asdict(config.legwork.stance_return))
+        home = plant.CreateDefaultContext()  # the feet's home poses: the rally's start
+        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
+        self._X_home = foot_poses(plant, home, handles)
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
         self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
         self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
@@ -156,23 +149,31 @@ class Legwork(LeafSystem):
             # The estimate has left the jump band before the crouch: the plan is dropped (an
             # early, noisy prediction must not crouch the robot under a low ball); a later
             # estimate back in the band plans again.
-            dropped = st.history[:-1] + ({**st.history[-1], "dropped": 1.0},)
+            dropped = last_dropped(st.history)
             state.get_mutable_abstract_state(self._state_index).set_value(
                 LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped))
             return
-        if st.plan is not None or not valid:
+        if st.plan is not None:
+            return
+        if not valid:  # no shuttle on its way: the feet may go home
+            ret = self._return_plan(context, st, t, np.inf)
+            if ret is not None:
+                state.get_mutable_abstract_state(self._state_index).set_value(LegworkState(
+                    ret[0], ret[1], st.t_cross_s, st.history + (ret[0].summary(ret[1]),)))
             return
         t_c, p_C = float(crossing[0]), np.asarray(crossing[1:4], float)
         if (np.isfinite(st.t_cross_s) and abs(t_c - st.t_cross_s) < _SAME_SERVE_S
                 and not (self._enable[1] and self._wants_jump(p_C[2])
-                         and not self._jumped(st, t_c))):
+                         and not jump_decided(st.history, t_c))):
             return  # this serve was decided already (a jump is decided until one is kept)
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
         plan, shift = None, np.zeros(3)
         if self._wants_jump(p_C[2]) and not by_request:
             if self._enable[1]:
-                plan = plan_jump(plant, ctx, h, p_C[2], t_c, self._jp, t)
+                plan, refused = self._checked_jump(ctx, p_C[2], t_c, t)
+                if refused is not None:
+                    st = dataclasses.replace(st, history=st.history + (refused,))
                 if plan is not None:
                     shift[2] = striker_shift_m(p_C[2], self._jp)
         elif self._enable[0]:
@@ -185,6 +186,10 @@ class Legwork(LeafSystem):
                 plan = plan_side_step(plant, ctx, h, t, d, t_c, self._fw)
                 if plan is not None:
                     shift = d * y_W
+        if plan is None and not self._wants_jump(p_C[2]):
+            ret = self._return_plan(context, st, t, t_c)
+            if ret is not None:
+                plan, shift = ret[0], np.asarray(ret[1])
         history = st.history + ((plan.summary(shift),) if plan is not None else ())
         state.get_mutable_abstract_state(self._state_index).set_value(
             LegworkState(plan, tuple(shift) if plan is not None else (0.0, 0.0, 0.0), t_c,
@@ -199,17 +204,21 @@ class Legwork(LeafSystem):
         if (st.on_request and st.plan is not None and t < st.plan.events["t_start_s"]
                 and (req[1] <= 0.5 or abs(req[0] - st.plan.events["t_apex_s"]) > 1e-3)):
             # The striker replanned before the crouch: drop this jump (and plan the new one).
-            dropped = st.history[:-1] + ({**st.history[-1], "dropped": 1.0},)
+            dropped = last_dropped(st.history)
             st = LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped)
             state.get_mutable_abstract_state(self._state_index).set_value(st)
         if not self._enable[1] or req[1] <= 0.5 or st.plan is not None:
             return st.plan is not None and st.on_request
         t_apex = float(req[0])
-        if self._jumped(st, t_apex):
+        if jump_decided(st.history, t_apex):
             return False
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        plan = plan_jump(plant, ctx, h, full_rise_crossing_m(self._jp), t_apex, self._jp, t)
+        plan, refused = self._checked_jump(ctx, full_rise_crossing_m(self._jp), t_apex, t)
+        if refused is not None:  # recorded: the apex is decided, this tick's planning is done
+            state.get_mutable_abstract_state(self._state_index).set_value(
+                dataclasses.replace(st, history=st.history + (refused,)))
+            return True
         if plan is None:
             return False  # no time left for the crouch
         state.get_mutable_abstract_state(self._state_index).set_value(LegworkState(
@@ -223,6 +232,9 @@ class Legwork(LeafSystem):
         st = self.state(context)
         if st.plan is not None and abs(c[0] - st.t_cross_s) < _SAME_SERVE_S:
             c[1:4] -= np.asarray(st.shift_W)
+        if (st.plan is not None and st.plan.kind == RETURN_KIND
+                and c[0] < st.plan.end_s + self._sr.settle_before_hit_s):
+            c[4] = 0.0  # the feet are moving when this shuttle arrives: no swing at it
         output.SetFromVector(c)
 
     def _command(self, context, discrete_state) -> None:
@@ -255,11 +267,28 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
 
-    @staticmethod
-    def _jumped(st: LegworkState, t_cross_s: float) -> bool:
-        """A jump, not dropped, was planned for the serve crossing at ``t_cross_s``."""
-        return any(h["kind"] == "jump" and not h.get("dropped")
-                   and abs(h["t_contact_s"] - t_cross_s) < _SAME_SERVE_S for h in st.history)
+    def _checked_jump(self, ctx, z_cross_m: float, t_apex_s: float, t: float):
+        """(``plan_jump`` from the robot in ``ctx``, None) unless the jump gate refuses it (a
+        stance off home, a leg plan missing its IK): (None, the refusal's record)."""
+        plant, h = self._plant, self._handles
+        reason = jump_refusal(plant, ctx, h, self._X_home, self._sr) if self._gate_on else None
+        plan = None if reason else plan_jump(plant, ctx, h, z_cross_m, t_apex_s, self._jp, t)
+        if plan is not None and self._gate_on:
+            reason = jump_refusal(plant, ctx, h, self._X_home, self._sr, plan)
+        return (plan, None) if reason is None else (None, refusal_record(reason, t_apex_s, t))
+
+    def _return_plan(self, context, st: LegworkState, t: float, t_hit_s: float):
+        """(a stance return starting now, the body's move at its end (W, m)) when it is on, the
+        feet are off home, the last hit is ``after_hit_s`` behind and the return ends before
+        ``t_hit_s``; else None."""
+        if not self._return_on or t < st.t_cross_s + self._sr.after_hit_s:
+            return None  # (a nan crossing time compares False: no hit planned yet)
+        plant, h, ctx = self._plant, self._handles, self._scratch
+        plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
+        plan = planned_return(plant, ctx, h, t, self._X_home, self._fw, self._sr, t_hit_s)
+        if plan is None:
+            return None
+        return plan, (*(plan.com_p_W[-1, :2] - plan.com_p_W[0, :2]), 0.0)
 
     def _wants_jump(self, z_cross_m: float) -> bool:
         # Only where the striker swings from the risen body (its hit_height_range_m): a hop
@@ -271,23 +300,11 @@ class Legwork(LeafSystem):
         output.SetFromVector(self._phase_gains.get(phase, self._no_gains))
 
     def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
-        """Leg joints (12,) that put the feet where the flying body should land
-        (:func:`hb_drake.control.jump_landing.landing_foot_targets`), on the measured pelvis
-        pose."""
+        """Leg joints (12,) that put the feet where the flying body should land, on the measured
+        pelvis pose (:func:`hb_drake.control.jump_landing.landing_leg_joints`)."""
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        c, v, _ = self._model.com_state(ctx)
-        X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
-        # Heights from the pelvis, not the CoM (the arm's swing moves the CoM in the body): the
-        # landing posture hangs from it until the feet reach the floor.
-        hang = float(X_WP.translation()[2]) - plan.landing_pelvis_height_m
-        z_floor = float(plan.landing_X_WF[0].translation()[2])
-        z_touch = float(c[2]) - (hang - z_floor)
-        targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
-                                       self._jp.land_capture_gain, self._jp.land_follow_gain,
-                                       feet_z_m=hang)  # fmt: skip
-        q_legs, _ = leg_ik(plant, ctx, h, X_WP, targets, np.asarray(q_seed_legs, float))
-        return q_legs
+        return landing_leg_joints(plant, ctx, h, self._model, plan, self._jp, q_seed_legs)
 
     def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
         """The jump's phase at ``t`` from the last one: the push until the planned take-off,
