@@ -191,8 +191,10 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
 def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
                   t_plan_s: float = 0.5, params=None) -> dict:  # fmt: skip
     """Stand, plan a side step moving the body ``offset_m`` (+ left) with no return, play it;
-    report each planned step's landing placement error (foot body origin, m) and falls."""
-    from hb_drake.control.footwork import FootworkParams, moves_duration_s, plan_side_step, step_moves
+    report each planned step's landing placement error (foot body origin, m), how far the feet
+    that do not step slid (m) and falls."""
+    from hb_drake.control.footwork import (FootworkParams, moves_duration_s, plan_side_step,
+                                           step_moves)  # fmt: skip
 
     p = params or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
     bench = build_legwork_bench(config, gain_scale)
@@ -203,6 +205,7 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
     plan = plan_side_step(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, p,
                           with_return=False)  # fmt: skip
     bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    p_start = [plant.EvalBodyPoseInWorld(pctx, f).translation().copy() for f in robot.feet]
     fell = False
     t = t_plan_s
     while t < plan.end_s + 0.5:
@@ -215,7 +218,10 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
     for s in plan.steps:
         p_now = plant.EvalBodyPoseInWorld(pctx, robot.feet[s.foot]).translation()
         errors.append(float(np.linalg.norm(p_now - s.p_to_W)))
-    return {"plan": plan, "placement_error_m": errors, "fell": fell,
+    stepped = {s.foot for s in plan.steps}
+    slip = [float(np.linalg.norm(plant.EvalBodyPoseInWorld(pctx, robot.feet[j]).translation()
+                                 - p_start[j])) for j in range(2) if j not in stepped]
+    return {"plan": plan, "placement_error_m": errors, "support_slip_m": slip, "fell": fell,
             "ik_residual": plan.events.get("ik_residual")}
 
 
@@ -293,5 +299,6 @@ def run(config_path: str | None = None) -> list[Figure]:
             figs.append(Figure(f"side step, body {offset:+.2f} m, CoM {model}: placement error",
                                max(r["placement_error_m"]), "m",
                                f"{len(r['plan'].steps)} step(s), fell {r['fell']}, "
+                               f"the other foot slid {max(r['support_slip_m'] + [0.0]):.3f} m, "
                                f"plan IK residual {r['ik_residual']:.3f}"))  # fmt: skip
     return figs

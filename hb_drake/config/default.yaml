@@ -191,12 +191,15 @@ balance:
 # controller. Jumps on: the striker returns high serves from the air at the apex of a jump
 # (docs/whole-body-striker.md, Jumps; the evaluator's figures with and without jumps are in
 # docs/benchmarks.md). Footwork off: a side step lands within 1 cm on the bench, but one foot
-# move takes 1.0 s, longer than most serves' flight.
+# move takes 1.4 s, longer than most serves' flight. The jump gate on: no jump from a stance a
+# landing left off home (in 100-serve rallies the falls came in such jumps' landings); the
+# stance return off: stepping back between serves made the striker sit out serves and fell
+# more (docs/whole-body-striker.md, Back to the ready stance).
 legwork:
   jump_enabled: true
   footwork_enabled: false
   stance_return_enabled: false
-  jump_gate_enabled: false
+  jump_gate_enabled: true
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
   drive_rate_hz: 200.0
   # The jump (hb_drake/control/jump.py JumpParams): pushed and landed by the balance QP with
@@ -272,9 +275,10 @@ legwork:
     hold_s: 0.1                # 0.2: 3.5-7.1 mm on the legwork bench; 0.1: 0.9-4.0 mm
     swing_reach_fraction: 0.7
   # Back to the ready stance (hb_drake/control/stance_return.py StanceReturnParams): a landing
-  # leaves the feet off their home poses and the drift adds up; a foot off by more than these is
-  # stepped back (with the footwork's timing) when that ends before the next hit, and no jump
-  # starts from a stance farther off or with a leg plan that misses its IK targets.
+  # leaves the feet off their home poses and the drift adds up; with the return on, a foot off
+  # by more than pos_tol_m / yaw_tol_rad is stepped back (with the footwork's timing); with the
+  # gate on, no jump starts from a stance off by more than jump_pos_tol_m / jump_yaw_tol_rad or
+  # with a leg plan that misses its IK targets by more than max_jump_ik_residual_m.
   stance_return:
     pos_tol_m: 0.04
     yaw_tol_rad: 0.15

@@ -43,8 +43,8 @@ class FootworkParams:
     reach_y_m: float = 0.6
     reach_margin_m: float = 0.1
     max_step_m: float = 0.3
-    shift_s: float = 0.25
-    swing_s: float = 0.3
+    shift_s: float = 0.4
+    swing_s: float = 0.4
     clearance_m: float = 0.05
     crouch_m: float = 0.07  # pelvis and CoM lowered while stepping: bent knees reach wider
     light_weight: float = 0.05  # the unloading foot's weight at the end of a shift

@@ -12,6 +12,12 @@ the shuttle once the legs have moved the body there. Plans stay in the abstract 
 end; every plan made is summarized (kind, foot placements, step and jump timing) in the
 context's history (:meth:`history`) for the log.
 
+With the jump gate (``enable_jump_gate``) a jump is refused, and its refusal logged, when a foot
+stands off its home pose by more than the jump tolerances or the plan's leg IK misses
+(hb_drake.control.stance_return). With the stance return (``enable_stance_return``) feet off
+their home poses are stepped back when no shuttle is on its way, or when the return ends before
+the next hit; a shuttle due while the feet still move is handed to the striker as invalid.
+
 Commands (``command_rate_hz``, a discrete update): the plan sampled at t + half a command
 period: leg joint targets as an offset (58: q (29), v (29); zero outside the legs) that a C++
 Adder adds to the striker's desired state (whose legs hold the home posture), the support
@@ -50,10 +56,10 @@ from hb_drake.control.stance_return import KIND as RETURN_KIND
 from hb_drake.control.stance_return import (StanceReturnParams, jump_refusal, planned_return,
                                             refusal_record)  # fmt: skip
 from hb_drake.models.drake_plant import set_home_state
-from hb_drake.systems.legwork_state import (SAME_SERVE_S as _SAME_SERVE_S, LegworkState,
-                                            jump_decided, last_dropped)  # fmt: skip
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.balance_controller import MOMENTUM_GAIN_NAMES
+from hb_drake.systems.legwork_state import (SAME_SERVE_S as _SAME_SERVE_S, LegworkState,
+                                            jump_decided, last_dropped)  # fmt: skip
 from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
 
 class Legwork(LeafSystem):

@@ -106,13 +106,15 @@ def test_no_plan_without_time(robot):
 @pytest.mark.slow
 @pytest.mark.parametrize("offset_m", [0.03, -0.03])
 def test_simulated_side_step_ends_at_its_placement(offset_m):
-    """On the 1x-gain bench (balance QP, arms at the ready posture), a 6 cm step of the left
-    foot (body 3 cm left) and of the right foot (3 cm right) lands within 2 cm of its planned
-    placement, and the robot stands."""
+    """On the 1x-gain bench (balance QP, arms at the ready posture, the configured footwork), a
+    6 cm step of the left foot (body 3 cm left) and of the right foot (3 cm right) lands within
+    2 cm of its planned placement, the other foot stays within 1 cm of where it stood (at
+    shift_s 0.25 it slid 1.6-2.3 cm as it took the weight), and the robot stands."""
     from benchmarks.legwork import run_side_step
     from hb_drake.config import load_config
 
-    r = run_side_step(load_config(), offset_m, 1.0, params=FootworkParams(crouch_m=0.04))
+    r = run_side_step(load_config(), offset_m, 1.0)
     assert not r["fell"]
     assert len(r["placement_error_m"]) == 1
     assert max(r["placement_error_m"]) < 0.02, r["placement_error_m"]
+    assert max(r["support_slip_m"]) < 0.01, r["support_slip_m"]
