@@ -5,18 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
 
 from hb_drake.control.footwork import (FootworkParams, moves_duration_s, plan_side_step,
                                        side_step_offset, step_moves)  # fmt: skip
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import set_home_state
 
 
 @pytest.fixture(scope="module")
-def robot():
-    plant = MultibodyPlant(1e-3)
-    h = add_g1_racket(plant)
-    plant.Finalize()
+def robot(drake_plant):
+    plant, _, h, _ = drake_plant
     return plant, h
 
 

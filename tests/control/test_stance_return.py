@@ -6,23 +6,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlant
 
 from hb_drake.control.footwork import FootworkParams
 from hb_drake.control.leg_plan import foot_poses
 from hb_drake.control.stance_return import (StanceReturnParams, feet_off, jump_allowed,
                                             jump_refusal, plan_stance_return, planned_return,
                                             return_duration_s, stance_errors)  # fmt: skip
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import set_home_state
 
 HOME_XY_M = (-2.5, 0.0)
 
 
 @pytest.fixture(scope="module")
-def robot():
-    plant = MultibodyPlant(1e-3)
-    h = add_g1_racket(plant)
-    plant.Finalize()
+def robot(drake_plant):
+    plant, _, h, _ = drake_plant
     return plant, h
 
 
