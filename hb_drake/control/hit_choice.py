@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control.leg_plan import feet_heading_rad, foot_poses
+from hb_drake.control.stance_return import jump_allowed, stance_errors
 from hb_drake.models.drake_plant import set_home_state
 
 # Feet farther than this from the configured stance re-place the hit-point search's frame B.
@@ -162,7 +163,5 @@ class FeetStance:
     def jump_allowed(self, ctx, gate) -> bool:
         """Whether the legs' jump gate (``StanceReturnParams`` ``gate``) lets a jump start from
         the feet in ``ctx`` (each within its jump tolerances of its home pose)."""
-        from hb_drake.control.stance_return import jump_allowed, stance_errors
-
         X = foot_poses(self._plant, ctx, self._handles)
         return jump_allowed(stance_errors(X, self.X_home_feet), gate)
