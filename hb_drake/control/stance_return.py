@@ -14,6 +14,7 @@ footwork's timing (``FootworkParams``: shift_s, swing_s, hold_s, clearance_m, cr
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +22,9 @@ from pydrake.math import RigidTransform
 
 from hb_drake.control.footwork import (FootworkParams, build_leg_plan, moves_duration_s,
                                        upright_pelvis)  # fmt: skip
+from hb_drake.control.jump import plan_jump
 from hb_drake.control.leg_plan import LegPlan, Step, foot_poses
+from hb_drake.models.drake_plant import set_home_state
 
 KIND = "return"  # LegPlan.kind of a stance return
 
@@ -142,3 +145,46 @@ def refusal_record(reason: str, t_apex_s: float, t_s: float) -> dict:
     jump with its reason, see ``hb_drake.diagrams.legwork_log``)."""
     return {"kind": "jump", "t_contact_s": t_apex_s, "t_start_s": t_s, "t_end_s": t_s,
             "shift_W_m": [0.0, 0.0, 0.0], "steps": [], "dropped": 1.0, "refused": reason}
+
+
+class StanceGuard:
+    """The jump gate and the stance return for one robot, as ``Legwork`` asks them: the home
+    foot poses (the configured stance), the tolerances (``config.legwork.stance_return``), the
+    footwork timing a return steps with, and which of the two is on. It keeps no state."""
+
+    def __init__(self, plant, handles, config, footwork: FootworkParams, gate_on: bool,
+                 return_on: bool):  # fmt: skip
+        self._plant, self._handles, self._fw = plant, handles, footwork
+        self.params = StanceReturnParams(**dataclasses.asdict(config.legwork.stance_return))
+        self.gate_on, self.return_on = bool(gate_on), bool(return_on)
+        home = plant.CreateDefaultContext()
+        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
+        self.X_home = foot_poses(plant, home, handles)
+
+    def jump(self, ctx, z_cross_m: float, t_apex_s: float, jp, t_s: float):
+        """(``plan_jump`` from the robot in ``ctx`` with ``jp``, None), or (None, the refusal's
+        record) when the gate refuses it (a stance off home, a leg plan missing its IK)."""
+        plant, h, p = self._plant, self._handles, self.params
+        reason = jump_refusal(plant, ctx, h, self.X_home, p) if self.gate_on else None
+        plan = None if reason else plan_jump(plant, ctx, h, z_cross_m, t_apex_s, jp, t_s)
+        if plan is not None and self.gate_on:
+            reason = jump_refusal(plant, ctx, h, self.X_home, p, plan)
+        return (plan, None) if reason is None else (None, refusal_record(reason, t_apex_s, t_s))
+
+    def stance_return(self, ctx, t_s: float, t_hit_s: float, t_last_cross_s: float):
+        """(a return starting at ``t_s`` from the robot in ``ctx``, the body's move at its end
+        (3,) m W) when the return is on, the last crossing the legs planned for is
+        ``after_hit_s`` behind, a foot is off and the return ends before ``t_hit_s``; else
+        None."""
+        if not self.return_on or t_s < t_last_cross_s + self.params.after_hit_s:
+            return None  # (a nan crossing time compares False: no hit planned yet)
+        plan = planned_return(self._plant, ctx, self._handles, t_s, self.X_home, self._fw,
+                              self.params, t_hit_s)  # fmt: skip
+        if plan is None:
+            return None
+        return plan, (*(plan.com_p_W[-1, :2] - plan.com_p_W[0, :2]), 0.0)
+
+    def hides(self, plan: LegPlan | None, t_cross_s: float) -> bool:
+        """A shuttle due at ``t_cross_s`` comes while the return ``plan`` still moves the feet."""
+        return (plan is not None and plan.kind == KIND
+                and t_cross_s < plan.end_s + self.params.settle_before_hit_s)

@@ -48,14 +48,10 @@ from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
 from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
-from hb_drake.control.jump import (JumpParams, full_rise_crossing_m, plan_jump, striker_shift_m,
-                                   wants_jump)  # fmt: skip
+from hb_drake.control.jump import JumpParams, full_rise_crossing_m, striker_shift_m, wants_jump
 from hb_drake.control.jump_landing import landing_leg_joints
-from hb_drake.control.leg_plan import LegPlan, foot_poses
-from hb_drake.control.stance_return import KIND as RETURN_KIND
-from hb_drake.control.stance_return import (StanceReturnParams, jump_refusal, planned_return,
-                                            refusal_record)  # fmt: skip
-from hb_drake.models.drake_plant import set_home_state
+from hb_drake.control.leg_plan import LegPlan
+from hb_drake.control.stance_return import StanceGuard
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.balance_controller import MOMENTUM_GAIN_NAMES
 from hb_drake.systems.legwork_state import (SAME_SERVE_S as _SAME_SERVE_S, LegworkState,
@@ -81,11 +77,8 @@ class Legwork(LeafSystem):
                                   (PHASE_LAND, "land"))}  # fmt: skip
         self._no_gains = np.full(len(MOMENTUM_GAIN_NAMES), np.nan)
         self._enable = (enable_footwork, enable_jump)
-        self._return_on, self._gate_on = enable_stance_return, enable_jump_gate
-        self._sr = StanceReturnParams(**dataclasses.asdict(config.legwork.stance_return))
-        home = plant.CreateDefaultContext()  # the feet's home poses: the rally's start
-        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
-        self._X_home = foot_poses(plant, home, handles)
+        self._guard = StanceGuard(plant, handles, config, self._fw, enable_jump_gate,
+                                  enable_stance_return)  # fmt: skip
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
         self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
         self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
@@ -177,7 +170,7 @@ class Legwork(LeafSystem):
         plan, shift = None, np.zeros(3)
         if self._wants_jump(p_C[2]) and not by_request:
             if self._enable[1]:
-                plan, refused = self._checked_jump(ctx, p_C[2], t_c, t)
+                plan, refused = self._guard.jump(ctx, p_C[2], t_c, self._jp, t)
                 if refused is not None:
                     st = dataclasses.replace(st, history=st.history + (refused,))
                 if plan is not None:
@@ -220,7 +213,7 @@ class Legwork(LeafSystem):
             return False
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        plan, refused = self._checked_jump(ctx, full_rise_crossing_m(self._jp), t_apex, t)
+        plan, refused = self._guard.jump(ctx, full_rise_crossing_m(self._jp), t_apex, self._jp, t)
         if refused is not None:  # recorded: the apex is decided, this tick's planning is done
             state.get_mutable_abstract_state(self._state_index).set_value(
                 dataclasses.replace(st, history=st.history + (refused,)))
@@ -238,8 +231,7 @@ class Legwork(LeafSystem):
         st = self.state(context)
         if st.plan is not None and abs(c[0] - st.t_cross_s) < _SAME_SERVE_S:
             c[1:4] -= np.asarray(st.shift_W)
-        if (st.plan is not None and st.plan.kind == RETURN_KIND
-                and c[0] < st.plan.end_s + self._sr.settle_before_hit_s):
+        if self._guard.hides(st.plan, c[0]):
             c[4] = 0.0  # the feet are moving when this shuttle arrives: no swing at it
         output.SetFromVector(c)
 
@@ -273,28 +265,13 @@ class Legwork(LeafSystem):
         discrete_state.get_mutable_vector(self._phase_index).SetFromVector([phase])
         discrete_state.get_mutable_vector(self._pitch_index).SetFromVector([pitch])
 
-    def _checked_jump(self, ctx, z_cross_m: float, t_apex_s: float, t: float):
-        """(``plan_jump`` from the robot in ``ctx``, None) unless the jump gate refuses it (a
-        stance off home, a leg plan missing its IK): (None, the refusal's record)."""
-        plant, h = self._plant, self._handles
-        reason = jump_refusal(plant, ctx, h, self._X_home, self._sr) if self._gate_on else None
-        plan = None if reason else plan_jump(plant, ctx, h, z_cross_m, t_apex_s, self._jp, t)
-        if plan is not None and self._gate_on:
-            reason = jump_refusal(plant, ctx, h, self._X_home, self._sr, plan)
-        return (plan, None) if reason is None else (None, refusal_record(reason, t_apex_s, t))
-
     def _return_plan(self, context, st: LegworkState, t: float, t_hit_s: float):
-        """(a stance return starting now, the body's move at its end (W, m)) when it is on, the
-        feet are off home, the last hit is ``after_hit_s`` behind and the return ends before
-        ``t_hit_s``; else None."""
-        if not self._return_on or t < st.t_cross_s + self._sr.after_hit_s:
-            return None  # (a nan crossing time compares False: no hit planned yet)
+        """``StanceGuard.stance_return`` from the measured robot (None when it is off)."""
+        if not self._guard.return_on:
+            return None
         plant, h, ctx = self._plant, self._handles, self._scratch
         plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        plan = planned_return(plant, ctx, h, t, self._X_home, self._fw, self._sr, t_hit_s)
-        if plan is None:
-            return None
-        return plan, (*(plan.com_p_W[-1, :2] - plan.com_p_W[0, :2]), 0.0)
+        return self._guard.stance_return(ctx, t, t_hit_s, st.t_cross_s)
 
     def _wants_jump(self, z_cross_m: float) -> bool:
         # Only where the striker swings from the risen body (its hit_height_range_m): a hop
