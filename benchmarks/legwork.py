@@ -188,32 +188,45 @@ def run_jump(config, z_cross_m: float = 2.15, gain_scale: float = 1.0, t_plan_s:
             "wall_s": time.perf_counter() - wall0}  # fmt: skip
 
 
+def _side_step_now(bench, pctx, t_s: float, offset_m: float, p):
+    """The side step moving the body ``offset_m`` (+ left) from the bench's robot now (``t_s``),
+    timed as soon as it can be, with no return."""
+    from hb_drake.control.footwork import moves_duration_s, plan_side_step, step_moves
+
+    t_hit = t_s + moves_duration_s(len(step_moves(offset_m, p)), p) + p.settle_before_hit_s
+    return plan_side_step(bench.plant, _scratch_at(bench, pctx), bench.robot, t_s, offset_m,
+                          t_hit, p, with_return=False)  # fmt: skip
+
+
+def _play_plan(bench, sim, root, pctx, plan, tail_s: float = 0.5) -> bool:
+    """Play ``plan`` on the bench from now until ``tail_s`` after its end, in 10 ms steps;
+    True (and stopped there) when the pelvis falls below ``FALL_PELVIS_Z_M``."""
+    plant, robot = bench.plant, bench.robot
+    bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    t = root.get_time()
+    while t < plan.end_s + tail_s:
+        t += 0.01
+        sim.AdvanceTo(t)
+        if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
+            return True
+    return False
+
+
 def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
                   t_plan_s: float = 0.5, params=None) -> dict:  # fmt: skip
     """Stand, plan a side step moving the body ``offset_m`` (+ left) with no return, play it;
     report each planned step's landing placement error (foot body origin, m), how far the feet
     that do not step slid (m) and falls."""
-    from hb_drake.control.footwork import (FootworkParams, moves_duration_s, plan_side_step,
-                                           step_moves)  # fmt: skip
+    from hb_drake.control.footwork import FootworkParams
 
     p = params or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
     bench = build_legwork_bench(config, gain_scale)
     sim, root, pctx = _start(bench, config)
     sim.AdvanceTo(t_plan_s)
     plant, robot = bench.plant, bench.robot
-    t_hit = t_plan_s + moves_duration_s(len(step_moves(offset_m, p)), p) + p.settle_before_hit_s
-    plan = plan_side_step(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, p,
-                          with_return=False)  # fmt: skip
-    bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    plan = _side_step_now(bench, pctx, t_plan_s, offset_m, p)
     p_start = [plant.EvalBodyPoseInWorld(pctx, f).translation().copy() for f in robot.feet]
-    fell = False
-    t = t_plan_s
-    while t < plan.end_s + 0.5:
-        t += 0.01
-        sim.AdvanceTo(t)
-        if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
-            fell = True
-            break
+    fell = _play_plan(bench, sim, root, pctx, plan)
     errors = []
     for s in plan.steps:
         p_now = plant.EvalBodyPoseInWorld(pctx, robot.feet[s.foot]).translation()
@@ -232,42 +245,23 @@ def run_stance_return(config, offset_m: float = 0.03, gain_scale: float = 1.0,
     and heading error (rad) from its home pose before and after, and falls."""
     from hb_drake.control.footwork import FootworkParams
     from hb_drake.control.leg_plan import foot_poses
-    from hb_drake.control.stance_return import (StanceReturnParams, plan_stance_return,
-                                                stance_errors)  # fmt: skip
-    from hb_drake.models.drake_plant import set_home_state
+    from hb_drake.control.stance_return import (StanceReturnParams, home_foot_poses,
+                                                plan_stance_return, stance_errors)  # fmt: skip
 
     fw = params or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
     bench = build_legwork_bench(config, gain_scale)
     plant, robot = bench.plant, bench.robot
-    home = plant.CreateDefaultContext()
-    set_home_state(plant, home, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
-    X_home = foot_poses(plant, home, robot)
+    X_home = home_foot_poses(plant, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
     sim, root, pctx = _start(bench, config)
     sim.AdvanceTo(t_plan_s)
-    lw_ctx = bench.legwork.GetMyMutableContextFromRoot(root)
-    fell = False
-
-    def play(plan):
-        nonlocal fell
-        bench.legwork.set_plan(lw_ctx, plan)
-        t = root.get_time()
-        while t < plan.end_s + 0.5 and not fell:
-            t += 0.01
-            sim.AdvanceTo(t)
-            fell = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M
-
-    from hb_drake.control.footwork import moves_duration_s, plan_side_step, step_moves
-
-    t_hit = t_plan_s + moves_duration_s(len(step_moves(offset_m, fw)), fw) + fw.settle_before_hit_s
-    play(plan_side_step(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, fw,
-                        with_return=False))  # fmt: skip
+    fell = _play_plan(bench, sim, root, pctx, _side_step_now(bench, pctx, t_plan_s, offset_m, fw))
     before = stance_errors(foot_poses(plant, pctx, robot), X_home)
     plan = None
     if not fell:
         plan = plan_stance_return(plant, _scratch_at(bench, pctx), robot, root.get_time(),
                                   X_home, fw, StanceReturnParams())  # fmt: skip
         if plan is not None:
-            play(plan)
+            fell = _play_plan(bench, sim, root, pctx, plan)
     after = stance_errors(foot_poses(plant, pctx, robot), X_home)
     return {"plan": plan, "before": before, "after": after, "fell": fell,
             "ik_residual": plan.events.get("ik_residual") if plan else None}

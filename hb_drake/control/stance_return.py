@@ -47,6 +47,14 @@ def _yaw(X: RigidTransform) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
+def home_foot_poses(plant, handles, base_xy_m, base_yaw_rad: float) -> list[RigidTransform]:
+    """The feet's poses (W; left, right) at the home posture with the base at ``base_xy_m`` (m)
+    and ``base_yaw_rad``: the stance a return steps back to."""
+    home = plant.CreateDefaultContext()
+    set_home_state(plant, home, handles, base_xy_m, base_yaw_rad)
+    return foot_poses(plant, home, handles)
+
+
 def stance_errors(X_feet, X_home) -> np.ndarray:
     """(2, 2): per foot (left, right) its xy distance (m) from its home pose and its heading's
     difference (rad, wrapped to [-pi, pi]) from the home heading."""
@@ -157,9 +165,8 @@ class StanceGuard:
         self._plant, self._handles, self._fw = plant, handles, footwork
         self.params = StanceReturnParams(**dataclasses.asdict(config.legwork.stance_return))
         self.gate_on, self.return_on = bool(gate_on), bool(return_on)
-        home = plant.CreateDefaultContext()
-        set_home_state(plant, home, handles, config.robot.base_xy_m, config.robot.base_yaw_rad)
-        self.X_home = foot_poses(plant, home, handles)
+        self.X_home = home_foot_poses(plant, handles, config.robot.base_xy_m,
+                                      config.robot.base_yaw_rad)  # fmt: skip
 
     def jump(self, ctx, z_cross_m: float, t_apex_s: float, jp, t_s: float):
         """(``plan_jump`` from the robot in ``ctx`` with ``jp``, None), or (None, the refusal's

@@ -13,6 +13,7 @@ from hb_drake.control.stance_return import (StanceReturnParams, feet_off, jump_a
                                             jump_refusal, plan_stance_return, planned_return,
                                             return_duration_s, stance_errors)  # fmt: skip
 from hb_drake.models.drake_plant import set_home_state
+from tests.control.stance_fixtures import right_foot_off
 
 HOME_XY_M = (-2.5, 0.0)
 
@@ -46,24 +47,8 @@ def test_stance_errors_and_the_feet_off():
 
 
 def _stance_off(plant, h, dy_right_m=0.05, yaw_right_rad=0.1):
-    """A scratch context at home with the right leg's joints moved so its foot stands 5 cm in
-    and turned (the leg IK on the home pelvis), and the home foot poses."""
-    from hb_drake.control.leg_plan import leg_ik
-
-    ctx = plant.CreateDefaultContext()
-    set_home_state(plant, ctx, h, HOME_XY_M)
-    home = foot_poses(plant, ctx, h)
-    X_R = home[1]
-    target = RigidTransform(RollPitchYaw(0.0, 0.0, yaw_right_rad).ToRotationMatrix()
-                            @ X_R.rotation(), X_R.translation() + [0.0, dy_right_m, 0.0])
-    q_idx = h.joint_position_indices(plant)
-    q_legs, res = leg_ik(plant, ctx, h, plant.EvalBodyPoseInWorld(ctx, h.pelvis),
-                         [home[0], target], plant.GetPositions(ctx)[q_idx[:12]])  # fmt: skip
-    assert res < 1e-4
-    q = plant.GetPositions(ctx)
-    q[q_idx[:12]] = q_legs
-    plant.SetPositions(ctx, q)
-    return ctx, home
+    """A context at home with the right foot 5 cm in and turned, and the home foot poses."""
+    return right_foot_off(plant, h, HOME_XY_M, 0.0, dy_right_m, yaw_right_rad)
 
 
 def test_the_plan_steps_the_off_foot_home_and_times_itself(robot):

@@ -5,7 +5,8 @@ at a shuttle that arrives while the feet move."""
 from __future__ import annotations
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw
+
+from tests.control.stance_fixtures import right_foot_off
 
 
 def _legwork(dy_right_m: float, gate: bool = True, stance_return: bool = True):
@@ -13,25 +14,14 @@ def _legwork(dy_right_m: float, gate: bool = True, stance_return: bool = True):
     from pydrake.systems.framework import DiagramBuilder
 
     from hb_drake.config import load_config
-    from hb_drake.control.leg_plan import foot_poses, leg_ik
-    from hb_drake.models.drake_plant import add_runtime_plant, set_home_state
+    from hb_drake.models.drake_plant import add_runtime_plant
     from hb_drake.systems.legwork import Legwork
 
     config = load_config()
     plant, _, robot = add_runtime_plant(DiagramBuilder(), config)
     plant.Finalize()
-    pctx = plant.CreateDefaultContext()
-    set_home_state(plant, pctx, robot, config.robot.base_xy_m, config.robot.base_yaw_rad)
-    home = foot_poses(plant, pctx, robot)
-    # The right foot dy_right_m in from home (the legs' IK on the home pelvis).
-    target = RigidTransform(RollPitchYaw(0, 0, 0).ToRotationMatrix() @ home[1].rotation(),
-                            home[1].translation() + [0.0, dy_right_m, 0.0])  # fmt: skip
-    q_idx = robot.joint_position_indices(plant)
-    q_legs, _ = leg_ik(plant, pctx, robot, plant.EvalBodyPoseInWorld(pctx, robot.pelvis),
-                       [home[0], target], plant.GetPositions(pctx)[q_idx[:12]])  # fmt: skip
-    q = plant.GetPositions(pctx)
-    q[q_idx[:12]] = q_legs
-    plant.SetPositions(pctx, q)
+    pctx, _ = right_foot_off(plant, robot, config.robot.base_xy_m, config.robot.base_yaw_rad,
+                             dy_right_m)  # fmt: skip
     legwork = Legwork(plant, robot, config, enable_footwork=False,
                       enable_stance_return=stance_return, enable_jump_gate=gate)  # fmt: skip
     sim = Simulator(legwork)
