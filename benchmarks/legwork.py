@@ -198,13 +198,17 @@ def _side_step_now(bench, pctx, t_s: float, offset_m: float, p):
                           t_hit, p, with_return=False)  # fmt: skip
 
 
-def _play_plan(bench, sim, root, pctx, plan, tail_s: float = 0.5) -> bool:
-    """Play ``plan`` on the bench from now until ``tail_s`` after its end, in 10 ms steps;
-    True (and stopped there) when the pelvis falls below ``FALL_PELVIS_Z_M``."""
+def _play_plan(bench, sim, root, pctx, plan, tail_s: float = 0.5, until_s: float | None = None,
+               set_plan: bool = True) -> bool:  # fmt: skip
+    """Play ``plan`` on the bench from now until ``tail_s`` after its end (or until ``until_s``),
+    in 10 ms steps (``set_plan`` False: the plan is already active); True (and stopped there)
+    when the pelvis falls below ``FALL_PELVIS_Z_M``."""
     plant, robot = bench.plant, bench.robot
-    bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
+    if set_plan:
+        bench.legwork.set_plan(bench.legwork.GetMyMutableContextFromRoot(root), plan)
     t = root.get_time()
-    while t < plan.end_s + tail_s:
+    t_stop = plan.end_s + tail_s if until_s is None else until_s
+    while t < t_stop - 1e-9:
         t += 0.01
         sim.AdvanceTo(t)
         if plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation()[2] < FALL_PELVIS_Z_M:
@@ -236,6 +240,36 @@ def run_side_step(config, offset_m: float = 0.1, gain_scale: float = 1.0,
                                  - p_start[j])) for j in range(2) if j not in stepped]
     return {"plan": plan, "placement_error_m": errors, "support_slip_m": slip, "fell": fell,
             "ik_residual": plan.events.get("ik_residual")}
+
+
+def run_lean(config, offset_m: float = 0.08, gain_scale: float = 1.0, t_plan_s: float = 0.5,
+             params=None) -> dict:  # fmt: skip
+    """Stand, plan a lean moving the body ``offset_m`` (+ left) in place as soon as it can be,
+    for a hit 0.1 s after, and play it with its shift back; report the pelvis' lateral move at
+    the hit against the plan's CoM move (m), how far each foot slid over the whole lean (m),
+    and falls."""
+    from hb_drake.control.footwork import FootworkParams
+    from hb_drake.control.lean import LeanParams, body_shift_W, plan_lean
+
+    p = params or LeanParams(**dataclasses.asdict(config.legwork.lean))
+    fw = FootworkParams(**dataclasses.asdict(config.legwork.footwork))
+    bench = build_legwork_bench(config, gain_scale)
+    sim, root, pctx = _start(bench, config)
+    sim.AdvanceTo(t_plan_s)
+    plant, robot = bench.plant, bench.robot
+    t_hit = t_plan_s + p.hold_s + p.shift_s + p.settle_before_hit_s
+    plan = plan_lean(plant, _scratch_at(bench, pctx), robot, t_plan_s, offset_m, t_hit, p, fw)
+    y_W = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).rotation().matrix()[:, 1]
+    feet0 = [plant.EvalBodyPoseInWorld(pctx, f).translation().copy() for f in robot.feet]
+    pelvis0 = plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation().copy()
+    fell = _play_plan(bench, sim, root, pctx, plan, until_s=t_hit)
+    move = float((plant.EvalBodyPoseInWorld(pctx, robot.pelvis).translation() - pelvis0) @ y_W)
+    fell = fell or _play_plan(bench, sim, root, pctx, plan, set_plan=False)
+    slip = [float(np.linalg.norm(plant.EvalBodyPoseInWorld(pctx, f).translation() - p0))
+            for f, p0 in zip(robot.feet, feet0)]  # fmt: skip
+    return {"plan": plan, "pelvis_move_at_hit_m": move, "fell": fell,
+            "planned_com_move_m": float(body_shift_W(plan, t_plan_s, t_hit) @ y_W),
+            "foot_slip_m": slip, "ik_residual": plan.events.get("ik_residual")}
 
 
 def run_stance_return(config, offset_m: float = 0.03, gain_scale: float = 1.0,
@@ -295,4 +329,11 @@ def run(config_path: str | None = None) -> list[Figure]:
                                f"{len(r['plan'].steps)} step(s), fell {r['fell']}, "
                                f"the other foot slid {max(r['support_slip_m'] + [0.0]):.3f} m, "
                                f"plan IK residual {r['ik_residual']:.3f}"))  # fmt: skip
+    for offset in (0.05, -0.05, 0.08):
+        r = run_lean(config, offset)
+        figs.append(Figure(f"lean, body {offset:+.2f} m: pelvis move at the hit",
+                           r["pelvis_move_at_hit_m"], "m",
+                           f"planned CoM move {r['planned_com_move_m']:+.3f} m, feet slid "
+                           f"{max(r['foot_slip_m']):.4f} m over the lean and back, "
+                           f"fell {r['fell']}"))  # fmt: skip
     return figs

@@ -198,6 +198,7 @@ balance:
 legwork:
   jump_enabled: true
   footwork_enabled: false
+  lean_enabled: false
   stance_return_enabled: false
   jump_gate_enabled: true
   planted_height_m: 0.025   # above the balance QP's 0.01: a landing foot counts as down sooner
@@ -274,6 +275,25 @@ legwork:
     com_model: lipm            # static (the CoM on the support path): the 3 cm step falls
     hold_s: 0.1                # 0.2: 3.5-7.1 mm on the legwork bench; 0.1: 0.9-4.0 mm
     swing_reach_fraction: 0.7
+  # The lean (hb_drake/control/lean.py LeanParams): for a crossing near the body's centre line
+  # the body shifts over one foot, both feet planted, away from it until the crossing is
+  # target_abs_y_m off the line, at most max_m: right for one from split_y_m to band_m left of
+  # the pelvis (a backhand), left for one from split_y_m to forehand_band_m right of it (0:
+  # never; a forehand from the body moved left lost more serves than it won).
+  lean:
+    band_m: 0.25
+    split_y_m: -0.05
+    forehand_band_m: 0.0
+    target_abs_y_m: 0.3
+    max_m: 0.05               # 0.08: 5 falls in 300 evaluator serves; 0.1 slid a foot 6 cm
+    min_m: 0.02
+    shift_s: 0.4
+    hold_s: 0.1
+    crouch_m: 0.0
+    settle_before_hit_s: 0.1
+    return_after_hit_s: 0.4
+    return_shift_s: 0.6       # 0.4: the light foot slid 5 mm in the shift back (0.6: 0.9 mm)
+    jump_after_s: 0.4         # a jump's crouch starts no sooner after a lean's end
   # Back to the ready stance (hb_drake/control/stance_return.py StanceReturnParams): a landing
   # leaves the feet off their home poses and the drift adds up; with the return on, a foot off
   # by more than pos_tol_m / yaw_tol_rad is stepped back (with the footwork's timing); with the

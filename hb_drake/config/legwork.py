@@ -1,7 +1,8 @@
-"""The legwork section: the model-based player's side steps and jumps (hb_drake.systems.legwork;
-the plans in hb_drake.control.footwork and hb_drake.control.jump, the stance drive in
-hb_drake.control.stance_drive). Each subsection holds the fields of the matching parameter
-dataclass (``JumpParams``, ``DriveGains``, ``FootworkParams``), read by the rally's wiring."""
+"""The legwork section: the model-based player's side steps, leans and jumps
+(hb_drake.systems.legwork; the plans in hb_drake.control.footwork, hb_drake.control.lean and
+hb_drake.control.jump, the stance drive in hb_drake.control.stance_drive). Each subsection holds
+the fields of the matching parameter dataclass (``JumpParams``, ``DriveGains``,
+``FootworkParams``, ``LeanParams``, ``StanceReturnParams``), read by the rally's wiring."""
 
 from __future__ import annotations
 
@@ -96,6 +97,29 @@ class FootworkConfig:
 
 
 @dataclass(frozen=True)
+class LeanConfig:
+    """hb_drake.control.lean.LeanParams: the body over one foot for a crossing near its centre."""
+
+    band_m: float = param(0.0, 1.0, unit="m", doc="from split_y_m to this left: body right")
+    split_y_m: float = param(-0.5, 0.5, unit="m", doc="at or left of this: the body moves right")
+    forehand_band_m: float = param(0.0, 1.0, unit="m", doc="to this right: body left (0: never)")
+    target_abs_y_m: float = param(0.0, 1.0, unit="m", doc="the crossing's offset to lean to")
+    max_m: float = param(0.0, 0.2, unit="m", doc="the body's largest move")
+    min_m: float = param(0.0, 0.2, unit="m", doc="no lean for a smaller move")
+    shift_s: float = param(0.05, 2.0, unit="s")
+    hold_s: float = param(0.0, 2.0, unit="s", doc="support held before the shift and after")
+    crouch_m: float = param(0.0, 0.2, unit="m")
+    settle_before_hit_s: float = param(0.0, 2.0, unit="s")
+    return_after_hit_s: float = param(0.0, 5.0, unit="s")
+    return_shift_s: float = param(0.05, 2.0, unit="s", doc="the shift back to the middle")
+    jump_after_s: float = param(0.0, 2.0, unit="s", doc="no jump's crouch sooner after its end")
+
+    def validate(self):
+        if not (0.0 < self.min_m <= self.max_m and self.band_m <= self.target_abs_y_m):
+            raise ValueError("lean needs 0 < min_m <= max_m and band_m <= target_abs_y_m")
+
+
+@dataclass(frozen=True)
 class StanceReturnConfig:
     """hb_drake.control.stance_return.StanceReturnParams: the feet back home, jumps refused."""
 
@@ -116,6 +140,7 @@ class LegworkConfig:
 
     jump_enabled: bool = param(doc="a crossing in the jump band gets a jump timed to its apex")
     footwork_enabled: bool = param(doc="a crossing out of reach or in front gets a side step")
+    lean_enabled: bool = param(doc="a crossing near the body's centre line gets a lean")
     stance_return_enabled: bool = param(doc="feet off their home poses are stepped back")
     jump_gate_enabled: bool = param(doc="no jump from a stance off home or a missed leg plan")
     planted_height_m: float = param(0.0, 0.1, unit="m", doc="a foot is down below this (landing)")
@@ -123,9 +148,10 @@ class LegworkConfig:
     jump: JumpConfig = param()
     drive: DriveConfig = param()
     footwork: FootworkConfig = param()
+    lean: LeanConfig = param()
     stance_return: StanceReturnConfig = param()
 
     @property
     def moves_feet(self) -> bool:
-        """Jumps or footwork on: the legs leave the stance the striker plans on."""
-        return bool(self.jump_enabled or self.footwork_enabled)
+        """Jumps, footwork or leans on: the legs leave the stance the striker plans on."""
+        return bool(self.jump_enabled or self.footwork_enabled or self.lean_enabled)

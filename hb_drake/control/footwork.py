@@ -107,6 +107,18 @@ def upright_pelvis(X_WP: RigidTransform) -> RigidTransform:
                           X_WP.translation())
 
 
+def plan_start(plant, ctx, handles) -> tuple:
+    """(X_WP0 upright pelvis, X_feet0 (left, right), q_legs0 (12,) rad, y_W the pelvis' unit
+    horizontal left axis): where a leg plan from the robot in ``ctx`` starts."""
+    X_WP0 = upright_pelvis(plant.EvalBodyPoseInWorld(ctx, handles.pelvis))
+    X_feet0 = foot_poses(plant, ctx, handles)
+    q_idx = handles.joint_position_indices(plant)
+    q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
+    y_W = X_WP0.rotation().matrix()[:, 1].copy()
+    y_W[2] = 0.0
+    return X_WP0, X_feet0, q_legs0, y_W / np.linalg.norm(y_W)
+
+
 def _centroid_F(body_name: str) -> np.ndarray:
     return foot_contact_points_F()[body_name].mean(axis=0)
 
@@ -127,13 +139,7 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     t_start = max(t0_s, t_hit_s - p.settle_before_hit_s - t_out)
     if t_start + t_out > t_hit_s - p.settle_before_hit_s + 1e-9:
         return None
-    X_WP0 = upright_pelvis(plant.EvalBodyPoseInWorld(ctx, handles.pelvis))
-    X_feet0 = foot_poses(plant, ctx, handles)
-    q_idx = handles.joint_position_indices(plant)
-    q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
-    y_W = X_WP0.rotation().matrix()[:, 1].copy()
-    y_W[2] = 0.0
-    y_W /= np.linalg.norm(y_W)
+    X_WP0, X_feet0, q_legs0, y_W = plan_start(plant, ctx, handles)
     # Keyframes: (time, foot positions (2, 3), weights (2), swing foot or -1).
     feet = np.array([X.translation() for X in X_feet0])
     keys = [(t_start, feet.copy(), np.ones(2), -1)]

@@ -32,12 +32,17 @@ class JumpHit:
     lead_s: float
     after_s: float = 0.0  # from a jump's apex to the end of its landing (the legs are busy)
 
-    def min_lead_s(self, t_s: float, previous_apex_s: float) -> float:
-        """The least time (s) from ``t_s`` to a jump return's apex: ``lead_s``, and no crouch
-        before the previous jump (apex ``previous_apex_s``, nan: none) has landed and stood up."""
-        if not np.isfinite(previous_apex_s):
-            return self.lead_s
-        return max(self.lead_s, previous_apex_s + self.after_s + self.lead_s - t_s)
+    def min_lead_s(self, t_s: float, previous_apex_s: float,
+                   legs_free_s: float = -np.inf) -> float:  # fmt: skip
+        """The least time (s) from ``t_s`` to a jump return's apex: ``lead_s``, no crouch
+        before the previous jump (apex ``previous_apex_s``, nan: none) has landed and stood up,
+        nor before the legs' other plan (a lean, a step) ends at ``legs_free_s``."""
+        lead = self.lead_s
+        if np.isfinite(previous_apex_s):
+            lead = max(lead, previous_apex_s + self.after_s + self.lead_s - t_s)
+        if np.isfinite(legs_free_s):
+            lead = max(lead, legs_free_s + self.lead_s - t_s)
+        return lead
 
 
 def jump_hit_from_config(config, planning_period_s: float) -> JumpHit | None:

@@ -46,9 +46,9 @@ class Step:
 @dataclass(frozen=True)
 class LegPlan:
     """Leg targets on a time grid (see the module docstring). ``kind`` names the plan
-    ("step", "jump", "stand"); ``t_contact_s`` is the hit time it was planned for (nan: none);
-    ``steps`` the foot moves (footwork) and ``events`` named times (a jump's take-off, apex,
-    landing)."""
+    ("step", "lean", "jump", "return", "stand"); ``t_contact_s`` is the hit time it was planned
+    for (nan: none); ``steps`` the foot moves (footwork) and ``events`` named times and numbers
+    (a jump's take-off, apex, landing; a lean's offset)."""
 
     kind: str
     t_s: np.ndarray  # (N,)
@@ -108,6 +108,16 @@ class LegPlan:
 def foot_poses(plant, ctx, handles) -> list[RigidTransform]:
     """The two foot bodies' poses in W (left, right)."""
     return [plant.EvalBodyPoseInWorld(ctx, b) for b in handles.feet]
+
+
+def lateral_offset(plant, ctx, handles, p_W) -> tuple[float, np.ndarray]:
+    """(y_B m, y_W (3,)): the point ``p_W``'s offset from the pelvis in ``ctx`` along the
+    pelvis' horizontal left axis (+ = left of the robot), and that unit axis (W)."""
+    X_WP = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
+    y_W = X_WP.rotation().matrix()[:, 1].copy()
+    y_W[2] = 0.0
+    y_W /= np.linalg.norm(y_W)
+    return float((np.asarray(p_W, float) - X_WP.translation()) @ y_W), y_W
 
 
 def feet_heading_rad(X_feet) -> float:

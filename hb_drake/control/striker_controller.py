@@ -191,13 +191,15 @@ class StrikerController:
 
     def update_plan(self, plan: StrikePlan, t_s: float, crossing, x_robot,
                     shuttle_estimate=None, return_target_xy_m=None,
-                    k_per_m: float | None = None) -> StrikePlan:  # fmt: skip
+                    k_per_m: float | None = None,
+                    legs_free_s: float = -np.inf) -> StrikePlan:  # fmt: skip
         """The plan after a planning tick at ``t_s`` (``plan`` itself if it stands).
 
         ``return_target_xy_m`` (2,) overrides the configured return target (fixed, or drawn
         per serve: :func:`hb_drake.control.placement.return_target_xy`); ``k_per_m`` the
         estimator's fitted drag (1/m; None, or ``striker.plan_with_estimated_drag`` off: the
-        nominal k), used for the incoming and the return flight."""
+        nominal k), used for the incoming and the return flight; ``legs_free_s`` the time (s)
+        from which the legs can start a jump's crouch (another leg plan ends then)."""
         crossing = np.asarray(crossing, float)
         if crossing.shape != (CROSSING_SIZE,):
             raise ValueError(f"crossing must have shape ({CROSSING_SIZE},), got {crossing.shape}")
@@ -232,7 +234,8 @@ class StrikerController:
                 and (self._gate is None or self._stance.jump_allowed(self._scratch, self._gate))):
             jump_cands = search.jump_candidates(t, t_cross, shuttle_estimate, k,
                                                 self._jump.rise_m,
-                                                self._jump.min_lead_s(t, prev_apex))
+                                                self._jump.min_lead_s(t, prev_apex,
+                                                                      legs_free_s))  # fmt: skip
         cands = hit_candidates(c, search, t, t_cross, p_C, shuttle_estimate, k,
                                self._stroke.incoming_velocity)  # fmt: skip
         if same_serve and plan.swing and c.replan_hit_window_s > 0.0:

@@ -1,9 +1,9 @@
 """The model-based player's legwork in the rally Diagram (``legwork.jump_enabled`` /
-``legwork.footwork_enabled``, with ``balance.enabled``):
+``footwork_enabled`` / ``lean_enabled``, with ``balance.enabled``):
 
 - ``legwork`` (Legwork): reads the estimator's predicted crossing and the robot state; hands the
-  striker the crossing less the body's planned move at the hit (a jump's rise, a step's lateral
-  move), so the striker's arm plan, made for the standing body, meets the shuttle from the
+  striker the crossing and the shuttle estimate less the body's planned move at the hit (a
+  jump's rise, a step's lateral move, a lean's move still to come), so the striker's arm plan, made for the standing body, meets the shuttle from the
   moved body; its leg offsets are added to the striker's desired state by ``legwork_desired``
   (Adder); its support weights, CoM reference and the jump phase's momentum gains go to the balance
   controller.
@@ -28,13 +28,15 @@ class LegworkPorts:
     legwork: object
     drive: object
     crossing_for_striker: object  # OutputPort (5)
+    estimate_for_striker: object  # OutputPort (7)
     adder: object
 
     def desired_state(self):
         return self.adder.get_output_port()
 
 
-def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -> LegworkPorts:
+def add_legwork(builder, plant, robot, config, predicted_crossing, state_port,
+                shuttle_estimate) -> LegworkPorts:  # fmt: skip
     """Add Legwork, the desired-state Adder and the StanceDrive; connect what does not depend on
     the striker or the balance controller (see :func:`connect_legwork`)."""
     from hb_drake.control.stance_drive import DriveGains
@@ -45,7 +47,7 @@ def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -
     legwork = Legwork(plant, robot, config, enable_footwork=c.footwork_enabled,
                       enable_jump=c.jump_enabled, planted_height_m=c.planted_height_m,
                       enable_stance_return=c.stance_return_enabled,
-                      enable_jump_gate=c.jump_gate_enabled)
+                      enable_jump_gate=c.jump_gate_enabled, enable_lean=c.lean_enabled)
     legwork.set_name("legwork")
     builder.AddSystem(legwork)
     drive = StanceDrive(plant, robot, c.drive_rate_hz, c.planted_height_m,
@@ -57,11 +59,13 @@ def add_legwork(builder, plant, robot, config, predicted_crossing, state_port) -
     builder.AddSystem(adder)
     builder.Connect(predicted_crossing, legwork.GetInputPort("predicted_crossing"))
     builder.Connect(state_port, legwork.GetInputPort("robot_state"))
+    builder.Connect(shuttle_estimate, legwork.GetInputPort("shuttle_estimate"))
     builder.Connect(state_port, drive.GetInputPort("robot_state"))
     builder.Connect(legwork.GetOutputPort("leg_offset"), adder.get_input_port(1))
     for name in ("jump_phase", "com_reference", "pelvis_pitch"):
         builder.Connect(legwork.GetOutputPort(name), drive.GetInputPort(name))
-    return LegworkPorts(legwork, drive, legwork.GetOutputPort("crossing_for_striker"), adder)
+    return LegworkPorts(legwork, drive, legwork.GetOutputPort("crossing_for_striker"),
+                        legwork.GetOutputPort("estimate_for_striker"), adder)
 
 
 def connect_legwork(builder, ports: LegworkPorts, striker_desired, balance):

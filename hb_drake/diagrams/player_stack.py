@@ -122,19 +122,24 @@ def _add_model_based(builder, add, plant, robot, config, estimator, state_port) 
                   "model_based_striker")  # fmt: skip
     legs = None
     crossing = estimator.GetOutputPort("predicted_crossing")
+    estimate = estimator.GetOutputPort("shuttle_estimate")
     if config.legwork.moves_feet:
         from hb_drake.diagrams.legwork_wiring import add_legwork
 
         if not config.balance.enabled:
-            raise ConfigError("legwork.jump_enabled / footwork_enabled need balance.enabled")
-        legs = add_legwork(builder, plant, robot, config, crossing, state_port)
-        crossing = legs.crossing_for_striker
+            raise ConfigError("legwork.jump_enabled / footwork_enabled / lean_enabled need "
+                              "balance.enabled")  # fmt: skip
+        legs = add_legwork(builder, plant, robot, config, crossing, state_port, estimate)
+        crossing, estimate = legs.crossing_for_striker, legs.estimate_for_striker
         if config.legwork.jump_enabled:  # the striker picks the jump returns, the legs jump
             builder.Connect(striker.GetOutputPort("jump_request"),
                             legs.legwork.GetInputPort("jump_request"))  # fmt: skip
+            builder.Connect(legs.legwork.GetOutputPort("legs_free_s"),
+                            striker.GetInputPort("legs_free_s"))  # fmt: skip
     builder.Connect(crossing, striker.GetInputPort("predicted_crossing"))
-    for name in ("shuttle_estimate", "estimator_status"):
-        builder.Connect(estimator.GetOutputPort(name), striker.GetInputPort(name))
+    builder.Connect(estimate, striker.GetInputPort("shuttle_estimate"))
+    builder.Connect(estimator.GetOutputPort("estimator_status"),
+                    striker.GetInputPort("estimator_status"))  # fmt: skip
     builder.Connect(state_port, striker.GetInputPort("robot_state"))
     ports = PlayerPorts(striker.GetOutputPort("desired_state"), None, striker=striker)
     if legs is not None:

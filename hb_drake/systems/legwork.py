@@ -1,22 +1,22 @@
-"""Legwork: the model-based player's legs — side steps (hb_drake.control.footwork) and jumps
-(hb_drake.control.jump) — as a LeafSystem between the estimator, the striker and the balance
-controller.
+"""Legwork: the model-based player's legs — side steps (hb_drake.control.footwork), leans
+(hb_drake.control.lean) and jumps (hb_drake.control.jump) — as a LeafSystem between the
+estimator, the striker and the balance controller.
 
-Planning (``planning_rate_hz``, an unrestricted update): once per serve, when the predicted
-crossing is valid, a crossing in the jump band gets a jump with its apex at the crossing time,
-else one that is out of the standing reach or in front of the body centre gets a side step
-(none when there is no time for it). While a plan is active, the crossing handed to the striker
-is the predicted one less the body's planned displacement at the hit (the jump's rise, the
-step's lateral move), so the striker's arm IK, made on the standing body, puts the racket on
-the shuttle once the legs have moved the body there. Plans stay in the abstract state until they
-end; every plan made is summarized (kind, foot placements, step and jump timing) in the
-context's history (:meth:`history`) for the log.
+Planning (``planning_rate_hz``, an unrestricted update), once per serve on a valid crossing: in
+the jump band a jump with its apex at the crossing time; else, out of the standing reach or in
+front of the body centre, a side step (when there is time); else, near the centre line, a lean
+(the body over one foot, both feet planted; planned again while it has not begun if the estimate
+moves its offset). The crossing and the shuttle estimate handed to the striker are the predicted
+ones less the body's planned move at the hit (a jump's rise, a step's lateral move, a lean's
+move still to come: the striker's arm IK, on the measured body, then meets the shuttle from
+the moved body). Plans stay in the abstract state until they end; every plan made is summarized
+in the context's history (:meth:`history`) for the log.
 
-With the jump gate (``enable_jump_gate``) a jump is refused, and its refusal logged, when a foot
-stands off its home pose by more than the jump tolerances or the plan's leg IK misses
-(hb_drake.control.stance_return). With the stance return (``enable_stance_return``) feet off
-their home poses are stepped back when no shuttle is on its way, or when the return ends before
-the next hit; a shuttle due while the feet still move is handed to the striker as invalid.
+With the jump gate (``enable_jump_gate``) a jump is refused, and logged, when a foot stands off
+its home pose by more than the jump tolerances or the jump's leg IK misses; with the stance
+return (``enable_stance_return``) feet off home are stepped back when no shuttle is on its way or
+the return ends before the next hit, and a shuttle due while they move is handed on invalid
+(hb_drake.control.stance_return).
 
 Commands (``command_rate_hz``, a discrete update): the plan sampled at t + half a command
 period: leg joint targets as an offset (58: q (29), v (29); zero outside the legs) that a C++
@@ -27,12 +27,16 @@ weights and the CoM reference for the BalanceController. Without a plan: zero of
 Ports:
   inputs  "predicted_crossing" (5), "robot_state" (the instance's q, v), "jump_request" (2:
           the striker's apex time s and valid; optional — connected, jumps come only from it,
-          each planned once with its apex at that time, the crossing handed on unchanged)
-  outputs "crossing_for_striker" (5), "leg_offset" (58), "support" (2), "com_reference" (10),
+          each planned once with its apex at that time, the crossing handed on unchanged),
+          "shuttle_estimate" (7: p_C (3), v_C (3), valid; optional)
+  outputs "crossing_for_striker" (5), "estimate_for_striker" (7; NaN with the input
+          unconnected), "leg_offset" (58), "support" (2), "com_reference" (10),
           "jump_phase" (1: hb_drake.systems.stance_drive PHASE_*: the crouch and push until the
           planned take-off, then flight until a foot is on the floor again, then the landing
           until the plan ends; in the landing the CoM reference is the standing CoM at rest),
           "pelvis_pitch" (1: the plan's pelvis pitch, rad, + leaning forward),
+          "legs_free_s" (1: when a jump's crouch may start: the end s of the active step or
+          return, a lean's end plus its ``jump_after_s``; -inf: none),
           "momentum_gains" (3: the balance QP's k_ang, kp_rot, kd_rot for the jump's phase —
           the push regulates the centroidal angular momentum to zero with the pelvis free, the
           flight and landing hold the pelvis upright; NaN outside a jump: the QP's own)
@@ -47,16 +51,19 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from hb_drake.control.balance_model import DrakeBalanceModel
-from hb_drake.control.footwork import FootworkParams, plan_side_step, side_step_offset
+from hb_drake.control.footwork import FootworkParams
 from hb_drake.control.jump import JumpParams, full_rise_crossing_m, striker_shift_m, wants_jump
-from hb_drake.control.jump_landing import landing_leg_joints
-from hb_drake.control.leg_plan import LegPlan
+from hb_drake.control.lean import LeanParams, lean_moved, lean_offset, step_or_lean
+from hb_drake.control.leg_plan import LegPlan, lateral_offset
 from hb_drake.control.stance_return import StanceGuard
 from hb_drake.models.robot_table import NUM_JOINTS, robot_table
 from hb_drake.systems.balance_controller import MOMENTUM_GAIN_NAMES
 from hb_drake.systems.legwork_state import (SAME_SERVE_S as _SAME_SERVE_S, LegworkState,
-                                            jump_decided, last_dropped)  # fmt: skip
-from hb_drake.systems.stance_drive import PHASE_FLIGHT, PHASE_LAND, PHASE_NONE, PHASE_PUSH
+                                            jump_decided, last_dropped,
+                                            shift_to_come_W)  # fmt: skip
+from hb_drake.systems.legwork_jump import JumpCommands
+from hb_drake.systems.stance_drive import PHASE_NONE
+
 
 class Legwork(LeafSystem):
     """Footwork and jumps for the model-based player (see the module docstring)."""
@@ -64,29 +71,30 @@ class Legwork(LeafSystem):
     def __init__(self, plant, handles, config, footwork: FootworkParams | None = None,
                  jump: JumpParams | None = None, enable_footwork: bool = True,
                  enable_jump: bool = True, planted_height_m: float = 0.025,
-                 enable_stance_return: bool = False, enable_jump_gate: bool = False):  # fmt: skip
+                 enable_stance_return: bool = False, enable_jump_gate: bool = False,
+                 lean: LeanParams | None = None, enable_lean: bool = False):  # fmt: skip
         super().__init__()
         self._plant, self._handles = plant, handles
         # Unset: the config's legwork.footwork / legwork.jump.
         self._fw = footwork or FootworkParams(**dataclasses.asdict(config.legwork.footwork))
         self._jp = jump or JumpParams(**dataclasses.asdict(config.legwork.jump))
-        # The balance QP's momentum gains per jump phase (JumpParams' push_* / land_* values).
-        self._phase_gains = {
-            phase: np.array([getattr(self._jp, f"{prefix}_{n}") for n in MOMENTUM_GAIN_NAMES])
-            for phase, prefix in ((PHASE_PUSH, "push"), (PHASE_FLIGHT, "land"),
-                                  (PHASE_LAND, "land"))}  # fmt: skip
-        self._no_gains = np.full(len(MOMENTUM_GAIN_NAMES), np.nan)
         self._enable = (enable_footwork, enable_jump)
+        self._lean = None  # LeanParams when leans are on (unset: the config's legwork.lean)
+        if enable_lean:
+            self._lean = lean or LeanParams(**dataclasses.asdict(config.legwork.lean))
+            self._lean.validate()
         self._guard = StanceGuard(plant, handles, config, self._fw, enable_jump_gate,
                                   enable_stance_return)  # fmt: skip
         self._scratch = plant.CreateDefaultContext()  # overwritten on every plan
-        self._feet_ctx = plant.CreateDefaultContext()  # overwritten on every landing check
         self._model = DrakeBalanceModel(plant, handles, planted_height_m=planted_height_m)
+        self._jumps = JumpCommands(plant, handles, self._model, self._jp, self._scratch,
+                                   plant.CreateDefaultContext())  # fmt: skip
         self._q_home_legs = robot_table().home_q_rad()[:12].astype(float)
         c = config.striker
         self._z_swing_max_m = float(c.hit_height_range_m[1])
         self._crossing = self.DeclareVectorInputPort("predicted_crossing", 5)
         self._jump_request = self.DeclareVectorInputPort("jump_request", 2)
+        self._estimate = self.DeclareVectorInputPort("shuttle_estimate", 7)
         self._robot_state = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states(handles.model_instance))
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(LegworkState()))
@@ -98,9 +106,13 @@ class Legwork(LeafSystem):
         self._phase_index = self.DeclareDiscreteState([PHASE_NONE])
         self._pitch_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._command)
-        self.DeclareVectorOutputPort("crossing_for_striker", 5, self._calc_crossing,
-                                     {self.input_port_ticket(self._crossing.get_index()),
-                                      self.abstract_state_ticket(self._state_index)})  # fmt: skip
+        moved_by = {self.input_port_ticket(self._crossing.get_index()), self.time_ticket(),
+                    self.abstract_state_ticket(self._state_index)}  # fmt: skip
+        self.DeclareVectorOutputPort("crossing_for_striker", 5, self._calc_crossing, moved_by)
+        self.DeclareVectorOutputPort("estimate_for_striker", 7, self._calc_estimate,
+                                     moved_by | {self.input_port_ticket(self._estimate.get_index())})
+        self.DeclareVectorOutputPort("legs_free_s", 1, self._calc_legs_free,
+                                     {self.abstract_state_ticket(self._state_index)})
         self.DeclareStateOutputPort("leg_offset", self._offset_index)
         self.DeclareStateOutputPort("support", self._support_index)
         self.DeclareStateOutputPort("com_reference", self._com_index)
@@ -152,6 +164,12 @@ class Legwork(LeafSystem):
             state.get_mutable_abstract_state(self._state_index).set_value(
                 LegworkState(None, (0.0, 0.0, 0.0), st.t_cross_s, dropped))
             return
+        if (st.plan is not None and st.plan.kind == "lean" and valid and t < st.plan.t_s[0]
+                and abs(crossing[0] - st.t_cross_s) < _SAME_SERVE_S
+                and self._lean_moved(context, st.plan, crossing[1:4])):
+            # The estimate moved before the lean began: drop it and decide this serve again.
+            st = LegworkState(None, (0.0, 0.0, 0.0), float("nan"), last_dropped(st.history))
+            state.get_mutable_abstract_state(self._state_index).set_value(st)
         if st.plan is not None:
             return
         if not valid:  # no shuttle on its way: the feet may go home
@@ -175,16 +193,10 @@ class Legwork(LeafSystem):
                     st = dataclasses.replace(st, history=st.history + (refused,))
                 if plan is not None:
                     shift[2] = striker_shift_m(p_C[2], self._jp)
-        elif self._enable[0]:
-            X_WP = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
-            y_W = X_WP.rotation().matrix()[:, 1].copy()
-            y_W[2] = 0.0
-            y_W /= np.linalg.norm(y_W)
-            d = side_step_offset(float((p_C - X_WP.translation()) @ y_W), self._fw)
-            if d != 0.0:
-                plan = plan_side_step(plant, ctx, h, t, d, t_c, self._fw)
-                if plan is not None:
-                    shift = d * y_W
+        elif (self._enable[0] or self._lean is not None) and p_C[2] <= self._z_swing_max_m:
+            plan, shift = step_or_lean(plant, ctx, h, t, t_c, p_C,
+                                       self._fw if self._enable[0] else None, self._lean,
+                                       self._fw)  # fmt: skip
         if plan is None and not self._wants_jump(p_C[2]):
             ret = self._return_plan(context, st, t, t_c)
             if ret is not None:
@@ -225,15 +237,42 @@ class Legwork(LeafSystem):
             True))
         return True
 
+    def _lean_moved(self, context, plan: LegPlan, p_C) -> bool:
+        """Whether the crossing ``p_C`` now wants another lean than ``plan``'s."""
+        ctx = self._scratch
+        self._plant.SetPositionsAndVelocities(ctx, self._handles.model_instance,
+                                              self._robot_state.Eval(context))  # fmt: skip
+        y_B = lateral_offset(self._plant, ctx, self._handles, p_C)[0]
+        return lean_moved(plan, lean_offset(y_B, self._lean))
+
     # ---- outputs -----------------------------------------------------------------------
     def _calc_crossing(self, context, output) -> None:
         c = np.array(self._crossing.Eval(context), float)
         st = self.state(context)
-        if st.plan is not None and abs(c[0] - st.t_cross_s) < _SAME_SERVE_S:
-            c[1:4] -= np.asarray(st.shift_W)
+        if np.isfinite(c[0]):
+            c[1:4] -= shift_to_come_W(st, context.get_time(), c[0])
         if self._guard.hides(st.plan, c[0]):
             c[4] = 0.0  # the feet are moving when this shuttle arrives: no swing at it
         output.SetFromVector(c)
+
+    def _calc_estimate(self, context, output) -> None:
+        if not self._estimate.HasValue(context):
+            output.SetFromVector(np.full(7, np.nan))
+            return
+        e = np.array(self._estimate.Eval(context), float)
+        st = self.state(context)
+        t_cross = self._crossing.Eval(context)[0]
+        if np.isfinite(t_cross):
+            e[:3] -= shift_to_come_W(st, context.get_time(), t_cross)
+        output.SetFromVector(e)
+
+    def _calc_legs_free(self, context, output) -> None:
+        plan = self.state(context).plan
+        if plan is None or plan.kind == "jump":
+            output.SetAtIndex(0, -np.inf)
+            return
+        after = self._lean.jump_after_s if plan.kind == "lean" else 0.0
+        output.SetAtIndex(0, plan.end_s + after)
 
     def _command(self, context, discrete_state) -> None:
         st = self.state(context)
@@ -251,14 +290,10 @@ class Legwork(LeafSystem):
             com = plan.com_reference(t)
             pitch = plan.pelvis_pitch(t)
             if plan.kind == "jump":
-                phase = self._jump_phase(context, plan, t)
-                if (phase == PHASE_FLIGHT and self._jp.land_reactive
-                        and t >= plan.events["t_takeoff_s"] + self._jp.retract_s):
-                    offset[:12] = self._landing_legs(context, plan, plan.q_legs[i])
-                    offset[:12] -= self._q_home_legs
-                    offset[NUM_JOINTS:NUM_JOINTS + 12] = 0.0
-                if phase == PHASE_LAND:  # the standing CoM at rest, whenever touch-down came
-                    com = np.concatenate([plan.com_p_W[-1], np.zeros(7)])
+                x = self._robot_state.Eval(context)
+                prev = float(context.get_discrete_state(self._phase_index).get_value()[0])
+                phase = self._jumps.phase(prev, plan, t, x)
+                com = self._jumps.command(phase, plan, t, i, x, offset, com, self._q_home_legs)
         discrete_state.get_mutable_vector(self._offset_index).SetFromVector(offset)
         discrete_state.get_mutable_vector(self._support_index).SetFromVector(support)
         discrete_state.get_mutable_vector(self._com_index).SetFromVector(com)
@@ -280,25 +315,4 @@ class Legwork(LeafSystem):
 
     def _calc_gains(self, context, output) -> None:
         phase = float(context.get_discrete_state(self._phase_index).get_value()[0])
-        output.SetFromVector(self._phase_gains.get(phase, self._no_gains))
-
-    def _landing_legs(self, context, plan: LegPlan, q_seed_legs) -> np.ndarray:
-        """Leg joints (12,) that put the feet where the flying body should land, on the measured
-        pelvis pose (:func:`hb_drake.control.jump_landing.landing_leg_joints`)."""
-        plant, h, ctx = self._plant, self._handles, self._scratch
-        plant.SetPositionsAndVelocities(ctx, h.model_instance, self._robot_state.Eval(context))
-        return landing_leg_joints(plant, ctx, h, self._model, plan, self._jp, q_seed_legs)
-
-    def _jump_phase(self, context, plan: LegPlan, t: float) -> float:
-        """The jump's phase at ``t`` from the last one: the push until the planned take-off,
-        the flight until a foot is on the floor (after ``unplant_s``), then the landing."""
-        prev = float(context.get_discrete_state(self._phase_index).get_value()[0])
-        if t < plan.events["t_takeoff_s"]:
-            return PHASE_PUSH
-        if prev == PHASE_LAND:
-            return PHASE_LAND
-        if t < plan.events["t_takeoff_s"] + self._jp.unplant_s:
-            return PHASE_FLIGHT
-        self._plant.SetPositionsAndVelocities(self._feet_ctx, self._handles.model_instance,
-                                              self._robot_state.Eval(context))  # fmt: skip
-        return PHASE_LAND if any(self._model.planted(self._feet_ctx)) else PHASE_FLIGHT
+        output.SetFromVector(self._jumps.gains(phase))

@@ -28,7 +28,9 @@ Ports:
           "return_target" (3: x_m, y_m on the floor in C, valid) — optional; unconnected or
           invalid: the config's target (``striker.return_target_mode``),
           "estimator_status" (``MocapEstimator``'s, 7) — optional: its fitted drag k plans the
-          flights (unconnected or no fit yet: the nominal k).
+          flights (unconnected or no fit yet: the nominal k),
+          "legs_free_s" (1: the time s from which the legs can start a jump's crouch;
+          Legwork's) — optional: unconnected, any time.
   outputs "desired_state" (58: q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s)
           -> plant.get_desired_state_input_port(model_instance);
           "feedforward_torque" (29, N·m, held with the command; zeros unless
@@ -93,6 +95,7 @@ class ModelBasedStriker(LeafSystem):
                                                              SHUTTLE_ESTIMATE_SIZE)  # fmt: skip
         self._target = self.DeclareVectorInputPort("return_target", 3)
         self._status = self.DeclareVectorInputPort("estimator_status", ESTIMATOR_STATUS_SIZE)
+        self._legs_free = self.DeclareVectorInputPort("legs_free_s", 1)
         self._plan_index = self.DeclareAbstractState(AbstractValue.Make(ctl.initial_plan(0.0)))
         self._decisions_index = self.DeclareAbstractState(AbstractValue.Make(DecisionLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(ctl.planning_period_s, 0.0,
@@ -203,9 +206,11 @@ class ModelBasedStriker(LeafSystem):
         if self._target.HasValue(context):
             tgt = self._target.Eval(context)
             target = tgt[:2].copy() if tgt[2] > 0.5 else None
+        legs_free = (float(self._legs_free.Eval(context)[0])
+                     if self._legs_free.HasValue(context) else -np.inf)  # fmt: skip
         new = self.controller.update_plan(plan, context.get_time(), crossing,
                                           self._robot_state.Eval(context), est, target,
-                                          self._fitted_k(context))  # fmt: skip
+                                          self._fitted_k(context), legs_free)  # fmt: skip
         if new is not plan:
             state.get_mutable_abstract_state(self._plan_index).set_value(new)
             log = context.get_abstract_state(self._decisions_index).get_value()

@@ -20,10 +20,11 @@ def _plan(kind, t0, dropped=False):
 def test_plans_go_to_the_serve_launched_last_before_them(tmp_path):
     refused = {**_plan("jump", 5.0, dropped=True), "refused": "stance"}
     history = [_plan("jump", 0.5), _plan("jump", 2.0, dropped=True), _plan("jump", 2.1),
-               _plan("step", 4.2), refused, _plan("return", 5.5)]  # fmt: skip
+               _plan("step", 4.2), refused, _plan("return", 5.5), _plan("lean", 5.6, dropped=True),
+               _plan("lean", 5.7)]  # fmt: skip
     records = legwork_records(history, [1.0, 2.0, 4.0])
-    assert [r["serve_index"] for r in records] == [-1, 1, 1, 2, 2, 2]
-    assert legwork_counts(records) == {"legwork_steps": 1, "legwork_jumps": 2,
+    assert [r["serve_index"] for r in records] == [-1, 1, 1, 2, 2, 2, 2, 2]
+    assert legwork_counts(records) == {"legwork_steps": 1, "legwork_leans": 1, "legwork_jumps": 2,
                                        "legwork_returns": 1, "legwork_jumps_refused": 1}
     path = write_legwork_log(tmp_path / "legwork.json", records)
     assert load_legwork_log(path) == records

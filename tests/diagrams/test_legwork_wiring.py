@@ -1,5 +1,5 @@
 """The legwork flags wire Legwork and the stance drive into the rally: the striker's crossing
-comes from Legwork, the plant's actuation from the stance drive; off, neither is built."""
+and shuttle estimate come from Legwork, the plant's actuation from the stance drive; off, neither is built."""
 
 from __future__ import annotations
 
@@ -25,6 +25,12 @@ def test_jump_flag_wires_legwork_between_estimator_striker_balance_and_plant():
     assert h.legwork is not None
     sys_out, port = _source_of(diagram, h.striker, "predicted_crossing")
     assert sys_out.get_name() == "legwork" and port == "crossing_for_striker"
+    sys_out, port = _source_of(diagram, h.striker, "shuttle_estimate")
+    assert sys_out.get_name() == "legwork" and port == "estimate_for_striker"
+    sys_out, port = _source_of(diagram, h.legwork, "shuttle_estimate")
+    assert port == "shuttle_estimate" and sys_out is not h.legwork
+    sys_out, port = _source_of(diagram, h.striker, "legs_free_s")
+    assert sys_out.get_name() == "legwork" and port == "legs_free_s"
     sys_out, port = _source_of(diagram, h.balance, "support")
     assert sys_out.get_name() == "legwork"
     sys_out, port = _source_of(diagram, h.balance, "momentum_gains")
@@ -37,7 +43,7 @@ def test_jump_flag_wires_legwork_between_estimator_striker_balance_and_plant():
 
 
 def test_flags_off_build_no_legwork():
-    off = {"legwork": {"jump_enabled": False, "footwork_enabled": False}}
+    off = {"legwork": {"jump_enabled": False, "footwork_enabled": False, "lean_enabled": False}}
     diagram, h = build_rally_diagram(load_config(overrides=off))
     names = {s.get_name() for s in diagram.GetSystems()}
     assert not names & {"legwork", "legwork_desired", "stance_drive"} and h.legwork is None
