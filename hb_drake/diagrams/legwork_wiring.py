@@ -1,12 +1,12 @@
 """The model-based player's legwork in the rally Diagram (``legwork.jump_enabled`` /
 ``footwork_enabled`` / ``lean_enabled``, with ``balance.enabled``):
 
-- ``legwork`` (Legwork): reads the estimator's predicted crossing and the robot state; hands the
-  striker the crossing and the shuttle estimate less the body's planned move at the hit (a
-  jump's rise, a step's lateral move, a lean's move still to come), so the striker's arm plan, made for the standing body, meets the shuttle from the
-  moved body; its leg offsets are added to the striker's desired state by ``legwork_desired``
-  (Adder); its support weights, CoM reference and the jump phase's momentum gains go to the balance
-  controller.
+- ``legwork`` (Legwork): reads the estimator's predicted crossing and shuttle estimate and the
+  robot state; hands the striker both less the body's planned move at the hit (a jump's rise, a
+  step's lateral move, a lean's move still to come), so the striker's arm plan meets the
+  shuttle from the moved body, and the time its legs are free for a jump; its leg offsets are
+  added to the striker's desired state by ``legwork_desired`` (Adder); its support weights, CoM
+  reference and the jump phase's momentum gains go to the balance controller.
 - ``stance_drive`` (StanceDrive): between the balance controller's torques and the plant's
   actuation input; it replaces the leg torques in a jump's push and landing.
 """

@@ -109,8 +109,9 @@ class Legwork(LeafSystem):
         moved_by = {self.input_port_ticket(self._crossing.get_index()), self.time_ticket(),
                     self.abstract_state_ticket(self._state_index)}  # fmt: skip
         self.DeclareVectorOutputPort("crossing_for_striker", 5, self._calc_crossing, moved_by)
+        estimate_in = self.input_port_ticket(self._estimate.get_index())
         self.DeclareVectorOutputPort("estimate_for_striker", 7, self._calc_estimate,
-                                     moved_by | {self.input_port_ticket(self._estimate.get_index())})
+                                     moved_by | {estimate_in})
         self.DeclareVectorOutputPort("legs_free_s", 1, self._calc_legs_free,
                                      {self.abstract_state_ticket(self._state_index)})
         self.DeclareStateOutputPort("leg_offset", self._offset_index)

@@ -1,5 +1,6 @@
-"""The legwork flags wire Legwork and the stance drive into the rally: the striker's crossing
-and shuttle estimate come from Legwork, the plant's actuation from the stance drive; off, neither is built."""
+"""The legwork flags wire Legwork and the stance drive into the rally: the striker's crossing,
+shuttle estimate and legs' free time come from Legwork, the plant's actuation from the stance
+drive; off, neither is built."""
 
 from __future__ import annotations
 
