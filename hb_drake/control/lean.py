@@ -40,6 +40,9 @@ from hb_drake.models.drake_plant import foot_contact_points_F
 
 # A lean not begun is planned again when the estimate moves its wanted offset by more (m).
 LEAN_REPLAN_M = 0.02
+# The largest lean, as a share of the feet's half width (the light foot keeps >= 1/19 of the
+# CoM target's weight).
+MAX_SHARE_OF_HALF_WIDTH = 0.9
 
 
 @dataclass(frozen=True)
@@ -105,13 +108,17 @@ def plan_lean(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: float,
     """The lean moving the body ``offset_m`` sideways (robot +y, + = left) from the robot's
     state in ``ctx`` (a scratch plant context, overwritten by the IK), starting at ``t0_s`` (or
     later) and in place ``settle_before_hit_s`` before ``t_hit_s``; ``fw`` gives the plan grid,
-    the leg IK stride and the CoM model. None when there is no time for it."""
+    the leg IK stride and the CoM model. None when there is no time for it, or when the feet
+    stand too close along the pelvis' left axis for it (``MAX_SHARE_OF_HALF_WIDTH``)."""
     t_in = p.hold_s + p.shift_s
     t_start = max(t0_s, t_hit_s - p.settle_before_hit_s - t_in)
     if t_start + t_in > t_hit_s - p.settle_before_hit_s + 1e-9 or offset_m == 0.0:
         return None
     X_WP0, X_feet0, q_legs0, y_W = plan_start(plant, ctx, handles)
-    w = lean_weights(offset_m, _feet_half_width_m(plant, ctx, handles, X_feet0, y_W))
+    half_width = _feet_half_width_m(plant, ctx, handles, X_feet0, y_W)
+    if abs(offset_m) > MAX_SHARE_OF_HALF_WIDTH * half_width:
+        return None  # feet too close along the pelvis' left axis (a fallen robot: none at all)
+    w = lean_weights(offset_m, half_width)
     feet = np.array([X.translation() for X in X_feet0])
     both = np.ones(2)
     t_back = max(t_start + t_in, t_hit_s + p.return_after_hit_s)

@@ -72,6 +72,7 @@ def test_the_plan_holds_the_feet_and_moves_the_com_over_the_loaded_foot(drake_pl
     from hb_drake.control.leg_plan import foot_poses
 
     plant, robot, config, ctx = _home(drake_plant)
+    q0 = plant.GetPositions(ctx).copy()
     fw = FootworkParams(**dataclasses.asdict(config.legwork.footwork))
     X_feet = foot_poses(plant, ctx, robot)
     y_W = plant.EvalBodyPoseInWorld(ctx, robot.pelvis).rotation().matrix()[:, 1]
@@ -98,8 +99,14 @@ def test_the_plan_holds_the_feet_and_moves_the_com_over_the_loaded_foot(drake_pl
         pelvis.rotation(), pelvis.translation() + shift))  # fmt: skip
     for X0, X1 in zip(X_feet, foot_poses(plant, ctx, robot)):
         np.testing.assert_allclose(X1.translation(), X0.translation(), atol=2e-3)
-    # No time: no plan.
+    # No time: no plan; none wider than the feet allow (nor from a fallen robot's feet).
     assert plan_lean(plant, ctx, robot, 0.7, 0.08, t_hit, P, fw) is None
+    plant.SetPositions(ctx, q0)
+    assert plan_lean(plant, ctx, robot, 0.0, 0.115, t_hit, P, fw) is None
+    fallen = plant.GetPositions(ctx).copy()
+    fallen[:4] = [np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0]  # rolled 90 deg: feet stacked
+    plant.SetPositions(ctx, fallen)
+    assert plan_lean(plant, ctx, robot, 0.0, 0.05, t_hit, P, fw) is None
 
 
 @pytest.mark.slow
