@@ -117,7 +117,7 @@ def plan_lean(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: float,
     X_WP0, X_feet0, q_legs0, y_W = plan_start(plant, ctx, handles)
     half_width = _feet_half_width_m(plant, ctx, handles, X_feet0, y_W)
     if abs(offset_m) > MAX_SHARE_OF_HALF_WIDTH * half_width:
-        return None  # feet too close along the pelvis' left axis (a fallen robot: none at all)
+        return None  # feet too close along the pelvis' left axis (a falling robot: none)
     w = lean_weights(offset_m, half_width)
     feet = np.array([X.translation() for X in X_feet0])
     both = np.ones(2)
