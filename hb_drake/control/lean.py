@@ -2,19 +2,21 @@
 body's centre line.
 
 Why: the standing striker's success rate rises with the crossing's lateral offset from the
-pelvis. On the evaluator's paper protocol (seeds 0-1, Drake, the serves without a jump) it is
-0.44-0.56 within 0.15 m of the centre line, 0.65-0.70 at 0.15-0.25 m and 0.88-0.92 beyond
-0.25 m: near the centre line neither face reaches the wanted normal, or the wind-up is too fast.
-A side step (hb_drake.control.footwork) moves the body farther but takes 1.4 s per foot move,
-longer than the serves' 0.9-1.3 s flights; the weight shift that starts every step takes
-``hold_s`` + ``shift_s`` (0.5 s) and moves the body most of half the stance width.
+pelvis. On the evaluator's paper protocol (seeds 0-4, Drake, the serves without a jump) it is
+0.38-0.46 within 0.15 m of the centre line, 0.74-0.80 at 0.15-0.25 m and 0.78-0.94 beyond:
+near the line neither face reaches the wanted normal, the wind-up is too fast or the arm does
+not reach. A side step (hb_drake.control.footwork) moves the body farther but takes 1.4 s per
+foot move, longer than the serves' 0.9-1.3 s flights; the weight shift that starts every step
+takes ``hold_s`` + ``shift_s`` (0.5 s) and moves the body most of half the stance width.
+Measured in the rally it wins backhands near the line and costs as many jump returns (the legs
+are busy), so ``legwork.lean_enabled`` is off by default (docs/whole-body-striker.md).
 
 When (:func:`lean_offset`), with the crossing's lateral offset y_B from the pelvis (robot frame
-B, +y left): for a crossing at or left of ``split_y_m`` and right of ``band_m`` the body moves
-right (a backhand), for one right of ``split_y_m`` and left of -``forehand_band_m`` it moves
-left (a forehand; 0: never), away from the crossing until it would be ``target_abs_y_m`` off
-the centre line, at most ``max_m``; none below ``min_m``. The crossings higher than the
-standing striker swings at (the jump band) get none.
+B, +y left): for y_B from ``split_y_m`` up to ``band_m`` the body moves right (the crossing
+farther left of it: a backhand), for y_B from -``forehand_band_m`` up to ``split_y_m`` it moves
+left (a forehand; 0: never), until the crossing would be ``target_abs_y_m`` off the centre line,
+at most ``max_m``; none below ``min_m``. Crossings above the standing striker's height range
+(the jump band) get none (``Legwork``).
 
 How (:func:`plan_lean`): the support held, a weight shift onto the foot on the side of the move
 (the other foot keeps the weight that puts the support's centroid ``offset_m`` from the middle),
