@@ -21,7 +21,8 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
     decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), predicted_landing_xy_m (2;
     NaN without a swing), swing_zmp_out_m and swing_yaw_moment_Nm (the swing's support check;
-    NaN without one), plan ("swing", or the gate that stopped it: "reach", "face_normal",
+    NaN without one), planned_speed_mps (the racket speed the swing commands at the hit, m/s;
+    NaN without a swing), plan ("swing", or the gate that stopped it: "reach", "face_normal",
     "prep_speed", "balance"); {} for a serve without one."""
     t = np.asarray(t_launch_s, dtype=float)
     out: list[dict] = [{} for _ in range(len(t))]
@@ -35,6 +36,7 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
                               "predicted_landing_xy_m", (np.nan, np.nan))],
                           swing_zmp_out_m=float(row.get("swing_zmp_out_m", np.nan)),
                           swing_yaw_moment_Nm=float(row.get("swing_yaw_moment_Nm", np.nan)),
+                          planned_speed_mps=float(row.get("planned_speed_mps", np.nan)),
                           plan=("swing" if row.get("swing") else
                                 row.get("no_swing_reason", "") or "rest"))  # fmt: skip
     return out
