@@ -29,7 +29,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from scipy.interpolate import CubicSpline
 
-from hb_drake.control.leg_plan import LegPlan, Step, foot_poses, leg_ik, smoothstep
+from hb_drake.control.leg_plan import LegPlan, Step, foot_poses, left_axis_W, leg_ik, smoothstep
 from hb_drake.control.lipm import lipm_com_path
 from hb_drake.models.drake_plant import foot_contact_points_F
 
@@ -114,9 +114,7 @@ def plan_start(plant, ctx, handles) -> tuple:
     X_feet0 = foot_poses(plant, ctx, handles)
     q_idx = handles.joint_position_indices(plant)
     q_legs0 = plant.GetPositions(ctx)[q_idx[:12]].copy()
-    y_W = X_WP0.rotation().matrix()[:, 1].copy()
-    y_W[2] = 0.0
-    return X_WP0, X_feet0, q_legs0, y_W / np.linalg.norm(y_W)
+    return X_WP0, X_feet0, q_legs0, left_axis_W(X_WP0)
 
 
 def _centroid_F(body_name: str) -> np.ndarray:

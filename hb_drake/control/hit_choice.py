@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control.leg_plan import feet_heading_rad, foot_poses
-from hb_drake.control.stance_return import jump_allowed, stance_errors
-from hb_drake.models.drake_plant import set_home_state
+from hb_drake.control.stance_return import home_foot_poses, jump_allowed, stance_errors
 
 # Feet farther than this from the configured stance re-place the hit-point search's frame B.
 STANCE_MOVED_M = 0.01
@@ -122,6 +121,12 @@ def best_swing(stroke, striker_cfg, cands, plan, t, x, q_now, qd_now, same_serve
     return new
 
 
+def _mid_and_heading(X_feet) -> tuple[np.ndarray, float]:
+    """The feet's midpoint (2,) m and mean heading (rad) from their poses (left, right) W."""
+    mid = 0.5 * (X_feet[0].translation()[:2] + X_feet[1].translation()[:2])
+    return mid, feet_heading_rad(X_feet)
+
+
 def _rot2(yaw: float, d) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
@@ -141,17 +146,15 @@ class FeetStance:
         self._plant, self._handles = plant, handles
         self.home_xy_m = np.asarray(base_xy_m, float)
         self.home_yaw_rad = float(base_yaw_rad)
-        ctx = plant.CreateDefaultContext()
-        set_home_state(plant, ctx, handles, base_xy_m, base_yaw_rad)
-        mid, yaw = self.feet(ctx)
+        # (left, right) W at the home stance
+        self.X_home_feet = home_foot_poses(plant, handles, base_xy_m, base_yaw_rad)
+        mid, yaw = _mid_and_heading(self.X_home_feet)
         self._base_in_feet = _rot2(-yaw, self.home_xy_m - mid)
         self._yaw_in_feet = self.home_yaw_rad - yaw
-        self.X_home_feet = foot_poses(plant, ctx, handles)  # (left, right) W at the home stance
 
     def feet(self, ctx) -> tuple[np.ndarray, float]:
         """The feet's midpoint (2,) m and mean heading (rad) in the plant context ``ctx``."""
-        X = foot_poses(self._plant, ctx, self._handles)
-        return 0.5 * (X[0].translation()[:2] + X[1].translation()[:2]), feet_heading_rad(X)
+        return _mid_and_heading(foot_poses(self._plant, ctx, self._handles))
 
     def base(self, ctx) -> tuple[np.ndarray, float, bool]:
         """(base xy (2,) m, yaw rad, moved): frame B on the feet in ``ctx``; ``moved`` when it is

@@ -110,13 +110,18 @@ def foot_poses(plant, ctx, handles) -> list[RigidTransform]:
     return [plant.EvalBodyPoseInWorld(ctx, b) for b in handles.feet]
 
 
+def left_axis_W(X_WP: RigidTransform) -> np.ndarray:
+    """The unit horizontal left axis (3,) W of a body pose: its y axis with z removed."""
+    y_W = X_WP.rotation().matrix()[:, 1].copy()
+    y_W[2] = 0.0
+    return y_W / np.linalg.norm(y_W)
+
+
 def lateral_offset(plant, ctx, handles, p_W) -> tuple[float, np.ndarray]:
     """(y_B m, y_W (3,)): the point ``p_W``'s offset from the pelvis in ``ctx`` along the
     pelvis' horizontal left axis (+ = left of the robot), and that unit axis (W)."""
     X_WP = plant.EvalBodyPoseInWorld(ctx, handles.pelvis)
-    y_W = X_WP.rotation().matrix()[:, 1].copy()
-    y_W[2] = 0.0
-    y_W /= np.linalg.norm(y_W)
+    y_W = left_axis_W(X_WP)
     return float((np.asarray(p_W, float) - X_WP.translation()) @ y_W), y_W
 
 
