@@ -19,8 +19,9 @@ so vdot and the torques tau = M_a vdot + h_a - J_a^T f are affine in f. The QP i
           -tau_max <= tau_legs(f) <= tau_max              the planted legs' torque limits
 
 with cdd_des = a_ref + kp_com (c_ref - c) + kd_com (v_ref - c_dot) (by default c_ref is the
-support polygon's centroid in xy and a standing height in z, v_ref = a_ref = 0) and Ldot_des = -k_ang L - I_c (kp_rot e_R + kd_rot w_base) (e_R: the
-pelvis rotation from upright at the feet's heading, a rotation vector; I_c a scalar inertia). The rate of the centroidal
+support polygon's centroid in xy and a standing height in z, v_ref = a_ref = 0) and
+Ldot_des = -k_ang L - I_c (kp_rot e_R + kd_rot w_base) (e_R: the pelvis rotation from upright at
+the feet's heading, a rotation vector; I_c a scalar inertia). The rate of the centroidal
 momentum equals the external wrench about the CoM (Newton-Euler), so both terms are linear in f
 and need no centroidal momentum matrix; the arm swing enters through the dynamics rows (its
 reaction on the base) and the QP finds the forces, hence the leg torques, that hold the body.
@@ -38,24 +39,31 @@ The program is built once per contact count with Drake's MathematicalProgram and
 coefficients change per tick (``UpdateCoefficients``); OSQP (Drake's OsqpSolver) solves it,
 started at the previous tick's forces when the caller passes them. With them, the tick is first
 tried on their active set (:mod:`hb_drake.control.qp_active_set`: one KKT solve whose optimality
-is checked); OSQP runs only when that check fails. The MuJoCo side can fill
+is checked); OSQP runs only when that check fails. When the legs' torque limits cannot hold
+together with the friction and load rows (an arm or landing acceleration beyond what the legs
+can carry), the tick is solved again without them and its torques are clipped at the limits:
+the forces that best match the momentum rates, where the even weight share of a failed solve
+ignores the dynamics. The MuJoCo side can fill
 :class:`BalanceInputs` from its own model and call the same solver.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.solvers import OsqpSolver, SolutionResult, SolverOptions
 
+from hb_drake.control.balance_program import ForceProgram, build_force_program
 from hb_drake.control.qp_active_set import active_guess, solve_on_active_set
 from hb_drake.physics.drag import GRAVITY_C_MPS2 as GRAVITY_W_MPS2  # court frame = world frame
 
 NUM_BASE_V = 6
 # BalanceSolution.status of a tick answered on the last tick's active set (exact optimum).
 ACTIVE_SET_STATUS = "optimal on the previous active set"
+# BalanceSolution.status of a tick whose legs' torque limits made the QP infeasible, solved
+# without them (its torques clipped at the limits).
+TORQUE_LIMITS_RELAXED_STATUS = "optimal with the torque limits relaxed"
 
 
 @dataclass(frozen=True)
@@ -148,25 +156,6 @@ def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
     return (p_c_W * fz[:, None]).sum(axis=0) / fz_sum
 
 
-@dataclass(frozen=True)
-class _Program:
-    """The QP for one contact set (``BalanceQp._program``): the program, its forces, its cost
-    and torque-limit bindings; A_lin^T A_lin of the linear-momentum rows A_lin = [I ... I] and
-    ``lin_rows``, the entry of r each entry of A_lin^T r is (r tiled); G_in x <= h_in, all the
-    inequalities in the form :mod:`qp_active_set` takes: the force constraints (the pyramid,
-    then f_z <= f_max, then -f_z <= -f_min; filled once), then T_l f <= tau_max - t_l and
-    -T_l f <= tau_max + t_l (written per tick)."""
-
-    prog: Any
-    f: Any
-    cost: Any
-    torque: Any
-    AtA_lin: np.ndarray
-    lin_rows: np.ndarray
-    G_in: np.ndarray
-    h_in: np.ndarray
-
-
 class BalanceQp:
     """The balance QP for a robot with n generalized velocities; :meth:`solve` per tick."""
 
@@ -186,31 +175,13 @@ class BalanceQp:
                            ("verbose", 0)):  # fmt: skip
             self._options.SetOption(self._solver.id(), key, value)
 
-    def _program(self, k: int, n_tau: int) -> _Program:
+    def _program(self, k: int, n_tau: int) -> ForceProgram:
         """The program for k corners and n_tau limited torques, built once (the same few contact
         sets recur every tick)."""
         key = (k, n_tau)
         if key not in self._progs:
-            p = self.params
-            prog = MathematicalProgram()
-            f = prog.NewContinuousVariables(3 * k, "f")
-            cost = prog.AddQuadraticCost(np.eye(3 * k), np.zeros(3 * k), f, is_convex=True)
-            cone = np.kron(np.eye(k), np.array([[1.0, 0.0, -p.mu], [-1.0, 0.0, -p.mu],
-                                                [0.0, 1.0, -p.mu], [0.0, -1.0, -p.mu]]))
-            prog.AddLinearConstraint(cone, np.full(4 * k, -np.inf), np.zeros(4 * k), f)
-            prog.AddBoundingBoxConstraint(p.f_min_N, p.f_max_N, f[2::3])
-            torque = prog.AddLinearConstraint(np.zeros((n_tau, 3 * k)), -np.ones(n_tau),
-                                              np.ones(n_tau), f)  # fmt: skip
-            S = np.kron(np.eye(k), [[0.0, 0.0, 1.0]])  # picks each f_z
-            G_f = np.vstack([cone, S, -S])
-            h_f = np.concatenate([np.zeros(4 * k), np.full(k, p.f_max_N), np.full(k, -p.f_min_N)])
-            n_f = len(h_f)
-            G_in, h_in = np.empty((n_f + 2 * n_tau, 3 * k)), np.empty(n_f + 2 * n_tau)
-            G_in[:n_f], h_in[:n_f] = G_f, h_f
-            # The linear-momentum rows A_lin = [I I ... I] (3, 3k): A_lin^T A_lin = 1 (x) I.
-            self._progs[key] = _Program(prog, f, cost, torque,
-                                        np.kron(np.ones((k, k)), np.eye(3)),
-                                        np.tile(np.arange(3), k), G_in, h_in)
+            self._progs[key] = build_force_program(k, n_tau, self.params.mu,
+                                                   self.params.f_min_N, self.params.f_max_N)
         return self._progs[key]
 
     def _split(self, planted_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -318,6 +289,17 @@ class BalanceQp:
             fs = result.GetSolution(pr.f)
             ok = bool(result.is_success() and np.all(np.isfinite(fs)))
             status = str(result.get_solution_result())
+            if not ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
+                # The legs' torque limits cannot hold together with the friction and load rows
+                # (a violent swing or landing). The forces that best match the momentum rates
+                # without those rows are a far better command than none; the torques are
+                # clipped at the limits below, as the plant clips them anyway.
+                pr.torque.evaluator().UpdateCoefficients(T_l, np.full(len(lim), -np.inf),
+                                                         np.full(len(lim), np.inf))  # fmt: skip
+                result = self._solver.Solve(pr.prog, guess, self._options)
+                fs = result.GetSolution(pr.f)
+                ok = bool(result.is_success() and np.all(np.isfinite(fs)))
+                status = TORQUE_LIMITS_RELAXED_STATUS if ok else str(result.get_solution_result())
         if not ok:  # keep the torques finite: the weight shared evenly, as standing
             fs = np.tile([0.0, 0.0, -d.mass_kg * GRAVITY_W_MPS2[2] / k], k)
         tau = np.clip(T @ fs + t0, -tau_max, tau_max)

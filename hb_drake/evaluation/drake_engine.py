@@ -32,7 +32,9 @@ def judged_from_outcome(o) -> dict:
     return {"contact_t_s": float(o.contact_t_s) if o.contact_t_s >= 0.0 else np.nan,
             "stroke": "none" if o.stroke.name == "NONE" else o.stroke.name,
             "outcome": o.outcome.name.lower(), "landing_x_m": land[0], "landing_y_m": land[1],
-            "fell": bool(o.fell), "predicted": bool(o.predicted)}  # fmt: skip
+            "fell": bool(o.fell), "predicted": bool(o.predicted),
+            "racket_speed_mps": o.racket_speed_mps if o.racket_speed_mps >= 0.0 else np.nan,
+            "exit_speed_mps": o.exit_speed_mps if o.exit_speed_mps >= 0.0 else np.nan}  # fmt: skip
 
 
 class DrakeEngine:

@@ -23,6 +23,10 @@ from hb_drake.systems.rally_referee import classify_return
 _IDLE, _INCOMING, _RETURNED = 0, 1, 2
 
 
+def _speed_or_nan(x: float) -> float:
+    return float(x) if x >= 0.0 else math.nan
+
+
 class ServeJudge:
     """Per-serve judging (module docstring). ``court``: ``CourtGeometry``."""
 
@@ -39,6 +43,7 @@ class ServeJudge:
         self._hits_seen = 0
         self._prev = None  # (p, v) at the last tick
         self._k, self._contact_t, self._stroke = 0.0, math.nan, "none"
+        self._speeds = (math.nan, math.nan)  # racket and exit speed at the first contact (m/s)
         self._net_cleared = self._net_checked = self._fell = False
 
     # ---- events -------------------------------------------------------------------------------
@@ -50,14 +55,16 @@ class ServeJudge:
             self._record("miss")
         self._serve, self._k = int(serve_index), max(float(k_per_m), 0.0)
         self._phase, self._contact_t, self._stroke = _INCOMING, math.nan, "none"
+        self._speeds = (math.nan, math.nan)
         self._net_cleared = self._net_checked = self._fell = False
         self._prev = None  # the shuttle was just teleported to the launch point
 
     def update(self, p, v, feet_on_floor, other_on_floor: bool, pelvis_z_m: float,
-               hit_count: int, hit_t_s: float, hit_side: float) -> None:  # fmt: skip
+               hit_count: int, hit_t_s: float, hit_side: float, hit_racket_speed_mps: float = -1.0,
+               hit_exit_speed_mps: float = -1.0) -> None:  # fmt: skip
         """One judging tick: shuttle p (m), v (m/s); feet (left, right) on the floor; another
         robot body on the floor; pelvis height (m); the racket hits so far, the last one's time
-        (s) and face (+1 forehand)."""
+        (s), face (+1 forehand), racket string-bed point speed and shuttle exit speed (m/s)."""
         p, v = tuple(map(float, p)), tuple(map(float, v))
         fallen = pelvis_z_m < self._pelvis_min or bool(other_on_floor)
         if fallen and not self.fallen:
@@ -72,6 +79,8 @@ class ServeJudge:
             if self._phase == _INCOMING:
                 first = True
                 self._phase, self._contact_t = _RETURNED, float(hit_t_s)
+                self._speeds = (_speed_or_nan(hit_racket_speed_mps),
+                                _speed_or_nan(hit_exit_speed_mps))  # fmt: skip
                 self._stroke = "J" if not any(feet_on_floor) else ("F" if hit_side > 0 else "B")
         if self._phase == _RETURNED and self._prev is not None and not first:
             self._check_net(self._prev[0], p)
@@ -84,7 +93,8 @@ class ServeJudge:
         self.outcomes[self._serve] = {
             "contact_t_s": self._contact_t, "stroke": self._stroke, "outcome": outcome,
             "landing_x_m": float(land[0]), "landing_y_m": float(land[1]), "fell": self._fell,
-            "predicted": bool(predicted)}  # fmt: skip
+            "predicted": bool(predicted), "racket_speed_mps": self._speeds[0],
+            "exit_speed_mps": self._speeds[1]}  # fmt: skip
         self._phase = _IDLE
 
     def _judge_landing(self, x, y, predicted=False) -> None:

@@ -35,7 +35,8 @@ CSV_COLUMNS = (
     "acc_abs_sum", "acc_count", "jerk_abs_sum", "jerk_count", "torque_abs_sum", "torque_count",
     "samples", "hit_t_s", "hit_x_m", "hit_y_m", "hit_z_m", "return_target_x_m",
     "return_target_y_m", "landing_error_m", "predicted_landing_x_m", "predicted_landing_y_m",
-    "swing_zmp_out_m", "swing_yaw_moment_Nm", "planned_racket_speed_mps", "striker_plan",
+    "swing_zmp_out_m", "swing_yaw_moment_Nm", "planned_racket_speed_mps", "racket_speed_mps",
+    "exit_speed_mps", "striker_plan",
 )  # fmt: skip
 MOTION_KEYS = ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")
 OUTCOMES = ("success", "miss", "net", "out", "fall")
@@ -54,7 +55,9 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     """A record's row from the serve (``ServeRecord``), the judged outcome and motion sums.
 
     ``judged``: contact_t_s (NaN without contact), stroke (F/B/J/none), outcome (one of
-    :data:`OUTCOMES`), landing_x_m / landing_y_m (NaN when it never landed), fell, predicted.
+    :data:`OUTCOMES`), landing_x_m / landing_y_m (NaN when it never landed), fell, predicted,
+    and optionally racket_speed_mps / exit_speed_mps (at the first contact: the racket's
+    string-bed point and the shuttle leaving it; NaN without contact or when not given).
     ``decision``: the model-based striker's plan for the serve (hit_t_s, hit_p_C_m (3),
     return_target_xy_m (2), predicted_landing_xy_m (2), swing_zmp_out_m, swing_yaw_moment_Nm,
     planned_speed_mps, plan ("swing" or the gate that stopped it); ``hb_drake.diagrams.serve_decisions``),
@@ -95,6 +98,8 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
                swing_zmp_out_m=float(d.get("swing_zmp_out_m", np.nan)),
                swing_yaw_moment_Nm=float(d.get("swing_yaw_moment_Nm", np.nan)),
                planned_racket_speed_mps=float(d.get("planned_speed_mps", np.nan)),
+               racket_speed_mps=float(judged.get("racket_speed_mps", np.nan)),
+               exit_speed_mps=float(judged.get("exit_speed_mps", np.nan)),
                striker_plan=str(d.get("plan", "none")))  # fmt: skip
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
 

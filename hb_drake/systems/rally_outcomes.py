@@ -57,6 +57,10 @@ class ServeOutcome:
     landing_xy_m: tuple[float, float]  # (0, 0) when it never landed (e.g. MISS by next serve)
     fell: bool
     predicted: bool  # finished by the drag model (the next serve came first)
+    # At the first contact (m/s, -1 without one): the racket's string-bed point, and the
+    # shuttle's speed leaving the strings.
+    racket_speed_mps: float = -1.0
+    exit_speed_mps: float = -1.0
 
 
 MetricsView = namedview("RefereeMetrics", ["serves", "hits", "successes", "sr", "sr_f", "sr_b",

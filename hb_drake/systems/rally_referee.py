@@ -54,13 +54,13 @@ _TrackView = namedview("RefereeTrack", [
     "serve_index", "serve_t_s", "phase", "hit_count_seen", "contact_t_s", "stroke",
     "net_cleared", "net_checked", "fell", "fallen", "falls",
     "prev_valid", "prev_t_s", "prev_px", "prev_py", "prev_pz", "prev_vx", "prev_vy", "prev_vz",
-    "k_per_m", "n_outcomes",
+    "k_per_m", "n_outcomes", "racket_speed_mps", "exit_speed_mps",
 ])  # fmt: skip
 _Track = plain_scalars(_TrackView)  # the update's working copy (~50 field reads/writes)
 # Phases of the current serve.
 _IDLE, _INCOMING, _RETURNED = 0.0, 1.0, 2.0
 _OUTCOME_FIELDS = ("serve_index", "serve_t_s", "contact_t_s", "outcome", "stroke", "land_x",
-                   "land_y", "fell", "predicted")  # fmt: skip
+                   "land_y", "fell", "predicted", "racket_speed_mps", "exit_speed_mps")  # fmt: skip
 _NO = len(_OUTCOME_FIELDS)
 
 
@@ -143,6 +143,8 @@ class RallyReferee(LeafSystem):
         serve_fields = list(ServeRecordView.get_fields())
         self._i_serve = tuple(serve_fields.index(f) for f in ("serve_index", "t_s", "k_per_m"))
         self._i_hit = tuple(RACKET_HIT_FIELDS.index(f) for f in ("count", "t_s", "side"))
+        self._i_hit_v = tuple(RACKET_HIT_FIELDS.index(f) for f in (
+            "v_C_W_x", "v_C_W_y", "v_C_W_z", "v_out_W_x", "v_out_W_y", "v_out_W_z"))
         layout = RobotStateLayout.from_plant(plant, handles)
         self._x_shuttle_p = [int(i) for i in layout.shuttle_p_W]
         self._x_shuttle_v = [int(i) for i in layout.shuttle_v_W]
@@ -150,6 +152,7 @@ class RallyReferee(LeafSystem):
         self._instance_state = self.DeclareVectorInputPort("instance_state", layout.state_size)
         x0 = _TrackView(np.zeros(len(_TrackView.get_fields())))
         x0.serve_index = -1
+        x0.racket_speed_mps = x0.exit_speed_mps = -1.0
         self._track = self.DeclareDiscreteState(x0[:])
         self._table = self.DeclareDiscreteState(self._cap * _NO)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._update)
@@ -167,7 +170,8 @@ class RallyReferee(LeafSystem):
             raise RuntimeError(f"RallyReferee: more than max_serves={self._cap} serves; "
                                "construct it with a larger max_serves")  # fmt: skip
         table[n] = [s.serve_index, s.serve_t_s, s.contact_t_s, int(outcome), s.stroke,
-                    land_xy[0], land_xy[1], s.fell, float(predicted)]  # fmt: skip
+                    land_xy[0], land_xy[1], s.fell, float(predicted), s.racket_speed_mps,
+                    s.exit_speed_mps]  # fmt: skip
         s.n_outcomes = n + 1
         s.phase = _IDLE
 
@@ -237,6 +241,7 @@ class RallyReferee(LeafSystem):
                 self._record(s, table, Outcome.MISS)
             s.serve_index, s.serve_t_s = serve_index, serve_t_s
             s.phase, s.contact_t_s, s.stroke = _INCOMING, -1.0, float(Stroke.NONE)
+            s.racket_speed_mps = s.exit_speed_mps = -1.0
             s.net_cleared = s.net_checked = s.fell = 0.0
             s.k_per_m = serve_k
             s.prev_valid = 0.0  # the shuttle was just teleported to the launch point
@@ -257,6 +262,9 @@ class RallyReferee(LeafSystem):
             if s.phase == _INCOMING:
                 first_contact = True
                 s.phase, s.contact_t_s = _RETURNED, hit_t_s
+                vc_x, vc_y, vc_z, vo_x, vo_y, vo_z = (float(hit_vec[i]) for i in self._i_hit_v)
+                s.racket_speed_mps = math.sqrt(vc_x * vc_x + vc_y * vc_y + vc_z * vc_z)
+                s.exit_speed_mps = math.sqrt(vo_x * vo_x + vo_y * vo_y + vo_z * vo_z)
                 if not feet.any():
                     s.stroke = float(Stroke.J)
                 else:
@@ -285,7 +293,8 @@ class RallyReferee(LeafSystem):
         return [ServeOutcome(serve_index=int(r[0]), serve_t_s=float(r[1]), contact_t_s=float(r[2]),
                              outcome=Outcome(int(r[3])), stroke=Stroke(int(r[4])),
                              landing_xy_m=(float(r[5]), float(r[6])), fell=bool(r[7] > 0.5),
-                             predicted=bool(r[8] > 0.5))
+                             predicted=bool(r[8] > 0.5), racket_speed_mps=float(r[9]),
+                             exit_speed_mps=float(r[10]))
                 for r in table[: int(s.n_outcomes)]]  # fmt: skip
 
     def _calc_outcomes(self, context, output) -> None:

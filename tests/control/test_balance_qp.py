@@ -186,3 +186,34 @@ def test_a_wrong_active_set_is_refused():
     assert solve_on_active_set(Q, b, G, h, np.array([], int)) is None  # x0 = 2 violates row 0
     assert solve_on_active_set(Q, b, G, h, np.array([1])) is None  # pushed to -5: lambda < 0
     np.testing.assert_array_equal(active_guess(G, h, np.array([1.0, 0.0])), [0])
+
+
+def test_torque_limits_no_forces_can_meet_are_relaxed(standing):
+    """Legs' torque limits that no contact forces can keep make the QP infeasible: here a throw
+    ten times the forehand's peak with 1 N·m on every joint. The tick is then solved without
+    them: the same forces as with no torque limit at all, which still obey the friction
+    pyramid, and the torques clipped at the limits. The even-weight fallback is left for a
+    solver failure."""
+    import dataclasses
+
+    from hb_drake.control.balance_qp import TORQUE_LIMITS_RELAXED_STATUS
+
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    d = dataclasses.replace(d, vdot_ref=10.0 * d.vdot_ref)
+    params = BalanceQpParams()
+    weak = dataclasses.replace(d, tau_max_Nm=np.full_like(d.tau_max_Nm, 1.0))
+    free = dataclasses.replace(d, tau_max_Nm=np.full_like(d.tau_max_Nm, 1e6))
+    qp = BalanceQp(model.v_idx.size, params)
+    relaxed, unlimited = qp.solve(weak), qp.solve(free)
+    assert unlimited.success and unlimited.status != TORQUE_LIMITS_RELAXED_STATUS
+    assert relaxed.success and relaxed.status == TORQUE_LIMITS_RELAXED_STATUS, relaxed.status
+    np.testing.assert_allclose(relaxed.f_W_N, unlimited.f_W_N, atol=0.5)
+    even = -d.mass_kg * 9.81 / len(d.p_c_W)
+    assert np.abs(relaxed.f_W_N[:, 2] + even).max() > 5.0  # not the even-weight fallback
+    f = relaxed.f_W_N
+    assert np.all(f[:, 2] >= params.f_min_N - 1e-2)
+    assert np.all(np.abs(f[:, :2]) <= params.mu * f[:, 2:3] + 1e-2)
+    legs = np.arange(12)
+    assert np.abs(relaxed.tau_Nm[legs]).max() <= params.torque_margin * 1.0 + 1e-9
+    assert np.abs(unlimited.tau_Nm[legs]).max() > 10.0  # the limit did bind

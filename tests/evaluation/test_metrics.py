@@ -79,7 +79,8 @@ def test_landing_error_columns_and_metrics():
 
     def judged(outcome, land):
         return dict(contact_t_s=1.8, stroke="F", outcome=outcome, landing_x_m=land[0],
-                    landing_y_m=land[1], fell=False, predicted=True)
+                    landing_y_m=land[1], fell=False, predicted=True, racket_speed_mps=2.9,
+                    exit_speed_mps=21.0)
 
     decision = dict(hit_t_s=1.9, hit_p_C_m=[-2.1, 0.1, 1.3], return_target_xy_m=[1.5, 0.0],
                     predicted_landing_xy_m=[1.7, -0.1], planned_speed_mps=3.2, plan="swing")
@@ -96,6 +97,11 @@ def test_landing_error_columns_and_metrics():
     assert rows[0]["striker_plan"] == "swing" and rows[3]["striker_plan"] == "none"
     assert rows[0]["planned_racket_speed_mps"] == 3.2
     assert np.isnan(rows[3]["planned_racket_speed_mps"])
+    assert (rows[0]["racket_speed_mps"], rows[0]["exit_speed_mps"]) == (2.9, 21.0)
+    no_speeds = serve_row(rec, 0, (-2.5, 0.0), dict(judged("miss", (1.0, 0.0)),
+                                                     racket_speed_mps=np.nan,
+                                                     exit_speed_mps=np.nan), MotionSums())
+    assert np.isnan(no_speeds["racket_speed_mps"]) and np.isnan(no_speeds["exit_speed_mps"])
     m = landing_error_metrics(rows + [{}])  # a record written before the column: NaN
     assert m["landing_error_n"] == 2
     assert m["landing_error_mean_m"] == pytest.approx(0.6)

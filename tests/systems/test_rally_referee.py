@@ -102,6 +102,8 @@ class Game:
         self.hit.count += 1
         self.hit.t_s = self.t
         self.hit.side = side
+        self.hit.v_C_W_x, self.hit.v_C_W_y, self.hit.v_C_W_z = 3.0, 0.0, 4.0
+        self.hit.v_out_W_x, self.hit.v_out_W_y, self.hit.v_out_W_z = 20.0, 0.0, 0.0
         self.tick(P_HIT, [-6.0, 0, 0], contact=contact)
 
     def ballistic_return(self, v0, until_s=2.0, stop_at_floor=True):
@@ -140,6 +142,7 @@ def test_successful_return_and_stroke_class(world, side, contact, stroke):
     (o,) = _outcomes(g)
     assert o.outcome == Outcome.SUCCESS and o.stroke == stroke and not o.predicted
     assert o.contact_t_s == pytest.approx(0.3, abs=1e-9)
+    assert (o.racket_speed_mps, o.exit_speed_mps) == pytest.approx((5.0, 20.0))
     assert o.landing_xy_m[0] == pytest.approx(_landing_x(4.4, 5.0), abs=0.03)
     m = MetricsView(g.ref.GetOutputPort("metrics").Eval(g.ctx))
     assert (m.serves, m.hits, m.successes, m.sr) == (1, 1, 1, 1.0)
@@ -194,6 +197,7 @@ def test_miss_and_fall(world):
     g.incoming(0.1, contact="lying")  # a non-foot body on the floor, pelvis height normal
     miss, fall1, fall2 = _outcomes(g)
     assert miss.outcome == Outcome.MISS and miss.contact_t_s == -1.0
+    assert miss.racket_speed_mps == -1.0 and miss.exit_speed_mps == -1.0
     assert fall1.outcome == Outcome.FALL and fall2.outcome == Outcome.FALL and fall1.fell
     m = MetricsView(g.ref.GetOutputPort("metrics").Eval(g.ctx))
     assert m.falls == 2 and m.serves == 3 and m.sr == 0.0 and m.hits == 0

@@ -134,7 +134,7 @@ class MujocoEngine:
         n_steps = launch_steps[-1] + 2 * ref_steps + 1
         vel6 = np.zeros(6)
         k_drag = 0.5 * sum(cfg.shuttle.drag_k_range_per_m)
-        hits = {"count": 0, "t_s": -1.0, "side": 0.0}
+        hits = {"count": 0, "t_s": -1.0, "side": 0.0, "racket_mps": -1.0, "exit_mps": -1.0}
         samples = {k: [] for k in ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")}
         segment = 0
         records, windows, emitted = {}, {}, set()
@@ -204,6 +204,8 @@ class MujocoEngine:
                                            m.opt.gravity)  # fmt: skip
                     hits["count"] += 1
                     hits["t_s"], hits["side"] = t + float(hit.s) * dt, float(hit.side)
+                    hits["racket_mps"] = float(np.linalg.norm(hit.v_C_W_mps))
+                    hits["exit_mps"] = float(np.linalg.norm(hit.v_out_W_mps))
             d.xfrc_applied[shuttle_body, :3] = f
             mujoco.mj_step2(m, d)
             if k % log_steps == 0:
@@ -212,7 +214,7 @@ class MujocoEngine:
                 on_feet, other = floor_contacts()
                 judge.update(d.qpos[s_qa:s_qa + 3], d.qvel[s_da:s_da + 3], on_feet, other,
                              float(d.xpos[pelvis][2]), hits["count"], hits["t_s"],
-                             hits["side"])  # fmt: skip
+                             hits["side"], hits["racket_mps"], hits["exit_mps"])  # fmt: skip
                 self._emit(judge, records, windows, emitted, samples, block_index, on_serve,
                            decision)
             if (k + 1) % _FALL_CHECK_STEPS == 0 and judge.fallen:
