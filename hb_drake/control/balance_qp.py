@@ -43,7 +43,8 @@ is checked); OSQP runs only when that check fails. When the legs' torque limits 
 together with the friction and load rows (an arm or landing acceleration beyond what the legs
 can carry), the tick is solved again without them and its torques are clipped at the limits:
 the forces that best match the momentum rates, where the even weight share of a failed solve
-ignores the dynamics. The MuJoCo side can fill
+ignores the dynamics. For the same reason a tick that runs out of OSQP iterations (a landing's
+first ticks) goes on from its last iterate with ten times as many. The MuJoCo side can fill
 :class:`BalanceInputs` from its own model and call the same solver.
 """
 
@@ -159,9 +160,12 @@ def centre_of_pressure(p_c_W: np.ndarray, f_W_N: np.ndarray) -> np.ndarray:
 class BalanceQp:
     """The balance QP for a robot with n generalized velocities; :meth:`solve` per tick."""
 
-    def __init__(self, n_v: int, params: BalanceQpParams | None = None, osqp_eps: float = 1e-4):
+    def __init__(self, n_v: int, params: BalanceQpParams | None = None, osqp_eps: float = 1e-4,
+                 osqp_max_iter: int | None = None):  # fmt: skip
         """``osqp_eps``: OSQP's absolute and relative tolerance (the default gives the forces
-        to ~0.5 N along the QP's flat directions, the leg torques to ~0.1 N m)."""
+        to ~0.5 N along the QP's flat directions, the leg torques to ~0.1 N m).
+        ``osqp_max_iter``: OSQP's iterations per try (default 2,000, or 200,000 below
+        ``osqp_eps`` 1e-4); a tick out of them gets one more try with ten times as many."""
         if n_v <= NUM_BASE_V:
             raise ValueError(f"n_v must exceed the {NUM_BASE_V} floating-base velocities")
         self.n_v = n_v
@@ -169,11 +173,25 @@ class BalanceQp:
         self._progs: dict[tuple[int, int], tuple] = {}
         self._splits: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self._solver = OsqpSolver()
-        self._options = SolverOptions()
-        for key, value in (("eps_abs", osqp_eps), ("eps_rel", osqp_eps),
-                           ("max_iter", 2000 if osqp_eps >= 1e-4 else 200000), ("polishing", 0),
-                           ("verbose", 0)):  # fmt: skip
-            self._options.SetOption(self._solver.id(), key, value)
+        max_iter = osqp_max_iter or (2000 if osqp_eps >= 1e-4 else 200000)
+        # The long options: a tick that ran out of iterations goes on (see _osqp).
+        self._options, self._options_long = SolverOptions(), SolverOptions()
+        for options, iters in ((self._options, max_iter), (self._options_long, 10 * max_iter)):
+            for key, value in (("eps_abs", osqp_eps), ("eps_rel", osqp_eps), ("max_iter", iters),
+                               ("polishing", 0), ("verbose", 0)):  # fmt: skip
+                options.SetOption(self._solver.id(), key, value)
+
+    def _osqp(self, pr: ForceProgram, guess):
+        """OSQP on ``pr`` from ``guess``: (forces, SolutionResult). A solve that runs out of
+        iterations (a landing's first ticks) goes on from its last iterate with ten times as
+        many: the even weight share of a failed tick ignores the dynamics."""
+        result = self._solver.Solve(pr.prog, guess, self._options)
+        fs = result.GetSolution(pr.f)
+        if result.get_solution_result() == SolutionResult.kIterationLimit:
+            start = fs if np.all(np.isfinite(fs)) else guess
+            result = self._solver.Solve(pr.prog, start, self._options_long)
+            fs = result.GetSolution(pr.f)
+        return fs, result.get_solution_result()
 
     def _program(self, k: int, n_tau: int) -> ForceProgram:
         """The program for k corners and n_tau limited torques, built once (the same few contact
@@ -285,21 +303,20 @@ class BalanceQp:
         else:
             pr.cost.evaluator().UpdateCoefficients(Q, b)
             pr.torque.evaluator().UpdateCoefficients(T_l, -tau_l - t_l, tau_l - t_l)
-            result = self._solver.Solve(pr.prog, guess, self._options)
-            fs = result.GetSolution(pr.f)
-            ok = bool(result.is_success() and np.all(np.isfinite(fs)))
-            status = str(result.get_solution_result())
-            if not ok and result.get_solution_result() == SolutionResult.kInfeasibleConstraints:
+            fs, result = self._osqp(pr, guess)
+            if result == SolutionResult.kInfeasibleConstraints:
                 # The legs' torque limits cannot hold together with the friction and load rows
                 # (a violent swing or landing). The forces that best match the momentum rates
                 # without those rows are a far better command than none; the torques are
                 # clipped at the limits below, as the plant clips them anyway.
                 pr.torque.evaluator().UpdateCoefficients(T_l, np.full(len(lim), -np.inf),
                                                          np.full(len(lim), np.inf))  # fmt: skip
-                result = self._solver.Solve(pr.prog, guess, self._options)
-                fs = result.GetSolution(pr.f)
-                ok = bool(result.is_success() and np.all(np.isfinite(fs)))
-                status = TORQUE_LIMITS_RELAXED_STATUS if ok else str(result.get_solution_result())
+                fs, result = self._osqp(pr, guess)
+                relaxed = True
+            else:
+                relaxed = False
+            ok = result == SolutionResult.kSolutionFound and bool(np.all(np.isfinite(fs)))
+            status = (TORQUE_LIMITS_RELAXED_STATUS if ok and relaxed else str(result))
         if not ok:  # keep the torques finite: the weight shared evenly, as standing
             fs = np.tile([0.0, 0.0, -d.mass_kg * GRAVITY_W_MPS2[2] / k], k)
         tau = np.clip(T @ fs + t0, -tau_max, tau_max)

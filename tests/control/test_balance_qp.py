@@ -217,3 +217,19 @@ def test_torque_limits_no_forces_can_meet_are_relaxed(standing):
     legs = np.arange(12)
     assert np.abs(relaxed.tau_Nm[legs]).max() <= params.torque_margin * 1.0 + 1e-9
     assert np.abs(unlimited.tau_Nm[legs]).max() > 10.0  # the limit did bind
+
+
+def test_a_tick_out_of_iterations_goes_on_to_the_optimum(standing):
+    """OSQP stopped after a handful of iterations goes on from its last iterate with ten times as
+    many, and reaches the same forces as an unhurried solve: the tick keeps its dynamics instead
+    of the even-weight fallback. (Five iterations give fifty, not enough: that tick fails.)"""
+    plant, h, ctx, model = standing
+    d = _throw_inputs(model, ctx)
+    full = BalanceQp(model.v_idx.size).solve(d)
+    hurried = BalanceQp(model.v_idx.size, osqp_max_iter=20).solve(d)  # 20, then 200
+    assert full.success and hurried.success, (full.status, hurried.status)
+    np.testing.assert_allclose(hurried.f_W_N, full.f_W_N, atol=1.0)
+    starved = BalanceQp(model.v_idx.size, osqp_max_iter=5).solve(d)
+    assert not starved.success and "IterationLimit" in starved.status
+    even = -d.mass_kg * 9.81 / len(d.p_c_W)
+    np.testing.assert_allclose(starved.f_W_N[:, 2], -even, rtol=1e-6)
