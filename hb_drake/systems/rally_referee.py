@@ -5,7 +5,8 @@ Definitions (each serve is judged once; ``serves`` counts judged serves):
   - first racket contact: the first new hit on RacketImpact's latched "hit" output after the
     serve's launch (later hits of the same serve are ignored).
   - stroke at first contact: J (jump) if neither foot touches the floor at that instant; else F
-    (forehand) if the shuttle met the +z_R face, B (backhand) if the -z_R face.
+    (forehand) if the shuttle met the +z_R face, B (backhand) if the -z_R face. The record
+    also keeps that hit's speeds: the racket's string-bed point and the shuttle's exit.
   - net clearance: the return's first crossing of x = 0 (toward +x) with the shuttle centre at
     or above ``court.net_height_m`` and |y| <= ``court.net_half_width_m``.
   - landing: the shuttle centre within ``landing_tolerance_m`` of its contact radius above the
