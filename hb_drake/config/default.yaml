@@ -222,6 +222,7 @@ legwork:
     land_reactive: true
     land_follow_gain: 0.0
     land_capture_gain: 0.0
+    land_knee_min_rad: 0.25
     absorb_m: 0.12
     absorb_s: 0.3
     recover_s: 0.6

@@ -40,6 +40,7 @@ class JumpConfig:
     land_reactive: bool = param(doc="the feet held at their landing poses in W in flight")
     land_follow_gain: float = param(0.0, 1.0, doc="x the CoM's touch-down offset followed")
     land_capture_gain: float = param(0.0, 2.0, doc="x the capture offset v sqrt(z/g) added")
+    land_knee_min_rad: float = param(-0.1, 1.0, unit="rad", doc="least knee bend in flight")
     dt_s: float = param(0.001, 0.05, unit="s", doc="plan grid")
     ik_stride: int = param(1, 50, doc="leg IK every this many grid times")
 

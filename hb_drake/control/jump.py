@@ -101,6 +101,11 @@ class JumpParams:
     land_reactive: bool = True
     land_follow_gain: float = 0.0
     land_capture_gain: float = 0.0  # at 1.0 on the bench each jump moved the feet 1-2 cm more
+    # The in-flight landing IK keeps each knee bent at least this much. Holding the planned
+    # feet under a body that turned in flight (0.4-0.5 rad of yaw after a missed aerial swing)
+    # straightened a knee onto its limit, and the touch-down's impact on that straight leg
+    # tipped the robot over (docs/benchmarks.md, "Falls and the QP's failed ticks").
+    land_knee_min_rad: float = 0.25
     dt_s: float = 0.005
     ik_stride: int = 4
 

@@ -61,5 +61,6 @@ def landing_leg_joints(plant, ctx, handles, model, plan, jp, q_seed_legs) -> np.
     targets = landing_foot_targets(c, v, plan.landing_X_WF, plan.landing_com_W, z_touch,
                                    jp.land_capture_gain, jp.land_follow_gain,
                                    feet_z_m=hang)  # fmt: skip
-    q_legs, _ = leg_ik(plant, ctx, handles, X_WP, targets, np.asarray(q_seed_legs, float))
+    q_legs, _ = leg_ik(plant, ctx, handles, X_WP, targets, np.asarray(q_seed_legs, float),
+                       knee_min_rad=jp.land_knee_min_rad)  # fmt: skip
     return q_legs

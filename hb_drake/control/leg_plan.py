@@ -24,6 +24,10 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
 
 LEG_COLS = (np.arange(0, 6), np.arange(6, 12))  # JOINT_NAMES columns of the left, right leg
+KNEE = 3  # the knee's place among each leg's six joints (JOINT_NAMES order)
+# leg_ik with the knee at its bound: 1 rad of sole tilt weighs as much as 10 m of position, so
+# the foot lands flat where its position cannot be reached.
+_SOLE_ORIENTATION_WEIGHT = 10.0
 
 
 @dataclass(frozen=True)
@@ -133,10 +137,12 @@ def feet_heading_rad(X_feet) -> float:
 
 
 def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs: np.ndarray,
-           iterations: int = 12, tol_m: float = 1e-5) -> tuple[np.ndarray, float]:  # fmt: skip
+           iterations: int = 12, tol_m: float = 1e-5,
+           knee_min_rad: float | None = None) -> tuple[np.ndarray, float]:  # fmt: skip
     """Leg joints (12,) putting each foot body at ``X_WF_targets`` (left, right) with the pelvis
-    at ``X_WP``; ``ctx`` is a scratch plant context (its q is overwritten). Returns
-    (q_legs, worst residual: position m + orientation rad)."""
+    at ``X_WP``; ``ctx`` is a scratch plant context (its q is overwritten). ``knee_min_rad``:
+    a lower bound on both knees above their joint limit (the feet then fall short of targets
+    that need straighter legs). Returns (q_legs, worst residual: position m + orientation rad)."""
     W = plant.world_frame()
     q_idx = handles.joint_position_indices(plant)
     v_idx = handles.joint_velocity_indices(plant)
@@ -145,6 +151,10 @@ def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs:
     q[q_idx[:12]] = q_seed_legs
     lo = plant.GetPositionLowerLimits()[q_idx[:12]]
     hi = plant.GetPositionUpperLimits()[q_idx[:12]]
+    if knee_min_rad is not None:
+        knees = [LEG_COLS[0][KNEE], LEG_COLS[1][KNEE]]
+        lo = lo.copy()
+        lo[knees] = np.maximum(lo[knees], knee_min_rad)
     worst = 0.0
     for _ in range(iterations):
         plant.SetPositions(ctx, q)
@@ -157,6 +167,13 @@ def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs:
             cols = LEG_COLS[side]
             J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(),
                                                   np.zeros(3), W, W)[:, v_idx[cols]]  # fmt: skip
+            if knee_min_rad is not None and q[q_idx[cols[KNEE]]] <= lo[cols[KNEE]] + 1e-9:
+                # The knee at its bound: the other five joints keep the sole's orientation
+                # (its rows weighted by _SOLE_ORIENTATION_WEIGHT) and give up on its position.
+                J, err = J.copy(), err.copy()
+                J[:, KNEE] = 0.0
+                J[:3] *= _SOLE_ORIENTATION_WEIGHT
+                err[:3] *= _SOLE_ORIENTATION_WEIGHT
             # Damped least squares: the Newton step near a solution, bounded near the limits.
             dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), err)
             dq *= min(1.0, 0.3 / max(float(np.abs(dq).max()), 1e-12))  # a bounded Newton step

@@ -146,3 +146,41 @@ def test_landing_targets_follow_the_flying_com_to_touch_down():
     low = landing_foot_targets(c, v, planned, c0, 0.7, 0.0, follow_gain=0.0, feet_z_m=-0.1)
     for X, Y in zip(low, planned):
         np.testing.assert_allclose(X.translation(), Y.translation())
+
+
+def test_landing_leg_ik_keeps_the_knees_bent_and_the_soles_flat():
+    """With ``knee_min_rad`` (the in-flight landing IK's ``JumpParams.land_knee_min_rad``) a
+    pelvis too high for the feet's targets leaves both knees at the bound, not straightened
+    toward their limit, and each sole flat at its target's orientation, short of it only in
+    height (the foot then meets the floor a little later)."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from hb_drake.control.leg_plan import KNEE, LEG_COLS, foot_poses, leg_ik
+    from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+
+    plant = MultibodyPlant(1e-3)
+    h = add_g1_racket(plant)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h)
+    home = foot_poses(plant, ctx, h)
+    X_P = plant.EvalBodyPoseInWorld(ctx, h.pelvis)
+    raised = RigidTransform(X_P.rotation(), X_P.translation() + [0.0, 0.0, 0.03])
+    q_idx = h.joint_position_indices(plant)
+    seed = plant.GetPositions(ctx)[q_idx[:12]]
+    knees = [LEG_COLS[0][KNEE], LEG_COLS[1][KNEE]]
+    free, _ = leg_ik(plant, ctx, h, raised, home, seed)
+    assert free[knees].max() < 0.25  # the targets want straighter knees
+    bent, _ = leg_ik(plant, ctx, h, raised, home, seed, knee_min_rad=0.25)
+    np.testing.assert_allclose(bent[knees], 0.25, atol=1e-9)
+    q = plant.GetPositions(ctx)
+    q[q_idx[:12]] = bent
+    plant.SetPositions(ctx, q)
+    for body, X_t in zip(h.feet, home):
+        X = plant.EvalBodyPoseInWorld(ctx, body)
+        tilt = AngleAxis((X_t.rotation() @ X.rotation().inverse()).matrix()).angle()
+        assert np.degrees(tilt) < 0.5
+        short = X_t.translation() - X.translation()
+        assert np.abs(short[:2]).max() < 0.005 and -0.04 < short[2] < -0.01, short
