@@ -28,6 +28,7 @@ KNEE = 3  # the knee's place among each leg's six joints (JOINT_NAMES order)
 # leg_ik with the knee at its bound: 1 rad of sole tilt weighs as much as 10 m of position, so
 # the foot lands flat where its position cannot be reached.
 _SOLE_ORIENTATION_WEIGHT = 10.0
+_STALLED_STEP_RAD = 1e-7  # leg_ik stops when no joint moves more than this in an iteration
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,7 @@ def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs:
     for _ in range(iterations):
         plant.SetPositions(ctx, q)
         worst = 0.0
+        moved = 0.0  # the iteration's largest joint step (rad)
         for side, (body, X_t) in enumerate(zip(handles.feet, X_WF_targets)):
             X = plant.EvalBodyPoseInWorld(ctx, body)
             aa = AngleAxis((X_t.rotation() @ X.rotation().inverse()).matrix())
@@ -177,8 +179,12 @@ def leg_ik(plant, ctx, handles, X_WP: RigidTransform, X_WF_targets, q_seed_legs:
             # Damped least squares: the Newton step near a solution, bounded near the limits.
             dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), err)
             dq *= min(1.0, 0.3 / max(float(np.abs(dq).max()), 1e-12))  # a bounded Newton step
-            q[q_idx[cols]] = np.clip(q[q_idx[cols]] + dq, lo[cols], hi[cols])
-        if worst < tol_m:
+            q_new = np.clip(q[q_idx[cols]] + dq, lo[cols], hi[cols])
+            moved = max(moved, float(np.abs(q_new - q[q_idx[cols]]).max()))
+            q[q_idx[cols]] = q_new
+        # Done at the target, or where the bounds stop every joint (a knee at knee_min_rad
+        # leaves the foot short of its target for good).
+        if worst < tol_m or moved < _STALLED_STEP_RAD:
             break
     return q[q_idx[:12]].copy(), worst
 
