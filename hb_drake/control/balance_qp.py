@@ -304,7 +304,8 @@ class BalanceQp:
             pr.cost.evaluator().UpdateCoefficients(Q, b)
             pr.torque.evaluator().UpdateCoefficients(T_l, -tau_l - t_l, tau_l - t_l)
             fs, result = self._osqp(pr, guess)
-            if result == SolutionResult.kInfeasibleConstraints:
+            relaxed = result == SolutionResult.kInfeasibleConstraints
+            if relaxed:
                 # The legs' torque limits cannot hold together with the friction and load rows
                 # (a violent swing or landing). The forces that best match the momentum rates
                 # without those rows are a far better command than none; the torques are
@@ -312,11 +313,8 @@ class BalanceQp:
                 pr.torque.evaluator().UpdateCoefficients(T_l, np.full(len(lim), -np.inf),
                                                          np.full(len(lim), np.inf))  # fmt: skip
                 fs, result = self._osqp(pr, guess)
-                relaxed = True
-            else:
-                relaxed = False
             ok = result == SolutionResult.kSolutionFound and bool(np.all(np.isfinite(fs)))
-            status = (TORQUE_LIMITS_RELAXED_STATUS if ok and relaxed else str(result))
+            status = TORQUE_LIMITS_RELAXED_STATUS if ok and relaxed else str(result)
         if not ok:  # keep the torques finite: the weight shared evenly, as standing
             fs = np.tile([0.0, 0.0, -d.mass_kg * GRAVITY_W_MPS2[2] / k], k)
         tau = np.clip(T @ fs + t0, -tau_max, tau_max)

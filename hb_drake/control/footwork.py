@@ -117,7 +117,8 @@ def plan_start(plant, ctx, handles) -> tuple:
     return X_WP0, X_feet0, q_legs0, left_axis_W(X_WP0)
 
 
-def _centroid_F(body_name: str) -> np.ndarray:
+def sole_centroid_F(body_name: str) -> np.ndarray:
+    """The centroid (3,) of a foot body's sole contact points, in that body's frame (m)."""
     return foot_contact_points_F()[body_name].mean(axis=0)
 
 
@@ -184,7 +185,7 @@ def build_leg_plan(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p,
     ``swing_reach_fraction`` of the swing, lifted by ``clearance_m``), the CoM the support path
     (as the pendulum's ZMP with ``com_model`` "lipm"), the legs the IK on the pelvis moved with
     the CoM."""
-    cents = [_centroid_F(b.name()) for b in handles.feet]
+    cents = [sole_centroid_F(b.name()) for b in handles.feet]
     R0 = [X.rotation() for X in X_feet0]
 
     def yaws(key):

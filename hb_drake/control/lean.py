@@ -35,9 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hb_drake.control.footwork import (FootworkParams, build_leg_plan, plan_side_step,
-                                       plan_start, side_step_offset)  # fmt: skip
+                                       plan_start, side_step_offset, sole_centroid_F)  # fmt: skip
 from hb_drake.control.leg_plan import LegPlan, lateral_offset
-from hb_drake.models.drake_plant import foot_contact_points_F
 
 
 # A lean not begun is planned again when the estimate moves its wanted offset by more (m).
@@ -98,9 +97,9 @@ def lean_weights(offset_m: float, half_width_m: float) -> np.ndarray:
     return np.array([1.0, light]) if offset_m > 0 else np.array([light, 1.0])
 
 
-def _feet_half_width_m(plant, ctx, handles, X_feet, y_W) -> float:
-    cents = foot_contact_points_F()
-    c = [X.translation() + X.rotation().matrix() @ cents[b.name()].mean(axis=0)
+def _feet_half_width_m(handles, X_feet, y_W) -> float:
+    """Half the distance (m) between the soles' centroids along ``y_W``."""
+    c = [X.translation() + X.rotation().matrix() @ sole_centroid_F(b.name())
          for X, b in zip(X_feet, handles.feet)]
     return 0.5 * abs(float((c[0] - c[1]) @ y_W))
 
@@ -117,7 +116,7 @@ def plan_lean(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: float,
     if t_start + t_in > t_hit_s - p.settle_before_hit_s + 1e-9 or offset_m == 0.0:
         return None
     X_WP0, X_feet0, q_legs0, y_W = plan_start(plant, ctx, handles)
-    half_width = _feet_half_width_m(plant, ctx, handles, X_feet0, y_W)
+    half_width = _feet_half_width_m(handles, X_feet0, y_W)
     if abs(offset_m) > MAX_SHARE_OF_HALF_WIDTH * half_width:
         return None  # feet too close along the pelvis' left axis (a falling robot: none)
     w = lean_weights(offset_m, half_width)

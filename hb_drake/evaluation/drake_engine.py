@@ -24,17 +24,18 @@ from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
 from hb_drake.physics.flight import launch_time_s
+from hb_drake.systems.rally_outcomes import nan_if_none
 
 
 def judged_from_outcome(o) -> dict:
     """The record fields of a ``RallyReferee`` ``ServeOutcome``."""
     land = (np.nan, np.nan) if tuple(o.landing_xy_m) == (0.0, 0.0) else tuple(o.landing_xy_m)
-    return {"contact_t_s": float(o.contact_t_s) if o.contact_t_s >= 0.0 else np.nan,
+    return {"contact_t_s": nan_if_none(o.contact_t_s),
             "stroke": "none" if o.stroke.name == "NONE" else o.stroke.name,
             "outcome": o.outcome.name.lower(), "landing_x_m": land[0], "landing_y_m": land[1],
             "fell": bool(o.fell), "predicted": bool(o.predicted),
-            "racket_speed_mps": o.racket_speed_mps if o.racket_speed_mps >= 0.0 else np.nan,
-            "exit_speed_mps": o.exit_speed_mps if o.exit_speed_mps >= 0.0 else np.nan}  # fmt: skip
+            "racket_speed_mps": nan_if_none(o.racket_speed_mps),
+            "exit_speed_mps": nan_if_none(o.exit_speed_mps)}  # fmt: skip
 
 
 class DrakeEngine:

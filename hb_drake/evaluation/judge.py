@@ -18,13 +18,10 @@ from __future__ import annotations
 import math
 
 from hb_drake.physics.drag import rk4_step_xyz
+from hb_drake.systems.rally_outcomes import nan_if_none
 from hb_drake.systems.rally_referee import classify_return
 
 _IDLE, _INCOMING, _RETURNED = 0, 1, 2
-
-
-def _speed_or_nan(x: float) -> float:
-    return float(x) if x >= 0.0 else math.nan
 
 
 class ServeJudge:
@@ -79,8 +76,8 @@ class ServeJudge:
             if self._phase == _INCOMING:
                 first = True
                 self._phase, self._contact_t = _RETURNED, float(hit_t_s)
-                self._speeds = (_speed_or_nan(hit_racket_speed_mps),
-                                _speed_or_nan(hit_exit_speed_mps))  # fmt: skip
+                self._speeds = (nan_if_none(hit_racket_speed_mps),
+                                nan_if_none(hit_exit_speed_mps))  # fmt: skip
                 self._stroke = "J" if not any(feet_on_floor) else ("F" if hit_side > 0 else "B")
         if self._phase == _RETURNED and self._prev is not None and not first:
             self._check_net(self._prev[0], p)

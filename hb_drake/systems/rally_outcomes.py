@@ -63,6 +63,11 @@ class ServeOutcome:
     exit_speed_mps: float = -1.0
 
 
+def nan_if_none(x: float) -> float:
+    """``x``, or NaN for the -1 a ``ServeOutcome`` holds where there is none (no contact)."""
+    return float(x) if x >= 0.0 else float("nan")
+
+
 MetricsView = namedview("RefereeMetrics", ["serves", "hits", "successes", "sr", "sr_f", "sr_b",
                                            "sr_j", "ac", "falls"])  # fmt: skip
 METRICS_SIZE = len(MetricsView.get_fields())
