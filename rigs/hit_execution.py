@@ -7,8 +7,9 @@ velocity, the shuttle's velocity before and after) beside the striker's plan in 
 planned normal, racket velocity and exit velocity, hit time and point). Per hit it writes the
 racket speed planned and reached, the face normal's error, the racket velocity's direction
 error, the exit speed and elevation planned and reached, the timing error, the miss of the
-planned point and the plan's age (ms from its making to the contact), with the serve's outcome
-once the referee has judged it; ``hits.csv`` and
+planned point, the plan's age (ms from its making to the contact) and the height over the net
+tape its string-bed model predicted for the stroke (``predicted_net_margin_m``; < 0: planned
+into the net), with the serve's outcome once the referee has judged it; ``hits.csv`` and
 ``summary.json`` (medians and p90 per outcome) go into ``--out``.
 
 Beside each hit, how the swing joints (``SWING_JOINT_NAMES``: the waist yaw and the racket arm)
@@ -71,7 +72,8 @@ def hit_row(hit, plan) -> dict:
         exit_speed_mps=float(np.linalg.norm(v_out)),
         exit_elevation_plan_deg=elevation_deg(vo_plan), exit_elevation_deg=elevation_deg(v_out),
         miss_cm=100.0 * float(np.linalg.norm(p - np.asarray(plan.p_hit_C_m))),
-        jump=bool(np.isfinite(plan.jump_apex_s)))
+        jump=bool(np.isfinite(plan.jump_apex_s)),
+        predicted_net_margin_m=float(plan.ik_info.get("predicted_net_margin_m", np.nan)))
 
 
 def arm_tracking(samples, plan, t_hit_s: float, cols, effort_limits_Nm,

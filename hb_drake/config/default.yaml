@@ -79,6 +79,7 @@ striker:
   return_target_xy_m: [1.5, 0.0]
   return_flight_time_s: 1.0
   net_clearance_m: 0.3              # rally, 40 serves, net 1.2 m: 7 -> 4 returns into the net
+  net_accept_margin_m: 0.15         # the posture's own stroke (string-bed model) over the net top
   max_racket_speed_mps: 5.0       # with the feedforward (3.5 before); bench: 0 falls / 60 serves
   ik_position_tol_m: 0.01
   ik_max_iterations: 200

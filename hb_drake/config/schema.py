@@ -136,6 +136,8 @@ class StrikerConfig:
     return_target_xy_m: tuple[float, float] = param(-3.05, 6.7, unit="m", doc="court frame")
     return_flight_time_s: float = param(0.3, 3.0, unit="s", doc="hit to landing")
     net_clearance_m: float = param(0.0, 2.0, unit="m", doc="over the net top")
+    net_accept_margin_m: float = param(0.0, 2.0, unit="m", doc="a stroke predicted lower over "
+                                       "the net top scores as into the net")
     max_racket_speed_mps: float = param(0.0, 30.0, unit="m/s")
     ik_position_tol_m: float = param(0.0, 0.1, unit="m")
     ik_max_iterations: int = param(10, 10000, doc="SNOPT major iterations per IK attempt")

@@ -66,6 +66,13 @@ def aim_miss_m(plan) -> float:
     return d if np.isfinite(d) else float("inf")
 
 
+def aim_score_m(plan) -> float:
+    """The planner's aim score of a swing (``strike_planning.aim_score_m``: its predicted landing
+    miss, or more than any landing miss when it is predicted into the net; inf: unknown)."""
+    score = float(plan.ik_info.get("aim_score_m", np.inf))
+    return score if np.isfinite(score) else float("inf")
+
+
 def replan_wanted(plan, t_s: float, t_cross_s: float, p_cross_C_m, striker_cfg,
                   same_serve_s: float) -> tuple[bool, bool]:  # fmt: skip
     """(replan, same serve) for a planning tick at ``t_s`` with the crossing (``t_cross_s``,
@@ -100,8 +107,9 @@ def near_previous_hit(cands: list, t_prev_s: float, window_s: float) -> list:
 def best_swing(stroke, striker_cfg, cands, plan, t, x, q_now, qd_now, same_serve, target,
                crossing, k, airborne: bool = False):  # fmt: skip
     """The plan for the first candidate (t_hit, p_hit, v_in) that swings — or, with
-    ``hit_choose_by_aim``, the swing aimed nearest its target, trying later candidates while
-    its miss is above ``aim_tolerance_m`` — else the first no-swing plan (None: no candidates).
+    ``hit_choose_by_aim``, the swing with the best aim score (:func:`aim_score_m`: predicted to
+    cross the net, then landing nearest its target), trying later candidates while its score is
+    above ``aim_tolerance_m`` — else the first no-swing plan (None: no candidates).
     ``stroke`` is the striker's ``StrokePlanner``; the other arguments are its ``make_plan``'s
     (``airborne``: jump returns)."""
     c = striker_cfg
@@ -114,9 +122,9 @@ def best_swing(stroke, striker_cfg, cands, plan, t, x, q_now, qd_now, same_serve
         if not cand.swing:
             new = new if new is not None else cand
             continue
-        if new is None or not new.swing or aim_miss_m(cand) < aim_miss_m(new):
+        if new is None or not new.swing or aim_score_m(cand) < aim_score_m(new):
             new = cand
-        if not c.hit_choose_by_aim or aim_miss_m(new) <= c.aim_tolerance_m:
+        if not c.hit_choose_by_aim or aim_score_m(new) <= c.aim_tolerance_m:
             break
     return new
 

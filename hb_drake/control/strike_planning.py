@@ -206,3 +206,23 @@ def predicted_landing(p_hit_C_m, v_in_W_mps, n_W, speed_mps: float, params: Stri
     dt = plan_step_s(v_out, k_per_m)
     return (landing_point(p_hit_C_m, v_out, k_per_m, dt_s=dt),
             net_crossing_height(p_hit_C_m, v_out, k_per_m, dt_s=dt))
+
+
+# A stroke predicted into the net scores above any that crosses it: this much, plus
+# NET_DEFICIT_WEIGHT metres per metre it is predicted short of the net margin.
+NET_MISS_PENALTY_M = 10.0
+NET_DEFICIT_WEIGHT = 10.0
+
+
+def aim_score_m(miss_xy_m, net_margin_m: float) -> float:
+    """A stroke's aim score (m, lower is better) from its predicted landing miss ``miss_xy_m``
+    (2,) and its predicted height over the net's margin ``net_margin_m`` (m; < 0: into it).
+
+    A stroke that crosses scores its landing miss. One predicted into the net scores
+    ``NET_MISS_PENALTY_M`` plus ``NET_DEFICIT_WEIGHT`` times its shortfall, whatever its
+    landing miss: the landing of a flight through the net means nothing, and ranking such
+    strokes by it preferred the flatter, deeper aims that pass lower still. Among strokes that
+    all fail to cross, the one nearest to crossing wins."""
+    if net_margin_m < 0.0:
+        return NET_MISS_PENALTY_M + NET_DEFICIT_WEIGHT * float(-net_margin_m)
+    return float(np.hypot(miss_xy_m[0], miss_xy_m[1]))

@@ -23,8 +23,9 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
-from hb_drake.control.racket_inversion import racket_for_exit, speed_along
+from hb_drake.control.racket_inversion import racket_for_exit
 from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
+from hb_drake.control.stroke_aim import StrokeAim, face_normal_W
 from hb_drake.control.swing_balance import SwingSupportCheck
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
@@ -39,13 +40,6 @@ _SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
 
 def other_face(face: str) -> str:
     return "backhand" if face == "forehand" else "forehand"
-
-
-def face_normal_W(plant, ctx, handles, q, face: str) -> np.ndarray:
-    """The chosen face's unit normal in W at plant q (sets q in ``ctx``)."""
-    plant.SetPositions(ctx, q)
-    z_R = plant.EvalBodyPoseInWorld(ctx, handles.racket).rotation().matrix()[:, 2]
-    return z_R * (1.0 if face == "forehand" else -1.0)
 
 
 class StrokePlanner:
@@ -67,6 +61,7 @@ class StrokePlanner:
         self._swing_w = np.array(list(_SWING_JOINTS.values()))
         self._ctx = plant.CreateDefaultContext()  # fully overwritten by every plan
         self._support = SwingSupportCheck(plant, handles)
+        self._aim = StrokeAim(plant, self._ctx, handles, params, self._cfg, self._net_height_m)
         # The hit posture's waist yaw stays within ik_waist_yaw_travel_rad of the ready one:
         # the waist twists the 20 kg upper body, and the one fall of 500 BWF serves followed
         # hits whose waist swept 3.7 rad (+1.32 to -2.38) from one stroke to the next.
@@ -169,15 +164,16 @@ class StrokePlanner:
                                    face_normal_error_deg=float(n_err_deg)))  # fmt: skip
         face = best.info["face"]
         if best.success:
-            best, n_ik, speed, v_out, _ = self._best_aim(best, face, tol_deg, tol_m, kw, p_C,
+            best, n_ik, speed, v_out, _ = self._aim.best(best, face, tol_deg, tol_m, kw, p_C,
                                                          v_in, v_out, target, k_ret)  # fmt: skip
         else:
-            n_ik, speed = self._achieved(best.q, face, v_in, v_out)
+            n_ik, speed = self._aim.achieved(best.q, face, v_in, v_out)
         q_hit_full = best.q
         common["v_out_C_mps"] = np.asarray(v_out, float)
         # Where the string-bed model puts this stroke (the posture's own face normal): against
         # the landing it separates the planning miss from the execution miss.
-        land_pred, _ = sp.predicted_landing(p_C, v_in, n_ik, speed, self._params, k_ret)
+        land_pred, net_margin_m, score_m = self._aim.predict(p_C, v_in, n_ik, speed, k_ret,
+                                                             target)  # fmt: skip
         plant.SetPositions(ctx, q_hit_full)
         # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
         # fraction of the planned speed at contact (the bench's measured ratio).
@@ -230,92 +226,10 @@ class StrokePlanner:
                           v_racket_W_mps=v_racket, ik_success=bool(best.success),
                           ik_info=dict(best.info, q_plan=q_full, q_hit=q_hit_full,
                                        predicted_landing_xy_m=np.asarray(land_pred[:2], float),
+                                       predicted_net_margin_m=net_margin_m, aim_score_m=score_m,
                                        **support),
                           swing=True,
                           **common)  # fmt: skip
-
-    def _achieved(self, q_full, face: str, v_in, v_out):
-        """(face normal n_W, racket speed along it) of a hit posture for the exit ``v_out``.
-
-        The racket moves along its achieved normal (a swing "through" the face). A velocity with
-        a large tangential part can fit a poor normal's exit better (sticking contact), but on
-        the bench those sideways swings missed more and tipped the stance."""
-        n_ik = face_normal_W(self._plant, self._ctx, self._h, q_full, face)
-        c = self._cfg
-        return n_ik, speed_along(n_ik, v_in, v_out, self._params, c.max_racket_speed_mps)
-
-    def _best_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k):
-        """:meth:`_close_aim` at ``return_flight_time_s``, then, while the predicted miss stays
-        above ``aim_tolerance_m``, at each ``return_flight_time_alt_s`` (a flatter or a higher
-        return wants another face normal, which the held stance may reach inside its cone):
-        the posture with the smallest predicted miss. Returns (IK result, n_W, speed, v_out,
-        predicted miss score m)."""
-        c = self._cfg
-        out = self._close_aim(best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
-                              c.return_flight_time_s)  # fmt: skip
-        for T in c.return_flight_time_alt_s:
-            if out[-1] <= c.aim_tolerance_m:
-                break
-            v_T = sp.return_velocity(p_C, target[:2], T, k, self._net_height_m,
-                                     c.net_clearance_m).v_out_C_mps  # fmt: skip
-            n_want = racket_for_exit(v_in, v_T, self._params, c.max_racket_speed_mps).n_W
-            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
-                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
-                               max_iterations=c.ik_max_iterations,
-                               **dict(kw, q_seed=best.q))  # fmt: skip
-            if r.success:
-                alt = self._close_aim(r, face, tol_deg, tol_m, kw, p_C, v_in, v_T, target, k, T)
-                out = alt if alt[-1] < out[-1] else out
-        return out
-
-    def _close_aim(self, best, face, tol_deg, tol_m, kw, p_C, v_in, v_out, target, k,
-                   flight_time_s: float):  # fmt: skip
-        """Close the aim on the string-bed model: the IK leaves the face normal anywhere in its
-        ``normal_tol_deg`` cone (the posture cost pulls it to the edge nearest the ready
-        posture, the same side for every stroke of a face), and the return follows the normal
-        the racket has, not the one wanted. Up to ``aim_iterations`` times: predict the landing
-        of the posture's stroke (:func:`strike_planning.predicted_landing`), move the aim point
-        by the miss, re-solve the exit and the IK (same face and tolerances, seeded from the
-        posture); a re-solve is kept only when its predicted miss is smaller.
-
-        Returns (IK result, n_W, racket speed, exit velocity, predicted miss m) of the posture
-        kept."""
-        c = self._cfg
-        n_ik, speed = self._achieved(best.q, face, v_in, v_out)
-        miss = self._predicted_miss(p_C, v_in, n_ik, speed, k, target)
-        aim = target[:2].copy()
-        for _ in range(c.aim_iterations):
-            if self._score(miss) <= c.aim_tolerance_m:
-                break
-            aim = aim - miss[:2]
-            v_aim = sp.return_velocity(p_C, aim, flight_time_s, k, self._net_height_m,
-                                       c.net_clearance_m).v_out_C_mps  # fmt: skip
-            n_want = racket_for_exit(v_in, v_aim, self._params, c.max_racket_speed_mps).n_W
-            r = solve_arm_pose(self._plant, self._ctx, self._h, p_C, n_want, face,
-                               normal_tol_deg=tol_deg, position_tol_m=tol_m,
-                               max_iterations=c.ik_max_iterations,
-                               **dict(kw, q_seed=best.q))  # fmt: skip
-            if not r.success:
-                break
-            n2, s2 = self._achieved(r.q, face, v_in, v_aim)
-            miss2 = self._predicted_miss(p_C, v_in, n2, s2, k, target)
-            if self._score(miss2) >= self._score(miss):
-                break
-            best, n_ik, speed, v_out, miss = r, n2, s2, v_aim, miss2
-        return best, n_ik, speed, v_out, self._score(miss)
-
-    def _predicted_miss(self, p_C, v_in, n_W, speed, k, target) -> np.ndarray:
-        """[dx, dy, net margin] (m): the predicted landing's miss of the target, and its height
-        over the net tape less half the planned clearance (the stroke's own face normal)."""
-        land, z_net = sp.predicted_landing(p_C, v_in, n_W, speed, self._params, k)
-        return np.array([*(land[:2] - target[:2]),
-                         z_net - self._net_height_m - 0.5 * self._cfg.net_clearance_m])
-
-    @staticmethod
-    def _score(miss) -> float:
-        """The predicted landing miss (m), plus 10 m for a return predicted into the net's
-        margin (a miss that lands is better than a return that does not cross)."""
-        return float(np.hypot(miss[0], miss[1]) + (10.0 if miss[2] < 0.0 else 0.0))
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""

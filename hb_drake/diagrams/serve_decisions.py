@@ -20,8 +20,9 @@ def serve_index_at(t_launch_s, t_s: float) -> int:
 def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
     """Per launched serve (launch times ``t_launch_s`` ascending), the fields of its latest
     decision: hit_t_s, hit_p_C_m (3), return_target_xy_m (2), predicted_landing_xy_m (2;
-    NaN without a swing), swing_zmp_out_m and swing_yaw_moment_Nm (the swing's support check;
-    NaN without one), planned_speed_mps (the racket speed the swing commands at the hit, m/s;
+    NaN without a swing), predicted_net_margin_m (the stroke's predicted height over the net
+    tape, m; NaN without a swing), swing_zmp_out_m and swing_yaw_moment_Nm (the swing's support
+    check; NaN without one), planned_speed_mps (the racket speed the swing commands at the hit, m/s;
     NaN without a swing), plan ("swing", or the gate that stopped it: "reach", "face_normal",
     "prep_speed", "balance"); {} for a serve without one."""
     t = np.asarray(t_launch_s, dtype=float)
@@ -34,6 +35,8 @@ def decision_for_serves(t_launch_s, decision_rows) -> list[dict]:
                           return_target_xy_m=[float(x) for x in row["p_target_C_m"][:2]],
                           predicted_landing_xy_m=[float(x) for x in row.get(
                               "predicted_landing_xy_m", (np.nan, np.nan))],
+                          predicted_net_margin_m=float(row.get("predicted_net_margin_m",
+                                                               np.nan)),
                           swing_zmp_out_m=float(row.get("swing_zmp_out_m", np.nan)),
                           swing_yaw_moment_Nm=float(row.get("swing_yaw_moment_Nm", np.nan)),
                           planned_speed_mps=float(row.get("planned_speed_mps", np.nan)),

@@ -35,8 +35,8 @@ CSV_COLUMNS = (
     "acc_abs_sum", "acc_count", "jerk_abs_sum", "jerk_count", "torque_abs_sum", "torque_count",
     "samples", "hit_t_s", "hit_x_m", "hit_y_m", "hit_z_m", "return_target_x_m",
     "return_target_y_m", "landing_error_m", "predicted_landing_x_m", "predicted_landing_y_m",
-    "swing_zmp_out_m", "swing_yaw_moment_Nm", "planned_racket_speed_mps", "racket_speed_mps",
-    "exit_speed_mps", "striker_plan",
+    "predicted_net_margin_m", "swing_zmp_out_m", "swing_yaw_moment_Nm",
+    "planned_racket_speed_mps", "racket_speed_mps", "exit_speed_mps", "striker_plan",
 )  # fmt: skip
 MOTION_KEYS = ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")
 OUTCOMES = ("success", "miss", "net", "out", "fall")
@@ -59,11 +59,12 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     and optionally racket_speed_mps / exit_speed_mps (at the first contact: the racket's
     string-bed point and the shuttle leaving it; NaN without contact or when not given).
     ``decision``: the model-based striker's plan for the serve (hit_t_s, hit_p_C_m (3),
-    return_target_xy_m (2), predicted_landing_xy_m (2), swing_zmp_out_m, swing_yaw_moment_Nm,
-    planned_speed_mps, plan ("swing" or the gate that stopped it); ``hb_drake.diagrams.serve_decisions``),
-    None or {} without one: the hit, target and predicted-landing columns are then NaN
-    (``striker_plan`` "none"), and so is ``landing_error_m``, the floor-plane distance between
-    landing point and target of a successful return.
+    return_target_xy_m (2), predicted_landing_xy_m (2), predicted_net_margin_m,
+    swing_zmp_out_m, swing_yaw_moment_Nm, planned_speed_mps, plan ("swing" or the gate that
+    stopped it); ``hb_drake.diagrams.serve_decisions``), None or {} without one: the hit,
+    target and predicted-landing columns are then NaN (``striker_plan`` "none"), and so is
+    ``landing_error_m``, the floor-plane distance between landing point and target of a
+    successful return.
     """
     p0, v0, tgt = (np.asarray(a, float) for a in (record.p0_C_m, record.v0_C_mps,
                                                   record.target_p_C_m))  # fmt: skip
@@ -95,6 +96,7 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
                    [judged["outcome"]], [judged["landing_x_m"], judged["landing_y_m"]],
                    tgt_r)[0]),
                predicted_landing_x_m=land_p[0], predicted_landing_y_m=land_p[1],
+               predicted_net_margin_m=float(d.get("predicted_net_margin_m", np.nan)),
                swing_zmp_out_m=float(d.get("swing_zmp_out_m", np.nan)),
                swing_yaw_moment_Nm=float(d.get("swing_yaw_moment_Nm", np.nan)),
                planned_racket_speed_mps=float(d.get("planned_speed_mps", np.nan)),

@@ -229,7 +229,8 @@ class DecisionLog:
     p_cross_C_m, t_hit_s, p_hit_C_m, p_target_C_m, swing, face, planned_speed_mps,
     no_swing_reason ("reach", "face_normal", "prep_speed", "balance"; "" for a swing),
     predicted_landing_xy_m (the string-bed model's landing of the planned stroke; NaN
-    without a swing), swing_zmp_out_m / swing_yaw_moment_Nm (the swing's support check,
+    without a swing), predicted_net_margin_m (that stroke's predicted height over the net
+    tape, m; NaN without a swing), swing_zmp_out_m / swing_yaw_moment_Nm (the swing's support check,
     ``hb_drake.control.swing_balance``; NaN where none was made)."""
 
     __slots__ = ("rows",)
@@ -261,6 +262,7 @@ class DecisionLog:
             no_swing_reason="" if plan.swing else plan.ik_info.get("no_swing_reason", ""),
             predicted_landing_xy_m=tuple(map(float, plan.ik_info.get(
                 "predicted_landing_xy_m", (np.nan, np.nan)))),
+            predicted_net_margin_m=float(plan.ik_info.get("predicted_net_margin_m", np.nan)),
             swing_zmp_out_m=float(plan.ik_info.get("swing_zmp_out_m", np.nan)),
             swing_yaw_moment_Nm=float(plan.ik_info.get("swing_yaw_moment_Nm", np.nan))))
         rows = self.rows

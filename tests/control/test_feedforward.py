@@ -77,9 +77,9 @@ def test_mujoco_control_gives_drakes_pd_plus_feedforward():
 
 @pytest.mark.slow
 def test_feedforward_tracks_the_swing_better_than_pd_alone():
-    """The scripted serve on the striker bench: the swing joints' tracking error at the planned
-    hit time with the feedforward is below 0.8x the PD-only error (measured 0.023 vs 0.039
-    rad)."""
+    """A scripted serve on the striker bench (crossing 0.4 m right of the base at 1.6 m, returned
+    either way): the swing joints' tracking error at the planned hit time with the feedforward
+    is below 0.8x the PD-only error (measured 0.021 vs 0.037 rad)."""
     from hb_drake.physics.serve_solver import solve_launch_velocity
     from hb_drake.physics.serves import ServeRecord
     from rigs.striker_harness import build_bench, run_bench
@@ -88,7 +88,7 @@ def test_feedforward_tracks_the_swing_better_than_pd_alone():
     for ff in (False, True):
         cfg = load_config(overrides={"striker": {"feedforward": ff}})
         base = np.asarray(cfg.robot.base_xy_m)
-        target = np.array([base[0] + 0.35, base[1] - 0.2, 1.45])
+        target = np.array([base[0] + 0.35, base[1] - 0.4, 1.6])
         p0, k, T = np.array([4.0, -0.3, 1.5]), 0.22, 1.1
         rec = ServeRecord(t_s=1.5, p0_C_m=p0, v0_C_mps=solve_launch_velocity(p0, target, T, k),
                           k_per_m=k, target_p_C_m=target, flight_time_s=T, needs_jump=False)

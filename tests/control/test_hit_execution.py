@@ -17,6 +17,7 @@ class _Plan:
     p_hit_C_m = np.array([-2.2, 0.1, 1.3])
     jump_apex_s = float("nan")
     t_planned_s = 0.7
+    ik_info = {"predicted_net_margin_m": 0.42}
 
 
 class _Hit:
@@ -51,6 +52,7 @@ def test_a_hit_with_known_errors():
     assert r["miss_cm"] == pytest.approx(5.0)
     assert r["dt_hit_ms"] == pytest.approx(2.0)
     assert r["plan_age_ms"] == pytest.approx(302.0)  # the plan in force was made at 0.7 s
+    assert r["predicted_net_margin_m"] == pytest.approx(0.42)
     assert elevation_deg([0.0, 1.0, -1.0]) == pytest.approx(-45.0)
 
 

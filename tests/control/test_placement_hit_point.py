@@ -89,6 +89,9 @@ def test_decisions_go_to_the_serve_they_were_planned_in():
     assert out[1]["hit_p_C_m"] == [-2.0, 0.3, 1.2]  # the serve's latest plan wins
     assert out[1]["return_target_xy_m"] == [1.5, 0.3]
     assert out[0]["plan"] == "reach" and out[1]["plan"] == "swing"
+    assert np.isnan(out[1]["predicted_net_margin_m"])  # a row without the field
+    rows[2]["predicted_net_margin_m"] = -0.2
+    assert decision_for_serves([0.0, 1.0, 2.0], rows)[1]["predicted_net_margin_m"] == -0.2
     assert out[2] == {}
 
 

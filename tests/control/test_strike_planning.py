@@ -120,3 +120,17 @@ def test_launch_velocity_reaches_fast_and_slow_targets(T):
     v = launch_velocity(p0, target, T, k)
     assert np.all(np.isfinite(v))
     assert np.linalg.norm(fly(p0, v, k, T, 1e-3)[0] - target) < 1e-3
+
+
+def test_a_stroke_into_the_net_scores_below_any_that_crosses_and_by_its_shortfall():
+    """Crossing strokes score their landing miss; one predicted into the net's margin scores
+    worse than any of them whatever its landing, and among those the nearest to crossing wins
+    (ranked by the landing, the flatter, deeper aims that pass lower still were kept)."""
+    from hb_drake.control.strike_planning import aim_score_m
+
+    assert aim_score_m([0.3, 0.4], 0.2) == pytest.approx(0.5)
+    assert aim_score_m([0.3, 0.4], 0.0) == pytest.approx(0.5)
+    into = aim_score_m([0.0, 0.0], -0.05)
+    assert into > aim_score_m([3.0, 2.0], 0.01)
+    assert aim_score_m([2.0, 0.0], -0.05) == pytest.approx(into)  # the landing does not count
+    assert aim_score_m([0.0, 0.0], -0.3) > into

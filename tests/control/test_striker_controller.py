@@ -290,6 +290,45 @@ def test_a_replan_keeps_to_the_last_swings_hit_time():
     assert _near_previous_hit(cands, 3.0, 0.06) is cands
 
 
+def test_the_hit_choice_takes_a_swing_that_crosses_the_net_over_one_landing_nearer():
+    """Among the flight's candidates the swing predicted to cross the net wins, though another
+    is predicted to land nearer the target through the net (its landing ranked it first); of
+    two predicted into the net, the nearer to crossing."""
+    from types import SimpleNamespace
+
+    from hb_drake.control import strike_planning as sp
+    from hb_drake.control.hit_choice import aim_miss_m, aim_score_m, best_swing
+
+    target = np.array([1.5, 0.0, 0.0])
+
+    def swing(landing_x_m, net_margin_m):
+        miss = np.array([landing_x_m - target[0], 0.0])
+        return SimpleNamespace(swing=True, p_target_C_m=target, ik_info=dict(
+            predicted_landing_xy_m=(landing_x_m, 0.0), predicted_net_margin_m=net_margin_m,
+            aim_score_m=sp.aim_score_m(miss, net_margin_m - 0.15)))
+
+    class Stroke:
+        def __init__(self, plans):
+            self.plans = plans
+
+        def make_plan(self, plan, t, t_hit, *args, **kwargs):
+            return self.plans[int(t_hit)]
+
+    cfg = SimpleNamespace(hit_choose_by_aim=True, aim_tolerance_m=0.1)
+    cands = [(i, np.zeros(3), np.zeros(3)) for i in range(3)]
+
+    def choose(plans):
+        return best_swing(Stroke(plans), cfg, cands, None, 0.0, None, None, None, False,
+                          target, None, 0.2)
+
+    into, crosses = swing(1.45, 0.05), swing(2.1, 0.6)
+    assert aim_miss_m(into) < aim_miss_m(crosses)
+    assert choose([into, crosses, swing(0.5, -0.4)]) is crosses
+    nearer = swing(1.0, 0.1)
+    assert choose([swing(1.5, -0.3), nearer, swing(1.4, 0.0)]) is nearer
+    assert aim_score_m(nearer) > sp.NET_MISS_PENALTY_M
+
+
 def test_a_serve_is_replanned_only_when_its_crossing_moves_and_before_the_commit(cfg):
     """The replan gate: the same serve's crossing replans when it moved or was retimed, not
     after the commit time, not twice within the minimum interval; another serve's crossing waits

@@ -83,7 +83,8 @@ def test_landing_error_columns_and_metrics():
                     exit_speed_mps=21.0)
 
     decision = dict(hit_t_s=1.9, hit_p_C_m=[-2.1, 0.1, 1.3], return_target_xy_m=[1.5, 0.0],
-                    predicted_landing_xy_m=[1.7, -0.1], planned_speed_mps=3.2, plan="swing")
+                    predicted_landing_xy_m=[1.7, -0.1], predicted_net_margin_m=0.4,
+                    planned_speed_mps=3.2, plan="swing")
     rows = [serve_row(rec, 0, (-2.5, 0.0), judged("success", (2.1, 0.8)), MotionSums(), decision),
             serve_row(rec, 0, (-2.5, 0.0), judged("success", (1.5, 0.2)), MotionSums(), decision),
             serve_row(rec, 0, (-2.5, 0.0), judged("out", (8.0, 0.0)), MotionSums(), decision),
@@ -94,6 +95,8 @@ def test_landing_error_columns_and_metrics():
     assert np.isnan(rows[2]["landing_error_m"]) and np.isnan(rows[3]["landing_error_m"])
     assert (rows[0]["predicted_landing_x_m"], rows[0]["predicted_landing_y_m"]) == (1.7, -0.1)
     assert np.isnan(rows[3]["predicted_landing_x_m"])  # no decision: no prediction
+    assert rows[0]["predicted_net_margin_m"] == 0.4
+    assert np.isnan(rows[3]["predicted_net_margin_m"])
     assert rows[0]["striker_plan"] == "swing" and rows[3]["striker_plan"] == "none"
     assert rows[0]["planned_racket_speed_mps"] == 3.2
     assert np.isnan(rows[3]["planned_racket_speed_mps"])
