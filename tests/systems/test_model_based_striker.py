@@ -137,7 +137,16 @@ def test_scripted_serve_is_hit(cfg):
     assert res["falls"] == 0
     assert o.outcome in (Outcome.SUCCESS, Outcome.OUT, Outcome.NET), o
     assert o.stroke == Stroke.F
-    assert abs(o.result.contact_t_s - (rec.t_s + T)) < 0.05
+    # The contact comes where the plan put it along the flight (the crossing of the striker's
+    # plane, or a point later along the flight when the stroke there is predicted into the net):
+    # when the serve's flight reaches the planned hit point.
+    from hb_drake.control.strike_planning import fly
+
+    p, v, t_reach = p0, rec.v0_C_mps, 0.0
+    while p[0] > o.p_hit_C_m[0]:
+        (p, v), t_reach = fly(p, v, k, 0.002, 0.002), t_reach + 0.002
+    assert abs(o.result.contact_t_s - (rec.t_s + t_reach)) < 0.05
+    assert rec.t_s + T - 0.15 < o.result.contact_t_s < rec.t_s + T + 0.35  # cfg hit_search_s
     assert o.racket_speed_mps > 1.0
 
 
