@@ -48,10 +48,27 @@ def check_player(player: str) -> None:
 _RESUME_KEYS = ("protocol", "engine", "player", "seed", "block_serves")
 
 
+def _config_differences(a, b, prefix: str = "") -> list[str]:
+    """The dotted keys where two configuration documents (``_config_dict`` form, or the same
+    read back from JSON) differ."""
+    import json
+
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in sorted(set(a) | set(b))
+                for d in _config_differences(a.get(k), b.get(k), f"{prefix}{k}.")]  # fmt: skip
+    # Compared as JSON text: NaN equals NaN there, and a tuple its list.
+    same = json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    return [] if same else [prefix.rstrip(".")]
+
+
 def _check_resume(out: Path, info: dict) -> float:
     """A run directory that already holds serves must be the same evaluation (protocol, engine,
-    player, seed, blocks); returns its wall time so far (0 for a new run)."""
+    player, seed, blocks, configuration); returns its wall time so far (0 for a new run). Serves
+    recorded by another code version are kept, with a warning (their outcomes may differ from
+    what this code would give), and that version is listed in ``info["earlier_code_versions"]``
+    (so in metrics.json) from then on."""
     import json
+    import warnings
 
     path = out / "metrics.json"
     if not path.is_file():
@@ -60,9 +77,22 @@ def _check_resume(out: Path, info: dict) -> float:
         return 0.0
     prior = json.loads(path.read_text())
     diff = [k for k in _RESUME_KEYS if prior.get(k) != info[k]]
+    if "config" in prior:
+        keys = _config_differences(prior["config"], info["config"])
+        if keys:
+            diff.append("config: " + ", ".join(keys[:3]) + (" ..." if len(keys) > 3 else ""))
     if diff:
         raise ValueError(f"{out} holds another evaluation (differs in {', '.join(diff)}); "
                          f"use a new --out")  # fmt: skip
+    # Every other code version that recorded serves here stays in the run's metrics.json.
+    earlier = set(prior.get("earlier_code_versions", ()))
+    earlier.add(prior.get("code_version", info["code_version"]))
+    earlier.discard(info["code_version"])
+    if earlier:
+        info["earlier_code_versions"] = sorted(earlier)
+        warnings.warn(f"{out}: resuming serves recorded by code {', '.join(sorted(earlier))} "
+                      f"with code {info['code_version']}; use a new --out for one code version",
+                      stacklevel=2)  # fmt: skip
     return float(prior.get("wall_time_s") or 0.0)
 
 

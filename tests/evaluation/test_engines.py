@@ -100,6 +100,42 @@ def test_resume_refuses_another_evaluation(tmp_path):
                  out=out, progress=False)  # fmt: skip
 
 
+def test_resume_refuses_another_configuration_and_warns_of_another_code_version(tmp_path):
+    """A run directory made with another configuration is refused, naming the keys that differ;
+    one recorded by another code version is resumed with a warning (its serves were judged by
+    that code)."""
+    from training.evaluate import _check_resume
+
+    out = tmp_path / "run"
+    out.mkdir()
+    config = {"striker": {"net_accept_margin_m": 0.15, "hit_search_s": [-0.1, 0.3]},
+              "shuttle": {"mass_kg": float("nan")}}
+    info = {"protocol": "paper", "engine": "drake", "player": "model-based", "seed": 0,
+            "block_serves": 10, "config": config, "code_version": "abc"}
+
+    def prior(**changes):
+        doc = dict(info, wall_time_s=7.0, **changes)
+        (out / "metrics.json").write_text(json.dumps(doc))
+
+    prior()
+    assert _check_resume(out, info) == 7.0  # the same evaluation, NaN and lists read back
+    other = {"striker": dict(config["striker"], net_accept_margin_m=0.3),
+             "shuttle": config["shuttle"]}
+    prior(config=other)
+    with pytest.raises(ValueError, match=r"differs in config: striker\.net_accept_margin_m"):
+        _check_resume(out, info)
+    prior(code_version="old")
+    resumed = dict(info)
+    with pytest.warns(UserWarning, match="recorded by code old with code abc"):
+        assert _check_resume(out, resumed) == 7.0
+    assert resumed["earlier_code_versions"] == ["old"]
+    # Resumed again by this code: the earlier version is still named.
+    prior(earlier_code_versions=["old"])
+    with pytest.warns(UserWarning, match="recorded by code old with code abc"):
+        _check_resume(out, dict(info))
+    assert "earlier_code_versions" not in info
+
+
 _ORPHAN_SCRIPT = '''
 import os, signal, sys, time
 import multiprocessing as mp
