@@ -14,7 +14,6 @@ block and on Ctrl-C, SIGTERM or a crash. Protocol and metric definitions: docs/e
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from datetime import UTC, datetime
@@ -25,15 +24,6 @@ from hb_drake.evaluation.protocol import (
 )  # fmt: skip
 
 MODEL_BASED = "model-based"
-
-
-def _config_dict(config) -> dict:
-    def conv(x):
-        if dataclasses.is_dataclass(x):
-            return {f.name: conv(getattr(x, f.name)) for f in dataclasses.fields(x)}
-        return list(conv(v) for v in x) if isinstance(x, tuple) else x
-
-    return conv(config)
 
 
 def check_player(player: str) -> None:
@@ -49,15 +39,19 @@ _RESUME_KEYS = ("protocol", "engine", "player", "seed", "block_serves")
 
 
 def _config_differences(a, b, prefix: str = "") -> list[str]:
-    """The dotted keys where two configuration documents (``_config_dict`` form, or the same
-    read back from JSON) differ."""
+    """The dotted keys where two configuration documents (``rally_run.config_dict`` form, or
+    the same read back from JSON) differ."""
     import json
+
+    from hb_drake.diagrams.rally_run import json_default
 
     if isinstance(a, dict) and isinstance(b, dict):
         return [d for k in sorted(set(a) | set(b))
                 for d in _config_differences(a.get(k), b.get(k), f"{prefix}{k}.")]  # fmt: skip
     # Compared as JSON text: NaN equals NaN there, and a tuple its list.
-    same = json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    # (json_default: as metrics.json writes them).
+    same = (json.dumps(a, sort_keys=True, default=json_default)
+            == json.dumps(b, sort_keys=True, default=json_default))  # fmt: skip
     return [] if same else [prefix.rstrip(".")]
 
 
@@ -108,6 +102,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
     from training.evaluation.runner import (
         BlockTask, make_engine, pending_blocks, run_blocks, sigterm_stops,
     )  # fmt: skip
+    from hb_drake.diagrams.rally_run import config_dict
     from training.evaluation.summary import code_version, write_outputs
 
     proto = get_protocol(protocol)
@@ -126,7 +121,7 @@ def evaluate(*, player: str, engine: str = "drake", serves: int = 1000, seed: in
     info = {"protocol": proto.name, "protocol_params": proto.as_dict(), "engine": engine,
             "player": player, "seed": int(config.seed), "serves_planned": int(serves),
             "block_serves": int(block_serves), "workers": int(workers),
-            "config": _config_dict(config), "complete": False, "stopped_by": "running",
+            "config": config_dict(config), "complete": False, "stopped_by": "running",
             "wall_time_s": 0.0, "code_version": code_version()}  # fmt: skip
     prior_wall_s = _check_resume(out, info)
     todo = pending_blocks(out, serves, block_serves)

@@ -59,13 +59,6 @@ def jump_hit_from_config(config, planning_period_s: float) -> JumpHit | None:
                    tm.t_end_s - tm.t_apex_s)
 
 
-def aim_miss_m(plan) -> float:
-    """The floor distance (m) from a swing's predicted landing to its target (inf: unknown)."""
-    land = np.asarray(plan.ik_info.get("predicted_landing_xy_m", (np.inf, np.inf)), float)
-    d = float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
-    return d if np.isfinite(d) else float("inf")
-
-
 def aim_score_m(plan) -> float:
     """The planner's aim score of a swing (``strike_planning.aim_score_m``: its predicted landing
     miss, or more than any landing miss when it is predicted into the net; inf: unknown)."""

@@ -41,7 +41,10 @@ def default_run_dir() -> Path:
     return Path("runs") / ("rally-" + datetime.now(UTC).strftime("%Y%m%d-%H%M%S"))
 
 
-def _config_dict(config) -> dict:
+def config_dict(config) -> dict:
+    """The configuration as plain JSON-ready data (dataclasses as dicts, tuples as lists), as
+    ``summary.json`` and the evaluator's ``metrics.json`` hold it."""
+
     def conv(x):
         if dataclasses.is_dataclass(x):
             return {f.name: conv(getattr(x, f.name)) for f in dataclasses.fields(x)}
@@ -199,7 +202,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
                                            "sr_j", "ac", "falls")},
             "sim_time_s": sim_t, "wall_time_s": state["wall_s"],
             "real_time_factor": sim_t / state["wall_s"] if state["wall_s"] > 0 else None,
-            "seed": int(config.seed), "config": _config_dict(config),
+            "seed": int(config.seed), "config": config_dict(config),
             "policy": h.policy_name, "serves_planned": int(serves),
             "serves_launched": len(writer.serves), "complete": state["complete"],
             "stopped_by": state["stopped_by"], "log_rate_hz": config.rally.log_rate_hz,

@@ -45,6 +45,12 @@ def _crossing(cfg, t_s=2.2, dy=-0.25, z=1.35):
     return np.array([t_s, base[0] + 0.35, base[1] + dy, z, 1.0])
 
 
+def _landing_miss_m(plan) -> float:
+    """The floor distance (m) from a swing's predicted landing to its target."""
+    land = np.asarray(plan.ik_info["predicted_landing_xy_m"], float)
+    return float(np.hypot(*(land - np.asarray(plan.p_target_C_m[:2], float))))
+
+
 def _fixed_context(striker, x, crossing):
     ctx = striker.CreateDefaultContext()
     striker.GetInputPort("robot_state").FixValue(ctx, x)
@@ -213,7 +219,6 @@ def test_hit_point_is_chosen_by_the_predicted_landing(setup):
     ``hit_choose_by_aim`` a later point of the flight is planned too and the swing landing
     nearest the target is kept. The predicted landing is in the plan and the decision row."""
     from hb_drake.control import strike_planning as sp
-    from hb_drake.control.hit_choice import aim_miss_m as _aim_miss_m
     from hb_drake.systems.model_based_striker import DecisionLog
 
     plant, handles, _, x = setup
@@ -238,9 +243,9 @@ def test_hit_point_is_chosen_by_the_predicted_landing(setup):
         assert plans[on].swing
     tol = load_config().striker.aim_tolerance_m
     assert plans[False].t_hit_s == pytest.approx(t_cross - load_config().striker.timing_lead_s)
-    assert _aim_miss_m(plans[False]) > 5 * tol
+    assert _landing_miss_m(plans[False]) > 5 * tol
     assert plans[True].t_hit_s > plans[False].t_hit_s
-    assert _aim_miss_m(plans[True]) < tol
+    assert _landing_miss_m(plans[True]) < tol
     row = DecisionLog().with_plan(plans[True]).rows[0]
     np.testing.assert_allclose(row["predicted_landing_xy_m"],
                                plans[True].ik_info["predicted_landing_xy_m"])  # fmt: skip
@@ -297,7 +302,7 @@ def test_the_hit_choice_takes_a_swing_that_crosses_the_net_over_one_landing_near
     from types import SimpleNamespace
 
     from hb_drake.control import strike_planning as sp
-    from hb_drake.control.hit_choice import aim_miss_m, aim_score_m, best_swing
+    from hb_drake.control.hit_choice import aim_score_m, best_swing
 
     target = np.array([1.5, 0.0, 0.0])
 
@@ -322,7 +327,7 @@ def test_the_hit_choice_takes_a_swing_that_crosses_the_net_over_one_landing_near
                           target, None, 0.2)
 
     into, crosses = swing(1.45, 0.05), swing(2.1, 0.6)
-    assert aim_miss_m(into) < aim_miss_m(crosses)
+    assert _landing_miss_m(into) < _landing_miss_m(crosses)
     assert choose([into, crosses, swing(0.5, -0.4)]) is crosses
     nearer = swing(1.0, 0.1)
     assert choose([swing(1.5, -0.3), nearer, swing(1.4, 0.0)]) is nearer
