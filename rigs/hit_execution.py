@@ -16,8 +16,8 @@ Beside each hit, how the swing joints (``SWING_JOINT_NAMES``: the waist yaw and 
 followed the plan into it (:func:`arm_tracking`): their largest position error and their rate
 against the plan's at the first poll after the contact, and the share of the last 50 ms in which
 one of them was at its effort limit; and what the floating base's motion added to the racket's
-velocity there (:func:`racket_velocity_parts`: the joints' part alone, the base's share along the planned
-stroke, and the swing joint whose lag costs the racket the most speed).
+velocity there (:func:`racket_velocity_parts`: the joints' part alone, the base's share along
+the planned stroke, and the swing joint whose lag costs the racket the most speed).
 
 The plan is read within ``_POLL_S`` of the contact, before the striker's next planning tick
 can replace it.
@@ -102,7 +102,8 @@ def arm_tracking(samples, plan, t_hit_s: float, cols, effort_limits_Nm,
 
 
 def racket_velocity_parts(plant, ctx, racket_body, p_W_m, base_v_cols, v_plan_W_mps,
-                          joint_v_cols=None, v_ref_joints=None, joint_names=()) -> dict:  # fmt: skip
+                          joint_v_cols=None, v_ref_joints=None,
+                          joint_names=()) -> dict:  # fmt: skip
     """Where the racket's velocity at the point ``p_W_m`` (W) comes from in the state of ``ctx``:
     it is J v, the floating base's share J_base v_base (``base_v_cols``: the pelvis's 6
     velocities). Returns racket_speed_joints_mps (|J v - J_base v_base|: the joints' part
@@ -159,7 +160,7 @@ def collect(config, serves: int) -> list[dict]:
     base_cols = np.arange(v0, v0 + 6)
     limits = robot_table().effort_limits_Nm()
     samples = deque(maxlen=int(round(2 * _TRACKING_WINDOW_S / _POLL_S)) + 2)
-    rows, state = [], {"count": 0.0, "serve": -1}
+    rows, state = [], {"count": 0.0, "serve": -1, "pending": None}
 
     def poll():
         samples.append((float(root.get_time()), plant.GetPositions(plant_ctx)[q_cols],
@@ -168,7 +169,12 @@ def collect(config, serves: int) -> list[dict]:
         hit = RacketHit(np.array(hit_port.Eval(impact_ctx), float))
         if hit.count > state["count"]:
             state["count"] = hit.count
-            plan = h.striker.plan(striker_ctx)
+            state["pending"] = (hit, h.striker.plan(striker_ctx))
+        # The impact latches a hit over its 5-step window, so its time can fall after the poll
+        # that first sees it: it is read at the first poll at or after its time.
+        if state["pending"] is not None and samples[-1][0] >= float(state["pending"][0].t_s):
+            hit, plan = state["pending"]
+            state["pending"] = None
             if plan.swing:
                 p_hit = [hit.p_WS_x, hit.p_WS_y, hit.p_WS_z]
                 v_ref = plan.reference(float(root.get_time()))[1][arm_cols]

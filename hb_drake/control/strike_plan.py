@@ -34,6 +34,33 @@ def frozen_mapping(d: dict) -> MappingProxyType:
                              for k, v in d.items()})  # fmt: skip
 
 
+def hermite_range(q0, qd0, q1, qd1, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lowest, highest) position of each joint over one cubic Hermite segment from (q0, qd0)
+    to (q1, qd1) in ``duration_s`` (arrays of one shape, rad and rad/s): the end values and the
+    segment's interior turning points, where its derivative's quadratic in s in (0, 1) has a
+    root. A segment from rest that must end moving winds up against its end velocity by up to
+    4/27 of qd1 * duration_s, which is how a swing from a posture near a joint limit passes the
+    limit."""
+    q0, qd0, q1, qd1 = (np.asarray(a, float) for a in (q0, qd0, q1, qd1))
+    T = float(duration_s)
+    m0, m1, d = T * qd0, T * qd1, q1 - q0
+    # p(s) = q0 + m0 s + (3d - 2m0 - m1) s^2 + (m0 + m1 - 2d) s^3; p'(s) = a s^2 + b s + c
+    a, b, c = 3.0 * (m0 + m1 - 2.0 * d), 2.0 * (3.0 * d - 2.0 * m0 - m1), m0
+    lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)
+    disc = b * b - 4.0 * a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        quad = np.abs(a) > 1e-12
+        cands = [np.where(quad, (-b + root) / (2.0 * a), np.where(np.abs(b) > 1e-12, -c / b, -1.0)),
+                 np.where(quad, (-b - root) / (2.0 * a), -1.0)]
+    for s in cands:
+        ok = (disc >= 0.0) & (s > 0.0) & (s < 1.0)
+        s = np.where(ok, s, 0.0)
+        p = q0 + s * (m0 + s * ((3.0 * d - 2.0 * m0 - m1) + s * (m0 + m1 - 2.0 * d)))
+        lo, hi = np.where(ok, np.minimum(lo, p), lo), np.where(ok, np.maximum(hi, p), hi)
+    return lo, hi
+
+
 class JointTrajectory:
     """q(t) of the 29 joints (JOINT_NAMES order, rad) as a C1 cubic Hermite spline, read-only.
 

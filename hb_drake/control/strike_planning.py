@@ -222,7 +222,10 @@ def aim_score_m(miss_xy_m, net_margin_m: float) -> float:
     ``NET_MISS_PENALTY_M`` plus ``NET_DEFICIT_WEIGHT`` times its shortfall, whatever its
     landing miss: the landing of a flight through the net means nothing, and ranking such
     strokes by it preferred the flatter, deeper aims that pass lower still. Among strokes that
-    all fail to cross, the one nearest to crossing wins."""
+    all fail to cross, the one nearest to crossing wins. A stroke with no predicted landing (a
+    flight that does not come down within the prediction's horizon) scores inf: below every
+    other, where NaN would compare false against them and could be kept."""
     if net_margin_m < 0.0:
         return NET_MISS_PENALTY_M + NET_DEFICIT_WEIGHT * float(-net_margin_m)
-    return float(np.hypot(miss_xy_m[0], miss_xy_m[1]))
+    miss = float(np.hypot(miss_xy_m[0], miss_xy_m[1]))
+    return miss if np.isfinite(miss) else float("inf")

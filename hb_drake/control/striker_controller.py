@@ -147,7 +147,8 @@ class StrikerController:
                 self._jump.rise_m, c.timing_lead_s, self.command_lead_s,
                 c.aerial_aim_from_estimate, self._drag_k)  # fmt: skip
         self._stroke = StrokePlanner(plant, handles, config, self.params, self.q_ready,
-                                     self._posture_w, self._clip)  # fmt: skip
+                                     self._posture_w, self._clip,
+                                     (self.q_lo, self.q_hi))  # fmt: skip
 
     def _solve_ready_posture(self) -> np.ndarray:
         """Ready posture (29,): racket up in front (``ready_racket_offset_m``), forehand face

@@ -18,6 +18,8 @@ stays above ``aim_tolerance_m``:
 
 from __future__ import annotations
 
+import numpy as np
+
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.racket_inversion import racket_for_exit, speed_along
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
@@ -91,8 +93,8 @@ class StrokeAim:
         land, _, score = self.predict(p_C, v_in, n_ik, speed, k, target)
         aim = target[:2].copy()
         for _ in range(c.aim_iterations):
-            if score <= c.aim_tolerance_m:
-                break
+            if score <= c.aim_tolerance_m or not np.all(np.isfinite(land[:2])):
+                break  # on target, or no landing to correct the aim by
             aim = aim - (land[:2] - target[:2])
             v_aim = sp.return_velocity(p_C, aim, flight_time_s, k, self._net_height_m,
                                        c.net_clearance_m).v_out_C_mps  # fmt: skip

@@ -13,8 +13,10 @@ velocity to a joint trajectory (a ``StrikePlan``).
      right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
-     posture (``recover_s``); no swing if the approach needs joint speeds above
-     ``max_prep_speed_radps``.
+     posture (``recover_s``); a joint whose wind-up would pass its limit gets only the share of
+     q̇_h it can reach within the limit (the other joints give the racket the rest): its command
+     stops at the limit, and the joint met the hit at rest; no swing if the approach needs joint
+     speeds above ``max_prep_speed_radps``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.racket_inversion import racket_for_exit
-from hb_drake.control.strike_plan import JointTrajectory, StrikePlan
+from hb_drake.control.strike_plan import JointTrajectory, StrikePlan, hermite_range
 from hb_drake.control.stroke_aim import StrokeAim, face_normal_W
 from hb_drake.control.swing_balance import SwingSupportCheck
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
@@ -45,7 +47,10 @@ def other_face(face: str) -> str:
 class StrokePlanner:
     """Plans one stroke (see the module docstring); kinematics on a scratch plant context."""
 
-    def __init__(self, plant, handles, config, params, q_ready, posture_weights, clip):
+    def __init__(self, plant, handles, config, params, q_ready, posture_weights, clip,
+                 q_limits):
+        """``clip``: q (29,) -> q inside the commanded joint limits; ``q_limits``: those
+        limits (lower, upper), (29,) each, rad."""
         self._plant, self._h = plant, handles
         self._cfg = config.striker
         self._net_height_m = config.court.net_height_m
@@ -55,6 +60,7 @@ class StrokePlanner:
         self._legs_at_stance = config.legwork.moves_feet
         self._posture_w = posture_weights
         self._clip = clip
+        self._q_lo, self._q_hi = (np.asarray(a, float) for a in q_limits)
         self._q_idx = handles.joint_position_indices(plant)
         self._v_idx = handles.joint_velocity_indices(plant)
         self._swing_cols = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
@@ -178,8 +184,14 @@ class StrokePlanner:
         # Commanded above the plan by racket_speed_gain: the PD-tracked arm reaches only a
         # fraction of the planned speed at contact (the bench's measured ratio).
         v_racket = min(speed * c.racket_speed_gain, c.max_racket_speed_mps) * n_ik
-        qd_hit = self._hit_joint_velocity(ctx, v_racket)
         q_hit = q_hit_full[self._q_idx]
+        k0, k_h = t, t_hit_cmd
+        k_w = k_h - c.swing_duration_s
+        prepared = k_w > k0 + c.prepare_min_s  # the swing starts from rest at the ready posture
+        Z = np.zeros(NUM_JOINTS)
+        swing_start = ((self._q_ready, Z, k_h - k_w) if prepared
+                       else (q_now, qd_now, max(k_h - k0, 1e-3)))  # fmt: skip
+        qd_hit = self._hit_joint_velocity(ctx, v_racket, q_hit, swing_start)
         if self._legs_at_stance:
             # With Legwork the legs stay at the stance: the IK keeps them where they were
             # measured, and a plan made while Legwork has them crouched (a jump) or stepping
@@ -193,13 +205,10 @@ class StrokePlanner:
         # where the hit velocity needs it (a cubic with end slope v over T backs off by up to
         # ~0.15 v T), with no separate wind-up posture far from ready (those preparation sweeps,
         # tried first, spun the robot on its soles).
-        k0, k_h = t, t_hit_cmd
         k_f, k_r = k_h + c.follow_through_s, k_h + c.follow_through_s + c.recover_s
-        k_w = k_h - c.swing_duration_s
         q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
         q_f[self._waist_col] = np.clip(q_f[self._waist_col], *self._waist_range)
-        Z = np.zeros(NUM_JOINTS)
-        if k_w > k0 + c.prepare_min_s:
+        if prepared:
             breaks = [k0, k_w, k_h, k_f, k_r]
             Q = np.column_stack([q_now, self._q_ready, q_hit, q_f, self._q_ready])
             Qd = np.column_stack([qd_now, Z, qd_hit, Z, Z])
@@ -231,15 +240,50 @@ class StrokePlanner:
                           swing=True,
                           **common)  # fmt: skip
 
-    def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray) -> np.ndarray:
-        """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``."""
-        plant = self._plant
+    def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray, q_hit: np.ndarray,
+                            swing_start: tuple) -> np.ndarray:  # fmt: skip
+        """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``
+        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded), bounded so that no
+        swing joint's segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to
+        (q_hit, q̇) winds up past the commanded limits further than its end points are: a joint
+        whose solution would is held at its largest velocity that does not (:func:`_wind_up_
+        bound`), and the other joints give the racket the rest, until none passes (the
+        clamping solution of the bounded least-norm problem)."""
+        plant, cols = self._plant, self._swing_cols
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),
             plant.world_frame(), plant.world_frame())  # fmt: skip
-        Js = J[:, self._v_idx[self._swing_cols]]
-        Winv = np.diag(1.0 / self._swing_w)
-        qd_s = Winv @ Js.T @ np.linalg.solve(Js @ Winv @ Js.T + 1e-6 * np.eye(3), v_racket_W)
+        Js = J[:, self._v_idx[cols]]
+        q0, qd0, duration_s = swing_start
+        q0, qd0, q1 = np.asarray(q0)[cols], np.asarray(qd0)[cols], np.asarray(q_hit)[cols]
+        lo = np.minimum(self._q_lo[cols], np.minimum(q0, q1))
+        hi = np.maximum(self._q_hi[cols], np.maximum(q0, q1))
+        free, qd_s = np.ones(len(cols), bool), np.zeros(len(cols))
+        while free.any():
+            Winv = np.diag(1.0 / self._swing_w[free])
+            Jf = Js[:, free]
+            rest = v_racket_W - Js[:, ~free] @ qd_s[~free]
+            qd_s[free] = Winv @ Jf.T @ np.linalg.solve(Jf @ Winv @ Jf.T + 1e-6 * np.eye(3), rest)
+            seg_lo, seg_hi = hermite_range(q0, qd0, q1, qd_s, duration_s)
+            past = free & ((seg_lo < lo - 1e-9) | (seg_hi > hi + 1e-9))
+            if not past.any():
+                break
+            qd_s[past] = _wind_up_bound(q0[past], qd0[past], q1[past], qd_s[past], duration_s,
+                                        lo[past], hi[past])  # fmt: skip
+            free &= ~past
         qd = np.zeros(NUM_JOINTS)
-        qd[self._swing_cols] = qd_s
+        qd[cols] = qd_s
         return qd
+
+
+def _wind_up_bound(q0, qd0, q1, qd1, duration_s: float, lo, hi, iterations: int = 30):
+    """The largest a * ``qd1`` (a in [0, 1], per joint) whose cubic Hermite segment from (q0,
+    qd0) to (q1, a qd1) stays inside [lo, hi] (0 where even a = 0 does not): by bisection on a,
+    the segment's range growing with a past the end velocity's wind-up."""
+    a_in, a_out = np.zeros_like(qd1), np.ones_like(qd1)
+    for _ in range(iterations):
+        a = 0.5 * (a_in + a_out)
+        seg_lo, seg_hi = hermite_range(q0, qd0, q1, a * qd1, duration_s)
+        inside = (seg_lo >= lo - 1e-9) & (seg_hi <= hi + 1e-9)
+        a_in, a_out = np.where(inside, a, a_in), np.where(inside, a_out, a)
+    return a_in * qd1

@@ -165,7 +165,7 @@ def run_rally(config, *, serves: int = 10, policy: str = MODEL_BASED,
     build_t0 = time.perf_counter()
     rs = start_rally(config, policy)  # refuses a bad checkpoint before any directory is made
     out.mkdir(parents=True, exist_ok=True)
-    diagram, h, simulator, root = rs.diagram, rs.handles, rs.simulator, rs.root
+    h, simulator, root = rs.handles, rs.simulator, rs.root
     machine_ctx = rs.machine_context
     series = SeriesDrain(h)
     writer = RallyLogWriter(out / "rally_log.npz", h.layout.robot_q_names,

@@ -134,3 +134,6 @@ def test_a_stroke_into_the_net_scores_below_any_that_crosses_and_by_its_shortfal
     assert into > aim_score_m([3.0, 2.0], 0.01)
     assert aim_score_m([2.0, 0.0], -0.05) == pytest.approx(into)  # the landing does not count
     assert aim_score_m([0.0, 0.0], -0.3) > into
+    # No predicted landing: below every stroke that lands, and comparable (NaN would not be).
+    lost = aim_score_m([np.nan, np.nan], 0.2)
+    assert lost == np.inf and lost > aim_score_m([0.0, 0.0], -0.3)
