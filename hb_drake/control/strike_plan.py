@@ -61,6 +61,19 @@ def hermite_range(q0, qd0, q1, qd1, duration_s: float) -> tuple[np.ndarray, np.n
     return lo, hi
 
 
+def wind_up_bound(q0, qd0, q1, qd1, duration_s: float, lo, hi, iterations: int = 30):
+    """The largest a * ``qd1`` (a in [0, 1], per joint) whose cubic Hermite segment from (q0,
+    qd0) to (q1, a qd1) stays inside [lo, hi] (0 where even a = 0 does not): by bisection on a,
+    the segment's range growing with a past the end velocity's wind-up."""
+    a_in, a_out = np.zeros_like(qd1), np.ones_like(qd1)
+    for _ in range(iterations):
+        a = 0.5 * (a_in + a_out)
+        seg_lo, seg_hi = hermite_range(q0, qd0, q1, a * qd1, duration_s)
+        inside = (seg_lo >= lo - 1e-9) & (seg_hi <= hi + 1e-9)
+        a_in, a_out = np.where(inside, a, a_in), np.where(inside, a_out, a)
+    return a_in * qd1
+
+
 class JointTrajectory:
     """q(t) of the 29 joints (JOINT_NAMES order, rad) as a C1 cubic Hermite spline, read-only.
 

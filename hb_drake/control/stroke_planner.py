@@ -14,9 +14,9 @@ velocity to a joint trajectory (a ``StrikePlan``).
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
      posture (``recover_s``); a joint whose wind-up would pass its limit gets only the share of
-     q̇_h it can reach within the limit (the other joints give the racket the rest): its command
-     stops at the limit, and the joint met the hit at rest; no swing if the approach needs joint
-     speeds above ``max_prep_speed_radps``.
+     q̇_h it can reach within the limit, the other joints giving the racket the rest, where they
+     can without much faster joints (its command stops at the limit, and the joint met the hit
+     at rest); no swing if the approach needs joint speeds above ``max_prep_speed_radps``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from hb_drake.control import strike_planning as sp
 from hb_drake.control.racket_inversion import racket_for_exit
-from hb_drake.control.strike_plan import JointTrajectory, StrikePlan, hermite_range
+from hb_drake.control.strike_plan import (JointTrajectory, StrikePlan, hermite_range,
+                                          wind_up_bound)
 from hb_drake.control.stroke_aim import StrokeAim, face_normal_W
 from hb_drake.control.swing_balance import SwingSupportCheck
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
@@ -38,6 +39,9 @@ _SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
                  "right_shoulder_roll_joint": 1.0, "right_shoulder_yaw_joint": 1.0,
                  "right_elbow_joint": 1.0, "right_wrist_roll_joint": 2.0,
                  "right_wrist_pitch_joint": 8.0, "right_wrist_yaw_joint": 8.0}  # fmt: skip
+# A hit velocity kept inside the joint limits stands only if no joint is faster than this times
+# the fastest of the plain pseudo-inverse's (StrokePlanner._hit_joint_velocity).
+_LIMITED_SPEED_RATIO = 1.5
 
 
 def other_face(face: str) -> str:
@@ -243,47 +247,44 @@ class StrokePlanner:
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray, q_hit: np.ndarray,
                             swing_start: tuple) -> np.ndarray:  # fmt: skip
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``
-        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded), bounded so that no
-        swing joint's segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to
-        (q_hit, q̇) winds up past the commanded limits further than its end points are: a joint
-        whose solution would is held at its largest velocity that does not (:func:`_wind_up_
-        bound`), and the other joints give the racket the rest, until none passes (the
-        clamping solution of the bounded least-norm problem)."""
+        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded), kept inside the limits
+        where that costs little: a joint whose swing segment from ``swing_start`` = (q (29,),
+        q̇ (29,), duration s) to (q_hit, q̇) would wind up past its commanded limit (further than
+        its end points are) is held at the largest velocity that does not (``wind_up_bound``),
+        and the other joints give the racket the rest. That solution is kept only when it sends
+        no other joint past its limit and no joint faster than ``_LIMITED_SPEED_RATIO`` times the
+        fastest of the plain one; otherwise (the rest of the arm near a singular posture for the
+        racket's velocity) the plain one stands."""
         plant, cols = self._plant, self._swing_cols
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),
             plant.world_frame(), plant.world_frame())  # fmt: skip
         Js = J[:, self._v_idx[cols]]
+        Winv = np.diag(1.0 / self._swing_w)
+        qd_s = Winv @ Js.T @ np.linalg.solve(Js @ Winv @ Js.T + 1e-6 * np.eye(3), v_racket_W)
         q0, qd0, duration_s = swing_start
         q0, qd0, q1 = np.asarray(q0)[cols], np.asarray(qd0)[cols], np.asarray(q_hit)[cols]
-        lo = np.minimum(self._q_lo[cols], np.minimum(q0, q1))
-        hi = np.maximum(self._q_hi[cols], np.maximum(q0, q1))
-        free, qd_s = np.ones(len(cols), bool), np.zeros(len(cols))
-        while free.any():
-            Winv = np.diag(1.0 / self._swing_w[free])
-            Jf = Js[:, free]
-            rest = v_racket_W - Js[:, ~free] @ qd_s[~free]
-            qd_s[free] = Winv @ Jf.T @ np.linalg.solve(Jf @ Winv @ Jf.T + 1e-6 * np.eye(3), rest)
-            seg_lo, seg_hi = hermite_range(q0, qd0, q1, qd_s, duration_s)
-            past = free & ((seg_lo < lo - 1e-9) | (seg_hi > hi + 1e-9))
-            if not past.any():
-                break
-            qd_s[past] = _wind_up_bound(q0[past], qd0[past], q1[past], qd_s[past], duration_s,
-                                        lo[past], hi[past])  # fmt: skip
-            free &= ~past
+        lo = np.minimum(self._q_lo[cols], np.minimum(q0, q1)) - 1e-9
+        hi = np.maximum(self._q_hi[cols], np.maximum(q0, q1)) + 1e-9
+
+        def passing(qd_try):
+            seg_lo, seg_hi = hermite_range(q0, qd0, q1, qd_try, duration_s)
+            return (seg_lo < lo) | (seg_hi > hi)
+
+        held = passing(qd_s)
+        if held.any() and not held.all():
+            qd_b = qd_s.copy()
+            qd_b[held] = wind_up_bound(q0[held], qd0[held], q1[held], qd_s[held], duration_s,
+                                        lo[held], hi[held])  # fmt: skip
+            free = ~held
+            W_f = np.diag(1.0 / self._swing_w[free])
+            J_f = Js[:, free]
+            rest = v_racket_W - Js[:, held] @ qd_b[held]
+            qd_b[free] = W_f @ J_f.T @ np.linalg.solve(J_f @ W_f @ J_f.T + 1e-6 * np.eye(3), rest)
+            fastest = float(np.max(np.abs(qd_s)))
+            if (not passing(qd_b)[free].any()
+                    and float(np.max(np.abs(qd_b))) <= _LIMITED_SPEED_RATIO * fastest):
+                qd_s = qd_b
         qd = np.zeros(NUM_JOINTS)
-        qd[cols] = qd_s
+        qd[self._swing_cols] = qd_s
         return qd
-
-
-def _wind_up_bound(q0, qd0, q1, qd1, duration_s: float, lo, hi, iterations: int = 30):
-    """The largest a * ``qd1`` (a in [0, 1], per joint) whose cubic Hermite segment from (q0,
-    qd0) to (q1, a qd1) stays inside [lo, hi] (0 where even a = 0 does not): by bisection on a,
-    the segment's range growing with a past the end velocity's wind-up."""
-    a_in, a_out = np.zeros_like(qd1), np.ones_like(qd1)
-    for _ in range(iterations):
-        a = 0.5 * (a_in + a_out)
-        seg_lo, seg_hi = hermite_range(q0, qd0, q1, a * qd1, duration_s)
-        inside = (seg_lo >= lo - 1e-9) & (seg_hi <= hi + 1e-9)
-        a_in, a_out = np.where(inside, a, a_in), np.where(inside, a_out, a)
-    return a_in * qd1

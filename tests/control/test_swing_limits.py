@@ -38,7 +38,7 @@ def test_hermite_range_bounds_the_sampled_segment():
 
 
 @pytest.fixture(scope="module")
-def planner_at_ready():
+def striker_at_ready():
     cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
     builder = DiagramBuilder()
     plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
@@ -47,53 +47,73 @@ def planner_at_ready():
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
-    ctl = StrikerController(plant, handles, cfg)
-    # The ready posture with the wrist roll at its lower commanded limit (where a recovery from
-    # a backhand can leave it when the next swing starts).
-    q_hit = ctl.q_ready.copy()
-    roll = JOINT_NAMES.index("right_wrist_roll_joint")
-    q_hit[roll] = ctl.q_lo[roll]
+    return plant, handles, StrikerController(plant, handles, cfg), ctx
+
+
+def _at(plant, handles, ctx, q_joints):
     q = plant.GetPositions(ctx)
-    q[handles.joint_position_indices(plant)] = q_hit
+    q[handles.joint_position_indices(plant)] = q_joints
     plant.SetPositions(ctx, q)
-    return plant, handles, ctl, ctx, q_hit
-
-
-def test_a_joint_whose_wind_up_passes_its_limit_is_left_out_of_the_hit_velocity(planner_at_ready):
-    """A swing from rest to a hit posture with the wrist roll at its lower commanded limit: a
-    racket velocity whose least-norm joint velocities turn the wrist roll up winds it down past
-    that limit first (where the command stops, so the joint met the hit at rest: racket speeds
-    of 0.4-0.6 of the plan in the rally's backhands). The hit velocity leaves that joint out,
-    still gives the racket its velocity, and every swing joint's segment stays inside the
-    limits."""
-    plant, handles, ctl, ctx, q_ready = planner_at_ready
-    planner = ctl._stroke
-    cols = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
-    roll = list(_SWING_JOINTS).index("right_wrist_roll_joint")
-    zero = np.zeros(NUM_JOINTS)
     J = plant.CalcJacobianTranslationalVelocity(
         ctx, JacobianWrtVariable.kV, handles.racket.body_frame(), np.zeros(3),
-        plant.world_frame(), plant.world_frame())[:, handles.joint_velocity_indices(plant)[cols]]
-    Winv = np.diag(1.0 / np.array(list(_SWING_JOINTS.values())))
-
-    def plain(v):  # the weighted least-norm velocities with every joint in
-        return Winv @ J.T @ np.linalg.solve(J @ Winv @ J.T + 1e-6 * np.eye(3), v)
-
-    # A 4 m/s stroke along the racket's face normal (the planner's racket velocity), the way
-    # whose plain solution turns the wrist roll up, away from its limit.
+        plant.world_frame(), plant.world_frame())[:, handles.joint_velocity_indices(plant)[COLS]]
     z_R = plant.EvalBodyPoseInWorld(ctx, handles.racket).rotation().matrix()[:, 2]
-    v = 4.0 * max((z_R, -z_R), key=lambda d: plain(d)[roll])
-    assert plain(v)[roll] > 0.0
-    T = 0.6
-    plain_lo, _ = hermite_range(q_ready[cols], zero[cols], q_ready[cols], plain(v), T)
-    assert plain_lo[roll] < ctl.q_lo[cols[roll]] - 0.05  # the scenario passes the limit
+    return J, z_R
 
-    qd = planner._hit_joint_velocity(ctx, v, q_ready, (q_ready, zero, T))
-    assert np.linalg.norm(J @ qd[cols] - v) < 0.02 * np.linalg.norm(v)  # within 2 %
-    assert 0.0 <= qd[cols[roll]] < 0.5 * plain(v)[roll]
-    lo, hi = hermite_range(q_ready[cols], zero[cols], q_ready[cols], qd[cols], T)
-    assert np.all(lo >= np.minimum(ctl.q_lo[cols], q_ready[cols]) - 1e-9)
-    assert np.all(hi <= np.maximum(ctl.q_hi[cols], q_ready[cols]) + 1e-9)
-    # Away from every limit (a short segment barely winds up) the plain solution is kept.
-    np.testing.assert_allclose(planner._hit_joint_velocity(ctx, v, q_ready, (q_ready, zero, 1e-9))
-                               [cols], plain(v), rtol=1e-12, atol=1e-12)  # fmt: skip
+
+COLS = np.array([JOINT_NAMES.index(n) for n in _SWING_JOINTS])
+W_INV = np.diag(1.0 / np.array(list(_SWING_JOINTS.values())))
+
+
+def _plain(J, v):
+    """The weighted least-norm velocities of the swing joints with every joint in."""
+    return W_INV @ J.T @ np.linalg.solve(J @ W_INV @ J.T + 1e-6 * np.eye(3), v)
+
+
+def _passes(ctl, q, qd, T):
+    lo, hi = hermite_range(q[COLS], np.zeros(len(COLS)), q[COLS], qd, T)
+    return ((lo < np.minimum(ctl.q_lo[COLS], q[COLS]) - 1e-6)
+            | (hi > np.maximum(ctl.q_hi[COLS], q[COLS]) + 1e-6))  # fmt: skip
+
+
+def test_a_joint_whose_wind_up_passes_its_limit_keeps_only_what_stays_inside(striker_at_ready):
+    """The ready posture holds the wrist pitch and yaw at their commanded limits and the elbow
+    near its lower one. A 4 m/s forehand stroke along the face normal from rest there (0.6 s):
+    the plain pseudo-inverse winds those joints past their limits (where the command stops, so
+    they met the hit at rest). The limited solution holds them at what stays inside, the other
+    joints give the racket its velocity within 2 %, every segment stays inside the limits, and
+    no joint is faster than 1.5x the plain solution's fastest. A segment too short to wind up
+    keeps the plain solution to the bit."""
+    plant, handles, ctl, ctx = striker_at_ready
+    q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
+    J, z_R = _at(plant, handles, ctx, q)
+    v, T = 4.0 * z_R, 0.6
+    plain = _plain(J, v)
+    held = _passes(ctl, q, plain, T)
+    assert held.any() and not held.all()  # the scenario passes limits
+
+    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, T))[COLS]
+    assert np.linalg.norm(J @ qd - v) < 0.02 * np.linalg.norm(v)
+    assert not _passes(ctl, q, qd, T).any()
+    assert np.all(np.abs(qd[held]) < np.abs(plain[held]))
+    assert np.max(np.abs(qd)) <= 1.5 * np.max(np.abs(plain)) + 1e-9
+    short = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 1e-9))[COLS]
+    assert short.tobytes() == _plain(J, v).tobytes()
+
+
+def test_the_plain_hit_velocity_stands_where_the_limited_one_needs_much_faster_joints(
+        striker_at_ready):
+    """With the wrist roll at its lower limit too, the stroke along the face normal that turns it
+    up winds it past the limit, and holding it makes the rest of the arm far faster than the
+    plain solution: the plain one stands (a limited solution near such a singular posture swung
+    the arm at up to 98 rad/s in the rally)."""
+    plant, handles, ctl, ctx = striker_at_ready
+    q, zero = ctl.q_ready.copy(), np.zeros(NUM_JOINTS)
+    roll = JOINT_NAMES.index("right_wrist_roll_joint")
+    q[roll] = ctl.q_lo[roll]
+    J, z_R = _at(plant, handles, ctx, q)
+    v = 4.0 * max((z_R, -z_R), key=lambda d: _plain(J, d)[list(COLS).index(roll)])
+    plain = _plain(J, v)
+    assert _passes(ctl, q, plain, 0.6)[list(COLS).index(roll)]
+    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6))[COLS]
+    np.testing.assert_allclose(qd, plain, rtol=1e-12, atol=1e-12)
