@@ -39,9 +39,6 @@ _SWING_JOINTS = {"waist_yaw_joint": 10.0, "right_shoulder_pitch_joint": 1.0,
                  "right_shoulder_roll_joint": 1.0, "right_shoulder_yaw_joint": 1.0,
                  "right_elbow_joint": 1.0, "right_wrist_roll_joint": 2.0,
                  "right_wrist_pitch_joint": 8.0, "right_wrist_yaw_joint": 8.0}  # fmt: skip
-# A hit velocity kept inside the joint limits stands only if no joint is faster than this times
-# the fastest of the plain pseudo-inverse's (StrokePlanner._hit_joint_velocity).
-_LIMITED_SPEED_RATIO = 1.5
 
 
 def other_face(face: str) -> str:
@@ -252,9 +249,10 @@ class StrokePlanner:
         q̇ (29,), duration s) to (q_hit, q̇) would wind up past its commanded limit (further than
         its end points are) is held at the largest velocity that does not (``wind_up_bound``),
         and the other joints give the racket the rest. That solution is kept only when it sends
-        no other joint past its limit and no joint faster than ``_LIMITED_SPEED_RATIO`` times the
-        fastest of the plain one; otherwise (the rest of the arm near a singular posture for the
-        racket's velocity) the plain one stands."""
+        no other joint past its limit and no joint faster than ``max_prep_speed_radps`` (the
+        speed the approach may ask of a joint) or than the plain one's fastest, whichever is
+        more; otherwise (the rest of the arm near a singular posture for the racket's velocity)
+        the plain one stands."""
         plant, cols = self._plant, self._swing_cols
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),
@@ -281,9 +279,8 @@ class StrokePlanner:
             J_f = Js[:, free]
             rest = v_racket_W - Js[:, held] @ qd_b[held]
             qd_b[free] = W_f @ J_f.T @ np.linalg.solve(J_f @ W_f @ J_f.T + 1e-6 * np.eye(3), rest)
-            fastest = float(np.max(np.abs(qd_s)))
-            if (not passing(qd_b)[free].any()
-                    and float(np.max(np.abs(qd_b))) <= _LIMITED_SPEED_RATIO * fastest):
+            fastest = max(float(np.max(np.abs(qd_s))), self._cfg.max_prep_speed_radps)
+            if not passing(qd_b)[free].any() and float(np.max(np.abs(qd_b))) <= fastest:
                 qd_s = qd_b
         qd = np.zeros(NUM_JOINTS)
         qd[self._swing_cols] = qd_s

@@ -82,8 +82,8 @@ def test_a_joint_whose_wind_up_passes_its_limit_keeps_only_what_stays_inside(str
     the plain pseudo-inverse winds those joints past their limits (where the command stops, so
     they met the hit at rest). The limited solution holds them at what stays inside, the other
     joints give the racket its velocity within 2 %, every segment stays inside the limits, and
-    no joint is faster than 1.5x the plain solution's fastest. A segment too short to wind up
-    keeps the plain solution to the bit."""
+    no joint is faster than the approach's speed gate or the plain solution's fastest. A segment
+    too short to wind up keeps the plain solution to the bit."""
     plant, handles, ctl, ctx = striker_at_ready
     q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
     J, z_R = _at(plant, handles, ctx, q)
@@ -96,17 +96,18 @@ def test_a_joint_whose_wind_up_passes_its_limit_keeps_only_what_stays_inside(str
     assert np.linalg.norm(J @ qd - v) < 0.02 * np.linalg.norm(v)
     assert not _passes(ctl, q, qd, T).any()
     assert np.all(np.abs(qd[held]) < np.abs(plain[held]))
-    assert np.max(np.abs(qd)) <= 1.5 * np.max(np.abs(plain)) + 1e-9
+    gate = ctl._stroke._cfg.max_prep_speed_radps
+    assert np.max(np.abs(qd)) <= max(np.max(np.abs(plain)), gate) + 1e-9
     short = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 1e-9))[COLS]
     assert short.tobytes() == _plain(J, v).tobytes()
 
 
-def test_the_plain_hit_velocity_stands_where_the_limited_one_needs_much_faster_joints(
+def test_the_plain_hit_velocity_stands_where_the_limited_one_would_not_hold(
         striker_at_ready):
     """With the wrist roll at its lower limit too, the stroke along the face normal that turns it
-    up winds it past the limit, and holding it makes the rest of the arm far faster than the
-    plain solution: the plain one stands (a limited solution near such a singular posture swung
-    the arm at up to 98 rad/s in the rally)."""
+    up winds it past the limit, and holding it asks the rest of the arm for more than the
+    approach's speed gate or sends another joint past its limit: the plain one stands (near
+    such singular postures limited solutions asked for up to 98 rad/s in the rally)."""
     plant, handles, ctl, ctx = striker_at_ready
     q, zero = ctl.q_ready.copy(), np.zeros(NUM_JOINTS)
     roll = JOINT_NAMES.index("right_wrist_roll_joint")
