@@ -13,11 +13,11 @@ velocity to a joint trajectory (a ``StrikePlan``).
      right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
-     posture (``recover_s``); a joint whose wind-up would pass its limit gets only the share of
-     q̇_h it can reach within the limit, the other joints giving the racket the rest where that
-     asks none of them for more than ``max_prep_speed_radps`` (its command stops at the limit,
-     and the joint met the hit at rest); no swing if the approach needs joint speeds above
-     ``max_prep_speed_radps``.
+     posture (``recover_s``); with ``hit_velocity_in_limits``, a joint whose wind-up would pass
+     its limit gets only the share of q̇_h it can reach within the limit, the other joints
+     giving the racket the rest where that asks none of them for more than
+     ``max_prep_speed_radps`` (its command stops at the limit, and the joint met the hit at
+     rest); no swing if the approach needs joint speeds above ``max_prep_speed_radps``.
 """
 
 from __future__ import annotations
@@ -245,11 +245,12 @@ class StrokePlanner:
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray, q_hit: np.ndarray,
                             swing_start: tuple) -> np.ndarray:  # fmt: skip
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``
-        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded), kept inside the limits
-        where that costs little: a joint whose swing segment from ``swing_start`` = (q (29,),
-        q̇ (29,), duration s) to (q_hit, q̇) would wind up past its commanded limit (further than
-        its end points are) is held at the largest velocity that does not (``wind_up_bound``),
-        and the other joints give the racket the rest. That solution is kept only when it sends
+        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded); with
+        ``hit_velocity_in_limits``, kept inside the limits where that costs little: a joint
+        whose swing segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to (q_hit,
+        q̇) would wind up past its commanded limit (further than its end points are) is held at
+        the largest velocity that does not (``wind_up_bound``), and the other joints give the
+        racket the rest. That solution is kept only when it sends
         no other joint past its limit and no joint faster than ``max_prep_speed_radps`` (the
         speed the approach may ask of a joint) or than the plain one's fastest, whichever is
         more; otherwise (the rest of the arm near a singular posture for the racket's velocity)
@@ -270,7 +271,7 @@ class StrokePlanner:
             seg_lo, seg_hi = hermite_range(q0, qd0, q1, qd_try, duration_s)
             return (seg_lo < lo) | (seg_hi > hi)
 
-        held = passing(qd_s)
+        held = passing(qd_s) if self._cfg.hit_velocity_in_limits else np.zeros(len(cols), bool)
         if held.any() and not held.all():
             qd_b = qd_s.copy()
             qd_b[held] = wind_up_bound(q0[held], qd0[held], q1[held], qd_s[held], duration_s,

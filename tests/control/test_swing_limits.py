@@ -39,7 +39,8 @@ def test_hermite_range_bounds_the_sampled_segment():
 
 @pytest.fixture(scope="module")
 def striker_at_ready():
-    cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
+    cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
+                                             "hit_velocity_in_limits": True}})
     builder = DiagramBuilder()
     plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
     handles = add_g1_racket(plant, sg, cfg)
@@ -118,3 +119,23 @@ def test_the_plain_hit_velocity_stands_where_the_limited_one_would_not_hold(
     assert _passes(ctl, q, plain, 0.6)[list(COLS).index(roll)]
     qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6))[COLS]
     np.testing.assert_allclose(qd, plain, rtol=1e-12, atol=1e-12)
+
+
+def test_the_switch_off_keeps_the_plain_hit_velocity():
+    """With ``hit_velocity_in_limits`` off (the default) the hit velocity is the plain
+    pseudo-inverse's, to the bit, even where its wind-up passes a limit."""
+    cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
+    assert cfg.striker.hit_velocity_in_limits is False
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    handles = add_g1_racket(plant, sg, cfg)
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
+    ctl = StrikerController(plant, handles, cfg)
+    q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
+    J, z_R = _at(plant, handles, ctx, q)
+    v = 4.0 * z_R
+    assert _passes(ctl, q, _plain(J, v), 0.6).any()
+    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6))[COLS]
+    assert qd.tobytes() == _plain(J, v).tobytes()
