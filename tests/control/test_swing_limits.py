@@ -37,10 +37,10 @@ def test_hermite_range_bounds_the_sampled_segment():
     assert lo[0] == pytest.approx(-4.0 / 27.0 * 3.0 * 0.6) and hi[0] == 0.0
 
 
-@pytest.fixture(scope="module")
-def striker_at_ready():
+def _striker(limited: bool):
+    """(plant, handles, StrikerController, plant context at home) with the switch set."""
     cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
-                                             "hit_velocity_in_limits": True}})
+                                             "hit_velocity_in_limits": limited}})
     builder = DiagramBuilder()
     plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
     handles = add_g1_racket(plant, sg, cfg)
@@ -49,6 +49,11 @@ def striker_at_ready():
     ctx = plant.CreateDefaultContext()
     set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
     return plant, handles, StrikerController(plant, handles, cfg), ctx
+
+
+@pytest.fixture(scope="module")
+def striker_at_ready():
+    return _striker(limited=True)
 
 
 def _at(plant, handles, ctx, q_joints):
@@ -124,15 +129,8 @@ def test_the_plain_hit_velocity_stands_where_the_limited_one_would_not_hold(
 def test_the_switch_off_keeps_the_plain_hit_velocity():
     """With ``hit_velocity_in_limits`` off (the default) the hit velocity is the plain
     pseudo-inverse's, to the bit, even where its wind-up passes a limit."""
-    cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0}})
-    assert cfg.striker.hit_velocity_in_limits is False
-    builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-    handles = add_g1_racket(plant, sg, cfg)
-    plant.Finalize()
-    ctx = plant.CreateDefaultContext()
-    set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
-    ctl = StrikerController(plant, handles, cfg)
+    assert load_config().striker.hit_velocity_in_limits is False
+    plant, handles, ctl, ctx = _striker(limited=False)
     q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
     J, z_R = _at(plant, handles, ctx, q)
     v = 4.0 * z_R
