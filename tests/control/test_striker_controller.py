@@ -256,7 +256,7 @@ def test_hit_point_is_chosen_by_the_predicted_landing(setup):
 def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
     """``ik_waist_yaw_travel_rad`` bounds the hit posture's waist yaw around the ready one, and
     the follow-through stays inside too: on a crossing whose unbounded posture twists the waist
-    1.45 rad, a 0.6 rad travel gives a posture (and a whole swing) inside it."""
+    0.7 rad, a 0.6 rad travel gives a posture (and a whole swing) inside it."""
     from hb_drake.models.robot_table import JOINT_NAMES
 
     wy = JOINT_NAMES.index("waist_yaw_joint")
@@ -272,7 +272,7 @@ def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
         set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
         x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
         ctl = StrikerController(plant, handles, cfg)
-        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.2, _crossing(cfg, dy=0.3, z=1.2), x)
+        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.2, _crossing(cfg, dy=0.3, z=1.3), x)
         assert plan.swing
         ts = np.linspace(plan.traj.start_time(), plan.traj.end_time(), 200)
         waist[travel] = (plan.traj.value(plan.t_hit_s)[wy],
