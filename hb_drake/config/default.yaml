@@ -99,8 +99,8 @@ striker:
   # On: a joint whose swing would wind up past its limit keeps only the hit velocity it reaches
   # inside it, the other joints giving the racket the rest (hb_drake/control/stroke_planner.py).
   # Evaluator, seeds 0-4: SR 0.740 / 0.702 -> 0.756 / 0.736 (paper / bwf), the backhands into
-  # the net 25 / 40 -> 8 / 16, but 1 fall on each of paper seeds 2 and 7 (0 before in seeds 0-9):
-  # off until the falls are understood (docs/benchmarks.md, Swings inside the joint limits).
+  # the net 25 / 40 -> 8 / 16; paper seeds 0-9: SR 0.728 -> 0.729 and 2 falls (0 before): off
+  # until the falls are understood (docs/benchmarks.md, Swings inside the joint limits).
   hit_velocity_in_limits: false
   max_normal_error_deg: 60.0
   max_swing_zmp_out_m: 0.15       # fixed-base ZMP past the soles (control/swing_balance.py); both
