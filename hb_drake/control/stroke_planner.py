@@ -250,11 +250,10 @@ class StrokePlanner:
         whose swing segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to (q_hit,
         q̇) would wind up past its commanded limit (further than its end points are) is held at
         the largest velocity that does not (``wind_up_bound``), and the other joints give the
-        racket the rest. That solution is kept only when it sends
-        no other joint past its limit and no joint faster than ``max_prep_speed_radps`` (the
-        speed the approach may ask of a joint) or than the plain one's fastest, whichever is
-        more; otherwise (the rest of the arm near a singular posture for the racket's velocity)
-        the plain one stands."""
+        racket the rest. That solution is kept only when it sends no other joint past its limit
+        and no joint faster than ``max_prep_speed_radps`` (the speed the approach may ask of a
+        joint) or than the plain one's fastest, whichever is more; otherwise (the rest of the
+        arm near a singular posture for the racket's velocity) the plain one stands."""
         plant, cols = self._plant, self._swing_cols
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),
@@ -262,6 +261,10 @@ class StrokePlanner:
         Js = J[:, self._v_idx[cols]]
         Winv = np.diag(1.0 / self._swing_w)
         qd_s = Winv @ Js.T @ np.linalg.solve(Js @ Winv @ Js.T + 1e-6 * np.eye(3), v_racket_W)
+        qd = np.zeros(NUM_JOINTS)
+        qd[cols] = qd_s
+        if not self._cfg.hit_velocity_in_limits:
+            return qd
         q0, qd0, duration_s = swing_start
         q0, qd0, q1 = np.asarray(q0)[cols], np.asarray(qd0)[cols], np.asarray(q_hit)[cols]
         lo = np.minimum(self._q_lo[cols], np.minimum(q0, q1)) - 1e-9
@@ -271,7 +274,7 @@ class StrokePlanner:
             seg_lo, seg_hi = hermite_range(q0, qd0, q1, qd_try, duration_s)
             return (seg_lo < lo) | (seg_hi > hi)
 
-        held = passing(qd_s) if self._cfg.hit_velocity_in_limits else np.zeros(len(cols), bool)
+        held = passing(qd_s)
         if held.any() and not held.all():
             qd_b = qd_s.copy()
             qd_b[held] = wind_up_bound(q0[held], qd0[held], q1[held], qd_s[held], duration_s,
@@ -283,7 +286,5 @@ class StrokePlanner:
             qd_b[free] = W_f @ J_f.T @ np.linalg.solve(J_f @ W_f @ J_f.T + 1e-6 * np.eye(3), rest)
             fastest = max(float(np.max(np.abs(qd_s))), self._cfg.max_prep_speed_radps)
             if not passing(qd_b)[free].any() and float(np.max(np.abs(qd_b))) <= fastest:
-                qd_s = qd_b
-        qd = np.zeros(NUM_JOINTS)
-        qd[self._swing_cols] = qd_s
+                qd[cols] = qd_b
         return qd
