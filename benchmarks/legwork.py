@@ -321,8 +321,8 @@ def run(config_path: str | None = None) -> list[Figure]:
     from hb_drake.control.footwork import FootworkParams
 
     fw = dataclasses.asdict(config.legwork.footwork)
-    for offset in (0.03, -0.03, 0.05):
-        for model in ("lipm", "static"):
+    for offset in (0.03, -0.03, 0.05, -0.05):
+        for model in ("zmp", "lipm", "static"):
             r = run_side_step(config, offset, params=FootworkParams(**{**fw, "com_model": model}))
             figs.append(Figure(f"side step, body {offset:+.2f} m, CoM {model}: placement error",
                                max(r["placement_error_m"]), "m",

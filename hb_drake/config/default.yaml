@@ -264,24 +264,30 @@ legwork:
     torque_margin: 0.95
     push_by_drive: false
     land_by_drive: false
-  # Side steps (hb_drake/control/footwork.py FootworkParams).
+  # Side steps (hb_drake/control/footwork.py FootworkParams): one foot move of at most 0.1 m
+  # (the body 5 cm; a wider stance needs the stepping ankle's roll past its 0.26 rad limit), the
+  # CoM the pendulum's whose ZMP stays inside the planted feet (com_model zmp), 0.9 s a move.
   footwork:
     centre_band_m: 0.15
     forehand_y_m: -0.35
+    backhand_y_m: 0.35
+    split_y_m: 1.0             # 1.0: every centre crossing steps toward the forehand
     reach_y_m: 0.6
     reach_margin_m: 0.1
-    max_step_m: 0.3
-    shift_s: 0.4              # 0.25: the foot taking the weight slides 2-3 cm (stance return bench)
-    swing_s: 0.4              # 0.3: the right foot lands 2 cm short of a 6 cm move (same bench)
+    max_step_m: 0.1
+    max_moves: 1
+    shift_s: 0.25             # lipm: at 0.25 the foot taking the weight slid 5-11 cm (zmp: 2 mm)
+    swing_s: 0.3
     clearance_m: 0.05
     crouch_m: 0.07
     light_weight: 0.05
     settle_before_hit_s: 0.1
-    return_after_hit_s: 0.6
+    return_after_hit_s: 0.2   # the way back done 1.1 s after the hit, before the next one
     dt_s: 0.01
     ik_stride: 5
-    com_model: lipm            # static (the CoM on the support path): the 3 cm step falls
-    hold_s: 0.1                # 0.2: 3.5-7.1 mm on the legwork bench; 0.1: 0.9-4.0 mm
+    com_model: zmp             # lipm at this timing: lands 2-5 cm off; static: falls
+    zmp_margin_m: 0.01         # com_model zmp: the support polygons shrunk by this
+    hold_s: 0.05
     swing_reach_fraction: 0.7
   # The lean (hb_drake/control/lean.py LeanParams): for a crossing near the body's centre line
   # the body shifts over one foot, both feet planted, away from it until the crossing is

@@ -79,9 +79,13 @@ class FootworkConfig:
 
     centre_band_m: float = param(0.0, 1.0, unit="m")
     forehand_y_m: float = param(-1.0, 1.0, unit="m")
+    backhand_y_m: float = param(-1.0, 1.0, unit="m")
+    split_y_m: float = param(-1.0, 1.0, unit="m",
+                             doc="centre crossings right of it step toward the forehand")
     reach_y_m: float = param(0.0, 2.0, unit="m")
     reach_margin_m: float = param(0.0, 1.0, unit="m")
     max_step_m: float = param(0.0, 1.0, unit="m")
+    max_moves: int = param(1, 2, doc="foot moves per side step (1: the lead foot only)")
     shift_s: float = param(0.01, 2.0, unit="s")
     swing_s: float = param(0.01, 2.0, unit="s")
     clearance_m: float = param(0.0, 0.3, unit="m")
@@ -91,8 +95,10 @@ class FootworkConfig:
     return_after_hit_s: float = param(0.0, 5.0, unit="s")
     dt_s: float = param(0.001, 0.1, unit="s")
     ik_stride: int = param(1, 50)
-    com_model: str = param(choices=("lipm", "static"),
+    com_model: str = param(choices=("lipm", "zmp", "static"),
                            doc="lipm: the CoM is the inverted pendulum's response to the support")
+    zmp_margin_m: float = param(0.0, 0.02, unit="m",
+                                doc="zmp: the support polygons' edges moved inward by this")
     hold_s: float = param(0.0, 2.0, unit="s", doc="support held before the first shift and after")
     swing_reach_fraction: float = param(0.1, 1.0, doc="share of the swing to be over the placement")
 

@@ -3,12 +3,13 @@
 When to step (:func:`side_step_offset`), with the crossing's lateral offset y_B from the
 pelvis (robot frame B, +y left):
   - in front of the body centre (|y_B| < ``centre_band_m``): neither racket face reaches the
-    wanted normal there, so the body moves left until the crossing is at the forehand's
-    lateral position (y_B = ``forehand_y_m``, right of the body);
+    wanted normal there, so the body moves away from it: left until a crossing right of
+    ``split_y_m`` is at the forehand's lateral position (y_B = ``forehand_y_m``, right of the
+    body), right until one at or left of it is at the backhand's (``backhand_y_m``);
   - out of the standing reach (|y_B| > ``reach_y_m``): the body moves toward it until it is at
     ``reach_y_m`` - ``reach_margin_m``.
-The body offset is clipped at what two steps reach with neither longer than ``max_step_m``:
-``max_step_m`` (both feet moved by it).
+The body offset is clipped at what ``max_moves`` steps reach with none longer than
+``max_step_m``: ``max_step_m`` (both feet moved by it) with two, half of it with one.
 
 How (:func:`plan_side_step`): one step (the lead foot, on the side of the move, by twice the
 body offset, at most ``max_step_m``) or two (the lead foot, then the trailing foot, each by the
@@ -31,6 +32,7 @@ from scipy.interpolate import CubicSpline
 
 from hb_drake.control.leg_plan import LegPlan, Step, foot_poses, left_axis_W, leg_ik, smoothstep
 from hb_drake.control.lipm import lipm_com_path
+from hb_drake.control.zmp_com_plan import com_path_in_support, support_polygon
 from hb_drake.models.drake_plant import foot_contact_points_F
 
 
@@ -40,9 +42,12 @@ class FootworkParams:
 
     centre_band_m: float = 0.15
     forehand_y_m: float = -0.35
+    backhand_y_m: float = 0.35
+    split_y_m: float = 1.0  # centre crossings right of it step toward the forehand (1.0: all)
     reach_y_m: float = 0.6
     reach_margin_m: float = 0.1
     max_step_m: float = 0.3
+    max_moves: int = 2  # foot moves per side step: 1 (the lead foot only) or 2
     shift_s: float = 0.4
     swing_s: float = 0.4
     clearance_m: float = 0.05
@@ -53,24 +58,33 @@ class FootworkParams:
     dt_s: float = 0.01
     ik_stride: int = 5  # leg IK every ik_stride grid times (0.05 s), splined between
     # "lipm": the CoM is the inverted pendulum's response to the support path as its ZMP
-    # (hb_drake.control.lipm); "static": the CoM walks the support path itself (the weight
-    # shift then asks for a centre of pressure outside the feet wherever the path accelerates)
+    # (hb_drake.control.lipm); "zmp": the pendulum's CoM from rest to rest whose ZMP stays in
+    # the support polygons, a QP (hb_drake.control.zmp_com_plan; no move where it has none);
+    # "static": the CoM walks the support path itself (the weight shift then asks for a centre
+    # of pressure outside the feet wherever the path accelerates)
     com_model: str = "lipm"
+    zmp_margin_m: float = 0.01  # "zmp": the polygons' edges moved inward by this much
     # Support held still before the first shift and after the last one: the pendulum's CoM
     # starts moving before its ZMP does and arrives after it (its time constant is ~0.27 s)
     hold_s: float = 0.1
     swing_reach_fraction: float = 0.7  # the swing foot is over its placement by this share
 
 
+COM_MODELS = ("lipm", "zmp", "static")
+
+
 def side_step_offset(y_B_m: float, p: FootworkParams) -> float:
     """The body's lateral move (m, +y_B left) for a crossing at lateral offset ``y_B_m``."""
     if abs(y_B_m) < p.centre_band_m:
-        d = y_B_m - p.forehand_y_m
+        d = y_B_m - (p.forehand_y_m if y_B_m < p.split_y_m else p.backhand_y_m)
     elif abs(y_B_m) > p.reach_y_m:
         d = y_B_m - np.sign(y_B_m) * (p.reach_y_m - p.reach_margin_m)
     else:
         return 0.0
-    return float(np.clip(d, -p.max_step_m, p.max_step_m))
+    if p.max_moves not in (1, 2):
+        raise ValueError(f"footwork max_moves must be 1 or 2, got {p.max_moves}")
+    d_max = p.max_step_m if p.max_moves == 2 else 0.5 * p.max_step_m
+    return float(np.clip(d, -d_max, d_max))
 
 
 def step_moves(offset_m: float, p: FootworkParams) -> list[tuple[int, float]]:
@@ -128,9 +142,10 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
     robot's state in ``ctx`` (a scratch plant context: its positions are used and then
     overwritten by the IK), starting at ``t0_s`` and set ``settle_before_hit_s`` before
     ``t_hit_s``; with the return to this stance ``return_after_hit_s`` after the hit.
-    None when there is no move or no time for it."""
-    if p.com_model not in ("lipm", "static"):
-        raise ValueError(f"footwork com_model must be 'lipm' or 'static', got {p.com_model!r}")
+    None when there is no move or no time for it (with ``com_model`` "zmp": no CoM path that
+    keeps the ZMP inside the feet in that time)."""
+    if p.com_model not in COM_MODELS:
+        raise ValueError(f"footwork com_model must be one of {COM_MODELS}, got {p.com_model!r}")
     moves = step_moves(offset_m, p)
     if not moves:
         return None
@@ -178,13 +193,14 @@ def plan_side_step(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: f
 
 
 def build_leg_plan(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p, t_hit_s,
-                   t_back, kind: str = "step") -> LegPlan:  # fmt: skip
+                   t_back, kind: str = "step") -> LegPlan | None:  # fmt: skip
     """The LegPlan through keyframes ``keys``: (time s, foot positions (2, 3) W, support weights
     (2), the swinging foot or -1[, the feet's yaw (2, rad) about W z from ``X_feet0``'s]). Between
     keys the feet and weights follow a smoothstep (a swinging foot over its placement by
     ``swing_reach_fraction`` of the swing, lifted by ``clearance_m``), the CoM the support path
-    (as the pendulum's ZMP with ``com_model`` "lipm"), the legs the IK on the pelvis moved with
-    the CoM."""
+    (as the pendulum's ZMP with ``com_model`` "lipm"; with "zmp" the pendulum's CoM whose ZMP
+    stays inside the planted feet, None when there is none), the legs the IK on the pelvis
+    moved with the CoM."""
     cents = [sole_centroid_F(b.name()) for b in handles.feet]
     R0 = [X.rotation() for X in X_feet0]
 
@@ -236,7 +252,15 @@ def build_leg_plan(plant, ctx, handles, keys, steps, X_WP0, X_feet0, q_legs0, p,
                    smoothstep(np.array([(ts[-1] - t) / p.shift_s]))[0][0])  # fmt: skip
         com[i, 2] = c0[2] - p.crouch_m * down
         feet_W.append([RigidTransform(R[j], feet[j]) for j in range(2)])
-    if p.com_model == "lipm":  # the support path is the ZMP; the CoM is the pendulum's
+    if p.com_model == "zmp":  # the CoM whose ZMP stays in the support polygons, rest to rest
+        polygons = [support_polygon(feet_W[i], support[i], handles, p.zmp_margin_m)
+                    for i in range(n)]  # fmt: skip
+        planned = com_path_in_support(com[:, :2], polygons, p.dt_s, float(c0[2]) - p.crouch_m,
+                                      c0[:2], com[-1, :2])  # fmt: skip
+        if planned is None:
+            return None
+        com[:, :2] = planned[0]
+    elif p.com_model == "lipm":  # the support path is the ZMP; the CoM is the pendulum's
         end_xy = com[-1, :2].copy()  # where the support path ends
         path = lipm_com_path(com[:, :2], p.dt_s, float(c0[2]) - p.crouch_m)
         # The pendulum's CoM moves before its ZMP does and arrives after it, so the path is off

@@ -130,6 +130,8 @@ def plan_lean(plant, ctx, handles, t0_s: float, offset_m: float, t_hit_s: float,
     grid = dataclasses.replace(fw, shift_s=p.shift_s, hold_s=p.hold_s, crouch_m=p.crouch_m)
     plan = build_leg_plan(plant, ctx, handles, keys, (), X_WP0, X_feet0, q_legs0, grid, t_hit_s,
                           t_back, kind="lean")  # fmt: skip
+    if plan is None:  # com_model "zmp" found no CoM path inside the feet in the time
+        return None
     return dataclasses.replace(plan, events={**plan.events, "offset_m": float(offset_m)})
 
 

@@ -87,7 +87,7 @@ def plan_stance_return(plant, ctx, handles, t0_s: float, X_home, fw: FootworkPar
     """The plan moving the feet that are off (at most ``max_feet`` of them, the worse first)
     back to their home poses ``X_home`` (W, left and right), from the robot's state in ``ctx``
     (a scratch context, overwritten by the IK), starting at ``t0_s``; None when no foot is
-    off."""
+    off (or, with ``fw.com_model`` "zmp", no CoM path keeps the ZMP inside the feet)."""
     X_feet0 = foot_poses(plant, ctx, handles)
     order = feet_off(stance_errors(X_feet0, X_home), p.pos_tol_m, p.yaw_tol_rad)[:max_feet]
     if not order:

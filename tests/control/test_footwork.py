@@ -8,6 +8,8 @@ from pydrake.math import RigidTransform
 
 from hb_drake.control.footwork import (FootworkParams, moves_duration_s, plan_side_step,
                                        side_step_offset, step_moves)  # fmt: skip
+from hb_drake.control.lipm import lipm_zmp
+from hb_drake.control.zmp_com_plan import support_polygon
 from hb_drake.models.drake_plant import set_home_state
 
 
@@ -29,6 +31,16 @@ def test_when_to_step():
     assert side_step_offset(-0.8, p) == pytest.approx(-0.8 + p.reach_y_m - p.reach_margin_m)
     assert side_step_offset(3.0, p) == pytest.approx(p.max_step_m)
     assert side_step_offset(-3.0, p) == pytest.approx(-p.max_step_m)
+
+
+def test_one_move_steps_at_most_half_the_limit():
+    """With max_moves 1 the body moves at most half of max_step_m: one lead-foot move."""
+    p = FootworkParams(max_step_m=0.1, max_moves=1)
+    assert side_step_offset(0.05, p) == pytest.approx(0.05)  # in front: left, clipped
+    assert side_step_offset(-3.0, p) == pytest.approx(-0.05)
+    assert len(step_moves(side_step_offset(0.05, p), p)) == 1
+    with pytest.raises(ValueError, match="max_moves"):
+        side_step_offset(0.05, FootworkParams(max_moves=3))
 
 
 def test_one_or_two_steps_and_their_length():
@@ -98,6 +110,44 @@ def test_no_plan_without_time(robot):
     assert plan_side_step(plant, ctx, h, 1.0, 0.1, 1.2, p) is None
     with pytest.raises(ValueError, match="com_model"):
         plan_side_step(plant, ctx, h, 0.2, 0.03, 3.0, FootworkParams(com_model="walk"))
+
+
+def _worst_zmp_outside_m(plant, h, plan) -> float:
+    """How far (m) the plan's pendulum ZMP (its CoM and CoM acceleration) leaves the support
+    polygon of the planted feet (the plan's foot poses) at its worst grid time (< 0: inside)."""
+    ctx = plant.CreateDefaultContext()
+    set_home_state(plant, ctx, h, (-2.5, 0.0))
+    X_feet = [plant.EvalBodyPoseInWorld(ctx, f) for f in h.feet]
+    z_c = float(plan.com_p_W[0, 2])
+    zmp = lipm_zmp(plan.com_p_W[:, :2], plan.com_a_W[:, :2], z_c)
+    worst = -np.inf
+    for i, t in enumerate(plan.t_s):
+        feet = [RigidTransform(X.rotation(), X.translation()) for X in X_feet]
+        for s in plan.steps:  # a foot that has landed stands at its placement
+            if t >= s.t_land_s:
+                feet[s.foot] = RigidTransform(X_feet[s.foot].rotation(), s.p_to_W)
+        A, b = support_polygon(feet, plan.support[i], h, 0.0)
+        worst = max(worst, float((A @ zmp[i] - b).max()))
+    return worst
+
+
+@pytest.mark.parametrize("offset_m", [0.03, -0.05])
+def test_fast_zmp_step_keeps_its_zmp_in_the_support(robot, offset_m):
+    """A 0.9 s foot move (hold 0.05, shift 0.25, swing 0.3 s): with com_model "zmp" the plan's
+    pendulum ZMP stays inside the planted feet (within the grid's finite differences); the
+    pendulum's bounded response ("lipm", blended from rest) asks for one centimetres outside."""
+    plant, h = robot
+    worst = {}
+    for model in ("zmp", "lipm"):
+        p = FootworkParams(hold_s=0.05, shift_s=0.25, swing_s=0.3, com_model=model)
+        ctx = plant.CreateDefaultContext()
+        set_home_state(plant, ctx, h, (-2.5, 0.0))
+        t_hit = 0.2 + moves_duration_s(1, p) + p.settle_before_hit_s
+        plan = plan_side_step(plant, ctx, h, 0.2, offset_m, t_hit, p, with_return=False)
+        assert plan is not None
+        worst[model] = _worst_zmp_outside_m(plant, h, plan)
+    assert worst["zmp"] < 0.005, worst
+    assert worst["lipm"] > 0.02, worst
 
 
 @pytest.mark.slow
