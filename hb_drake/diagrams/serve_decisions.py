@@ -60,3 +60,16 @@ def striker_decision(striker, root_context, t0_s: float, t1_s: float) -> dict:
         return {}
     rows = striker.decisions(striker.GetMyContextFromRoot(root_context))
     return decision_for_serves([t0_s, t1_s], rows)[0]
+
+
+def legwork_plans(legwork, root_context, t0_s: float, t1_s: float) -> str:
+    """The kinds ("step", "lean", "jump", "return"; ``hb_drake.diagrams.legwork_log``) of the
+    leg plans ``legwork`` started in a serve's window [t0_s, t1_s) and played (not dropped or
+    refused), joined by "+" in planning order; "none" without any (or without legwork)."""
+    if legwork is None:
+        return "none"
+    kinds = [str(r["kind"]) for r in legwork.history(legwork.GetMyContextFromRoot(root_context))
+             if t0_s <= float(r["t_start_s"]) < t1_s and not r.get("dropped")
+             and not r.get("refused")]  # fmt: skip
+    return "+".join(kinds) or "none"
+

@@ -19,7 +19,7 @@ from collections.abc import Callable
 import numpy as np
 
 from hb_drake.diagrams.fall_reset import advance_with_fall_checks
-from hb_drake.diagrams.serve_decisions import striker_decision
+from hb_drake.diagrams.serve_decisions import legwork_plans, striker_decision
 from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.protocol import block_launch_times_s, mocap_seed
 from hb_drake.evaluation.records import ServeResult, serve_row
@@ -85,7 +85,8 @@ class DrakeEngine:
                                        1.0 / self.sample_rate_hz, motion["segment"])
                     row = serve_row(rec, block_index, cfg.robot.base_xy_m,
                                     judged_from_outcome(o), sums,
-                                    striker_decision(h.striker, root, t0, t1))  # fmt: skip
+                                    striker_decision(h.striker, root, t0, t1),
+                                    legwork_plans(h.legwork, root, t0, t1))  # fmt: skip
                     emitted.add(j)
                     on_serve(ServeResult(row, motion))
 

@@ -37,6 +37,7 @@ CSV_COLUMNS = (
     "return_target_y_m", "landing_error_m", "predicted_landing_x_m", "predicted_landing_y_m",
     "predicted_net_margin_m", "swing_zmp_out_m", "swing_yaw_moment_Nm",
     "planned_racket_speed_mps", "racket_speed_mps", "exit_speed_mps", "striker_plan",
+    "legwork_plan",
 )  # fmt: skip
 MOTION_KEYS = ("t_s", "q_rad", "v_radps", "tau_Nm", "segment")
 OUTCOMES = ("success", "miss", "net", "out", "fall")
@@ -51,7 +52,7 @@ class ServeResult:
 
 
 def serve_row(record, block: int, base_xy_m, judged: dict, sums,
-              decision: dict | None = None) -> dict:  # fmt: skip
+              decision: dict | None = None, legwork_plan: str = "none") -> dict:  # fmt: skip
     """A record's row from the serve (``ServeRecord``), the judged outcome and motion sums.
 
     ``judged``: contact_t_s (NaN without contact), stroke (F/B/J/none), outcome (one of
@@ -64,7 +65,8 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
     stopped it); ``hb_drake.diagrams.serve_decisions``), None or {} without one: the hit,
     target and predicted-landing columns are then NaN (``striker_plan`` "none"), and so is
     ``landing_error_m``, the floor-plane distance between landing point and target of a
-    successful return.
+    successful return. ``legwork_plan``: the leg plans played for the serve
+    (``serve_decisions.legwork_plans``: "step", "lean", "jump", "return" joined by "+"; "none").
     """
     p0, v0, tgt = (np.asarray(a, float) for a in (record.p0_C_m, record.v0_C_mps,
                                                   record.target_p_C_m))  # fmt: skip
@@ -102,7 +104,7 @@ def serve_row(record, block: int, base_xy_m, judged: dict, sums,
                planned_racket_speed_mps=float(d.get("planned_speed_mps", np.nan)),
                racket_speed_mps=float(judged.get("racket_speed_mps", np.nan)),
                exit_speed_mps=float(judged.get("exit_speed_mps", np.nan)),
-               striker_plan=str(d.get("plan", "none")))  # fmt: skip
+               striker_plan=str(d.get("plan", "none")), legwork_plan=str(legwork_plan))  # fmt: skip
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
 
 
