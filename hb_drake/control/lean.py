@@ -5,9 +5,9 @@ Why: the standing striker's success rate rises with the crossing's lateral offse
 pelvis. On the evaluator's paper protocol (seeds 0-4, Drake, the serves without a jump) it is
 0.38-0.46 within 0.15 m of the centre line, 0.74-0.80 at 0.15-0.25 m and 0.78-0.94 beyond:
 near the line neither face reaches the wanted normal, the wind-up is too fast or the arm does
-not reach. A side step (hb_drake.control.footwork) moves the body farther but takes 1.4 s per
-foot move, longer than the serves' 0.9-1.3 s flights; the weight shift that starts every step
-takes ``hold_s`` + ``shift_s`` (0.5 s) and moves the body most of half the stance width.
+not reach. A side step (hb_drake.control.footwork) moves the body as far (5 cm, one foot
+move) but takes 0.9 s, which about half the serves' 0.9-1.3 s flights leave it; a lean takes
+``hold_s`` + ``shift_s`` (0.5 s).
 Measured in the rally it wins backhands near the line and costs as many jump returns (the legs
 are busy), so ``legwork.lean_enabled`` is off by default (docs/whole-body-striker.md).
 
@@ -21,9 +21,9 @@ at most ``max_m``; none below ``min_m``. Crossings above the standing striker's 
 How (:func:`plan_lean`): the support held, a weight shift onto the foot on the side of the move
 (the other foot keeps the weight that puts the support's centroid ``offset_m`` from the middle),
 held through the hit; ``return_after_hit_s`` after it the shift back to the middle. The plan is
-the footwork's (:func:`hb_drake.control.footwork.build_leg_plan`: the CoM the inverted
-pendulum's response to the support path, the legs from the leg IK on the pelvis moved with the
-CoM), with kind "lean", no foot move and the wanted move in its events (``offset_m``). The body's
+the footwork's (:func:`hb_drake.control.footwork.build_leg_plan`: the CoM path of the
+footwork's ``com_model``, the legs from the leg IK on the pelvis moved with the CoM), with kind
+"lean", no foot move and the wanted move in its events (``offset_m``). The body's
 displacement still to come at the hit is :func:`body_shift_W` of the plan.
 """
 
