@@ -46,15 +46,15 @@ class FootworkParams:
     split_y_m: float = 1.0  # centre crossings right of it step toward the forehand (1.0: all)
     reach_y_m: float = 0.6
     reach_margin_m: float = 0.1
-    max_step_m: float = 0.3
-    max_moves: int = 2  # foot moves per side step: 1 (the lead foot only) or 2
-    shift_s: float = 0.4
-    swing_s: float = 0.4
+    max_step_m: float = 0.1
+    max_moves: int = 1  # foot moves per side step: 1 (the lead foot only) or 2
+    shift_s: float = 0.25
+    swing_s: float = 0.3
     clearance_m: float = 0.05
     crouch_m: float = 0.07  # pelvis and CoM lowered while stepping: bent knees reach wider
     light_weight: float = 0.05  # the unloading foot's weight at the end of a shift
     settle_before_hit_s: float = 0.1
-    return_after_hit_s: float = 0.6
+    return_after_hit_s: float = 0.2
     dt_s: float = 0.01
     ik_stride: int = 5  # leg IK every ik_stride grid times (0.05 s), splined between
     # "lipm": the CoM is the inverted pendulum's response to the support path as its ZMP
@@ -62,11 +62,11 @@ class FootworkParams:
     # the support polygons, a QP (hb_drake.control.zmp_com_plan; no move where it has none);
     # "static": the CoM walks the support path itself (the weight shift then asks for a centre
     # of pressure outside the feet wherever the path accelerates)
-    com_model: str = "lipm"
+    com_model: str = "zmp"
     zmp_margin_m: float = 0.01  # "zmp": the polygons' edges moved inward by this much
     # Support held still before the first shift and after the last one: the pendulum's CoM
     # starts moving before its ZMP does and arrives after it (its time constant is ~0.27 s)
-    hold_s: float = 0.1
+    hold_s: float = 0.05
     swing_reach_fraction: float = 0.7  # the swing foot is over its placement by this share
 
 

@@ -20,10 +20,14 @@ def robot(drake_plant):
 
 
 def test_when_to_step():
-    p = FootworkParams()
+    p = FootworkParams(max_step_m=0.3, max_moves=2)
     # In front of the body centre: move left until the crossing is at the forehand position.
-    assert side_step_offset(0.05, FootworkParams(max_step_m=0.5)) == pytest.approx(
+    assert side_step_offset(0.05, FootworkParams(max_step_m=0.5, max_moves=2)) == pytest.approx(
         0.05 - p.forehand_y_m)
+    # With a split: a centre crossing at or left of it moves the body right (a backhand).
+    away = FootworkParams(max_step_m=0.5, max_moves=2, split_y_m=-0.05)
+    assert side_step_offset(0.05, away) == pytest.approx(0.05 - away.backhand_y_m)
+    assert side_step_offset(-0.1, away) == pytest.approx(-0.1 - away.forehand_y_m)
     assert side_step_offset(0.05, p) == pytest.approx(p.max_step_m)  # at most two full steps
     # Inside the standing reach: stay.
     assert side_step_offset(0.3, p) == 0.0 and side_step_offset(-0.4, p) == 0.0
