@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 from hb_drake.diagrams.fall_reset import reset_player
-from hb_drake.diagrams.serve_decisions import striker_decision
+from hb_drake.diagrams.serve_decisions import legwork_plans, striker_decision
 from hb_drake.evaluation.judge import ServeJudge
 from hb_drake.evaluation.metrics import motion_sums
 from hb_drake.evaluation.player_diagram import build_player_diagram, home_instance_state
@@ -159,7 +159,8 @@ class MujocoEngine:
             return on_feet, other
 
         def decision(t0_s, t1_s):
-            return striker_decision(h.striker, root, t0_s, t1_s)
+            return striker_decision(h.striker, root, t0_s, t1_s), legwork_plans(h.legwork, root,
+                                                                                t0_s, t1_s)
 
         for k in range(n_steps):
             t = k * dt
@@ -231,7 +232,8 @@ class MujocoEngine:
     def _emit(self, judge, records, windows, emitted, samples, block_index, on_serve,
               decision) -> None:  # fmt: skip
         """Write every newly judged serve; ``decision(t0, t1)``: the striker's plan for the
-        serve's window (``hb_drake.diagrams.serve_decisions.striker_decision``)."""
+        serve's window and the leg plans played in it (``hb_drake.diagrams.serve_decisions``
+        ``striker_decision`` and ``legwork_plans``)."""
         for j, judged in judge.outcomes.items():
             if j in emitted or j not in records or windows[j][1] is None:
                 continue
@@ -247,5 +249,6 @@ class MujocoEngine:
             sums = motion_sums(motion["v_radps"], motion["tau_Nm"], 1.0 / self.sample_rate_hz,
                                motion["segment"])  # fmt: skip
             emitted.add(j)
+            plan, legs = decision(t0, t1)
             on_serve(ServeResult(serve_row(records[j], block_index, self.config.robot.base_xy_m,
-                                           judged, sums, decision(t0, t1)), motion))  # fmt: skip
+                                           judged, sums, plan, legs), motion))  # fmt: skip
