@@ -31,9 +31,3 @@ def test_plans_started_in_the_window_and_played():
     assert legwork_plans(lw, None, 0.0, 1.0) == "none"
     assert legwork_plans(None, None, 0.0, 9.0) == "none"
 
-
-def test_both_engines_write_the_column():
-    """serves.csv's legwork_plan column is filled by both engines' rows (default "none")."""
-    from hb_drake.evaluation.records import CSV_COLUMNS
-
-    assert "legwork_plan" in CSV_COLUMNS

@@ -57,6 +57,9 @@ def test_worker_count_invariance_and_same_seed(tmp_path):
     assert rows[0] == rows[1] == rows[2]
     # The striker's plan per serve reaches the MuJoCo engine's records too.
     assert any(r["striker_plan"] == "swing" and r["hit_t_s"] not in ("", "nan") for r in rows[0])
+    # And the leg plans each serve played (the player's legwork: jumps on by default).
+    kinds = {"none", "step", "lean", "jump", "return"}
+    assert all(set(r["legwork_plan"].split("+")) <= kinds for r in rows[0])
     files = report([tmp_path / "w1", tmp_path / "w2"], tmp_path / "rep")
     text = files["md"].read_text()
     assert "PUBLISHED (reference design): Ours" in text and "mujoco" in text
