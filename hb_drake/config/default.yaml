@@ -96,12 +96,13 @@ striker:
   hit_height_range_m: [0.7, 1.9]
   max_ik_error_m: 0.08
   max_prep_speed_radps: 10.0
-  # On: a joint whose swing would wind up past its limit keeps only the hit velocity it reaches
-  # inside it, the other joints giving the racket the rest (hb_drake/control/stroke_planner.py).
-  # Evaluator, seeds 0-4: SR 0.740 / 0.702 -> 0.756 / 0.736 (paper / bwf), the backhands into
-  # the net 25 / 40 -> 8 / 16; paper seeds 0-9: SR 0.728 -> 0.729 and 2 falls (0 before): off
-  # until the falls are understood (docs/benchmarks.md, Swings inside the joint limits).
-  hit_velocity_in_limits: false
+  # In the strokes named (none / backhand / both): a joint whose swing would wind up past its
+  # limit keeps only the hit velocity it reaches inside it, the other joints giving the racket
+  # the rest (hb_drake/control/stroke_planner.py). Evaluator, 2026-12-25: backhand SR 0.740 /
+  # 0.702 -> 0.762 / 0.742 (paper / bwf, seeds 0-4), paper seeds 5-9 0.716 -> 0.716, 0 falls in
+  # 1,500 serves; both: 0.756 / 0.736, 0.702 and 2 falls (docs/benchmarks.md, Swings inside the
+  # joint limits).
+  hit_velocity_in_limits: backhand
   max_normal_error_deg: 60.0
   max_swing_zmp_out_m: 0.15       # fixed-base ZMP past the soles (control/swing_balance.py); both
                                   # falls in 1,000 serves with jumps followed swings of 0.52-0.53 m

@@ -158,8 +158,10 @@ class StrikerConfig:
     max_ik_error_m: float = param(0.0, 1.0, unit="m", doc="no swing if the IK misses by more")
     max_prep_speed_radps: float = param(0.1, 30.0, unit="rad/s",
                                         doc="no swing if reaching the wind-up needs more")
-    hit_velocity_in_limits: bool = param(doc="a joint whose wind-up would pass its limit keeps "
-                                             "only the hit velocity it reaches inside it")
+    hit_velocity_in_limits: str = param(choices=("none", "backhand", "both"),
+                                        doc="the strokes in which a joint whose wind-up would "
+                                            "pass its limit keeps only the hit velocity it "
+                                            "reaches inside it")
     max_swing_zmp_out_m: float = param(-0.2, 10.0, unit="m",
                                        doc="no swing if its fixed-base ZMP leaves the soles by more")
     max_normal_error_deg: float = param(0.0, 180.0, unit="deg",

@@ -13,8 +13,8 @@ velocity to a joint trajectory (a ``StrikePlan``).
      right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
-     posture (``recover_s``); with ``hit_velocity_in_limits``, a joint whose wind-up would pass
-     its limit gets only the share of q̇_h it can reach within the limit, the other joints
+     posture (``recover_s``); in the strokes ``hit_velocity_in_limits`` names ("backhand",
+     "both" or "none"), a joint whose wind-up would pass its limit gets only the share of q̇_h it can reach within the limit, the other joints
      giving the racket the rest where that asks none of them for more than
      ``max_prep_speed_radps`` (its command stops at the limit, and the joint met the hit at
      rest); no swing if the approach needs joint speeds above ``max_prep_speed_radps``.
@@ -193,7 +193,7 @@ class StrokePlanner:
         Z = np.zeros(NUM_JOINTS)
         swing_start = ((self._q_ready, Z, k_h - k_w) if prepared
                        else (q_now, qd_now, max(k_h - k0, 1e-3)))  # fmt: skip
-        qd_hit = self._hit_joint_velocity(ctx, v_racket, q_hit, swing_start)
+        qd_hit = self._hit_joint_velocity(ctx, v_racket, q_hit, swing_start, face)
         if self._legs_at_stance:
             # With Legwork the legs stay at the stance: the IK keeps them where they were
             # measured, and a plan made while Legwork has them crouched (a jump) or stepping
@@ -243,10 +243,11 @@ class StrokePlanner:
                           **common)  # fmt: skip
 
     def _hit_joint_velocity(self, ctx, v_racket_W: np.ndarray, q_hit: np.ndarray,
-                            swing_start: tuple) -> np.ndarray:  # fmt: skip
+                            swing_start: tuple, face: str) -> np.ndarray:  # fmt: skip
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``
-        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded); with
-        ``hit_velocity_in_limits``, kept inside the limits where that costs little: a joint
+        at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded); for a stroke of a
+        ``face`` that ``hit_velocity_in_limits`` names ("backhand"; "both": either face; "none":
+        neither), kept inside the limits where that costs little: a joint
         whose swing segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to (q_hit,
         q̇) would wind up past its commanded limit (further than its end points are) is held at
         the largest velocity that does not (``wind_up_bound``), and the other joints give the
@@ -263,7 +264,7 @@ class StrokePlanner:
         qd_s = Winv @ Js.T @ np.linalg.solve(Js @ Winv @ Js.T + 1e-6 * np.eye(3), v_racket_W)
         qd = np.zeros(NUM_JOINTS)
         qd[cols] = qd_s
-        if not self._cfg.hit_velocity_in_limits:
+        if self._cfg.hit_velocity_in_limits not in ("both", face):
             return qd
         q0, qd0, duration_s = swing_start
         q0, qd0, q1 = np.asarray(q0)[cols], np.asarray(qd0)[cols], np.asarray(q_hit)[cols]

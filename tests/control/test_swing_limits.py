@@ -37,8 +37,9 @@ def test_hermite_range_bounds_the_sampled_segment():
     assert lo[0] == pytest.approx(-4.0 / 27.0 * 3.0 * 0.6) and hi[0] == 0.0
 
 
-def _striker(limited: bool):
-    """(plant, handles, StrikerController, plant context at home) with the switch set."""
+def _striker(limited: str):
+    """(plant, handles, StrikerController, plant context at home) with the switch set to
+    ``limited`` ("none", "backhand" or "both")."""
     cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
                                              "hit_velocity_in_limits": limited}})
     builder = DiagramBuilder()
@@ -53,7 +54,7 @@ def _striker(limited: bool):
 
 @pytest.fixture(scope="module")
 def striker_at_ready():
-    return _striker(limited=True)
+    return _striker(limited="both")
 
 
 def _at(plant, handles, ctx, q_joints):
@@ -98,13 +99,13 @@ def test_a_joint_whose_wind_up_passes_its_limit_keeps_only_what_stays_inside(str
     held = _passes(ctl, q, plain, T)
     assert held.any() and not held.all()  # the scenario passes limits
 
-    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, T))[COLS]
+    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, T), "forehand")[COLS]
     assert np.linalg.norm(J @ qd - v) < 0.02 * np.linalg.norm(v)
     assert not _passes(ctl, q, qd, T).any()
     assert np.all(np.abs(qd[held]) < np.abs(plain[held]))
     gate = ctl._stroke._cfg.max_prep_speed_radps
     assert np.max(np.abs(qd)) <= max(np.max(np.abs(plain)), gate) + 1e-9
-    short = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 1e-9))[COLS]
+    short = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 1e-9), "forehand")[COLS]
     assert short.tobytes() == _plain(J, v).tobytes()
 
 
@@ -122,18 +123,26 @@ def test_the_plain_hit_velocity_stands_where_the_limited_one_would_not_hold(
     v = 4.0 * max((z_R, -z_R), key=lambda d: _plain(J, d)[list(COLS).index(roll)])
     plain = _plain(J, v)
     assert _passes(ctl, q, plain, 0.6)[list(COLS).index(roll)]
-    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6))[COLS]
+    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6), "forehand")[COLS]
     np.testing.assert_allclose(qd, plain, rtol=1e-12, atol=1e-12)
 
 
-def test_the_switch_off_keeps_the_plain_hit_velocity():
-    """With ``hit_velocity_in_limits`` off (the default) the hit velocity is the plain
-    pseudo-inverse's, to the bit, even where its wind-up passes a limit."""
-    assert load_config().striker.hit_velocity_in_limits is False
-    plant, handles, ctl, ctx = _striker(limited=False)
+@pytest.mark.parametrize("setting, limited_faces",
+                         [("none", ()), ("backhand", ("backhand",))])  # fmt: skip
+def test_the_setting_names_the_strokes_it_limits(setting, limited_faces):
+    assert load_config().striker.hit_velocity_in_limits == "backhand"  # the default
+    """The strokes ``hit_velocity_in_limits`` does not name keep the plain pseudo-inverse's hit
+    velocity, to the bit, even where its wind-up passes a limit; those it names get one inside
+    the limits (the ready posture's stroke along the face normal, as above)."""
+    plant, handles, ctl, ctx = _striker(limited=setting)
     q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
     J, z_R = _at(plant, handles, ctx, q)
     v = 4.0 * z_R
-    assert _passes(ctl, q, _plain(J, v), 0.6).any()
-    qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6))[COLS]
-    assert qd.tobytes() == _plain(J, v).tobytes()
+    plain = _plain(J, v)
+    assert _passes(ctl, q, plain, 0.6).any()
+    for face in ("forehand", "backhand"):
+        qd = ctl._stroke._hit_joint_velocity(ctx, v, q, (q, zero, 0.6), face)[COLS]
+        if face in limited_faces:
+            assert not _passes(ctl, q, qd, 0.6).any()
+        else:
+            assert qd.tobytes() == plain.tobytes()
