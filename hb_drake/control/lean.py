@@ -6,7 +6,7 @@ pelvis. On the evaluator's paper protocol (seeds 0-4, Drake, the serves without 
 0.38-0.46 within 0.15 m of the centre line, 0.74-0.80 at 0.15-0.25 m and 0.78-0.94 beyond:
 near the line neither face reaches the wanted normal, the wind-up is too fast or the arm does
 not reach. A side step (hb_drake.control.footwork) moves the body as far (5 cm, one foot
-move) but takes 0.9 s, which about half the serves' 0.9-1.3 s flights leave it; a lean takes
+move) but takes 0.9 s, which under half the serves' 0.9-1.3 s flights leave it; a lean takes
 ``hold_s`` + ``shift_s`` (0.5 s).
 Measured in the rally it wins backhands near the line and costs as many jump returns (the legs
 are busy), so ``legwork.lean_enabled`` is off by default (docs/whole-body-striker.md).
