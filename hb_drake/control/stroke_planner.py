@@ -14,10 +14,11 @@ velocity to a joint trajectory (a ``StrikePlan``).
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
      posture (``recover_s``); in the strokes ``hit_velocity_in_limits`` names ("backhand",
-     "both" or "none"), a joint whose wind-up would pass its limit gets only the share of q̇_h it can reach within the limit, the other joints
-     giving the racket the rest where that asks none of them for more than
-     ``max_prep_speed_radps`` (its command stops at the limit, and the joint met the hit at
-     rest); no swing if the approach needs joint speeds above ``max_prep_speed_radps``.
+     "both" or "none"), a joint whose wind-up would pass its limit gets only the share of q̇_h
+     it can reach within the limit, the other joints giving the racket the rest where that asks
+     none of them for more than ``max_prep_speed_radps`` (its command stops at the limit, and
+     the joint met the hit at rest); no swing if the approach needs joint speeds above
+     ``max_prep_speed_radps``.
 """
 
 from __future__ import annotations

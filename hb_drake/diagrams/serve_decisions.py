@@ -72,4 +72,3 @@ def legwork_plans(legwork, root_context, t0_s: float, t1_s: float) -> str:
              if t0_s <= float(r["t_start_s"]) < t1_s and not r.get("dropped")
              and not r.get("refused")]  # fmt: skip
     return "+".join(kinds) or "none"
-
