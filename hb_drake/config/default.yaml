@@ -200,8 +200,8 @@ balance:
 # (docs/whole-body-striker.md, Jumps; the evaluator's figures with and without jumps are in
 # docs/benchmarks.md). Footwork off: a 5 cm side step lands within 6 mm on the bench in 0.9 s,
 # and in 1,500 evaluator serves it stepped for 195 without a fall but won no returns (and on
-# BWF height the mean landing error went 0.466 -> 0.501 m). The jump gate on: no jump from a stance a
-# landing left off home (in 100-serve rallies the falls came in such jumps' landings); the
+# BWF height the mean landing error went 0.466 -> 0.501 m). The jump gate on: no jump from a
+# stance a landing left off home (in 100-serve rallies the falls came in such jumps' landings); the
 # stance return off: stepping back between serves made the striker sit out serves and fell
 # more (docs/whole-body-striker.md, Back to the ready stance).
 legwork:
