@@ -248,14 +248,14 @@ class StrokePlanner:
         """Weighted least-norm joint velocities (29,) giving the racket centre ``v_racket_W``
         at the hit posture in ``ctx`` (``q_hit`` (29,), as commanded); for a stroke of a
         ``face`` that ``hit_velocity_in_limits`` names ("backhand"; "both": either face; "none":
-        neither), kept inside the limits where that costs little: a joint
-        whose swing segment from ``swing_start`` = (q (29,), q̇ (29,), duration s) to (q_hit,
-        q̇) would wind up past its commanded limit (further than its end points are) is held at
-        the largest velocity that does not (``wind_up_bound``), and the other joints give the
-        racket the rest. That solution is kept only when it sends no other joint past its limit
-        and no joint faster than ``max_prep_speed_radps`` (the speed the approach may ask of a
-        joint) or than the plain one's fastest, whichever is more; otherwise (the rest of the
-        arm near a singular posture for the racket's velocity) the plain one stands."""
+        neither), kept inside the limits where that costs little: a joint whose swing segment
+        from ``swing_start`` = (q (29,), q̇ (29,), duration s) to (q_hit, q̇) would wind up past
+        its commanded limit (further than its end points are) is held at the largest velocity
+        that does not (``wind_up_bound``), and the other joints give the racket the rest. That
+        solution is kept only when it sends no other joint past its limit and no joint faster
+        than ``max_prep_speed_radps`` (the speed the approach may ask of a joint) or than the
+        plain one's fastest, whichever is more; otherwise (the rest of the arm near a singular
+        posture for the racket's velocity) the plain one stands."""
         plant, cols = self._plant, self._swing_cols
         J = plant.CalcJacobianTranslationalVelocity(
             ctx, JacobianWrtVariable.kV, self._h.racket.body_frame(), np.zeros(3),

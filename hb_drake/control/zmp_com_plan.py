@@ -28,10 +28,8 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from scipy.spatial import ConvexHull
 
+from hb_drake.control.lipm import GRAVITY_MPS2
 from hb_drake.models.drake_plant import foot_contact_points_F
-from hb_drake.physics.drag import GRAVITY_C_MPS2
-
-GRAVITY_MPS2 = -float(GRAVITY_C_MPS2[2])
 
 
 def support_halfplanes(corners_xy_m: np.ndarray, margin_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,9 +43,9 @@ def support_halfplanes(corners_xy_m: np.ndarray, margin_m: float) -> tuple[np.nd
 
 
 def support_polygon(X_feet_W, weights, handles, margin_m: float):
-    """(A, b) of :func:`support_halfplanes`: the convex hull of the
-    sole contact points (xy, W) of the feet with a support weight > 0, at poses ``X_feet_W``
-    (left, right), shrunk by ``margin_m``."""
+    """(A, b) of :func:`support_halfplanes`: the convex hull of the sole contact points (xy, W)
+    of the feet with a support weight > 0, at poses ``X_feet_W`` (left, right), shrunk by
+    ``margin_m``."""
     pts = foot_contact_points_F()
     corners = [(X.rotation().matrix() @ pts[b.name()].T).T[:, :2] + X.translation()[:2]
                for X, b, w in zip(X_feet_W, handles.feet, weights) if w > 0.0]

@@ -130,10 +130,10 @@ def test_the_plain_hit_velocity_stands_where_the_limited_one_would_not_hold(
 @pytest.mark.parametrize("setting, limited_faces",
                          [("none", ()), ("backhand", ("backhand",))])  # fmt: skip
 def test_the_setting_names_the_strokes_it_limits(setting, limited_faces):
-    assert load_config().striker.hit_velocity_in_limits == "backhand"  # the default
     """The strokes ``hit_velocity_in_limits`` does not name keep the plain pseudo-inverse's hit
     velocity, to the bit, even where its wind-up passes a limit; those it names get one inside
     the limits (the ready posture's stroke along the face normal, as above)."""
+    assert load_config().striker.hit_velocity_in_limits == "backhand"  # the default
     plant, handles, ctl, ctx = _striker(limited=setting)
     q, zero = ctl.q_ready, np.zeros(NUM_JOINTS)
     J, z_R = _at(plant, handles, ctx, q)
