@@ -93,6 +93,7 @@ striker:
   commit_before_hit_s: 0.12
   replan_min_interval_s: 0.1
   replan_hit_window_s: 0.06       # 0 = every replan searches the whole flight again
+  replan_keeps_swing: true
   hit_height_range_m: [0.7, 1.9]
   max_ik_error_m: 0.08
   max_prep_speed_radps: 10.0

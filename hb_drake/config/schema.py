@@ -153,6 +153,7 @@ class StrikerConfig:
     replan_min_interval_s: float = param(0.0, 1.0, unit="s", doc="least time between plans")
     replan_hit_window_s: float = param(0.0, 1.0, unit="s",
                                        doc="a replan hits within this of the last swing's time")
+    replan_keeps_swing: bool = param(doc="a replan that finds no swing keeps the swing under way")
     hit_height_range_m: tuple[float, float] = param(0.0, 3.0, unit="m",
                                                     doc="crossings outside are not swung at")
     max_ik_error_m: float = param(0.0, 1.0, unit="m", doc="no swing if the IK misses by more")

@@ -32,7 +32,9 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
       records ``p_hit_C_m``, ``t_hit_s``, ``p_target_C_m`` and ``serve_number``. With
       ``legwork.jump_enabled``, a high ball's jump candidates come first; a swing at one is a
       jump return (``plan.jump_apex_s``: the legs are asked to jump with their apex at the
-      hit), replanned only until its crouch starts.
+      hit), replanned only until its crouch starts. With ``striker.replan_keeps_swing``, a
+      replan of the same serve that finds no swing (a gate refused every candidate) keeps the
+      swing under way instead of dropping it.
   offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
       call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
       [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
@@ -259,9 +261,14 @@ class StrikerController:
             new = dataclasses.replace(new, jump_apex_s=new.t_hit_s + c.timing_lead_s)
         else:
             new = best_swing(self._stroke, c, cands, *args) if cands else new
-        new = dataclasses.replace(new, last_jump_apex_s=prev_apex)
         self.profile.plans += 1
         self.profile.wall_s += time.perf_counter() - wall0
+        if same_serve and plan.swing and not new.swing and c.replan_keeps_swing:
+            # The swing under way passed every gate when it was planned; a replan from its
+            # mid-swing command to a moved prediction can fail the approach-speed gate where
+            # the swing itself still meets the shuttle within the string bed's 0.1 m.
+            return plan
+        new = dataclasses.replace(new, last_jump_apex_s=prev_apex)
         return self.with_table(new)
 
     def _search_at_feet(self, x_robot):

@@ -360,3 +360,23 @@ def test_a_serve_is_replanned_only_when_its_crossing_moves_and_before_the_commit
     assert replan_wanted(plan, 1.5 + 0.5 * c.follow_through_s, t_next, p, c, 0.3) == (False,
                                                                                        False)
     assert replan_wanted(plan, 1.5 + 1.1 * c.follow_through_s, t_next, p, c, 0.3) == (True, False)
+
+
+def test_a_replan_that_finds_no_swing_keeps_the_swing_under_way(setup):
+    """A swing planned for a serve stands when its replan finds none (the crossing moved out of
+    reach); with ``replan_keeps_swing`` off that replan drops it for the rest posture."""
+    plant, handles, _, x = setup
+    results = {}
+    for keep in (True, False):
+        cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
+                                                 "replan_keeps_swing": keep}})
+        ctl = StrikerController(plant, handles, cfg)
+        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, _crossing(cfg), x)
+        assert plan.swing
+        t = 1.0 + cfg.striker.replan_min_interval_s
+        far = _crossing(cfg, dy=-1.5)  # the same serve's crossing, 1.25 m further right
+        results[keep] = (plan, ctl.update_plan(plan, t, far, x))
+    plan, kept = results[True]
+    assert kept is plan
+    plan, dropped = results[False]
+    assert not dropped.swing and dropped.ik_info["no_swing_reason"] == "reach"
