@@ -12,7 +12,8 @@ velocity to a joint trajectory (a ``StrikePlan``).
   3. hit joint velocity q̇_h = weighted pseudo-inverse of the racket-centre Jacobian (waist and
      right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
-     by itself), then a follow-through to rest (``follow_through_s``) and back to the ready
+     by itself; from the command now where getting to the ready posture first is too fast or
+     there is no time for it: ``hb_drake.control.stroke_path``), then a follow-through to rest (``follow_through_s``) and back to the ready
      posture (``recover_s``); in the strokes ``hit_velocity_in_limits`` names ("backhand",
      "both" or "none"), a joint whose wind-up would pass its limit gets only the share of q̇_h
      it can reach within the limit, the other joints giving the racket the rest where that asks
@@ -31,6 +32,7 @@ from hb_drake.control.racket_inversion import racket_for_exit
 from hb_drake.control.strike_plan import (JointTrajectory, StrikePlan, hermite_range,
                                           wind_up_bound)
 from hb_drake.control.stroke_aim import StrokeAim, face_normal_W
+from hb_drake.control.stroke_path import approach_speed, stroke_path
 from hb_drake.control.swing_balance import SwingSupportCheck
 from hb_drake.kinematics.racket_arm_ik import solve_arm_pose
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
@@ -190,11 +192,6 @@ class StrokePlanner:
         q_hit = q_hit_full[self._q_idx]
         k0, k_h = t, t_hit_cmd
         k_w = k_h - c.swing_duration_s
-        prepared = k_w > k0 + c.prepare_min_s  # the swing starts from rest at the ready posture
-        Z = np.zeros(NUM_JOINTS)
-        swing_start = ((self._q_ready, Z, k_h - k_w) if prepared
-                       else (q_now, qd_now, max(k_h - k0, 1e-3)))  # fmt: skip
-        qd_hit = self._hit_joint_velocity(ctx, v_racket, q_hit, swing_start, face)
         if self._legs_at_stance:
             # With Legwork the legs stay at the stance: the IK keeps them where they were
             # measured, and a plan made while Legwork has them crouched (a jump) or stepping
@@ -202,31 +199,34 @@ class StrokePlanner:
             # 0.2 m in a jump's flight). Without it the measured legs are kept: commanding the
             # exact stance instead put 2 falls into 1,000 serves that had none.
             q_hit[:12] = self._q_ready[:12]
-
         # The swing is one cubic from rest at the ready posture (reached first, if there is
         # time) to the hit state (q_hit, qd_hit) over swing_duration_s: it winds up by itself
         # where the hit velocity needs it (a cubic with end slope v over T backs off by up to
         # ~0.15 v T), with no separate wind-up posture far from ready (those preparation sweeps,
-        # tried first, spun the robot on its soles).
-        k_f, k_r = k_h + c.follow_through_s, k_h + c.follow_through_s + c.recover_s
-        q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
-        q_f[self._waist_col] = np.clip(q_f[self._waist_col], *self._waist_range)
-        if prepared:
-            breaks = [k0, k_w, k_h, k_f, k_r]
-            Q = np.column_stack([q_now, self._q_ready, q_hit, q_f, self._q_ready])
-            Qd = np.column_stack([qd_now, Z, qd_hit, Z, Z])
+        # tried first, spun the robot on its soles). Where reaching the ready posture first
+        # would ask a joint for more than max_prep_speed_radps (the arm still on its way back
+        # from the last stroke's follow-through), the swing starts from the command now.
+        Z = np.zeros(NUM_JOINTS)
+        for prepared in ((True, False) if k_w > k0 + c.prepare_min_s else (False,)):
+            swing_start = ((self._q_ready, Z, k_h - k_w) if prepared
+                           else (q_now, qd_now, max(k_h - k0, 1e-3)))  # fmt: skip
+            qd_hit = self._hit_joint_velocity(ctx, v_racket, q_hit, swing_start, face)
+            q_f = self._clip(q_hit + qd_hit * c.follow_through_s / 2.0)
+            q_f[self._waist_col] = np.clip(q_f[self._waist_col], *self._waist_range)
+            traj = stroke_path(k0, k_h, (q_now, qd_now), self._q_ready, (q_hit, qd_hit), q_f,
+                               c.swing_duration_s, c.follow_through_s, c.recover_s,
+                               prepared)  # fmt: skip
+            # Gate: the approach (up to 0.1 s before the hit) stays below max_prep_speed_radps.
+            prep_speed, i_j, before_s = approach_speed(traj, k0, k_h)
+            if prep_speed <= c.max_prep_speed_radps:
+                break
         else:
-            breaks = [k0, k_h, k_f, k_r]
-            Q = np.column_stack([q_now, q_hit, q_f, self._q_ready])
-            Qd = np.column_stack([qd_now, qd_hit, Z, Z])
-        traj = JointTrajectory(breaks, Q, Qd)
-        # Gate: the approach (up to 0.1 s before the hit) must stay below max_prep_speed_radps.
-        ts = np.linspace(k0, max(k0, k_h - 0.1), 16)
-        prep_speed = float(max(np.max(np.abs(traj.derivative(tt))) for tt in ts))
-        if prep_speed > c.max_prep_speed_radps:
             return self._rest(t, q_now, qd_now, t_hit_cmd, common,
                               dict(best.info, prep_speed_radps=prep_speed,
+                                   prep_speed_joint=JOINT_NAMES[i_j],
+                                   prep_speed_before_hit_s=before_s,
                                    no_swing_reason="prep_speed"))  # fmt: skip
+        k_f = k_h + c.follow_through_s
         # Gate: the planted soles must hold the swing and its follow-through (standing hits).
         held = None if airborne else self._support(x, traj, max(k0, k_w), k_f)
         support = {} if held is None else dict(swing_zmp_out_m=held.zmp_out_m,
