@@ -13,13 +13,13 @@ velocity to a joint trajectory (a ``StrikePlan``).
      right arm) times the racket velocity; the swing is one C1 cubic Hermite segment from rest
      at the ready posture to (q_h, q̇_h) at the hit time over ``swing_duration_s`` (it winds up
      by itself; from the command now where getting to the ready posture first is too fast or
-     there is no time for it: ``hb_drake.control.stroke_path``), then a follow-through to rest (``follow_through_s``) and back to the ready
-     posture (``recover_s``); in the strokes ``hit_velocity_in_limits`` names ("backhand",
-     "both" or "none"), a joint whose wind-up would pass its limit gets only the share of q̇_h
-     it can reach within the limit, the other joints giving the racket the rest where that asks
-     none of them for more than ``max_prep_speed_radps`` (its command stops at the limit, and
-     the joint met the hit at rest); no swing if the approach needs joint speeds above
-     ``max_prep_speed_radps``.
+     there is no time for it: ``hb_drake.control.stroke_path``), then a follow-through to rest
+     (``follow_through_s``) and back to the ready posture (``recover_s``); in the strokes
+     ``hit_velocity_in_limits`` names ("backhand", "both" or "none"), a joint whose wind-up
+     would pass its limit gets only the share of q̇_h it can reach within the limit, the other
+     joints giving the racket the rest where that asks none of them for more than
+     ``max_prep_speed_radps`` (its command stops at the limit, and the joint met the hit at
+     rest); no swing if the approach needs joint speeds above ``max_prep_speed_radps``.
 """
 
 from __future__ import annotations
