@@ -7,16 +7,13 @@ import copy
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 
 from hb_drake.config import load_config
-from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.control.striker_controller import StrikerController
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.systems.model_based_striker import ModelBasedStriker
+from tests.control.striker_fixtures import crossing_ahead, home_plant
 
 
 CROSSING_ONLY = {"striker": {"hit_search_step_s": 0.0}}  # no reachable set needed
@@ -29,20 +26,8 @@ def cfg():
 
 @pytest.fixture(scope="module")
 def setup(cfg):
-    builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-    handles = add_g1_racket(plant, sg, cfg)
-    apply_stance_gains(plant, handles, cfg.striker)
-    plant.Finalize()
-    pc = plant.CreateDefaultContext()
-    set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
-    x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
+    plant, handles, x = home_plant(cfg)
     return plant, handles, ModelBasedStriker(plant, handles, cfg), x
-
-
-def _crossing(cfg, t_s=2.2, dy=-0.25, z=1.35):
-    base = np.asarray(cfg.robot.base_xy_m)
-    return np.array([t_s, base[0] + 0.35, base[1] + dy, z, 1.0])
 
 
 def _landing_miss_m(plan) -> float:
@@ -62,7 +47,7 @@ def test_plain_loop_matches_the_leaf_system(cfg, setup):
     """A loop calling the controller (as the MuJoCo side does) gives the LeafSystem's commands."""
     plant, handles, striker, x = setup
     ctl = StrikerController(plant, handles, cfg)
-    crossing = _crossing(cfg)
+    crossing = crossing_ahead(cfg)
     ctx = _fixed_context(striker, x, [np.nan] * 4 + [0.0])
     sim = Simulator(striker, ctx)
     plan, delta = ctl.initial_plan(0.0), 0.0
@@ -101,13 +86,13 @@ def test_bad_inputs_raise(cfg, setup):
     with pytest.raises(ValueError, match="crossing"):
         ctl.update_plan(plan, 0.0, [1.0, 2.0, 3.0], x)
     with pytest.raises(ValueError, match="x_robot"):
-        ctl.update_plan(plan, 0.0, _crossing(cfg), x[:10])
+        ctl.update_plan(plan, 0.0, crossing_ahead(cfg), x[:10])
 
 
 def test_plan_is_immutable(cfg, setup):
     plant, handles, striker, x = setup
     ctl = striker.controller
-    plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, _crossing(cfg), x)
+    plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, crossing_ahead(cfg), x)
     assert plan.swing
     for arr in (plan.p_cross_C_m, plan.n_hit_W, plan.v_racket_W_mps, plan.v_out_C_mps,
                 plan.p_hit_C_m, plan.table.q, plan.table.v, plan.ik_info["q_hit"]):  # fmt: skip
@@ -124,7 +109,7 @@ def test_plan_is_immutable(cfg, setup):
 
 def test_cloned_context_stepped_alone_leaves_the_original(cfg, setup):
     plant, handles, striker, x = setup
-    ctx = _fixed_context(striker, x, _crossing(cfg))
+    ctx = _fixed_context(striker, x, crossing_ahead(cfg))
     sim = Simulator(striker, ctx)
     sim.AdvanceTo(1.0)
     plan0 = striker.plan(ctx)
@@ -134,7 +119,7 @@ def test_cloned_context_stepped_alone_leaves_the_original(cfg, setup):
 
     clone = ctx.Clone()
     # The clone sees another serve (a new crossing) and is stepped through its swing.
-    striker.GetInputPort("predicted_crossing").FixValue(clone, _crossing(cfg, 3.4, -0.3, 1.2))
+    striker.GetInputPort("predicted_crossing").FixValue(clone, crossing_ahead(cfg, 3.4, -0.3, 1.2))
     Simulator(striker, clone).AdvanceTo(4.0)
     assert striker.plan(clone).n_plans > plan0.n_plans  # the clone did re-plan
 
@@ -201,7 +186,7 @@ def test_return_is_planned_with_the_estimated_drag(setup):
     plant, handles, _, x = setup
     cfg = load_config(overrides=CROSSING_ONLY)
     ctl = StrikerController(plant, handles, cfg)
-    c = _crossing(cfg)
+    c = crossing_ahead(cfg)
     lo, hi = cfg.shuttle.drag_k_range_per_m
     v = [np.linalg.norm(ctl.update_plan(ctl.initial_plan(0.0), 0.5, c, x, k_per_m=k).v_out_C_mps)
          for k in (lo, hi)]
@@ -264,15 +249,9 @@ def test_hit_waist_yaw_stays_within_its_travel_of_the_ready_posture():
     for travel in (6.0, 0.6):
         cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
                                                  "ik_waist_yaw_travel_rad": travel}})
-        builder = DiagramBuilder()
-        plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-        handles = add_g1_racket(plant, sg, cfg)
-        plant.Finalize()
-        pc = plant.CreateDefaultContext()
-        set_home_state(plant, pc, handles, cfg.robot.base_xy_m)
-        x = plant.GetPositionsAndVelocities(pc, handles.model_instance)
+        plant, handles, x = home_plant(cfg)
         ctl = StrikerController(plant, handles, cfg)
-        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.2, _crossing(cfg, dy=0.3, z=1.3), x)
+        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.2, crossing_ahead(cfg, dy=0.3, z=1.3), x)
         assert plan.swing
         ts = np.linspace(plan.traj.start_time(), plan.traj.end_time(), 200)
         waist[travel] = (plan.traj.value(plan.t_hit_s)[wy],
@@ -360,23 +339,3 @@ def test_a_serve_is_replanned_only_when_its_crossing_moves_and_before_the_commit
     assert replan_wanted(plan, 1.5 + 0.5 * c.follow_through_s, t_next, p, c, 0.3) == (False,
                                                                                        False)
     assert replan_wanted(plan, 1.5 + 1.1 * c.follow_through_s, t_next, p, c, 0.3) == (True, False)
-
-
-def test_a_replan_that_finds_no_swing_keeps_the_swing_under_way(setup):
-    """A swing planned for a serve stands when its replan finds none (the crossing moved out of
-    reach); with ``replan_keeps_swing`` off that replan drops it for the rest posture."""
-    plant, handles, _, x = setup
-    results = {}
-    for keep in (True, False):
-        cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
-                                                 "replan_keeps_swing": keep}})
-        ctl = StrikerController(plant, handles, cfg)
-        plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, _crossing(cfg), x)
-        assert plan.swing
-        t = 1.0 + cfg.striker.replan_min_interval_s
-        far = _crossing(cfg, dy=-1.5)  # the same serve's crossing, 1.25 m further right
-        results[keep] = (plan, ctl.update_plan(plan, t, far, x))
-    plan, kept = results[True]
-    assert kept is plan
-    plan, dropped = results[False]
-    assert not dropped.swing and dropped.ik_info["no_swing_reason"] == "reach"

@@ -5,18 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
 from hb_drake.config import load_config
-from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.control.strike_plan import hermite_range
 from hb_drake.control.striker_controller import StrikerController
 from hb_drake.control.stroke_planner import _SWING_JOINTS
-from hb_drake.models.drake_plant import add_g1_racket, set_home_state
+from hb_drake.models.drake_plant import set_home_state
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
+from tests.control.striker_fixtures import home_plant
 
 
 def test_hermite_range_bounds_the_sampled_segment():
@@ -42,11 +40,7 @@ def _striker(limited: str):
     ``limited`` ("none", "backhand" or "both")."""
     cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
                                              "hit_velocity_in_limits": limited}})
-    builder = DiagramBuilder()
-    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
-    handles = add_g1_racket(plant, sg, cfg)
-    apply_stance_gains(plant, handles, cfg.striker)
-    plant.Finalize()
+    plant, handles, _ = home_plant(cfg)
     ctx = plant.CreateDefaultContext()
     set_home_state(plant, ctx, handles, cfg.robot.base_xy_m)
     return plant, handles, StrikerController(plant, handles, cfg), ctx
