@@ -32,14 +32,16 @@ def test_plans_go_to_the_serve_launched_last_before_them(tmp_path):
 
 @pytest.mark.slow
 def test_a_rally_with_a_jump_logs_it(tmp_path):
-    """The seed-0 rally on the paper's net jumps for its high serves (serve 9 is returned from
-    the air): legwork.json names each jump's serve and its timing, the summary counts them."""
+    """A rally of high serves (each one needs a jump) on the paper's net: the striker jumps for
+    them and returns some from the air; legwork.json names each jump's serve and its timing,
+    the summary counts them."""
     from hb_drake.config import load_config
     from hb_drake.diagrams.rally_log import load_rally_log
     from hb_drake.diagrams.rally_run import run_rally
 
-    cfg = load_config(overrides={"court": {"net_height_m": 1.2}, "seed": 0})
-    run_rally(cfg, serves=10, out_dir=tmp_path, progress=False, render=False)
+    cfg = load_config(overrides={"court": {"net_height_m": 1.2}, "seed": 0,
+                                 "serve": {"jump_probability": 1.0}})
+    run_rally(cfg, serves=5, out_dir=tmp_path, progress=False, render=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
     records = load_legwork_log(tmp_path / "legwork.json")
     log = load_rally_log(tmp_path / "rally_log.npz")
