@@ -266,8 +266,11 @@ class StrikerController:
         if same_serve and plan.swing and not new.swing and c.replan_keeps_swing:
             # The swing under way passed every gate when it was planned; a replan from its
             # mid-swing command to a moved prediction can fail the approach-speed gate where
-            # the swing itself still meets the shuttle within the string bed's 0.1 m.
-            return plan
+            # the swing itself still meets the shuttle within the string bed's 0.1 m. It now
+            # answers this prediction too: the next replan waits for the crossing to move on.
+            return dataclasses.replace(plan, p_cross_C_m=new.p_cross_C_m,
+                                       t_cross_s=new.t_cross_s, t_planned_s=new.t_planned_s,
+                                       n_plans=new.n_plans)  # fmt: skip
         new = dataclasses.replace(new, last_jump_apex_s=prev_apex)
         return self.with_table(new)
 

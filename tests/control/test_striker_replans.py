@@ -22,7 +22,8 @@ def setup():
 
 def test_a_replan_that_finds_no_swing_keeps_the_swing_under_way(setup):
     """A swing planned for a serve stands when its replan finds none (the crossing moved out of
-    reach); with ``replan_keeps_swing`` off that replan drops it for the rest posture."""
+    reach) and is not replanned again for the same prediction; with ``replan_keeps_swing`` off
+    that replan drops it for the rest posture."""
     plant, handles, x = setup
     results = {}
     for keep in (True, False):
@@ -33,10 +34,13 @@ def test_a_replan_that_finds_no_swing_keeps_the_swing_under_way(setup):
         assert plan.swing
         t = 1.0 + cfg.striker.replan_min_interval_s
         far = crossing_ahead(cfg, dy=-1.5)  # the same serve's crossing, 1.25 m further right
-        results[keep] = (plan, ctl.update_plan(plan, t, far, x))
-    plan, kept = results[True]
-    assert kept is plan
-    plan, dropped = results[False]
+        results[keep] = (ctl, plan, ctl.update_plan(plan, t, far, x), t)
+    ctl, plan, kept, t = results[True]
+    assert kept.traj is plan.traj and kept.t_hit_s == plan.t_hit_s and kept.swing
+    np.testing.assert_array_equal(kept.p_cross_C_m, far[1:4])  # it answers the new prediction
+    later = t + cfg.striker.replan_min_interval_s
+    assert ctl.update_plan(kept, later, far, x) is kept  # no replan until the crossing moves on
+    _, plan, dropped, _ = results[False]
     assert not dropped.swing and dropped.ik_info["no_swing_reason"] == "reach"
 
 
