@@ -95,7 +95,7 @@ striker:
   replan_hit_window_s: 0.06       # 0 = every replan searches the whole flight again
   # A replan that finds no swing keeps the swing under way. With the swing started from the
   # command where the ready posture is too far to reach first (control/stroke_path.py), 5 x 100
-  # serves per net: not swung at 68 / 57 -> 14 / 12, SR 0.762 / 0.742 -> 0.824 / 0.780
+  # serves per net: not swung at 68 / 57 -> 11 / 12, SR 0.762 / 0.742 -> 0.830 / 0.772, 0 falls
   # (docs/benchmarks.md, Swings kept through their replans).
   replan_keeps_swing: true
   hit_height_range_m: [0.7, 1.9]
