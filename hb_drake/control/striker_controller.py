@@ -34,7 +34,7 @@ API (all times absolute simulation time in s; vectors in the court frame C = Dra
       jump return (``plan.jump_apex_s``: the legs are asked to jump with their apex at the
       hit), replanned only until its crouch starts. With ``striker.replan_keeps_swing``, a
       replan of the same serve that finds no swing (a gate refused every candidate) keeps the
-      swing under way instead of dropping it.
+      swing under way instead of dropping it, as the answer to the new prediction.
   offset, command = ctl.command_tick(plan, t_s, ankle_offset_rad, x_robot)
       call every ``ctl.command_period_s`` (at multiples of it); ``command`` (58,) =
       [q_d (29, JOINT_NAMES order) rad, v_d (29) rad/s] to hold until the next tick, sampled at
