@@ -10,6 +10,8 @@ from pydrake.systems.framework import DiagramBuilder
 from hb_drake.control.stance_gains import apply_stance_gains
 from hb_drake.models.drake_plant import add_g1_racket, set_home_state
 
+CROSSING_ONLY = {"striker": {"hit_search_step_s": 0.0}}  # no reachable set needed
+
 
 def home_plant(cfg):
     """(plant, handles, x): the robot of ``cfg`` on a 1 kHz plant with the striker's stance

@@ -13,10 +13,7 @@ from hb_drake.config import load_config
 from hb_drake.control.striker_controller import StrikerController
 from hb_drake.models.robot_table import NUM_JOINTS
 from hb_drake.systems.model_based_striker import ModelBasedStriker
-from tests.control.striker_fixtures import crossing_ahead, home_plant
-
-
-CROSSING_ONLY = {"striker": {"hit_search_step_s": 0.0}}  # no reachable set needed
+from tests.control.striker_fixtures import CROSSING_ONLY, crossing_ahead, home_plant
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,7 @@ from hb_drake.config import load_config
 from hb_drake.control.striker_controller import StrikerController
 from hb_drake.control.stroke_path import approach_speed, stroke_path
 from hb_drake.models.robot_table import JOINT_NAMES, NUM_JOINTS
-from tests.control.striker_fixtures import crossing_ahead, home_plant
-
-CROSSING_ONLY = {"striker": {"hit_search_step_s": 0.0}}  # no reachable set needed
+from tests.control.striker_fixtures import CROSSING_ONLY, crossing_ahead, home_plant
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +25,7 @@ def test_a_replan_that_finds_no_swing_keeps_the_swing_under_way(setup):
     plant, handles, x = setup
     results = {}
     for keep in (True, False):
-        cfg = load_config(overrides={"striker": {"hit_search_step_s": 0.0,
+        cfg = load_config(overrides={"striker": {**CROSSING_ONLY["striker"],
                                                  "replan_keeps_swing": keep}})
         ctl = StrikerController(plant, handles, cfg)
         plan = ctl.update_plan(ctl.initial_plan(0.0), 1.0, crossing_ahead(cfg), x)
@@ -52,9 +50,8 @@ def test_a_swing_planned_far_from_the_ready_posture_starts_from_the_command(setu
     cfg = load_config(overrides=CROSSING_ONLY)
     ctl = StrikerController(plant, handles, cfg)
     c = cfg.striker
-    base = np.asarray(cfg.robot.base_xy_m)
-    p_hit = np.array([base[0] + 0.35, base[1] - 0.25, 1.35])
     t, t_hit = 3.0, 3.95
+    p_hit = crossing_ahead(cfg, t_hit)[1:4]
     q_away = ctl.q_ready.copy()
     sp = JOINT_NAMES.index("right_shoulder_pitch_joint")
     q_away[sp] -= 2.4  # 2.4 rad from ready: 1.5 x 2.4 / 0.35 s = 10.3 rad/s to get back first
